@@ -1,0 +1,153 @@
+"""The ``fuzzy-mujoco`` command line.
+
+Exit codes: 0 completed; 2 bad input (config, files, assets); 3 the run diverged;
+4 the run was interrupted (SIGINT/SIGTERM); 1 an unexpected internal error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from . import __version__
+
+EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 4
+STATUS_EXIT = {"completed": EXIT_OK, "diverged": EXIT_DIVERGED, "interrupted": EXIT_INTERRUPTED}
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="fuzzy-mujoco",
+        description="Adaptive fuzzy control of MIMO plants in MuJoCo (Boulkroune et al., 2009).",
+    )
+    ap.add_argument("--version", action="version", version=f"fuzzy-mujoco {__version__}")
+    sub = ap.add_subparsers(dest="command")
+    run = sub.add_parser("run", help="run an experiment (default: Example 1 with controller 1)")
+    run.add_argument("config", nargs="?", help="YAML experiment; built-in defaults when omitted")
+    run.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a dotted key with a YAML value, e.g. --set sim.timestep=0.0005")
+    run.add_argument("--out", help="write the run folder exactly here (must not exist)")
+    run.add_argument("--runs-root", default="runs", help="where new run folders go without --out (default: runs)")
+    run.add_argument("--rerun", nargs="?", const=None, default=None, metavar="MODE",
+                     help="off | save | spawn | connect (default: output.rerun of the config)")
+    run.add_argument("--rerun-url", help="gRPC URL for --rerun connect")
+    run.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
+    val = sub.add_parser("validate", help="check a config and print it fully resolved")
+    val.add_argument("config", nargs="?", help="YAML experiment; built-in defaults when omitted")
+    val.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
+    sub.add_parser("controllers", help="list the available controllers")
+    return ap
+
+
+class _Progress:
+    def __init__(self, enabled: bool):
+        self.enabled = enabled
+
+    def __call__(self, frac: float) -> None:
+        if self.enabled:
+            n = int(frac * 30)
+            sys.stderr.write(f"\r[{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%")
+            sys.stderr.flush()
+
+    def done(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\r" + " " * 40 + "\r")
+            sys.stderr.flush()
+
+
+def _fmt(values) -> str:
+    return "[" + ", ".join(f"{v:.3g}" for v in values) + "]" if values is not None else "-"
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .config import RERUN_MODES, dump_config, load_config
+    from .errors import FuzzyMujocoError
+    from .experiment import Experiment
+    from .outputs import new_run_dir, write_config, write_metrics, write_timeseries
+    from .runner import StopFlag, simulate
+
+    sets = list(args.sets)
+    if args.rerun is not None:
+        if args.rerun not in RERUN_MODES:
+            raise FuzzyMujocoError(f"--rerun: expected one of {', '.join(RERUN_MODES)}, got {args.rerun!r}")
+        sets.append(f"output.rerun={args.rerun}")
+    if args.rerun_url:
+        sets.append(f"output.rerun_url={args.rerun_url}")
+    cfg = load_config(args.config, sets)
+    exp = Experiment.from_config(cfg)  # asset and controller errors surface before a folder exists
+    name = f"{cfg['plant']['type']}-{cfg['controller']['type']}"
+    run_dir = new_run_dir(args.out, name=name, root=args.runs_root)
+    write_config(run_dir, dump_config(cfg))
+    sinks = []
+    mode = cfg["output"]["rerun"]
+    if mode != "off":
+        from .rerun_log import RerunSink
+
+        sinks.append(RerunSink(mode, path=run_dir / "run.rrd", url=cfg["output"]["rerun_url"],
+                               every=cfg["output"]["rerun_every"]))
+    stop = StopFlag()
+    old = {s: signal.signal(s, lambda signum, frame: stop(signal.Signals(signum).name))
+           for s in (signal.SIGINT, signal.SIGTERM)}
+    show = cfg["output"]["progress"] == "on" or (cfg["output"]["progress"] == "auto" and sys.stderr.isatty())
+    progress = _Progress(show and not args.quiet)
+    try:
+        result = simulate(cfg, experiment=exp, sinks=tuple(sinks), stop=stop, progress=progress)
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        progress.done()
+    write_timeseries(run_dir, result.series)
+    write_metrics(run_dir, result.metrics)
+    for s in sinks:
+        s.close()
+    if not args.quiet:
+        m = result.metrics
+        line = (f"{result.status}: t_end = {m['t_end']:.3g} s, tail RMS e = {_fmt(m.get('rms_error_tail'))} rad, "
+                f"peak |u| = {_fmt(m.get('max_abs_torque'))}, run folder: {run_dir}")
+        if result.message:
+            line += f" ({result.message})"
+        print(line)
+    return STATUS_EXIT[result.status]
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from .config import dump_config, load_config
+    from .experiment import Experiment
+
+    cfg = load_config(args.config, args.sets)
+    Experiment.from_config(cfg)  # compiles the model too
+    sys.stdout.write(dump_config(cfg))
+    return EXIT_OK
+
+
+def cmd_controllers(args: argparse.Namespace) -> int:
+    from .controllers import available_controllers
+
+    print("\n".join(available_controllers()))
+    return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``fuzzy-mujoco`` console script; returns the exit code."""
+    from .errors import FuzzyMujocoError
+
+    args = _parser().parse_args(argv)
+    if args.command is None:
+        _parser().print_help()
+        return EXIT_BAD_INPUT
+    handler = {"run": cmd_run, "validate": cmd_validate, "controllers": cmd_controllers}[args.command]
+    try:
+        return handler(args)
+    except FuzzyMujocoError as exc:
+        print(f"fuzzy-mujoco: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("fuzzy-mujoco: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,21 @@
+"""Controller plugins: the interface, the registry and the built-in controllers."""
+
+from .base import (
+    ENTRY_POINT_GROUP,
+    Controller,
+    Observation,
+    PlantInfo,
+    available_controllers,
+    get_controller_class,
+    register_controller,
+)
+
+__all__ = [
+    "ENTRY_POINT_GROUP",
+    "Controller",
+    "Observation",
+    "PlantInfo",
+    "available_controllers",
+    "get_controller_class",
+    "register_controller",
+]

@@ -1,0 +1,63 @@
+"""Scalar figures of a run, computed from its time series (one entry per output)."""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+
+TAIL_FRACTION = 0.25  # "the last 25% of the run"
+
+
+def _per_output(a: np.ndarray) -> list[float]:
+    return [float(v) for v in np.atleast_1d(a)]
+
+
+def compute_metrics(
+    series: Mapping[str, np.ndarray], dt: float, *, status: str, t_end: float, message: str = ""
+) -> dict[str, Any]:
+    """Metrics of a run.
+
+    Parameters
+    ----------
+    series
+        The recorded rows (``t``, ``e``, ``u``, ``theta_norm``, ...), one per physics step.
+    dt
+        Physics step (s); integrals are rectangle sums over the steps (u is held over each step).
+    status, t_end, message
+        How the run ended and the simulated time reached (s).
+
+    Returns
+    -------
+    dict
+        ``status``, ``t_end``, and per output: ``rms_error``, ``rms_error_tail`` (rows with
+        t ≥ t_end - 25 % of t_end), ``iae`` = ∫|e|dt, ``ise`` = ∫e²dt, ``max_abs_error_tail``,
+        ``max_abs_torque``, ``control_energy`` = ∫u²dt, ``theta_norm_max``,
+        ``theta_norm_final`` (when the controller has θ), ``zeta_final``,
+        ``nussbaum_max_abs`` (when it has ζ), ``k0_final`` (when k0 adapts).
+    """
+    out: dict[str, Any] = {"status": status, "message": message, "t_end": float(t_end)}
+    t, e, u = series["t"], series["e"], series["u"]
+    n = len(t)
+    if n == 0:
+        return out
+    tail = t >= (1.0 - TAIL_FRACTION) * t_end
+    if not np.any(tail):
+        tail = np.zeros(n, bool)
+        tail[-1] = True
+    out["rms_error"] = _per_output(np.sqrt(np.mean(e**2, axis=0)))
+    out["rms_error_tail"] = _per_output(np.sqrt(np.mean(e[tail] ** 2, axis=0)))
+    out["iae"] = _per_output(np.sum(np.abs(e), axis=0) * dt)
+    out["ise"] = _per_output(np.sum(e**2, axis=0) * dt)
+    out["max_abs_error_tail"] = _per_output(np.max(np.abs(e[tail]), axis=0))
+    out["max_abs_torque"] = _per_output(np.max(np.abs(u), axis=0))
+    out["control_energy"] = _per_output(np.sum(u**2, axis=0) * dt)
+    if "theta_norm" in series:
+        out["theta_norm_max"] = _per_output(np.max(series["theta_norm"], axis=0))
+        out["theta_norm_final"] = _per_output(series["theta_norm"][-1])
+    if "zeta" in series:
+        out["zeta_final"] = float(np.ravel(series["zeta"])[-1])
+        out["nussbaum_max_abs"] = float(np.max(np.abs(series["N"])))
+    if "k0" in series:
+        out["k0_final"] = _per_output(series["k0"][-1])
+    return out

@@ -1,0 +1,115 @@
+"""The command line as a user meets it: run folders, rerun files, one-line errors and exit codes."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+from fuzzy_mujoco.cli import main
+from fuzzy_mujoco.config import load_config
+
+
+def _cli(*args, cwd=None, timeout=300):
+    return subprocess.run([sys.executable, "-m", "fuzzy_mujoco", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=timeout)
+
+
+def test_run_writes_the_run_folder(tmp_path):
+    out = tmp_path / "r"
+    proc = _cli("run", "--set", "sim.duration=2", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["config.yaml", "metrics.json", "timeseries.npz"]
+    m = json.loads((out / "metrics.json").read_text())
+    for key in ("rms_error", "rms_error_tail", "iae", "ise", "max_abs_error_tail", "max_abs_torque",
+                "control_energy", "theta_norm_max", "theta_norm_final"):
+        assert len(m[key]) == 2, key
+    assert m["status"] == "completed" and m["t_end"] == pytest.approx(2.0)
+    with np.load(out / "timeseries.npz") as z:
+        for key in ("t", "e", "e_dot", "S", "u", "d", "theta_norm"):
+            assert z[key].shape[0] == 2000, key
+    # the resolved config runs the same experiment
+    assert yaml.safe_load((out / "config.yaml").read_text()) == load_config(out / "config.yaml")
+    assert load_config(out / "config.yaml") == load_config(overrides=["sim.duration=2"])
+    # one summary line naming status, errors and the folder
+    lines = proc.stdout.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("completed") and str(out) in lines[0]
+    assert proc.stderr == ""  # not a terminal: no progress bar
+
+
+def test_without_out_a_new_unique_folder_under_runs(tmp_path):
+    for _ in range(2):
+        assert main(["run", "--set", "sim.duration=0.01", "--quiet", "--runs-root", str(tmp_path / "runs")]) == 0
+    dirs = list((tmp_path / "runs").iterdir())
+    assert len(dirs) == 2 and all((d / "metrics.json").is_file() for d in dirs)
+
+
+def test_existing_out_is_never_overwritten(tmp_path, capsys):
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "keep.txt").write_text("x")
+    assert main(["run", "--set", "sim.duration=0.01", "--out", str(out)]) == 2
+    assert "already exists" in capsys.readouterr().err
+    assert [p.name for p in out.iterdir()] == ["keep.txt"]
+
+
+@pytest.mark.parametrize(
+    "content, args, fragment",
+    [
+        ("sim:\n  timestep: [1,\n", [], "YAML syntax error: line"),
+        ("sim:\n  timestepp: 0.001\n", [], "sim.timestepp: unknown key (did you mean 'timestep'?)"),
+        ("sim:\n  timestep: fast\n", [], "sim.timestep: expected a finite number"),
+        ("sim:\n  timestep: -0.001\n", [], "sim.timestep: expected a positive"),
+        ("controller:\n  k1: [1, 2, 3]\n", [], "controller.k1: expected 2 values"),
+        ("", ["--set", "sim.duration=-1"], "--set: sim.duration"),
+        ("", ["--set", "nonsense"], "--set: expected KEY=VALUE"),
+        ("", ["--rerun", "loud"], "--rerun: expected one of"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2_no_traceback(tmp_path, content, args, fragment):
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(content)
+    proc = _cli("run", str(cfg), *args, "--out", str(tmp_path / "o"))
+    assert proc.returncode == 2
+    err = proc.stderr.strip()
+    assert "Traceback" not in proc.stderr and len(err.splitlines()) == 1, proc.stderr
+    assert fragment in err
+    if not args:
+        assert str(cfg) in err  # names the file
+    assert not (tmp_path / "o").exists()
+
+
+def test_missing_config_file(tmp_path):
+    proc = _cli("validate", str(tmp_path / "nope.yaml"))
+    assert proc.returncode == 2 and "nope.yaml: file not found" in proc.stderr
+
+
+def test_validate_prints_the_resolved_config():
+    proc = _cli("validate")
+    assert proc.returncode == 0
+    assert yaml.safe_load(proc.stdout) == load_config()
+
+
+def test_diverged_run_writes_what_it_has(tmp_path):
+    out = tmp_path / "d"
+    proc = _cli("run", "--set", "plant.control_direction=-1", "--set", "sim.divergence_bound=50",
+                "--set", "sim.duration=5", "--out", str(out))
+    assert proc.returncode == 3, proc.stderr
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["status"] == "diverged" and 0 < m["t_end"] < 5
+    with np.load(out / "timeseries.npz") as z:
+        assert 0 < z["t"].shape[0] == z["u"].shape[0] < 5000
+    assert proc.stdout.startswith("diverged")
+
+
+def test_console_script_and_module_agree():
+    exe = os.path.join(os.path.dirname(sys.executable), "fuzzy-mujoco")
+    if not os.path.exists(exe):
+        pytest.fail(f"console script missing at {exe}: install the package (pip install .)")
+    proc = subprocess.run([exe, "controllers"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and "direct" in proc.stdout.split()

@@ -1,0 +1,103 @@
+"""Controller plugins: the registry, the PD example and third-party discovery by entry point."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from fuzzy_mujoco.config import load_config
+from fuzzy_mujoco.controllers import available_controllers, get_controller_class
+from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.runner import simulate
+
+PLUGIN = textwrap.dedent(
+    '''
+    import numpy as np
+    from fuzzy_mujoco.controllers import Controller
+    from fuzzy_mujoco.controllers.fuzzy_terms import Vec
+
+    class Saturated(Controller):
+        """u = clip(kp e + kd ė, ±limit), with a counter as adaptive state."""
+        name = "saturated_pd"
+        DEFAULTS = {"lambda": Vec(2.0), "kp": Vec(50.0), "kd": Vec(10.0), "limit": 30.0}
+        CONSTRAINTS = {"limit": "positive"}
+
+        def __init__(self, cfg, info):
+            super().__init__(cfg, info)
+            self.kp, self.kd, self.limit = np.array(cfg["kp"]), np.array(cfg["kd"]), cfg["limit"]
+            self.steps = 0
+
+        def torque(self, obs):
+            return np.clip(self.kp * obs.e + self.kd * obs.e_dot, -self.limit, self.limit)
+
+        def advance(self, dt):
+            self.steps += 1
+
+        def diagnostics(self):
+            return {"steps": float(self.steps)}
+    '''
+)
+
+
+@pytest.fixture
+def plugin_path(tmp_path, monkeypatch):
+    """A third-party package with an entry point, importable from tmp_path (no install)."""
+    (tmp_path / "thirdparty_ctrl.py").write_text(PLUGIN)
+    dist = tmp_path / "thirdparty_ctrl-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: thirdparty-ctrl\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text("[fuzzy_mujoco.controllers]\nsaturated_pd = thirdparty_ctrl:Saturated\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    return tmp_path
+
+
+def test_builtins_are_registered():
+    names = available_controllers()
+    assert {"direct", "pd"} <= set(names)
+    assert get_controller_class("direct").name == "direct"
+
+
+def test_pd_example_plugin_runs_and_tracks():
+    cfg = load_config(overrides=["controller.type=pd", "sim.duration=10"])
+    assert cfg["controller"]["kp"] == [100.0, 100.0]
+    res = simulate(cfg)
+    assert res.status == "completed"
+    # closed form check of the law on the recorded rows
+    s = res.series
+    np.testing.assert_allclose(s["u"], 100.0 * s["e"] + 20.0 * s["e_dot"], rtol=1e-12)
+    # a fixed-gain PD tracks, but with a visible lag under the ±1 N·m square wave
+    assert max(res.metrics["rms_error_tail"]) < 0.1
+    assert "theta_norm" not in s
+
+
+def test_third_party_controller_found_by_entry_point(plugin_path):
+    assert "saturated_pd" in available_controllers()
+    cfg = load_config(overrides=["controller.type=saturated_pd", "controller.limit=5", "sim.duration=0.5"])
+    res = simulate(cfg)
+    assert res.status == "completed"
+    assert np.max(np.abs(res.series["u"])) <= 5.0
+    assert res.series["steps"][-1] == 499.0  # diagnostics are recorded, advance ran once per step
+    with pytest.raises(ConfigError, match="controller.limit"):
+        load_config(overrides=["controller.type=saturated_pd", "controller.limit=-1"])
+
+
+def test_third_party_controller_from_the_cli(plugin_path, tmp_path):
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(plugin_path), *sys.path]))
+    out = tmp_path / "run"
+    proc = subprocess.run(
+        [sys.executable, "-m", "fuzzy_mujoco", "run", "--set", "controller.type=saturated_pd",
+         "--set", "sim.duration=0.2", "--out", str(out)],
+        capture_output=True, text=True, env=env, timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "metrics.json").is_file()
+
+
+def test_unknown_controller_lists_the_known_ones():
+    with pytest.raises(ConfigError, match=r"unknown controller 'nope'; expected one of .*direct"):
+        get_controller_class("nope")
