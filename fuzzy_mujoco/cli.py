@@ -18,21 +18,28 @@ EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 1, 
 STATUS_EXIT = {"completed": EXIT_OK, "diverged": EXIT_DIVERGED, "interrupted": EXIT_INTERRUPTED}
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block), exit code 2 like every bad input."""
+
+    def error(self, message: str):  # noqa: D102
+        self.exit(EXIT_BAD_INPUT, f"fuzzy-mujoco: error: {message} (see fuzzy-mujoco --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = _Parser(
         prog="fuzzy-mujoco",
         description="Adaptive fuzzy control of MIMO plants in MuJoCo (Boulkroune et al., 2009).",
     )
     ap.add_argument("--version", action="version", version=f"fuzzy-mujoco {__version__}")
-    sub = ap.add_subparsers(dest="command")
+    sub = ap.add_subparsers(dest="command", parser_class=_Parser)
     run = sub.add_parser("run", help="run an experiment (default: Example 1 with controller 1)")
     run.add_argument("config", nargs="?", help="YAML experiment; built-in defaults when omitted")
     run.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                      help="override a dotted key with a YAML value, e.g. --set sim.timestep=0.0005")
     run.add_argument("--out", help="write the run folder exactly here (must not exist)")
     run.add_argument("--runs-root", default="runs", help="where new run folders go without --out (default: runs)")
-    run.add_argument("--rerun", nargs="?", const=None, default=None, metavar="MODE",
-                     help="off | save | spawn | connect (default: output.rerun of the config)")
+    run.add_argument("--rerun", nargs="+", default=None, metavar="MODE",
+                     help="off | save | spawn | connect [URL] (default: output.rerun of the config)")
     run.add_argument("--rerun-url", help="gRPC URL for --rerun connect")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
     val = sub.add_parser("validate", help="check a config and print it fully resolved")
@@ -71,9 +78,14 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     sets = list(args.sets)
     if args.rerun is not None:
-        if args.rerun not in RERUN_MODES:
-            raise FuzzyMujocoError(f"--rerun: expected one of {', '.join(RERUN_MODES)}, got {args.rerun!r}")
-        sets.append(f"output.rerun={args.rerun}")
+        mode, *url = args.rerun
+        if mode not in RERUN_MODES or len(url) > (1 if mode == "connect" else 0):
+            raise FuzzyMujocoError(
+                f"--rerun: expected one of {', '.join(RERUN_MODES)} (connect may take a URL), got {' '.join(args.rerun)!r}"
+            )
+        sets.append(f"output.rerun={mode}")
+        if url:
+            sets.append(f"output.rerun_url={url[0]}")
     if args.rerun_url:
         sets.append(f"output.rerun_url={args.rerun_url}")
     cfg = load_config(args.config, sets)
@@ -82,12 +94,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     run_dir = new_run_dir(args.out, name=name, root=args.runs_root)
     write_config(run_dir, dump_config(cfg))
     sinks = []
-    mode = cfg["output"]["rerun"]
-    if mode != "off":
-        from .rerun_log import RerunSink
+    if cfg["output"]["rerun"] != "off":
+        from .rerun_log import make_sink
 
-        sinks.append(RerunSink(mode, path=run_dir / "run.rrd", url=cfg["output"]["rerun_url"],
-                               every=cfg["output"]["rerun_every"]))
+        sinks.append(make_sink(cfg, run_dir, exp))
     stop = StopFlag()
     old = {s: signal.signal(s, lambda signum, frame: stop(signal.Signals(signum).name))
            for s in (signal.SIGINT, signal.SIGTERM)}
@@ -132,7 +142,7 @@ def cmd_controllers(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``fuzzy-mujoco`` console script; returns the exit code."""
-    from .errors import FuzzyMujocoError
+    from .errors import FuzzyMujocoError, one_line
 
     args = _parser().parse_args(argv)
     if args.command is None:
@@ -142,7 +152,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return handler(args)
     except FuzzyMujocoError as exc:
-        print(f"fuzzy-mujoco: error: {exc}", file=sys.stderr)
+        print(f"fuzzy-mujoco: error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("fuzzy-mujoco: interrupted", file=sys.stderr)

@@ -7,6 +7,11 @@ Every error a user can cause (a bad config, a missing file, a broken asset) is a
 from __future__ import annotations
 
 
+def one_line(text: str) -> str:
+    """``text`` with line breaks and other control characters escaped, so a message stays one line."""
+    return "".join(c if c.isprintable() or c == " " else repr(c)[1:-1] for c in text)
+
+
 class FuzzyMujocoError(Exception):
     """Base class of every error the CLI reports as a one-line message."""
 
@@ -32,7 +37,7 @@ class ConfigError(FuzzyMujocoError, ValueError):
 
     def __str__(self) -> str:  # one line: "file: key: what was expected"
         parts = [p for p in (self.source, self.key) if p]
-        return ": ".join(parts + [self.message])
+        return one_line(": ".join(parts + [self.message]))
 
 
 class AssetError(FuzzyMujocoError):

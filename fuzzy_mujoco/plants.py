@@ -106,7 +106,7 @@ def register_plant(cls: type[Plant]) -> type[Plant]:
 
 def get_plant_class(name: Any) -> type[Plant]:
     """The plant class registered as ``name``; ConfigError listing the valid names otherwise."""
-    if name not in _PLANTS:
+    if not isinstance(name, str) or name not in _PLANTS:
         raise ConfigError(f"unknown plant {name!r}; expected one of {', '.join(sorted(_PLANTS))}", key="plant.type")
     return _PLANTS[name]
 

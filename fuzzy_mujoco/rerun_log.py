@@ -115,3 +115,10 @@ class RerunSink:
         """Flush everything and finish the file, so that it reads back whole."""
         self.rec.flush()
         self.rec.disconnect()
+
+
+def make_sink(cfg: Mapping[str, Any], run_dir: Path, experiment: Any) -> RerunSink:
+    """The rerun sink of a run: mode, URL and decimation from ``output.*``; ``run.rrd`` in ``run_dir``."""
+    out = cfg["output"]
+    return RerunSink(out["rerun"], path=Path(run_dir) / "run.rrd", url=out["rerun_url"], every=out["rerun_every"],
+                     recording_id=Path(run_dir).name)

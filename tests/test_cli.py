@@ -69,6 +69,8 @@ def test_existing_out_is_never_overwritten(tmp_path, capsys):
         ("", ["--set", "sim.duration=-1"], "--set: sim.duration"),
         ("", ["--set", "nonsense"], "--set: expected KEY=VALUE"),
         ("", ["--rerun", "loud"], "--rerun: expected one of"),
+        ("", ["--rerun", "save", "extra"], "--rerun: expected one of"),
+        ("", ["--bogus"], "unrecognized arguments: --bogus"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_no_traceback(tmp_path, content, args, fragment):
@@ -81,6 +83,7 @@ def test_bad_input_is_one_line_exit_2_no_traceback(tmp_path, content, args, frag
     assert fragment in err
     if not args:
         assert str(cfg) in err  # names the file
+    assert err.startswith("fuzzy-mujoco: error: ")
     assert not (tmp_path / "o").exists()
 
 

@@ -142,6 +142,8 @@ def get_controller_class(name: str) -> type[Controller]:
     """
     from . import builtin  # noqa: F401
 
+    if not isinstance(name, str):
+        raise ConfigError(f"expected a controller name, got {name!r}", key="controller.type")
     if name in _REGISTRY:
         return _REGISTRY[name]
     eps = _plugins()
