@@ -36,6 +36,7 @@ BASE_DEFAULTS: dict[str, Any] = {
         "timestep": 0.001,  # s; chosen (the paper prints none)
         "integrator": "Euler",
         "divergence_bound": 1.0e6,  # |x_j| beyond this ends the run as diverged
+        "torque_limit": None,  # null, or |u_i| ≤ limit_i (per output): the actuators saturate
     },
     "reference": {
         "type": "sinusoid",
@@ -273,6 +274,7 @@ def resolve_config(raw: Mapping[str, Any], source: str = "<defaults>") -> dict[s
             raise ConfigError(f"expected a list of {n} finite numbers, got {x0!r}", key="plant.x0")
         cfg["plant"]["x0"] = [float(v) for v in x0]
         plant_cls.validate_params(cfg["plant"]["params"])
+        cfg["sim"]["torque_limit"] = _torque_limit(cfg["sim"]["torque_limit"], plant_cls.P)
         info = plant_info(cfg)
         cfg["controller"] = ctrl_cls.resolve(cfg["controller"], info)
         if cfg["output"]["rerun"] == "connect" and cfg["output"]["rerun_url"] is not None:
@@ -284,6 +286,16 @@ def resolve_config(raw: Mapping[str, Any], source: str = "<defaults>") -> dict[s
             exc.args = (str(exc),)
         raise
     return cfg
+
+
+def _torque_limit(value: Any, p: int) -> list[float] | None:
+    if value is None:
+        return None
+    vals = [value] * p if _is_number(value) else value
+    if not (isinstance(vals, list) and len(vals) == p and all(_is_number(v) and v > 0 for v in vals)):
+        raise ConfigError(f"expected null, a positive number or {p} positive numbers, got {value!r}",
+                          key="sim.torque_limit")
+    return [float(v) for v in vals]
 
 
 def plant_info(cfg: Mapping[str, Any]) -> PlantInfo:

@@ -14,7 +14,8 @@ def _per_output(a: np.ndarray) -> list[float]:
 
 
 def compute_metrics(
-    series: Mapping[str, np.ndarray], dt: float, *, status: str, t_end: float, message: str = ""
+    series: Mapping[str, np.ndarray], dt: float, *, status: str, t_end: float, message: str = "",
+    torque_limit: np.ndarray | None = None,
 ) -> dict[str, Any]:
     """Metrics of a run.
 
@@ -34,7 +35,8 @@ def compute_metrics(
         t ≥ t_end - 25 % of t_end), ``iae`` = ∫|e|dt, ``ise`` = ∫e²dt, ``max_abs_error_tail``,
         ``max_abs_torque``, ``control_energy`` = ∫u²dt, ``theta_norm_max``,
         ``theta_norm_final`` (when the controller has θ), ``zeta_final``,
-        ``nussbaum_max_abs`` (when it has ζ), ``k0_final`` (when k0 adapts).
+        ``nussbaum_max_abs`` (when it has ζ), ``k0_final`` (when k0 adapts), ``saturated_fraction``
+        (with a torque limit: the fraction of steps whose commanded |u_i| exceeded it).
     """
     out: dict[str, Any] = {"status": status, "message": message, "t_end": float(t_end)}
     t, e, u = series["t"], series["e"], series["u"]
@@ -58,6 +60,8 @@ def compute_metrics(
     if "zeta" in series:
         out["zeta_final"] = float(np.ravel(series["zeta"])[-1])
         out["nussbaum_max_abs"] = float(np.max(np.abs(series["N"])))
+    if torque_limit is not None and "u_cmd" in series:
+        out["saturated_fraction"] = _per_output(np.mean(np.abs(series["u_cmd"]) > torque_limit, axis=0))
     if "k0" in series:
         out["k0_final"] = _per_output(series["k0"][-1])
     return out

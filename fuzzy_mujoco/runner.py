@@ -6,6 +6,7 @@ Each physics step k (time t_k = k·dt):
 2. u_k = controller.torque(obs) — from the state at the start of the step;
 3. write u_k and d(t_k); they are held constant over the step (no control callback is used,
    so RK4 integrates with u held, and the controller is evaluated once per step);
+   With ``sim.torque_limit`` the applied u is clipped (``u``) and the command kept (``u_cmd``);
 4. record row k, call ``mj_step`` once, then ``controller.advance(dt)`` once.
 
 The run stops early as ``diverged`` when u, an adaptive diagnostic or the state stops being
@@ -115,6 +116,10 @@ def simulate(
     out_idx = np.cumsum((0,) + info.degrees)[:-1]
     rec = Recorder(n_steps, info.p, len(info.state_names))
     buf = rec.buf
+    limit = cfg["sim"]["torque_limit"]
+    if limit is not None:
+        limit = np.asarray(limit, float)
+        buf["u_cmd"] = np.empty((n_steps, info.p))
     status, message = "completed", ""
     flushed = 0
     t0 = time.perf_counter()
@@ -130,6 +135,9 @@ def simulate(
                 status, message = "diverged", f"{bad} became non-finite at t = {t:.6g} s"
                 break
             dist = exp.disturbance(t)
+            if limit is not None:
+                buf["u_cmd"][k] = u
+                u = np.clip(u, -limit, limit)  # the actuators saturate; the controller is not told
             exp.plant.apply(u, dist)
             buf["t"][k] = t
             buf["x"][k] = x
@@ -167,7 +175,7 @@ def simulate(
             s.write(buf, flushed, rec.rows)
     series = rec.series()
     t_end = rec.rows * dt  # simulated time reached (rows × dt, free of summation round-off)
-    metrics = compute_metrics(series, dt, status=status, t_end=t_end, message=message)
+    metrics = compute_metrics(series, dt, status=status, t_end=t_end, message=message, torque_limit=limit)
     metrics["n_steps"] = rec.rows
     metrics["wall_time_s"] = wall
     return RunResult(status, message, series, metrics, wall)

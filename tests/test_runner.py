@@ -131,3 +131,20 @@ def test_stop_flag_interrupts():
     res = simulate(cfg, stop=stop, progress=progress, chunk=500)
     assert res.status == "interrupted" and res.message.startswith("SIGINT at t = ")
     assert len(res.series["t"]) == 501
+
+
+def test_torque_limit_saturates_and_is_reported():
+    cfg = load_config(overrides=["sim.duration=3", "sim.torque_limit=[10, 5]"])
+    res = simulate(cfg)
+    u, cmd = res.series["u"], res.series["u_cmd"]
+    assert np.all(np.abs(u[:, 0]) <= 10) and np.all(np.abs(u[:, 1]) <= 5)
+    np.testing.assert_array_equal(u, np.clip(cmd, [-10, -5], [10, 5]))
+    frac = res.metrics["saturated_fraction"]
+    np.testing.assert_allclose(frac, np.mean(np.abs(cmd) > [10, 5], axis=0))
+    assert frac[0] > 0  # the paper's start (peak ≈ 68 N·m) does saturate
+    free = simulate(load_config(overrides=["sim.duration=3"]))
+    assert "saturated_fraction" not in free.metrics and "u_cmd" not in free.series
+    from fuzzy_mujoco.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="sim.torque_limit"):
+        load_config(overrides=["sim.torque_limit=-1"])
