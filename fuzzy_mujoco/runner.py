@@ -27,6 +27,10 @@ import numpy as np
 
 from .experiment import Experiment
 from .metrics import compute_metrics
+from .sign_report import gain_sign_report
+
+_BADCTRL = int(mujoco.mjtWarning.mjWARN_BADCTRL)
+_BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
 
 # Recorded every step, (n_steps, width) each; width p unless noted.
 CORE_SERIES = ("e", "e_dot", "S", "v", "y", "yd", "u", "d")
@@ -61,6 +65,16 @@ class Recorder:
 
     def series(self) -> dict[str, np.ndarray]:
         return {k: v[: self.rows].copy() for k, v in self.buf.items()}
+
+
+def plant_metrics(exp: Experiment, series: Mapping[str, np.ndarray]) -> dict[str, Any]:
+    """The plant's true sign structure along the run (Lemma 2, Assumption 2): ``true_D``,
+    ``D_constant``, ``min_abs_leading_minor``, ``G_definite``; from decimated recorded states."""
+    if len(series["x"]) == 0:
+        return {}
+    rep = gain_sign_report(exp.plant.gain_matrix, series["x"])
+    return {"true_D": rep["true_D"], "D_constant": rep["D_constant"],
+            "min_abs_leading_minor": rep["min_abs_leading_minor"], "G_definite": rep["definite"]}
 
 
 def _first_bad(values: Mapping[str, Any]) -> str | None:
@@ -151,6 +165,10 @@ def simulate(
             rec.rows = k + 1
             mujoco.mj_step(m, d)
             exp.controller.advance(dt)
+            if d.warning[_BADCTRL].number or d.warning[_BADQACC].number:
+                # MuJoCo met a huge input or acceleration and reset mjData (time back to 0)
+                status, message = "diverged", f"MuJoCo rejected u or q̈ as too large at t = {t + dt:.6g} s"
+                break
             xn = exp.plant.state()
             if not np.all(np.isfinite(xn)):
                 status, message = "diverged", f"state x became non-finite at t = {d.time:.6g} s"
@@ -176,6 +194,7 @@ def simulate(
     series = rec.series()
     t_end = rec.rows * dt  # simulated time reached (rows × dt, free of summation round-off)
     metrics = compute_metrics(series, dt, status=status, t_end=t_end, message=message, torque_limit=limit)
+    metrics.update(plant_metrics(exp, series))
     metrics["n_steps"] = rec.rows
     metrics["wall_time_s"] = wall
     return RunResult(status, message, series, metrics, wall)

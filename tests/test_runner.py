@@ -148,3 +148,12 @@ def test_torque_limit_saturates_and_is_reported():
 
     with pytest.raises(ConfigError, match="sim.torque_limit"):
         load_config(overrides=["sim.torque_limit=-1"])
+
+
+def test_huge_finite_torque_is_divergence_not_a_silent_reset():
+    """MuJoCo resets mjData on a huge ctrl; the runner must end the run instead of going on from t = 0."""
+    cfg = load_config(overrides=["controller.type=pd", "controller.kp=1e13", "sim.duration=1"])
+    res = simulate(cfg)
+    assert res.status == "diverged" and "too large" in res.message
+    assert np.all(np.diff(res.series["t"]) > 0)
+    assert len(res.series["t"]) < 1000

@@ -1,3 +1,3 @@
 """Importing this module registers the built-in controllers."""
 
-from . import direct, pd  # noqa: F401
+from . import direct, indirect, nussbaum, pd  # noqa: F401

@@ -1,0 +1,50 @@
+# Example 1 (Section 5.1(c), Fig. 4): the arm of eq. 76 with controller 3, the Nussbaum-gain
+# controller of eq. 67-69 for an unknown control direction, and the PI law of eq. 42.
+plant:
+  type: arm
+  control_direction: 1          # G(x) = M(q)^-1 positive-definite (Assumption 1)
+  x0: [0.25, 0.0, 0.25, 0.0]    # printed: x(0) = [0.25 0 0.25 0]
+  params:                       # printed in Section 5.1
+    m1: 1.0
+    me: 2.0
+    l1: 1.0
+    lc1: 0.5
+    lce: 0.6
+    I1: 0.12
+    Ie: 0.25
+    delta_e_deg: 30.0
+sim:
+  duration: 20.0                # printed: the 20 s horizon of Fig. 2
+  timestep: 0.0002                # chosen: the largest step that converges over 20 s (README "Timesteps")
+  integrator: Euler             # chosen
+reference:                      # printed: y_d1 = y_d2 = sin t
+  type: sinusoid
+  amplitude: 1.0
+  frequency: 1.0
+  phase: 0.0
+  offset: 0.0
+disturbance:                    # printed: square waves of amplitude ±1 and period 2π s
+  type: square
+  amplitude: 1.0
+  period: 6.283185307179586
+controller:
+  type: nussbaum
+  lambda: 2.0                       # printed
+  k1: 0.1                           # printed
+  k0: 0.1                           # printed
+  robust: {type: sign}          # printed: K0 Sign(S)
+  zbar: paper
+  nussbaum:
+    choice: 1                   # Table 1, choice 1 = eq. 67 with eq. 69
+    function: N3                # printed: N(ζ) = cos(πζ/2) exp(ζ²), eq. 68
+    zeta0: 0.0                  # chosen: the paper prints no ζ(0)
+  adaptation:
+    gamma0: 200.0                     # printed: γ01 = γ02 = 200
+    gamma1: 200.0                     # printed: γ11 = γ12 = 200
+    sigma: 0.1                        # printed
+    theta0: 0.0                 # printed: θ1(0) = θ2(0) = 0
+  fuzzy:
+    inputs: [[q1, qd1, q2, qd2, u2], [q1, qd1, q2, qd2]]   # printed: z̄1 = [q1, qd1, q2, qd2, u2], z̄2 = [q1, qd1, q2, qd2]
+    universe: {lo: -2.0, hi: 2.0, n_sets: 3, kind: triangular}   # printed: 3 triangular sets on [-2, 2]
+    universes:
+      u2: {lo: -25.0, hi: 25.0, n_sets: 3, kind: triangular}    # printed: u2 on [-25, 25]

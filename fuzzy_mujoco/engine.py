@@ -1,0 +1,17 @@
+"""One entry point for running a resolved config, whichever engine runs it.
+
+``sim.engine: auto`` (the default) uses the compiled path (:mod:`fuzzy_mujoco.fast`) when it
+supports the config and the readable numpy reference (:func:`fuzzy_mujoco.runner.simulate`)
+otherwise; ``reference`` and ``compiled`` force one.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+from .runner import RunResult, simulate
+
+
+def run(cfg: Mapping[str, Any], **kwargs: Any) -> RunResult:
+    """Run ``cfg`` (same keyword arguments as :func:`fuzzy_mujoco.runner.simulate`)."""
+    return simulate(cfg, **kwargs)

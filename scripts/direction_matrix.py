@@ -1,0 +1,85 @@
+#!/usr/bin/env python
+"""What the unknown-direction controller tolerates: controller 3 for every Nussbaum function and
+Table 1 choice, on both plants, for both signs of G; and controllers 1 and 2 on the flipped plants.
+
+    python scripts/direction_matrix.py [--out docs/direction_matrix.md] [--functions N1,N3] [--set KEY=VALUE ...]
+
+"converged" means the run completed with every tail RMS error below ``TRACK_TOL``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from fuzzy_mujoco.config import load_config
+from fuzzy_mujoco.engine import run
+from fuzzy_mujoco.nussbaum import NUSSBAUM_FUNCTIONS
+from fuzzy_mujoco.resources import config_path
+
+TRACK_TOL = 0.05  # rad: the tail RMS below which a run counts as tracking
+PLANTS = {"arm": "ex1", "academic": "ex2"}
+
+
+def verdict(m: dict) -> str:
+    if m["status"] != "completed":
+        return m["status"]
+    return "converged" if max(m["rms_error_tail"]) < TRACK_TOL else "not tracking"
+
+
+def one(plant: str, controller: int, direction: int, extra: list[str]) -> dict:
+    cfg = load_config(config_path(f"paper/{PLANTS[plant]}_controller{controller}.yaml"),
+                      [f"plant.control_direction={direction}", *extra])
+    m = run(cfg).metrics
+    return dict(verdict=verdict(m), tail=m.get("rms_error_tail"), umax=m.get("max_abs_torque"),
+                zeta=m.get("zeta_final"), t_end=m["t_end"], message=m.get("message", ""))
+
+
+def _f(v) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, list):
+        return ", ".join(f"{x:.3g}" for x in v)
+    return f"{v:.3g}"
+
+
+def matrix(functions: list[str], overrides: list[str]) -> str:
+    lines = ["| plant | sign of G | N | choice | result | tail RMS e | peak \\|u\\| | ζ final | t_end (s) |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for plant in PLANTS:
+        for direction in (1, -1):
+            for fn in functions:
+                for choice in (1, 2, 3, 4):
+                    r = one(plant, 3, direction, [f"controller.nussbaum.function={fn}",
+                                                   f"controller.nussbaum.choice={choice}", *overrides])
+                    lines.append(f"| {plant} | {direction:+d} | {fn} | {choice} | {r['verdict']} | {_f(r['tail'])} | "
+                                 f"{_f(r['umax'])} | {_f(r['zeta'])} | {r['t_end']:.3g} |")
+    lines += ["", "| plant | sign of G | controller | result | tail RMS e | peak \\|u\\| | t_end (s) |",
+              "|---|---|---|---|---|---|---|"]
+    for plant in PLANTS:
+        for controller in (1, 2):
+            for direction in (1, -1):
+                r = one(plant, controller, direction, overrides)
+                lines.append(f"| {plant} | {direction:+d} | {controller} | {r['verdict']} | {_f(r['tail'])} | "
+                             f"{_f(r['umax'])} | {r['t_end']:.3g} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", help="also write the tables to this markdown file")
+    ap.add_argument("--functions", default=",".join(NUSSBAUM_FUNCTIONS),
+                    help="comma-separated Nussbaum functions (default: all)")
+    ap.add_argument("--set", dest="sets", action="append", default=[])
+    args = ap.parse_args(argv)
+    text = matrix(args.functions.split(","), args.sets)
+    print(text)
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
