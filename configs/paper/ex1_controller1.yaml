@@ -16,7 +16,7 @@ plant:
     delta_e_deg: 30.0
 sim:
   duration: 20.0                # printed: the 20 s horizon of Fig. 2
-  timestep: 0.001               # chosen: the paper prints no step; see README "Timesteps"
+  timestep: 0.001               # chosen: converges up to 0.005 s (README "Timesteps")
   integrator: Euler             # chosen
 reference:                      # printed: y_d1 = y_d2 = sin t
   type: sinusoid

@@ -15,7 +15,7 @@ plant:
     delta_e_deg: 30.0
 sim:
   duration: 20.0                # printed: the 20 s horizon of Fig. 2
-  timestep: 0.001                 # chosen: the paper prints no step; see README "Timesteps"
+  timestep: 0.001               # chosen: converges up to 0.005 s (README "Timesteps")
   integrator: Euler             # chosen
 reference:                      # printed: y_d1 = y_d2 = sin t
   type: sinusoid
@@ -29,16 +29,16 @@ disturbance:                    # printed: square waves of amplitude ±1 and per
   period: 6.283185307179586
 controller:
   type: indirect
-  lambda: 2.0                       # printed
-  k1: 0.2                           # printed
-  k0: 0.2                           # printed
+  lambda: 2.0                   # printed: λ1 = λ2 = 2
+  k1: 0.2                       # printed: k1i = 0.2
+  k0: 0.2                       # printed: k0i = 0.2
   robust: {type: sign}          # printed: K0 Sign(S)
   D: [1, 1]                     # printed: D = I_p (G(x) positive-definite, Section 5.1(b))
   zbar: paper
   adaptation:
-    gamma0: 500.0                     # printed: γ01 = γ02 = 500
-    gamma1: 500.0                     # printed: γ11 = γ12 = 500
-    sigma: 0.005                      # printed
+    gamma0: 500.0               # printed: γ01 = γ02 = 500
+    gamma1: 500.0               # printed: γ11 = γ12 = 500
+    sigma: 0.005                # printed: σ1 = σ2 = 0,005
     theta0: 0.0                 # printed: θ1(0) = θ2(0) = 0
   fuzzy:
     inputs: [[q1, qd1, q2, qd2, u2], [q1, qd1, q2, qd2]]   # printed: z̄1 = [q1, qd1, q2, qd2, u2], z̄2 = [q1, qd1, q2, qd2]

@@ -15,7 +15,7 @@ plant:
     delta_e_deg: 30.0
 sim:
   duration: 20.0                # printed: the 20 s horizon of Fig. 2
-  timestep: 0.0002                # chosen: the largest step that converges over 20 s (README "Timesteps")
+  timestep: 0.0002              # chosen: converges over 20 s up to 2.5e-4 s (README "Timesteps")
   integrator: Euler             # chosen
 reference:                      # printed: y_d1 = y_d2 = sin t
   type: sinusoid
@@ -29,9 +29,9 @@ disturbance:                    # printed: square waves of amplitude ±1 and per
   period: 6.283185307179586
 controller:
   type: nussbaum
-  lambda: 2.0                       # printed
-  k1: 0.1                           # printed
-  k0: 0.1                           # printed
+  lambda: 2.0                   # printed: λ1 = λ2 = 2
+  k1: 0.1                       # printed: k1i = 0.1
+  k0: 0.1                       # printed: k0i = 0.1
   robust: {type: sign}          # printed: K0 Sign(S)
   zbar: paper
   nussbaum:
@@ -39,9 +39,9 @@ controller:
     function: N3                # printed: N(ζ) = cos(πζ/2) exp(ζ²), eq. 68
     zeta0: 0.0                  # chosen: the paper prints no ζ(0)
   adaptation:
-    gamma0: 200.0                     # printed: γ01 = γ02 = 200
-    gamma1: 200.0                     # printed: γ11 = γ12 = 200
-    sigma: 0.1                        # printed
+    gamma0: 200.0               # printed: γ01 = γ02 = 200
+    gamma1: 200.0               # printed: γ11 = γ12 = 200
+    sigma: 0.1                  # printed: σ1 = σ2 = 0.1
     theta0: 0.0                 # printed: θ1(0) = θ2(0) = 0
   fuzzy:
     inputs: [[q1, qd1, q2, qd2, u2], [q1, qd1, q2, qd2]]   # printed: z̄1 = [q1, qd1, q2, qd2, u2], z̄2 = [q1, qd1, q2, qd2]

@@ -6,7 +6,7 @@ plant:
   x0: [0.5, 0.0, 0.5, 0.0]      # printed: x(0) = [0.5 0 0.5 0]
 sim:
   duration: 20.0                # printed: the 20 s horizon of Figs. 5-7
-  timestep: 0.001                 # chosen: see README "Timesteps"
+  timestep: 0.001               # chosen: converges up to 0.01 s (README "Timesteps")
   integrator: Euler             # chosen
 reference:                      # printed: y_d1 = y_d2 = sin t
   type: sinusoid
@@ -20,16 +20,16 @@ disturbance:                    # printed: d1, d2 square waves of amplitude ±1 
   period: 6.283185307179586
 controller:
   type: indirect
-  lambda: 2.0                       # chosen (garbled in print): as Example 1, controller 1
-  k1: 0.2                           # chosen (garbled in print): as Example 1, controller 1
-  k0: 0.2                           # chosen (garbled in print): as Example 1, controller 1
+  lambda: 2.0                   # chosen (garbled in print): as Example 1, controller 1
+  k1: 0.2                       # chosen (garbled in print): as Example 1, controller 1
+  k0: 0.2                       # chosen (garbled in print): as Example 1, controller 1
   robust: {type: sign}          # printed: K0 Sign(S)
   D: [1, 1]                     # true D of eq. 78's G (both leading minors > 0), Section 5.2
   zbar: paper
   adaptation:
-    gamma0: 200.0                     # printed: γ01 = γ02 = 200
-    gamma1: 200.0                     # printed: γ11 = γ12 = 200
-    sigma: 0.005                      # chosen (garbled in print): as Example 1, controller 1
+    gamma0: 200.0               # printed: γ01 = γ02 = 200
+    gamma1: 200.0               # printed: γ11 = γ12 = 200
+    sigma: 0.005                # chosen (garbled in print): as Example 1, controller 1
     theta0: 0.0                 # printed: θ1(0) = θ2(0) = 0
   fuzzy:
     inputs: [[x11, x12, x21, x22, u2], [x11, x12, x21, x22]]   # printed: z̄1 = [x11, x12, x21, x22, u2], z̄2 = [x11, x12, x21, x22]

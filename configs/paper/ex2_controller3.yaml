@@ -6,7 +6,7 @@ plant:
   x0: [0.5, 0.0, 0.5, 0.0]      # printed: x(0) = [0.5 0 0.5 0]
 sim:
   duration: 20.0                # printed: the 20 s horizon of Figs. 5-7
-  timestep: 0.001                 # chosen: see README "Timesteps"
+  timestep: 0.0005              # chosen: converges up to 0.002 s (README "Timesteps")
   integrator: Euler             # chosen
 reference:                      # printed: y_d1 = y_d2 = sin t
   type: sinusoid
@@ -20,9 +20,9 @@ disturbance:                    # printed: d1, d2 square waves of amplitude ±1 
   period: 6.283185307179586
 controller:
   type: nussbaum
-  lambda: 2.0                       # chosen (garbled in print): as Example 1, controller 3
-  k1: 0.1                           # chosen (garbled in print): as Example 1, controller 3
-  k0: 0.1                           # chosen (garbled in print): as Example 1, controller 3
+  lambda: 2.0                   # chosen (garbled in print): as Example 1, controller 3
+  k1: 0.1                       # chosen (garbled in print): as Example 1, controller 3
+  k0: 0.1                       # chosen (garbled in print): as Example 1, controller 3
   robust: {type: sign}          # printed: K0 Sign(S)
   zbar: paper
   nussbaum:
@@ -30,9 +30,9 @@ controller:
     function: N3                # printed: N(ζ) = cos(πζ/2) exp(ζ²), eq. 68
     zeta0: 0.0                  # chosen: the paper prints no ζ(0)
   adaptation:
-    gamma0: 100.0                     # printed: γ01 = γ02 = 100
-    gamma1: 100.0                     # printed: γ11 = γ12 = 100
-    sigma: 0.1                        # chosen (garbled in print): as Example 1, controller 3
+    gamma0: 100.0               # printed: γ01 = γ02 = 100
+    gamma1: 100.0               # printed: γ11 = γ12 = 100
+    sigma: 0.1                  # chosen (garbled in print): as Example 1, controller 3
     theta0: 0.0                 # printed: θ1(0) = θ2(0) = 0
   fuzzy:
     inputs: [[x11, x12, x21, x22, u2], [x11, x12, x21, x22]]   # printed: z̄1 = [x11, x12, x21, x22, u2], z̄2 = [x11, x12, x21, x22]
