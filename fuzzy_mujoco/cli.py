@@ -41,6 +41,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--rerun", nargs="+", default=None, metavar="MODE",
                      help="off | save | spawn | connect [URL] (default: output.rerun of the config)")
     run.add_argument("--rerun-url", help="gRPC URL for --rerun connect")
+    run.add_argument("--engine", choices=("auto", "reference", "compiled"),
+                     help="compiled kernel or numpy reference (default: sim.engine of the config, auto)")
+    run.add_argument("--profile", action="store_true",
+                     help="print where the run's time went (kernel phases, or a cProfile table for the reference)")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
     val = sub.add_parser("validate", help="check a config and print it fully resolved")
     val.add_argument("config", nargs="?", help="YAML experiment; built-in defaults when omitted")
@@ -74,7 +78,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .errors import FuzzyMujocoError
     from .experiment import Experiment
     from .outputs import new_run_dir, write_config, write_metrics, write_timeseries
-    from .runner import StopFlag, simulate
+    from .engine import run
+    from .runner import StopFlag
 
     sets = list(args.sets)
     if args.rerun is not None:
@@ -86,6 +91,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         sets.append(f"output.rerun={mode}")
         if url:
             sets.append(f"output.rerun_url={url[0]}")
+    if args.engine:
+        sets.append(f"sim.engine={args.engine}")
     if args.rerun_url:
         sets.append(f"output.rerun_url={args.rerun_url}")
     cfg = load_config(args.config, sets)
@@ -103,14 +110,25 @@ def cmd_run(args: argparse.Namespace) -> int:
            for s in (signal.SIGINT, signal.SIGTERM)}
     show = cfg["output"]["progress"] == "on" or (cfg["output"]["progress"] == "auto" and sys.stderr.isatty())
     progress = _Progress(show and not args.quiet)
+    profiler = None
+    if args.profile:
+        import cProfile
+
+        profiler = cProfile.Profile()
+        profiler.enable()
     try:
-        result = simulate(cfg, experiment=exp, sinks=tuple(sinks), stop=stop, progress=progress)
+        result = run(cfg, experiment=exp, sinks=tuple(sinks), stop=stop, progress=progress)
     finally:
+        if profiler is not None:
+            profiler.disable()
         for s, h in old.items():
             signal.signal(s, h)
         progress.done()
+    result.metrics["engine"] = result.extra.get("engine", "reference")
     write_timeseries(run_dir, result.series)
     write_metrics(run_dir, result.metrics)
+    if profiler is not None:
+        _print_profile(result, profiler)
     for s in sinks:
         s.close()
     if not args.quiet:
@@ -121,6 +139,24 @@ def cmd_run(args: argparse.Namespace) -> int:
             line += f" ({result.message})"
         print(line)
     return STATUS_EXIT[result.status]
+
+
+def _print_profile(result, profiler) -> None:
+    """Where the time went: the compiled engine's phases, then the top of the Python profile."""
+    import io
+    import pstats
+
+    timing = result.extra.get("timing")
+    out = sys.stderr
+    n = max(1, int(result.metrics.get("n_steps", 0)))
+    print(f"profile: engine {result.extra.get('engine', 'reference')}, {n} steps, "
+          f"wall {result.wall_time:.3f} s = {1e6 * result.wall_time / n:.2f} us/step", file=out)
+    if timing:
+        for k, v in timing.items():
+            print(f"profile:   {k} = {v:.4g}" if isinstance(v, float) else f"profile:   {k} = {v}", file=out)
+    buf = io.StringIO()
+    pstats.Stats(profiler, stream=buf).sort_stats("cumulative").print_stats(25)
+    out.write(buf.getvalue())
 
 
 def cmd_validate(args: argparse.Namespace) -> int:

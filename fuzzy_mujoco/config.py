@@ -28,6 +28,7 @@ from .references import DISTURBANCE_KINDS, REFERENCE_KINDS
 
 RERUN_MODES = ("off", "save", "spawn", "connect")
 INTEGRATORS = ("Euler", "implicitfast", "implicit", "RK4")
+ENGINES = ("auto", "reference", "compiled")
 
 BASE_DEFAULTS: dict[str, Any] = {
     "plant": {"type": "arm", "control_direction": 1, "x0": None, "params": None},
@@ -37,6 +38,7 @@ BASE_DEFAULTS: dict[str, Any] = {
         "integrator": "Euler",
         "divergence_bound": 1.0e6,  # |x_j| beyond this ends the run as diverged
         "torque_limit": None,  # null, or |u_i| ≤ limit_i (per output): the actuators saturate
+        "engine": "auto",  # auto: compiled when supported, else the numpy reference
     },
     "reference": {
         "type": "sinusoid",
@@ -61,6 +63,7 @@ BASE_CONSTRAINTS: dict[str, Any] = {
     "sim.timestep": "positive",
     "sim.integrator": INTEGRATORS,
     "sim.divergence_bound": "positive",
+    "sim.engine": ENGINES,
     "reference.type": REFERENCE_KINDS,
     "disturbance.type": DISTURBANCE_KINDS,
     "disturbance.period": "positive",

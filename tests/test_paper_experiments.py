@@ -1,0 +1,71 @@
+"""Section 5: each of the six experiments converges, and the sign assumptions matter."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fuzzy_mujoco.config import load_config
+from fuzzy_mujoco.engine import run
+from fuzzy_mujoco.resources import config_path
+
+SIX = ["ex1_controller1", "ex1_controller2", "ex1_controller3", "ex2_controller1", "ex2_controller2", "ex2_controller3"]
+# Tail RMS bounds (rad). Measured (scripts/reproduce_paper.py): e1 ≈ 0.033 / 0.045 for the arm's
+# controllers 1 and 2 (k0 = 0.2 is below the ±1 N·m disturbance, so a residual error stays), e2 ≈ 0.010
+# for Example 2's controllers 1 and 2, ≤ 0.001 for controller 3. The bounds leave ~1.5-10x room
+# and fail for a controller that only keeps the error bounded (≈ 0.07-0.19 over the first 5 s).
+TAIL_BOUND = {"ex1_controller1": 0.05, "ex1_controller2": 0.06, "ex1_controller3": 0.01,
+              "ex2_controller1": 0.02, "ex2_controller2": 0.02, "ex2_controller3": 0.01}
+
+
+def _cfg(name, *overrides):
+    return load_config(config_path(f"paper/{name}.yaml"), list(overrides))
+
+
+@pytest.fixture(scope="module")
+def results():
+    return {name: run(_cfg(name)) for name in SIX}
+
+
+@pytest.mark.parametrize("name", SIX)
+def test_each_experiment_converges_with_bounded_signals(results, name):
+    res = results[name]
+    m, s = res.metrics, res.series
+    assert res.status == "completed", res.message
+    assert max(m["rms_error_tail"]) < TAIL_BOUND[name]
+    # the error shrinks: the tail is clearly better than the first quarter
+    t = s["t"]
+    early = np.sqrt(np.mean(s["e"][t < 5.0] ** 2, axis=0))
+    assert np.all(np.asarray(m["rms_error_tail"]) < 0.8 * early)
+    for key in ("x", "u", "theta_norm"):
+        assert np.all(np.isfinite(s[key]))
+    # bounded: no late growth of the torque or of ‖θ‖
+    late, mid = t >= 15, (t >= 5) & (t < 15)
+    assert np.all(np.max(np.abs(s["u"][late]), axis=0) <= 2 * np.max(np.abs(s["u"][mid]), axis=0) + 1.0)
+    assert np.all(np.max(s["theta_norm"][late], axis=0) <= 1.5 * np.max(s["theta_norm"][mid], axis=0) + 1.0)
+    assert m["true_D"] == [1.0, 1.0] and m["D_constant"]
+
+
+def test_controller3_nussbaum_gain_finds_the_sign(results):
+    """Table 1, choice 1: N(ζ) estimates Sign(-d_ii) = -1 on both plants (D = I)."""
+    for name in ("ex1_controller3", "ex2_controller3"):
+        s = results[name].series
+        assert np.all(s["N"][s["t"] > 10] < 0)
+        assert np.isfinite(results[name].metrics["zeta_final"])
+
+
+def test_controllers_1_and_2_perform_alike_on_the_arm(results):
+    """Section 5.3: "the performances of controllers 1 and 2 are perfectly the same"."""
+    a = results["ex1_controller1"].metrics["rms_error_tail"]
+    b = results["ex1_controller2"].metrics["rms_error_tail"]
+    np.testing.assert_allclose(a, b, rtol=0.5, atol=0.005)
+
+
+@pytest.mark.parametrize("name", ["ex1_controller1", "ex1_controller2", "ex2_controller1", "ex2_controller2"])
+def test_known_direction_controllers_fail_on_a_flipped_plant(name):
+    """Controllers 1 and 2 assume the sign of G: on control_direction -1 they must not track."""
+    res = run(_cfg(name, "plant.control_direction=-1", "sim.duration=10", "sim.divergence_bound=100"))
+    m = res.metrics
+    assert res.status == "diverged" or max(m["rms_error_tail"]) > 0.2
+    assert m["true_D"] == [-1.0, -1.0]
+    assert len(res.series["t"]) == m["n_steps"] > 0
