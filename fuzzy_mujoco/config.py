@@ -294,6 +294,7 @@ def resolve_config(raw: Mapping[str, Any], source: str = "<defaults>") -> dict[s
 def _torque_limit(value: Any, p: int) -> list[float] | None:
     if value is None:
         return None
+    value = [_numeric_text(v) for v in value] if isinstance(value, list) else _numeric_text(value)
     vals = [value] * p if _is_number(value) else value
     if not (isinstance(vals, list) and len(vals) == p and all(_is_number(v) and v > 0 for v in vals)):
         raise ConfigError(f"expected null, a positive number or {p} positive numbers, got {value!r}",

@@ -38,6 +38,11 @@ def compute_metrics(
         ``nussbaum_max_abs`` (when it has ζ), ``k0_final`` (when k0 adapts), ``saturated_fraction``
         (with a torque limit: the fraction of steps whose commanded |u_i| exceeded it).
     """
+    with np.errstate(all="ignore"):  # a diverged run's huge values give inf, reported as such
+        return _metrics(series, dt, status, t_end, message, torque_limit)
+
+
+def _metrics(series, dt, status, t_end, message, torque_limit) -> dict[str, Any]:
     out: dict[str, Any] = {"status": status, "message": message, "t_end": float(t_end)}
     t, e, u = series["t"], series["e"], series["u"]
     n = len(t)

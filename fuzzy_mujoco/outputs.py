@@ -9,6 +9,7 @@ from __future__ import annotations
 import datetime as _dt
 import io
 import json
+import math
 import os
 from pathlib import Path
 from typing import Any, Mapping
@@ -65,8 +66,21 @@ def write_config(run_dir: Path, text: str) -> None:
     _atomic_write_bytes(run_dir / "config.yaml", text.encode("utf-8"))
 
 
+def _json_safe(v: Any) -> Any:
+    # strict JSON has no NaN/Infinity: a diverged run's non-finite figures are written as null
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, dict):
+        return {k: _json_safe(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_json_safe(x) for x in v]
+    return v
+
+
 def write_metrics(run_dir: Path, metrics: Mapping[str, Any]) -> None:
-    _atomic_write_bytes(run_dir / "metrics.json", (json.dumps(metrics, indent=2, allow_nan=True) + "\n").encode())
+    """``metrics.json`` (strict JSON: non-finite numbers become null)."""
+    text = json.dumps(_json_safe(dict(metrics)), indent=2, allow_nan=False) + "\n"
+    _atomic_write_bytes(run_dir / "metrics.json", text.encode())
 
 
 def write_timeseries(run_dir: Path, series: Mapping[str, np.ndarray]) -> None:

@@ -29,6 +29,15 @@ from .experiment import Experiment
 from .metrics import compute_metrics
 from .sign_report import gain_sign_report
 
+# |u| beyond this ends the run before MuJoCo sees it: MuJoCo resets mjData (and prints a warning)
+# for a ctrl above its mjMAXVAL = 1e10, so the run could not go on meaningfully anyway.
+U_MAX = 1.0e9  # N·m (arm) or the academic plant's input units
+
+
+def huge_u_message(t: float) -> str:
+    return f"u exceeded {U_MAX:g} at t = {t:.6g} s"
+
+
 _BADCTRL = int(mujoco.mjtWarning.mjWARN_BADCTRL)
 _BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
 
@@ -147,6 +156,9 @@ def simulate(
             bad = _first_bad({"u": u, **diag})
             if bad is not None:
                 status, message = "diverged", f"{bad} became non-finite at t = {t:.6g} s"
+                break
+            if limit is None and np.max(np.abs(u)) > U_MAX:
+                status, message = "diverged", huge_u_message(t)
                 break
             dist = exp.disturbance(t)
             if limit is not None:

@@ -259,3 +259,17 @@ def test_a_key_the_kernel_does_not_know_falls_back_to_the_reference():
     cfg["controller"]["adaptation"]["law"] = "something new"  # e.g. an option added to the reference later
     assert engine.unsupported_reason(cfg) == "the key controller.adaptation.law is not handled by the compiled kernel"
     assert engine.run(cfg).extra["engine"] == "reference"
+
+
+def test_huge_torque_ends_both_engines_the_same_way_before_mujoco_resets():
+    """A huge but finite u ends the run (|u| > runner.U_MAX) identically in both engines."""
+    from fuzzy_mujoco.config import load_config
+    from fuzzy_mujoco.engine import run
+
+    a = run(load_config(overrides=["controller.type=nussbaum", "controller.nussbaum.zeta0=4.5", "sim.duration=2",
+                                   "sim.engine=reference"]))
+    b = run(load_config(overrides=["controller.type=nussbaum", "controller.nussbaum.zeta0=4.5", "sim.duration=2",
+                                   "sim.engine=compiled"]))
+    assert a.status == b.status == "diverged"
+    assert a.message == b.message and "exceeded" in a.message
+    assert len(a.series["t"]) == len(b.series["t"])

@@ -151,9 +151,15 @@ def test_torque_limit_saturates_and_is_reported():
 
 
 def test_huge_finite_torque_is_divergence_not_a_silent_reset():
-    """MuJoCo resets mjData on a huge ctrl; the runner must end the run instead of going on from t = 0."""
+    """MuJoCo resets mjData on a huge ctrl; the runner ends the run before (|u| > U_MAX) instead of
+    going on from t = 0, and catches MuJoCo's own reset if a torque limit lets a huge q̈ through."""
     cfg = load_config(overrides=["controller.type=pd", "controller.kp=1e13", "sim.duration=1"])
     res = simulate(cfg)
-    assert res.status == "diverged" and "too large" in res.message
+    assert res.status == "diverged" and res.message.startswith("u exceeded 1e+09 at t = ")
     assert np.all(np.diff(res.series["t"]) > 0)
     assert len(res.series["t"]) < 1000
+    cfg = load_config(overrides=["controller.type=pd", "controller.kp=1e13", "sim.duration=1",
+                                 "sim.torque_limit=1e12"])
+    res = simulate(cfg)
+    assert res.status == "diverged" and "MuJoCo rejected" in res.message
+    assert np.all(np.diff(res.series["t"]) > 0)

@@ -41,7 +41,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..experiment import Experiment
 from ..metrics import compute_metrics
-from ..runner import Recorder, RunResult, StopFlag, plant_metrics, simulate
+from ..runner import Recorder, RunResult, StopFlag, huge_u_message, plant_metrics, simulate
 
 ENGINES = ("auto", "reference", "compiled")
 
@@ -430,6 +430,9 @@ def simulate_compiled(
         rec.rows = int(rows)
         k = int(rows)
         if rc == K.RC_BAD_OUTPUT:
+            if extra == K.BAD_U_HUGE:
+                status, message = "diverged", huge_u_message(d.time)
+                break
             bad = "u" if extra & K.BAD_U else next(key for key in pk.diag_keys if extra & pk.diag_bits[key])
             status, message = "diverged", f"{bad} became non-finite at t = {d.time:.6g} s"
             break

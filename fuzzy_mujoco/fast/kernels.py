@@ -75,7 +75,8 @@ ST_SIZE = 6
 # ---- return codes ------------------------------------------------------------------------------------
 RC_OK, RC_BAD_OUTPUT, RC_BAD_STATE, RC_BOUND, RC_MJ_WARNING = range(5)
 # bits of RC_BAD_OUTPUT's info; the engine names the first one in the controller's diagnostics order
-BAD_U, BAD_THETA, BAD_K0, BAD_ZETA, BAD_N, BAD_ZETA_DOT = (1 << k for k in range(6))
+BAD_U, BAD_THETA, BAD_K0, BAD_ZETA, BAD_N, BAD_ZETA_DOT, BAD_U_HUGE = (1 << k for k in range(7))
+U_MAX = 1.0e9  # mirrors fuzzy_mujoco.runner.U_MAX
 
 RECOMPUTE_EVERY = 1024
 """Steps between exact recomputations of Q = ‖J‖² (O(rules) each: negligible per step)."""
@@ -440,6 +441,10 @@ def run_chunk(lo, hi, fn, m_addr, d_addr, qpos, qvel, ctrl, qfrc, tview, warn,
                 bad |= BAD_N
             if not math.isfinite(zeta[3]):
                 bad |= BAD_ZETA_DOT
+        if bad == 0 and not use_limit:
+            for i in range(p):
+                if abs(u[i]) > U_MAX:
+                    bad |= BAD_U_HUGE
         if bad != 0:
             return k, RC_BAD_OUTPUT, bad
         # 4. inputs (clipped by the actuators' torque limit), record, physics, adaptation
