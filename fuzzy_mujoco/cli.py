@@ -13,6 +13,8 @@ from pathlib import Path
 from typing import Sequence
 
 from . import __version__
+from .inspect_cli import add_parsers as add_inspect_parsers
+from .inspect_cli import handlers as inspect_handlers
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 4
 STATUS_EXIT = {"completed": EXIT_OK, "diverged": EXIT_DIVERGED, "interrupted": EXIT_INTERRUPTED}
@@ -50,6 +52,7 @@ def _parser() -> argparse.ArgumentParser:
     val.add_argument("config", nargs="?", help="YAML experiment; built-in defaults when omitted")
     val.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
     sub.add_parser("controllers", help="list the available controllers")
+    add_inspect_parsers(sub)
     return ap
 
 
@@ -95,16 +98,26 @@ def cmd_run(args: argparse.Namespace) -> int:
         sets.append(f"sim.engine={args.engine}")
     if args.rerun_url:
         sets.append(f"output.rerun_url={args.rerun_url}")
-    cfg = load_config(args.config, sets)
-    exp = Experiment.from_config(cfg)  # asset and controller errors surface before a folder exists
-    name = f"{cfg['plant']['type']}-{cfg['controller']['type']}"
-    run_dir = new_run_dir(args.out, name=name, root=args.runs_root)
+    early = None
+    if args.rerun and args.rerun[0] == "save":
+        from .rrd_writer import ProcessSink
+
+        early = ProcessSink()  # rerun's slow import overlaps the set-up below
+    try:
+        cfg = load_config(args.config, sets)
+        exp = Experiment.from_config(cfg)  # asset and controller errors surface before a folder exists
+        name = f"{cfg['plant']['type']}-{cfg['controller']['type']}"
+        run_dir = new_run_dir(args.out, name=name, root=args.runs_root)
+    except BaseException:
+        if early is not None:
+            early.abort()
+        raise
     write_config(run_dir, dump_config(cfg))
     sinks = []
     if cfg["output"]["rerun"] != "off":
         from .rerun_log import make_sink
 
-        sinks.append(make_sink(cfg, run_dir, exp))
+        sinks.append(make_sink(cfg, run_dir, exp, started=early))
     stop = StopFlag()
     old = {s: signal.signal(s, lambda signum, frame: stop(signal.Signals(signum).name))
            for s in (signal.SIGINT, signal.SIGTERM)}
@@ -184,7 +197,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         _parser().print_help()
         return EXIT_BAD_INPUT
-    handler = {"run": cmd_run, "validate": cmd_validate, "controllers": cmd_controllers}[args.command]
+    handler = {"run": cmd_run, "validate": cmd_validate, "controllers": cmd_controllers, **inspect_handlers()}[args.command]
     try:
         return handler(args)
     except FuzzyMujocoError as exc:

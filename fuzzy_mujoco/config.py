@@ -54,7 +54,8 @@ BASE_DEFAULTS: dict[str, Any] = {
         "phase": Vec(0.0),
     },
     "controller": {"type": "direct"},
-    "output": {"rerun": "off", "rerun_url": None, "rerun_every": 1, "progress": "auto"},
+    # rerun_every: stream every k-th step to rerun; "auto" (null) = the smallest k with k·dt ≥ 1 ms
+    "output": {"rerun": "off", "rerun_url": None, "rerun_every": None, "progress": "auto"},
 }
 
 BASE_CONSTRAINTS: dict[str, Any] = {
@@ -68,7 +69,6 @@ BASE_CONSTRAINTS: dict[str, Any] = {
     "disturbance.type": DISTURBANCE_KINDS,
     "disturbance.period": "positive",
     "output.rerun": RERUN_MODES,
-    "output.rerun_every": "int>=1",
     "output.progress": ("auto", "on", "off"),
 }
 
@@ -280,6 +280,11 @@ def resolve_config(raw: Mapping[str, Any], source: str = "<defaults>") -> dict[s
         cfg["sim"]["torque_limit"] = _torque_limit(cfg["sim"]["torque_limit"], plant_cls.P)
         info = plant_info(cfg)
         cfg["controller"] = ctrl_cls.resolve(cfg["controller"], info)
+        every = cfg["output"]["rerun_every"]
+        if every is None:
+            every = cfg["output"]["rerun_every"] = "auto"
+        if not (every == "auto" or (isinstance(every, int) and not isinstance(every, bool) and every >= 1)):
+            raise ConfigError(f"expected auto or an integer >= 1, got {every!r}", key="output.rerun_every")
         if cfg["output"]["rerun"] == "connect" and cfg["output"]["rerun_url"] is not None:
             if not isinstance(cfg["output"]["rerun_url"], str):
                 raise ConfigError("expected a URL string", key="output.rerun_url")
@@ -300,6 +305,17 @@ def _torque_limit(value: Any, p: int) -> list[float] | None:
         raise ConfigError(f"expected null, a positive number or {p} positive numbers, got {value!r}",
                           key="sim.torque_limit")
     return [float(v) for v in vals]
+
+
+RERUN_AUTO_PERIOD = 1e-3  # s: "auto" streams to rerun at most at 1 kHz of simulated time
+
+
+def rerun_stride(cfg: Mapping[str, Any]) -> int:
+    """The k of ``output.rerun_every`` (``auto``: the smallest k with k·dt ≥ 1 ms)."""
+    every = cfg["output"]["rerun_every"]
+    if every == "auto":
+        return max(1, math.ceil(RERUN_AUTO_PERIOD / cfg["sim"]["timestep"] - 1e-9))
+    return int(every)
 
 
 def plant_info(cfg: Mapping[str, Any]) -> PlantInfo:

@@ -121,3 +121,15 @@ def test_resolve_does_not_mutate_input():
     keep = copy.deepcopy(raw)
     resolve_config(raw)
     assert raw == keep
+
+
+def test_rerun_every_auto_streams_at_most_1khz():
+    from fuzzy_mujoco.config import rerun_stride
+
+    assert load_config()["output"]["rerun_every"] == "auto"
+    for dt, k in ((1e-3, 1), (2e-3, 1), (5e-4, 2), (2e-4, 5), (3e-4, 4), (1e-4, 10)):
+        assert rerun_stride(load_config(overrides=[f"sim.timestep={dt}"])) == k, dt
+    assert rerun_stride(load_config(overrides=["sim.timestep=0.0002", "output.rerun_every=3"])) == 3
+    for bad in ("0", "fast", "1.5", "true"):
+        with pytest.raises(ConfigError, match="output.rerun_every"):
+            load_config(overrides=[f"output.rerun_every={bad}"])

@@ -14,7 +14,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from fuzzy_mujoco.config import load_config
+from fuzzy_mujoco.config import load_config, rerun_stride
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
 
 KNOWN_KEYS = [
@@ -92,12 +92,16 @@ def test_runs_root_that_is_a_file(tmp_path):
     assert proc.returncode == 2 and "is a file" in proc.stderr and "Traceback" not in proc.stderr
 
 
-@pytest.mark.parametrize("sig, name", [(signal.SIGINT, "SIGINT"), (signal.SIGTERM, "SIGTERM")])
-def test_signal_during_a_run_keeps_partial_outputs(tmp_path, sig, name):
+@pytest.mark.parametrize("sig, name, engine, duration", [
+    (signal.SIGINT, "SIGINT", "reference", 3000),  # ~100 µs/step: 300,000 steps take far longer than the wait
+    (signal.SIGTERM, "SIGTERM", "compiled", 20000),  # ~3 µs/step: 4,000,000 steps
+])
+def test_signal_during_a_run_keeps_partial_outputs(tmp_path, sig, name, engine, duration):
     out = tmp_path / "run"
+    dt = 0.01 if engine == "reference" else 0.005
     proc = subprocess.Popen(
-        [sys.executable, "-m", "fuzzy_mujoco", "run", "--set", "sim.duration=3000", "--set", "sim.timestep=0.01",
-         "--rerun", "save", "--out", str(out)],
+        [sys.executable, "-m", "fuzzy_mujoco", "run", "--set", f"sim.duration={duration}", "--set", f"sim.timestep={dt}",
+         "--engine", engine, "--rerun", "save", "--out", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
     deadline = time.time() + 60
@@ -110,7 +114,7 @@ def test_signal_during_a_run_keeps_partial_outputs(tmp_path, sig, name):
     assert "Traceback" not in stderr
     m = json.loads((out / "metrics.json").read_text())
     assert m["status"] == "interrupted" and m["message"].startswith(name)
-    assert 0 < m["t_end"] < 3000
+    assert 0 < m["t_end"] < duration
     with np.load(out / "timeseries.npz") as z:
         n = z["t"].shape[0]
         assert n > 0 and all(z[k].shape[0] == n for k in z.files)
@@ -118,5 +122,5 @@ def test_signal_during_a_run_keeps_partial_outputs(tmp_path, sig, name):
 
     rows = sum(c.to_record_batch().num_rows for c in RrdReader(out / "run.rrd").stream().to_chunks()
                if c.entity_path == "/errors/e" and not c.is_static)
-    assert rows == n
+    assert rows == len(range(0, n, rerun_stride(load_config(out / "config.yaml"))))
     assert stdout.startswith("interrupted")

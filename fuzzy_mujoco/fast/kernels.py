@@ -45,8 +45,9 @@ from numba.extending import intrinsic
 # helpers are inlined by LLVM. Both options are numba target options; without them the code is the same,
 # only slower.
 _FAST = {k: v for k, v in (("_nrt", False),) if hasattr(DefaultOptions, k)}
-kernel = njit(cache=True, error_model="numpy", **_FAST)
-"""Decorator of the loop itself (error_model "numpy": x/0 gives inf or nan, never raises)."""
+kernel = njit(cache=True, nogil=True, error_model="numpy", **_FAST)
+"""Decorator of the loop itself (error_model "numpy": x/0 gives inf or nan, never raises; nogil: a sink's
+worker thread, e.g. rerun's, runs on the other core while a chunk is simulated)."""
 helper = njit(cache=True, error_model="numpy", **_FAST,
               **({"forceinline": True} if hasattr(DefaultOptions, "forceinline") else {}))
 """Decorator of the helpers the loop calls every step."""
