@@ -25,7 +25,7 @@ import numpy as np
 
 from . import paper
 from .errors import AssetError, ConfigError
-from .plant import _INTEGRATORS, _check_control_direction
+from .plant import _INTEGRATORS, _check_control_direction, check_sim
 from .plants import Plant, register_plant
 from .resources import asset_path
 
@@ -73,19 +73,6 @@ def academic_G(x: np.ndarray) -> np.ndarray:
     return np.array([[3.0 + math.cos(x11), b], [-1.0, b]])
 
 
-def _check_sim(timestep: Any, integrator: Any) -> None:
-    # Same checks and keys as fuzzy_mujoco.plant.build_arm_model.
-    if integrator not in _INTEGRATORS:
-        raise ConfigError(
-            f"unknown integrator {integrator!r}; use one of {', '.join(_INTEGRATORS)}",
-            key="sim.integrator",
-        )
-    if isinstance(timestep, bool) or not isinstance(timestep, (int, float)) or not (
-        math.isfinite(timestep) and timestep > 0
-    ):
-        raise ConfigError(f"expected a finite positive step in seconds, got {timestep!r}", key="sim.timestep")
-
-
 def build_academic_model(timestep: float = 1e-3, integrator: str = "Euler") -> mujoco.MjModel:
     """Compile ``assets/academic_mimo.xml`` with the given timestep (s) and integrator.
 
@@ -107,7 +94,7 @@ def build_academic_model(timestep: float = 1e-3, integrator: str = "Euler") -> m
     AssetError
         If the asset is missing, does not parse or compile, or breaks the checks above.
     """
-    _check_sim(timestep, integrator)
+    check_sim(timestep, integrator)
     path = asset_path(ASSET_NAME)
     try:
         spec = mujoco.MjSpec.from_file(str(path))

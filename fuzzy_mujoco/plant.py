@@ -14,6 +14,7 @@ from dataclasses import dataclass, fields
 
 import mujoco
 import numpy as np
+from typing import Any
 
 from .errors import AssetError, ConfigError
 from .resources import asset_path
@@ -231,6 +232,19 @@ def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1) -> mu
     return spec
 
 
+def check_sim(timestep: Any, integrator: Any) -> None:
+    """ConfigError (keys ``sim.timestep``, ``sim.integrator``) unless both are usable by MuJoCo."""
+    if integrator not in _INTEGRATORS:
+        raise ConfigError(
+            f"unknown integrator {integrator!r}; use one of {', '.join(_INTEGRATORS)}",
+            key="sim.integrator",
+        )
+    if isinstance(timestep, bool) or not isinstance(timestep, (int, float)) or not (
+        math.isfinite(timestep) and timestep > 0
+    ):
+        raise ConfigError(f"expected a finite positive step in seconds, got {timestep!r}", key="sim.timestep")
+
+
 def build_arm_model(
     p: ArmParams = ArmParams(),
     control_direction: int = 1,
@@ -256,15 +270,7 @@ def build_arm_model(
     AssetError
         If MuJoCo fails to compile the model.
     """
-    if integrator not in _INTEGRATORS:
-        raise ConfigError(
-            f"unknown integrator {integrator!r}; use one of {', '.join(_INTEGRATORS)}",
-            key="sim.integrator",
-        )
-    if isinstance(timestep, bool) or not isinstance(timestep, (int, float)) or not (
-        math.isfinite(timestep) and timestep > 0
-    ):
-        raise ConfigError(f"expected a finite positive step in seconds, got {timestep!r}", key="sim.timestep")
+    check_sim(timestep, integrator)
     spec = build_arm_spec(p, control_direction)
     spec.option.timestep = float(timestep)
     spec.option.integrator = _INTEGRATORS[integrator]

@@ -7,7 +7,7 @@ its physical parameters with defaults, and how u and d enter MuJoCo. The runner 
 
 from __future__ import annotations
 
-from dataclasses import asdict, fields
+from dataclasses import fields
 from typing import Any, ClassVar, Mapping
 
 import mujoco

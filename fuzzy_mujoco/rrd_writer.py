@@ -19,7 +19,7 @@ import subprocess
 import sys
 import threading
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Mapping
 
 import numpy as np
 
@@ -100,7 +100,6 @@ def _main() -> int:
         return 0
     cfg = load_config(Path(run_dir) / "config.yaml")
     exp = Experiment.from_config(cfg)
-    out = cfg["output"]
     sink = RerunSink("save", path=Path(run_dir) / "run.rrd", every=rerun_stride(cfg),
                      recording_id=Path(run_dir).name, experiment=exp, timestep=float(cfg["sim"]["timestep"]))
     n = int(round(cfg["sim"]["duration"] / cfg["sim"]["timestep"]))

@@ -16,8 +16,6 @@ set; either way every row recorded so far is kept.
 
 from __future__ import annotations
 
-import math
-import sys
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping

@@ -47,14 +47,28 @@ def _f(v) -> str:
 def matrix(functions: list[str], overrides: list[str]) -> str:
     lines = ["| plant | sign of G | N | choice | result | tail RMS e | peak \\|u\\| | ζ final | t_end (s) |",
              "|---|---|---|---|---|---|---|---|---|"]
+    results: dict[tuple, dict] = {}
     for plant in PLANTS:
         for direction in (1, -1):
             for fn in functions:
                 for choice in (1, 2, 3, 4):
                     r = one(plant, 3, direction, [f"controller.nussbaum.function={fn}",
                                                    f"controller.nussbaum.choice={choice}", *overrides])
+                    results[plant, direction, fn, choice] = r
                     lines.append(f"| {plant} | {direction:+d} | {fn} | {choice} | {r['verdict']} | {_f(r['tail'])} | "
                                  f"{_f(r['umax'])} | {_f(r['zeta'])} | {r['t_end']:.3g} |")
+    summary = ["| N | " + " | ".join(f"{p}: choices that converge for both signs" for p in PLANTS)
+               + " | worst peak \\|u\\| among those |", "|---|" + "---|" * (len(PLANTS) + 1)]
+    for fn in functions:
+        cells, peaks = [], []
+        for plant in PLANTS:
+            ok = [c for c in (1, 2, 3, 4)
+                  if all(results[plant, d, fn, c]["verdict"] == "converged" for d in (1, -1))]
+            cells.append(", ".join(map(str, ok)) if ok else "none")
+            peaks += [max(results[plant, d, fn, c]["umax"]) for c in ok for d in (1, -1)]
+        summary.append(f"| {fn} | " + " | ".join(cells) + f" | {_f(max(peaks)) if peaks else '–'} |")
+    lines = ["Sign-agnostic in this discrete-time simulation (one Table 1 choice that converges whatever the",
+             "sign of G):", "", *summary, "", *lines]
     lines += ["", "| plant | sign of G | controller | result | tail RMS e | peak \\|u\\| | t_end (s) |",
               "|---|---|---|---|---|---|---|"]
     for plant in PLANTS:

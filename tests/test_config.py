@@ -5,7 +5,6 @@ from __future__ import annotations
 import copy
 
 import pytest
-import yaml
 
 from fuzzy_mujoco.config import dump_config, load_config, resolve_config
 from fuzzy_mujoco.errors import ConfigError
