@@ -239,10 +239,13 @@ def _set(tree: dict, parts: list[str], value: Any, source: str) -> None:
 
 
 def _normalise_rerun(tree: dict) -> None:
-    # YAML 1.1 reads a bare ``off`` as false; accept it as the mode "off".
+    # YAML 1.1 reads a bare ``off`` / ``on`` as false / true; take them as the modes they spell.
     out = tree.get("output")
-    if isinstance(out, dict) and out.get("rerun") is False:
-        out["rerun"] = "off"
+    if isinstance(out, dict):
+        if out.get("rerun") is False:
+            out["rerun"] = "off"
+        if isinstance(out.get("progress"), bool):
+            out["progress"] = "on" if out["progress"] else "off"
 
 
 def resolve_config(raw: Mapping[str, Any], source: str = "<defaults>") -> dict[str, Any]:

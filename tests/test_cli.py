@@ -116,3 +116,27 @@ def test_console_script_and_module_agree():
         pytest.fail(f"console script missing at {exe}: install the package (pip install .)")
     proc = subprocess.run([exe, "controllers"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and "direct" in proc.stdout.split()
+
+
+def test_installed_package_finds_its_asset_and_default_experiment(tmp_path):
+    """From a folder outside the source tree, the installed package (a wheel in CI) must carry
+    assets/ and configs/ itself and run the quickstart's default experiment."""
+    code = ("import fuzzy_mujoco.resources as r; print(r.asset_path('two_link_arm.xml')); "
+            "print(r.config_path('paper/ex1_controller1.yaml'))")
+    proc = subprocess.run([sys.executable, "-I", "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    for line in proc.stdout.split():
+        assert os.path.isfile(line), line
+    exe = os.path.join(os.path.dirname(sys.executable), "fuzzy-mujoco")
+    run = subprocess.run([exe, "run", "--set", "sim.duration=0.5", "--quiet"], capture_output=True, text=True,
+                         cwd=tmp_path, timeout=120)
+    assert run.returncode == 0, run.stderr
+    (folder,) = (tmp_path / "runs").iterdir()
+    assert json.loads((folder / "metrics.json").read_text())["status"] == "completed"
+
+
+def test_progress_bar_when_asked(tmp_path):
+    proc = _cli("run", "--set", "sim.duration=3", "--set", "output.progress=on", "--engine", "reference",
+                "--out", str(tmp_path / "p"))
+    assert proc.returncode == 0
+    assert "%" in proc.stderr and "[" in proc.stderr
