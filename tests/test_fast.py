@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-pytest.importorskip("numba")
+import numba  # noqa: E402,F401  (a core dependency: fail, never skip, without it)
 
 from fuzzy_mujoco.adaptation import PIGains, pi_integrand, pi_theta  # noqa: E402
 from fuzzy_mujoco.config import load_config  # noqa: E402

@@ -8,7 +8,7 @@ import struct
 import numpy as np
 import pytest
 
-pytest.importorskip("matplotlib")
+import matplotlib  # noqa: E402,F401  (in the test extra)
 
 from fuzzy_mujoco import inspect_cli, plotting  # noqa: E402
 from fuzzy_mujoco.errors import FuzzyMujocoError  # noqa: E402

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-pytest.importorskip("rerun")
+import rerun  # noqa: E402,F401  (a core dependency)
 from rerun.chunk import RrdReader  # noqa: E402
 
 from fuzzy_mujoco.cli import main  # noqa: E402
