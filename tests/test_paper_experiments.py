@@ -69,3 +69,14 @@ def test_known_direction_controllers_fail_on_a_flipped_plant(name):
     assert res.status == "diverged" or max(m["rms_error_tail"]) > 0.2
     assert m["true_D"] == [-1.0, -1.0]
     assert len(res.series["t"]) == m["n_steps"] > 0
+
+
+def test_paper_nussbaum_cannot_reverse_but_N1_can():
+    """The direction matrix in two rows: on the flipped arm, N3 with choice 1 diverges (cleanly, with its
+    rows written), while N1 with the same choice finds the reversed direction."""
+    flipped = ["plant.control_direction=-1"]
+    n3 = run(_cfg("ex1_controller3", *flipped))
+    assert n3.status == "diverged" and len(n3.series["t"]) == n3.metrics["n_steps"] > 0
+    n1 = run(_cfg("ex1_controller3", *flipped, "controller.nussbaum.function=N1"))
+    assert n1.status == "completed" and max(n1.metrics["rms_error_tail"]) < 0.01
+    assert n1.series["N"][-1] > 0  # choice 1 estimates Sign(-d_ii) = +1 when D = -I
