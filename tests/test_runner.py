@@ -163,3 +163,15 @@ def test_huge_finite_torque_is_divergence_not_a_silent_reset():
     res = simulate(cfg)
     assert res.status == "diverged" and "MuJoCo rejected" in res.message
     assert np.all(np.diff(res.series["t"]) > 0)
+
+
+def test_compiled_engine_is_bit_identical_run_to_run():
+    """Determinism of the default engine (the CLI's): the same config gives the same bits."""
+    from fuzzy_mujoco.engine import run
+
+    cfg = load_config(overrides=["controller.type=nussbaum", "sim.timestep=0.0002", "sim.duration=5"])
+    a, b = run(cfg), run(cfg)
+    assert a.extra.get("engine") == b.extra.get("engine") == "compiled"
+    assert a.series.keys() == b.series.keys()
+    for k in a.series:
+        assert np.array_equal(a.series[k], b.series[k]), k
