@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
+from _tables import cell, emit
 from fuzzy_mujoco.config import load_config
 from fuzzy_mujoco.engine import run
 from fuzzy_mujoco.nussbaum import NUSSBAUM_FUNCTIONS
@@ -36,14 +36,6 @@ def one(plant: str, controller: int, direction: int, extra: list[str]) -> dict:
                 zeta=m.get("zeta_final"), t_end=m["t_end"], message=m.get("message", ""))
 
 
-def _f(v) -> str:
-    if v is None:
-        return "–"
-    if isinstance(v, list):
-        return ", ".join(f"{x:.3g}" for x in v)
-    return f"{v:.3g}"
-
-
 def matrix(functions: list[str], overrides: list[str]) -> str:
     lines = ["| plant | sign of G | N | choice | result | tail RMS e | peak \\|u\\| | ζ final | t_end (s) |",
              "|---|---|---|---|---|---|---|---|---|"]
@@ -55,8 +47,8 @@ def matrix(functions: list[str], overrides: list[str]) -> str:
                     r = one(plant, 3, direction, [f"controller.nussbaum.function={fn}",
                                                    f"controller.nussbaum.choice={choice}", *overrides])
                     results[plant, direction, fn, choice] = r
-                    lines.append(f"| {plant} | {direction:+d} | {fn} | {choice} | {r['verdict']} | {_f(r['tail'])} | "
-                                 f"{_f(r['umax'])} | {_f(r['zeta'])} | {r['t_end']:.3g} |")
+                    lines.append(f"| {plant} | {direction:+d} | {fn} | {choice} | {r['verdict']} | {cell(r['tail'])} | "
+                                 f"{cell(r['umax'])} | {cell(r['zeta'])} | {r['t_end']:.3g} |")
     summary = ["| N | " + " | ".join(f"{p}: choices that converge for both signs" for p in PLANTS)
                + " | worst peak \\|u\\| among those |", "|---|" + "---|" * (len(PLANTS) + 1)]
     for fn in functions:
@@ -66,7 +58,7 @@ def matrix(functions: list[str], overrides: list[str]) -> str:
                   if all(results[plant, d, fn, c]["verdict"] == "converged" for d in (1, -1))]
             cells.append(", ".join(map(str, ok)) if ok else "none")
             peaks += [max(results[plant, d, fn, c]["umax"]) for c in ok for d in (1, -1)]
-        summary.append(f"| {fn} | " + " | ".join(cells) + f" | {_f(max(peaks)) if peaks else '–'} |")
+        summary.append(f"| {fn} | " + " | ".join(cells) + f" | {cell(max(peaks)) if peaks else '–'} |")
     lines = ["Sign-agnostic in this discrete-time simulation (one Table 1 choice that converges whatever the",
              "sign of G):", "", *summary, "", *lines]
     lines += ["", "| plant | sign of G | controller | result | tail RMS e | peak \\|u\\| | t_end (s) |",
@@ -75,8 +67,8 @@ def matrix(functions: list[str], overrides: list[str]) -> str:
         for controller in (1, 2):
             for direction in (1, -1):
                 r = one(plant, controller, direction, overrides)
-                lines.append(f"| {plant} | {direction:+d} | {controller} | {r['verdict']} | {_f(r['tail'])} | "
-                             f"{_f(r['umax'])} | {r['t_end']:.3g} |")
+                lines.append(f"| {plant} | {direction:+d} | {controller} | {r['verdict']} | {cell(r['tail'])} | "
+                             f"{cell(r['umax'])} | {r['t_end']:.3g} |")
     return "\n".join(lines) + "\n"
 
 
@@ -88,10 +80,7 @@ def main(argv=None) -> int:
     ap.add_argument("--set", dest="sets", action="append", default=[])
     args = ap.parse_args(argv)
     text = matrix(args.functions.split(","), args.sets)
-    print(text)
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(text)
+    emit(text, args.out)
     return 0
 
 

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 import numpy as np
 
+from _tables import cell, emit
 from fuzzy_mujoco.config import load_config
 from fuzzy_mujoco.engine import run
 from fuzzy_mujoco.resources import config_path
@@ -27,14 +27,6 @@ EXPERIMENTS = [
     ("ex2_controller2", "Example 2 (academic), controller 2 — Fig. 6", "satisfactory, same as controller 1"),
     ("ex2_controller3", "Example 2 (academic), controller 3 — Fig. 7", "very good steady state, average transient"),
 ]
-
-
-def _f(v, fmt="{:.3g}") -> str:
-    if v is None:
-        return "–"
-    if isinstance(v, (list, tuple)):
-        return ", ".join(fmt.format(x) for x in v)
-    return fmt.format(v)
 
 
 def rows(overrides: list[str]) -> list[dict]:
@@ -59,8 +51,8 @@ def markdown(rs: list[dict]) -> str:
     head = ("| experiment | dt (s) | status | tail RMS e1, e2 (rad) | tail max \\|e\\| | max \\|e\\| in first 2 s | "
             "peak \\|u\\| | max ‖θ‖ | max \\|N(ζ)\\| | ζ final | true D | paper says |\n" + "|---" * 12 + "|\n")
     body = "".join(
-        f"| {r['title']} | {r['dt']:g} | {r['status']} | {_f(r['tail'])} | {_f(r['maxtail'])} | {_f(r['transient'])} | "
-        f"{_f(r['umax'])} | {_f(r['theta'])} | {_f(r['Nmax'])} | {_f(r['zeta'])} | {_f(r['D'], '{:+.0f}')} | {r['claim']} |\n"
+        f"| {r['title']} | {r['dt']:g} | {r['status']} | {cell(r['tail'])} | {cell(r['maxtail'])} | {cell(r['transient'])} | "
+        f"{cell(r['umax'])} | {cell(r['theta'])} | {cell(r['Nmax'])} | {cell(r['zeta'])} | {cell(r['D'], '{:+.0f}')} | {r['claim']} |\n"
         for r in rs
     )
     return head + body
@@ -72,10 +64,7 @@ def main(argv=None) -> int:
     ap.add_argument("--set", dest="sets", action="append", default=[])
     args = ap.parse_args(argv)
     table = markdown(rows(args.sets))
-    print(table)
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(table)
+    emit(table, args.out)
     return 0
 
 

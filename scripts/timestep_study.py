@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
+from _tables import emit
 from fuzzy_mujoco.config import load_config
 from fuzzy_mujoco.engine import run
 from fuzzy_mujoco.resources import config_path
@@ -57,9 +57,7 @@ def main(argv=None) -> int:
     ap.add_argument("--set", dest="sets", action="append", default=[])
     args = ap.parse_args(argv)
     text = study(args.experiments.split(","), args.sets)
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(text)
+    emit(text, args.out, echo=False)  # rows were printed as they came
     return 0
 
 

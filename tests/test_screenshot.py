@@ -5,6 +5,8 @@ Needs ``xvfb-run`` and a Vulkan driver (CI installs them); skips elsewhere namin
 
 from __future__ import annotations
 
+import os
+
 import importlib.util
 import struct
 import sys
@@ -84,7 +86,10 @@ def saved_run(tmp_path_factory):
     shot = _load_script()
     why = shot.missing_requirements()
     if why:
-        pytest.skip(f"no virtual screen for the viewer: {why} (apt-get install xvfb mesa-vulkan-drivers libvulkan1)")
+        msg = f"no virtual screen for the viewer: {why} (apt-get install xvfb mesa-vulkan-drivers libvulkan1)"
+        if os.environ.get("CI"):  # .ci/run installs them: in CI a missing viewer is a failure, not a skip
+            pytest.fail(msg)
+        pytest.skip(msg)
     run = tmp_path_factory.mktemp("shot") / "run"
     assert main(["run", "--quiet", "--set", "sim.duration=2", "--rerun", "save", "--out", str(run)]) == 0
     return shot, run
