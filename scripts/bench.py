@@ -42,10 +42,10 @@ import mujoco  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from fuzzy_mujoco.config import load_config  # noqa: E402
-from fuzzy_mujoco.experiment import Experiment  # noqa: E402
-from fuzzy_mujoco.fast import engine  # noqa: E402
-from fuzzy_mujoco.runner import simulate  # noqa: E402
+from fuzzy_mujoco.config.loader import load_config  # noqa: E402
+from fuzzy_mujoco.sim.experiment import Experiment  # noqa: E402
+from fuzzy_mujoco.sim import compiled as engine  # noqa: E402
+from fuzzy_mujoco.sim.runner import simulate  # noqa: E402
 
 DT = 1e-4  # s: the issue's 0.1 ms step (controller 3 on the arm diverges at 1 ms)
 CONTROLLERS = ("direct", "indirect", "nussbaum")
@@ -75,7 +75,7 @@ def _python_floor(cfg, steps: int) -> float:
 
 
 def _compiled_floor(cfg, steps: int) -> float:
-    from fuzzy_mujoco.fast import kernels
+    from fuzzy_mujoco.sim import kernels
 
     model, data = _fresh(cfg)
     fn = engine.mj_step_address()
@@ -89,7 +89,7 @@ def _closed_loop(cfg, rerun_dir: str | None) -> tuple[float, float, str]:
     exp = Experiment.from_config(cfg)
     sinks = ()
     if rerun_dir is not None:
-        from fuzzy_mujoco.rerun_log import RerunSink
+        from fuzzy_mujoco.viz.rerun_log import RerunSink
 
         fd, path = tempfile.mkstemp(suffix=".rrd", dir=rerun_dir)
         os.close(fd)
@@ -137,8 +137,8 @@ _PROBE = r"""
 import sys, time
 t0 = time.perf_counter()
 sys.path.insert(0, {root!r})
-from fuzzy_mujoco.config import load_config
-from fuzzy_mujoco.fast import engine
+from fuzzy_mujoco.config.loader import load_config
+from fuzzy_mujoco.sim import compiled as engine
 cfg = load_config(None, ["controller.type=nussbaum", "sim.timestep=1e-4", "sim.duration=0.01"])
 t1 = time.perf_counter()
 engine.run(cfg, engine="compiled")

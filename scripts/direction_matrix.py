@@ -13,10 +13,10 @@ import argparse
 import sys
 
 from _tables import cell, emit
-from fuzzy_mujoco.config import load_config
-from fuzzy_mujoco.engine import run
-from fuzzy_mujoco.nussbaum import NUSSBAUM_FUNCTIONS
-from fuzzy_mujoco.resources import config_path
+from fuzzy_mujoco.config.loader import load_config
+from fuzzy_mujoco.sim.engine import run
+from fuzzy_mujoco.paper.nussbaum_functions import NUSSBAUM_FUNCTIONS
+from fuzzy_mujoco.io.resources import config_path
 
 TRACK_TOL = 0.05  # rad: the tail RMS below which a run counts as tracking
 PLANTS = {"arm": "ex1", "academic": "ex2"}

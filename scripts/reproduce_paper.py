@@ -15,9 +15,9 @@ import sys
 import numpy as np
 
 from _tables import cell, emit
-from fuzzy_mujoco.config import load_config
-from fuzzy_mujoco.engine import run
-from fuzzy_mujoco.resources import config_path
+from fuzzy_mujoco.config.loader import load_config
+from fuzzy_mujoco.sim.engine import run
+from fuzzy_mujoco.io.resources import config_path
 
 EXPERIMENTS = [
     ("ex1_controller1", "Example 1 (arm), controller 1 — Fig. 2", "good tracking, all signals bounded"),

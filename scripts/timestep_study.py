@@ -15,9 +15,9 @@ import argparse
 import sys
 
 from _tables import emit
-from fuzzy_mujoco.config import load_config
-from fuzzy_mujoco.engine import run
-from fuzzy_mujoco.resources import config_path
+from fuzzy_mujoco.config.loader import load_config
+from fuzzy_mujoco.sim.engine import run
+from fuzzy_mujoco.io.resources import config_path
 
 TRACK_TOL = 0.05  # rad
 GRID = (1e-4, 2e-4, 2.5e-4, 3e-4, 4e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from fuzzy_mujoco.config import load_config
-from fuzzy_mujoco.runner import simulate
+from fuzzy_mujoco.config.loader import load_config
+from fuzzy_mujoco.sim.runner import simulate
 
 
 @pytest.fixture(scope="session")

@@ -8,10 +8,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from fuzzy_mujoco import paper
-from fuzzy_mujoco.academic import AcademicPlant, academic_F, academic_G, build_academic_model
+from fuzzy_mujoco.paper import section5 as paper
+from fuzzy_mujoco.plants.academic import AcademicPlant, academic_F, academic_G, build_academic_model
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.plants import get_plant_class
+from fuzzy_mujoco.plants.plant import get_plant_class
 
 N_STATES = 256
 DT = 1e-3
@@ -21,7 +21,7 @@ def random_states(seed: int, n: int = N_STATES, scale: float = 3.0) -> np.ndarra
     return np.random.default_rng(seed).uniform(-scale, scale, size=(n, 4))
 
 
-# Eq. (78) re-typed from the paper, independently of fuzzy_mujoco.academic.
+# Eq. (78) re-typed from the paper, independently of fuzzy_mujoco.plants.academic.
 def F_ref(x):
     x11, x12, x21, x22 = x
     return np.array([x21 - 0.3 * np.sin(x11 * x12) + x12 * x12, x22 * x22 + x11 + x12 * x12])
@@ -69,7 +69,7 @@ def test_G_is_not_symmetric():
 
 
 def test_leading_principal_minors_positive_so_D_is_identity():
-    from fuzzy_mujoco.decomposition import sign_pattern_D
+    from fuzzy_mujoco.paper.decomposition import sign_pattern_D
 
     xs = np.vstack([random_states(2, scale=10.0), [[math.pi, 0, 0, 0], [-math.pi, 5, 0, -5]]])
     for x in xs:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from fuzzy_mujoco.adaptation import PIGains, pi_delta, pi_integrand, pi_theta
-from fuzzy_mujoco.robust import robust_function
+from fuzzy_mujoco.paper.adaptation_law import PIGains, pi_delta, pi_integrand, pi_theta
+from fuzzy_mujoco.paper.robust_terms import robust_function
 
 
 def test_remark3_solves_the_implicit_eq42():

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 import yaml
 
-from fuzzy_mujoco.cli import main
-from fuzzy_mujoco.config import load_config
+from fuzzy_mujoco.cli.main import main
+from fuzzy_mujoco.config.loader import load_config
 
 
 def _cli(*args, cwd=None, timeout=300):
@@ -121,7 +121,7 @@ def test_console_script_and_module_agree():
 def test_installed_package_finds_its_asset_and_default_experiment(tmp_path):
     """From a folder outside the source tree, the installed package (a wheel in CI) must carry
     assets/ and configs/ itself and run the quickstart's default experiment."""
-    code = ("import fuzzy_mujoco.resources as r; print(r.asset_path('two_link_arm.xml')); "
+    code = ("import fuzzy_mujoco.io.resources as r; print(r.asset_path('two_link_arm.xml')); "
             "print(r.config_path('paper/ex1_controller1.yaml'))")
     proc = subprocess.run([sys.executable, "-I", "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=60)
     assert proc.returncode == 0, proc.stderr

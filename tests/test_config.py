@@ -6,9 +6,9 @@ import copy
 
 import pytest
 
-from fuzzy_mujoco.config import dump_config, load_config, resolve_config
+from fuzzy_mujoco.config.loader import dump_config, load_config, resolve_config
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.resources import config_path
+from fuzzy_mujoco.io.resources import config_path
 
 
 def _write(tmp_path, text, name="c.yaml"):
@@ -123,7 +123,7 @@ def test_resolve_does_not_mutate_input():
 
 
 def test_rerun_every_auto_streams_at_most_1khz():
-    from fuzzy_mujoco.config import rerun_stride
+    from fuzzy_mujoco.config.loader import rerun_stride
 
     assert load_config()["output"]["rerun_every"] == "auto"
     for dt, k in ((1e-3, 1), (2e-3, 1), (5e-4, 2), (2e-4, 5), (3e-4, 4), (1e-4, 10)):

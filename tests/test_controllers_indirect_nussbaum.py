@@ -7,17 +7,17 @@ import math
 import numpy as np
 import pytest
 
-from fuzzy_mujoco.config import dump_config, load_config, plant_info
+from fuzzy_mujoco.config.loader import dump_config, load_config, plant_info
 from fuzzy_mujoco.controllers import get_controller_class
 from fuzzy_mujoco.controllers.fuzzy_terms import build_basis
 from fuzzy_mujoco.controllers.indirect import default_zbar, sequential_synthesis
 from fuzzy_mujoco.controllers.nussbaum import TABLE_1
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.experiment import Experiment
-from fuzzy_mujoco.nussbaum import N3
-from fuzzy_mujoco.plants import build_plant
-from fuzzy_mujoco.runner import simulate
-from fuzzy_mujoco.sign_report import gain_sign_report, sample_rows
+from fuzzy_mujoco.sim.experiment import Experiment
+from fuzzy_mujoco.paper.nussbaum_functions import N3
+from fuzzy_mujoco.plants.plant import build_plant
+from fuzzy_mujoco.sim.runner import simulate
+from fuzzy_mujoco.io.sign_report import gain_sign_report, sample_rows
 
 X_TEST = np.array([0.3, -0.4, 0.1, 0.7])
 

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from fuzzy_mujoco.decomposition import gsdt_decomposition, leading_principal_minors, sign_pattern_D
+from fuzzy_mujoco.paper.decomposition import gsdt_decomposition, leading_principal_minors, sign_pattern_D
 
 KINDS = ("general", "symmetric", "spd", "negdef", "sym_indefinite")
 

@@ -1,4 +1,4 @@
-"""The compiled engine (fuzzy_mujoco.fast) against the numpy reference loop (fuzzy_mujoco.runner.simulate).
+"""The compiled engine (fuzzy_mujoco.sim.compiled) against the numpy reference loop (fuzzy_mujoco.sim.runner.simulate).
 
 Every comparison runs the same resolved config through both and asks for the same status, message, series
 keys and shapes, and values equal to 1e-9 (relative, atol 1e-10). Runs are a few thousand steps; controller
@@ -15,17 +15,17 @@ import pytest
 
 import numba  # noqa: E402,F401  (a core dependency: fail, never skip, without it)
 
-from fuzzy_mujoco.adaptation import PIGains, pi_integrand, pi_theta  # noqa: E402
-from fuzzy_mujoco.config import load_config  # noqa: E402
+from fuzzy_mujoco.paper.adaptation_law import PIGains, pi_integrand, pi_theta  # noqa: E402
+from fuzzy_mujoco.config.loader import load_config  # noqa: E402
 from fuzzy_mujoco.controllers.direct import DirectController  # noqa: E402
 from fuzzy_mujoco.errors import ConfigError  # noqa: E402
-from fuzzy_mujoco.experiment import Experiment  # noqa: E402
-from fuzzy_mujoco.fast import engine, kernels as K  # noqa: E402
-from fuzzy_mujoco.fuzzy import FuzzyBasis, InputUniverse  # noqa: E402
-from fuzzy_mujoco.nussbaum import NUSSBAUM_FUNCTIONS, ZETA_MAX_N3  # noqa: E402
-from fuzzy_mujoco.references import Disturbance  # noqa: E402
-from fuzzy_mujoco.robust import ROBUST_KINDS, robust_function  # noqa: E402
-from fuzzy_mujoco.runner import StopFlag, simulate  # noqa: E402
+from fuzzy_mujoco.sim.experiment import Experiment  # noqa: E402
+from fuzzy_mujoco.sim import compiled as engine, kernels as K  # noqa: E402
+from fuzzy_mujoco.paper.fuzzy_basis import FuzzyBasis, InputUniverse  # noqa: E402
+from fuzzy_mujoco.paper.nussbaum_functions import NUSSBAUM_FUNCTIONS, ZETA_MAX_N3  # noqa: E402
+from fuzzy_mujoco.sim.references import Disturbance  # noqa: E402
+from fuzzy_mujoco.paper.robust_terms import ROBUST_KINDS, robust_function  # noqa: E402
+from fuzzy_mujoco.sim.runner import StopFlag, simulate  # noqa: E402
 
 RTOL, ATOL = 1e-9, 1e-10
 
@@ -225,7 +225,7 @@ class _Subclassed(DirectController):
 
 @pytest.fixture
 def subclassed_plugin(monkeypatch):
-    from fuzzy_mujoco.controllers import base
+    from fuzzy_mujoco.controllers import controller as base
 
     monkeypatch.setitem(base._REGISTRY, _Subclassed.name, _Subclassed)  # removed again after the test
 
@@ -263,8 +263,8 @@ def test_a_key_the_kernel_does_not_know_falls_back_to_the_reference():
 
 def test_huge_torque_ends_both_engines_the_same_way_before_mujoco_resets():
     """A huge but finite u ends the run (|u| > runner.U_MAX) identically in both engines."""
-    from fuzzy_mujoco.config import load_config
-    from fuzzy_mujoco.engine import run
+    from fuzzy_mujoco.config.loader import load_config
+    from fuzzy_mujoco.sim.engine import run
 
     a = run(load_config(overrides=["controller.type=nussbaum", "controller.nussbaum.zeta0=4.5", "sim.duration=2",
                                    "sim.engine=reference"]))

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.fuzzy import (
+from fuzzy_mujoco.paper.fuzzy_basis import (
     FuzzyBasis,
     InputUniverse,
     gaussian_memberships,

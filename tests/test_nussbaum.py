@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.nussbaum import EVEN_NUSSBAUM, N3, NUSSBAUM_FUNCTIONS, ZETA_MAX_N3, N3s, nussbaum
+from fuzzy_mujoco.paper.nussbaum_functions import EVEN_NUSSBAUM, N3, NUSSBAUM_FUNCTIONS, ZETA_MAX_N3, N3s, nussbaum
 
 CLOSED_FORMS = {
     "N1": lambda z: z**2 * np.cos(z),

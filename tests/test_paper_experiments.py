@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from fuzzy_mujoco.config import load_config
-from fuzzy_mujoco.engine import run
-from fuzzy_mujoco.resources import config_path
+from fuzzy_mujoco.config.loader import load_config
+from fuzzy_mujoco.sim.engine import run
+from fuzzy_mujoco.io.resources import config_path
 
 SIX = ["ex1_controller1", "ex1_controller2", "ex1_controller3", "ex2_controller1", "ex2_controller2", "ex2_controller3"]
 # Tail RMS bounds (rad). Measured (scripts/reproduce_paper.py): e1 ≈ 0.033 / 0.045 for the arm's

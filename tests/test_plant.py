@@ -9,9 +9,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from fuzzy_mujoco import plant
+from fuzzy_mujoco.plants import arm as plant
 from fuzzy_mujoco.errors import AssetError, ConfigError
-from fuzzy_mujoco.plant import (
+from fuzzy_mujoco.plants.arm import (
     ArmParams,
     arm_bias,
     arm_coefficients,
@@ -22,7 +22,7 @@ from fuzzy_mujoco.plant import (
     build_arm_model,
     build_arm_spec,
 )
-from fuzzy_mujoco.resources import asset_path
+from fuzzy_mujoco.io.resources import asset_path
 
 N_STATES = 128
 RTOL, ATOL = 1e-9, 1e-12

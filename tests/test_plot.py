@@ -10,9 +10,10 @@ import pytest
 
 import matplotlib  # noqa: E402,F401  (in the test extra)
 
-from fuzzy_mujoco import inspect_cli, plotting  # noqa: E402
+from fuzzy_mujoco.cli import inspect as inspect_cli
+from fuzzy_mujoco.viz import plotting  # noqa: E402
 from fuzzy_mujoco.errors import FuzzyMujocoError  # noqa: E402
-from fuzzy_mujoco.outputs import write_timeseries  # noqa: E402
+from fuzzy_mujoco.io.run_folder import write_timeseries  # noqa: E402
 
 
 def png_size(path) -> tuple[int, int]:
@@ -48,7 +49,7 @@ def test_plot_writes_a_png_and_a_pdf_of_the_expected_size(tmp_path, nussbaum, ro
 
 
 def test_plot_of_a_real_run_through_the_command_handler(tmp_path, capsys):
-    from fuzzy_mujoco.cli import main
+    from fuzzy_mujoco.cli.main import main
 
     run = tmp_path / "run"
     assert main(["run", "--quiet", "--set", "sim.duration=0.5", "--out", str(run)]) == 0

@@ -10,10 +10,10 @@ import textwrap
 import numpy as np
 import pytest
 
-from fuzzy_mujoco.config import load_config
+from fuzzy_mujoco.config.loader import load_config
 from fuzzy_mujoco.controllers import available_controllers, get_controller_class
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.runner import simulate
+from fuzzy_mujoco.sim.runner import simulate
 
 PLUGIN = textwrap.dedent(
     '''

@@ -14,7 +14,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from fuzzy_mujoco.config import load_config, rerun_stride
+from fuzzy_mujoco.config.loader import load_config, rerun_stride
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
 
 KNOWN_KEYS = [
@@ -72,12 +72,12 @@ def test_random_bytes_as_a_config_file(tmp_path_factory, data):
 
 
 def test_broken_mjcf_is_a_one_line_error(tmp_path, monkeypatch):
-    import fuzzy_mujoco.plant as plant_mod
+    import fuzzy_mujoco.plants.arm as plant_mod
 
     broken = tmp_path / "two_link_arm.xml"
     broken.write_text("<mujoco><worldbody><body name='link1'></worldbody></mujoco>")
     monkeypatch.setattr(plant_mod, "asset_path", lambda name: broken)
-    from fuzzy_mujoco.experiment import Experiment
+    from fuzzy_mujoco.sim.experiment import Experiment
 
     with pytest.raises(FuzzyMujocoError) as info:
         Experiment.from_config(load_config())

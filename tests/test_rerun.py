@@ -8,11 +8,11 @@ import pytest
 import rerun  # noqa: E402,F401  (a core dependency)
 from rerun.chunk import RrdReader  # noqa: E402
 
-from fuzzy_mujoco.cli import main  # noqa: E402
-from fuzzy_mujoco.config import load_config  # noqa: E402
-from fuzzy_mujoco.experiment import Experiment  # noqa: E402
-from fuzzy_mujoco.rerun_log import FRAME_RATE, PLANT_RATE, STREAMS, RerunSink  # noqa: E402
-from fuzzy_mujoco.runner import simulate  # noqa: E402
+from fuzzy_mujoco.cli.main import main  # noqa: E402
+from fuzzy_mujoco.config.loader import load_config  # noqa: E402
+from fuzzy_mujoco.sim.experiment import Experiment  # noqa: E402
+from fuzzy_mujoco.viz.rerun_log import FRAME_RATE, PLANT_RATE, STREAMS, RerunSink  # noqa: E402
+from fuzzy_mujoco.sim.runner import simulate  # noqa: E402
 
 CORE = {"/errors/e": "e", "/errors/e_dot": "e_dot", "/control/u": "u", "/adaptation/theta_norm": "theta_norm"}
 NUSSBAUM = {"/nussbaum/zeta": "zeta", "/nussbaum/N": "N"}
@@ -189,8 +189,8 @@ def test_the_3d_scene_has_links_joints_a_ghost_and_a_trail(nussbaum_run):
 
 
 def test_vectorised_minors_and_D_agree_with_lemma_2():
-    from fuzzy_mujoco.decomposition import leading_principal_minors, sign_pattern_D
-    from fuzzy_mujoco.rerun_log import minors_and_D
+    from fuzzy_mujoco.paper.decomposition import leading_principal_minors, sign_pattern_D
+    from fuzzy_mujoco.viz.rerun_log import minors_and_D
 
     rng = np.random.default_rng(5)
     G = rng.normal(size=(300, 3, 3))

@@ -6,9 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from fuzzy_mujoco.config import load_config
-from fuzzy_mujoco.experiment import Experiment
-from fuzzy_mujoco.runner import StopFlag, simulate
+from fuzzy_mujoco.config.loader import load_config
+from fuzzy_mujoco.sim.experiment import Experiment
+from fuzzy_mujoco.sim.runner import StopFlag, simulate
 
 
 def test_default_run_tracks_as_in_fig2(default_run):
@@ -167,7 +167,7 @@ def test_huge_finite_torque_is_divergence_not_a_silent_reset():
 
 def test_compiled_engine_is_bit_identical_run_to_run():
     """Determinism of the default engine (the CLI's): the same config gives the same bits."""
-    from fuzzy_mujoco.engine import run
+    from fuzzy_mujoco.sim.engine import run
 
     cfg = load_config(overrides=["controller.type=nussbaum", "sim.timestep=0.0002", "sim.duration=5"])
     a, b = run(cfg), run(cfg)

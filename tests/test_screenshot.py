@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fuzzy_mujoco.cli import main
+from fuzzy_mujoco.cli.main import main
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "screenshot.py"
 

@@ -1,6 +1,6 @@
 """Controller plugins: the interface, the registry and the built-in controllers."""
 
-from .base import (
+from fuzzy_mujoco.controllers.controller import (
     ENTRY_POINT_GROUP,
     Controller,
     Observation,

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Observation, PlantInfo, register_controller
-from .fuzzy_terms import FuzzyPIController, resolve_fuzzy
+from fuzzy_mujoco.controllers.controller import Observation, PlantInfo, register_controller
+from fuzzy_mujoco.controllers.fuzzy_terms import FuzzyPIController, resolve_fuzzy
 
 
 @register_controller

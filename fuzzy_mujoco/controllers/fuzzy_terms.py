@@ -13,12 +13,12 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..adaptation import PIGains, pi_integrand, pi_theta
-from ..errors import ConfigError
-from ..fuzzy import FuzzyBasis, InputUniverse
-from ..paper import N_SETS, STATE_UNIVERSE, U_UNIVERSE
-from ..robust import ROBUST_KINDS, robust_function
-from .base import Controller, Observation, PlantInfo
+from fuzzy_mujoco.paper.adaptation_law import PIGains, pi_integrand, pi_theta
+from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.paper.fuzzy_basis import FuzzyBasis, InputUniverse
+from fuzzy_mujoco.paper.section5 import N_SETS, STATE_UNIVERSE, U_UNIVERSE
+from fuzzy_mujoco.paper.robust_terms import ROBUST_KINDS, robust_function
+from fuzzy_mujoco.controllers.controller import Controller, Observation, PlantInfo
 
 _OBS_SIGNALS = {"e": "e", "ed": "e_dot", "S": "S", "v": "v", "yd": "yd"}
 _NAME = re.compile(r"^(e|ed|S|v|yd|u|x)([1-9][0-9]*)$")

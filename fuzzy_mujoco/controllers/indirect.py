@@ -15,10 +15,10 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .. import paper
-from ..errors import ConfigError
-from .base import Observation, PlantInfo, register_controller
-from .fuzzy_terms import FUZZY_CONSTRAINTS, FUZZY_DEFAULTS, FuzzyPIController, Vec, resolve_fuzzy
+from fuzzy_mujoco.paper import section5 as paper
+from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.controllers.controller import Observation, PlantInfo, register_controller
+from fuzzy_mujoco.controllers.fuzzy_terms import FUZZY_CONSTRAINTS, FUZZY_DEFAULTS, FuzzyPIController, Vec, resolve_fuzzy
 
 ZBAR_MODES = ("paper", "x", "x_E")
 """Default fuzzy inputs z̄_i when ``controller.fuzzy.inputs`` is null (see :func:`default_zbar`)."""

@@ -26,11 +26,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import paper
-from ..nussbaum import NUSSBAUM_FUNCTIONS, nussbaum
-from .base import Observation, PlantInfo, register_controller
-from .fuzzy_terms import FUZZY_CONSTRAINTS, FuzzyPIController, resolve_fuzzy
-from .indirect import ZBAR_MODES, default_zbar, gain_defaults, mark_unevaluated, sequential_synthesis
+from fuzzy_mujoco.paper import section5 as paper
+from fuzzy_mujoco.paper.nussbaum_functions import NUSSBAUM_FUNCTIONS, nussbaum
+from fuzzy_mujoco.controllers.controller import Observation, PlantInfo, register_controller
+from fuzzy_mujoco.controllers.fuzzy_terms import FUZZY_CONSTRAINTS, FuzzyPIController, resolve_fuzzy
+from fuzzy_mujoco.controllers.indirect import ZBAR_MODES, default_zbar, gain_defaults, mark_unevaluated, sequential_synthesis
 
 TABLE_1: dict[int, tuple[float, float]] = {1: (-1.0, 1.0), 2: (-1.0, -1.0), 3: (1.0, 1.0), 4: (1.0, -1.0)}
 """Table 1: choice → (sign of u relative to N(ζ)·B, sign of ζ̇ relative to Sᵀ B)."""
@@ -46,7 +46,7 @@ class NussbaumController(FuzzyPIController):
     """u = N(ζ)[∓(θᵀψ(z̄) + K1 S + K0 Sign(S))], ζ̇ = ±Sᵀ[...]  (eq. 67-69, Table 1).
 
     Config keys beyond the shared fuzzy ones: ``zbar`` (as controller 2) and ``nussbaum``:
-    ``choice`` (Table 1, 1-4), ``function`` (a name of :data:`fuzzy_mujoco.nussbaum.NUSSBAUM_FUNCTIONS`,
+    ``choice`` (Table 1, 1-4), ``function`` (a name of :data:`fuzzy_mujoco.paper.nussbaum_functions.NUSSBAUM_FUNCTIONS`,
     the paper's eq. 68 is ``N3``) and ``zeta0`` (ζ(0)). Defaults: Section 5.1(c).
 
     Diagnostics: ``theta_norm``, ``zeta`` (the ζ used by the last ``torque``), ``N`` (N(ζ) there),

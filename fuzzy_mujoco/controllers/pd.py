@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Controller, Observation, register_controller
-from .fuzzy_terms import Vec
+from fuzzy_mujoco.controllers.controller import Controller, Observation, register_controller
+from fuzzy_mujoco.controllers.fuzzy_terms import Vec
 
 
 @register_controller

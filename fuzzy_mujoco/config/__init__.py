@@ -1,0 +1,1 @@
+"""Experiment configs: the schema, YAML files, ``--set`` overrides and validation."""

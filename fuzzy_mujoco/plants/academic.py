@@ -1,0 +1,189 @@
+"""The academic MIMO plant of Boulkroune et al. (2009), Section 5.2 (``plant.type: academic``).
+
+Eq. (78), written as eq. (79): ``ÿ = F(x) + G(x) u + d(t)`` with ``y = [x11, x21]`` and
+
+    F(x) = [x21 - 0.3 sin(x11 x12) + x12²,  x22² + x11 + x12²]
+    G(x) = [[3 + cos x11, 1 + x21²], [-1, 1 + x21²]]
+
+G is not symmetric; its leading principal minors ``3 + cos x11`` and ``(1 + x21²)(4 + cos x11)`` are
+positive for every x, so the sign matrix of Lemma 2 (eq. 57) is D = I (Section 5.2).
+
+MuJoCo carries the state only (``assets/academic_mimo.xml``: two unit-mass bodies on slide joints
+``y1``, ``y2``); the right-hand side of eq. (79) enters as ``qfrc_applied``, evaluated at the state at
+the start of each physics step and held over it (a zero-order hold). The controllers never see F or G.
+
+State convention: ``x = [x11, x12, x21, x22]`` = ``[qpos[0], qvel[0], qpos[1], qvel[1]]``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+import mujoco
+import numpy as np
+
+from fuzzy_mujoco.paper import section5 as paper
+from fuzzy_mujoco.errors import AssetError, ConfigError
+from fuzzy_mujoco.plants.arm import _INTEGRATORS, _check_control_direction, check_sim
+from fuzzy_mujoco.plants.plant import Plant, register_plant
+from fuzzy_mujoco.io.resources import asset_path
+
+ASSET_NAME = "academic_mimo.xml"
+JOINT_NAMES = ("y1", "y2")
+
+
+def academic_F(x: np.ndarray) -> np.ndarray:
+    """Drift ``F(x)`` of eq. (79), from eq. (78).
+
+    Parameters
+    ----------
+    x : array of shape (4,)
+        State ``[x11, x12, x21, x22]``.
+
+    Returns
+    -------
+    np.ndarray of shape (2,)
+        ``[x21 - 0.3 sin(x11 x12) + x12², x22² + x11 + x12²]``.
+    """
+    x11, x12, x21, x22 = (float(v) for v in np.asarray(x, dtype=float).reshape(4))
+    return np.array([
+        x21 - 0.3 * math.sin(x11 * x12) + x12**2,
+        x22**2 + x11 + x12**2,
+    ])
+
+
+def academic_G(x: np.ndarray) -> np.ndarray:
+    """Control gain ``G(x)`` of eq. (79), from eq. (78) (control direction +1).
+
+    Parameters
+    ----------
+    x : array of shape (4,)
+        State ``[x11, x12, x21, x22]``; only ``x11`` and ``x21`` enter.
+
+    Returns
+    -------
+    np.ndarray of shape (2, 2)
+        ``[[3 + cos x11, 1 + x21²], [-1, 1 + x21²]]``: not symmetric, leading principal minors
+        ``3 + cos x11 >= 2`` and ``(1 + x21²)(4 + cos x11) >= 3``, so D = I in eq. (57).
+    """
+    x = np.asarray(x, dtype=float).reshape(4)
+    x11, x21 = float(x[0]), float(x[2])
+    b = 1.0 + x21**2
+    return np.array([[3.0 + math.cos(x11), b], [-1.0, b]])
+
+
+def build_academic_model(timestep: float = 1e-3, integrator: str = "Euler") -> mujoco.MjModel:
+    """Compile ``assets/academic_mimo.xml`` with the given timestep (s) and integrator.
+
+    The compiled model is checked to have exactly the two slide joints ``y1``, ``y2``, no actuators
+    and the identity joint-space inertia matrix, so that ``qacc = qfrc_applied``.
+
+    Parameters
+    ----------
+    timestep : float
+        Physics step (s), finite and positive.
+    integrator : {"Euler", "implicitfast", "implicit", "RK4"}
+        MuJoCo integrator. Euler, implicitfast and implicit coincide here (no velocity-dependent
+        forces in the model); RK4 does not re-evaluate the held ``qfrc_applied`` at its stages.
+
+    Raises
+    ------
+    ConfigError
+        For an invalid timestep (key ``sim.timestep``) or integrator (key ``sim.integrator``).
+    AssetError
+        If the asset is missing, does not parse or compile, or breaks the checks above.
+    """
+    check_sim(timestep, integrator)
+    path = asset_path(ASSET_NAME)
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception as exc:  # mujoco raises ValueError with a multi-line message
+        raise AssetError(f"{path}: cannot parse: {' '.join(str(exc).split())}") from None
+    spec.option.timestep = float(timestep)
+    spec.option.integrator = _INTEGRATORS[integrator]
+    try:
+        model = spec.compile()
+    except Exception as exc:
+        raise AssetError(f"{ASSET_NAME}: does not compile: {' '.join(str(exc).split())}") from None
+
+    names = tuple(model.joint(i).name for i in range(model.njnt))
+    if names != JOINT_NAMES or any(t != mujoco.mjtJoint.mjJNT_SLIDE for t in model.jnt_type) or model.nu:
+        raise AssetError(
+            f"{path}: expected exactly the slide joints {', '.join(JOINT_NAMES)} in this order and no "
+            f"actuators, got joints {names} and {model.nu} actuators"
+        )
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    M = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, M)
+    if not np.array_equal(M, np.eye(2)) or np.any(data.qfrc_passive) or np.any(data.qfrc_bias):
+        raise AssetError(
+            f"{path}: expected unit masses with no passive or bias forces (so qacc = qfrc_applied); "
+            f"got inertia matrix {M.tolist()}"
+        )
+    return model
+
+
+@register_plant
+class AcademicPlant(Plant):
+    """The academic MIMO plant of eq. (78)-(79) (``plant.type: academic``).
+
+    ``control_direction`` multiplies G: ``ÿ = F(x) + control_direction · G(x) u + d(t)``.
+    The plant has no parameters (``PARAM_DEFAULTS = {}``).
+    """
+
+    name = "academic"
+    STATE_NAMES = ("x11", "x12", "x21", "x22")
+    PARAM_DEFAULTS: dict[str, Any] = {}
+    PARAM_CONSTRAINTS: dict[str, Any] = {}
+    X0_DEFAULT = paper.EX2_X0
+
+    def __init__(self, params: Mapping[str, Any], control_direction: int, timestep: float, integrator: str):
+        self.validate_params(params)
+        self.params: dict[str, Any] = {}
+        self.control_direction = _check_control_direction(control_direction)
+        self.model = build_academic_model(timestep, integrator)
+        self.data = mujoco.MjData(self.model)
+        self._x = np.empty(4)
+
+    @classmethod
+    def validate_params(cls, params: Mapping[str, Any]) -> None:
+        """Raise ConfigError (key ``plant.params.<first key>``) if any parameter is given."""
+        if params:
+            first = next(iter(params))
+            raise ConfigError(
+                "the academic plant has no parameters; remove plant.params", key=f"plant.params.{first}"
+            )
+
+    def reset(self, x0: np.ndarray) -> None:
+        """Set ``x = x0 = [x11, x12, x21, x22]`` and clear the applied forces."""
+        x0 = np.asarray(x0, dtype=float).reshape(4)
+        d = self.data
+        mujoco.mj_resetData(self.model, d)
+        d.qpos[:] = (x0[0], x0[2])
+        d.qvel[:] = (x0[1], x0[3])
+        mujoco.mj_forward(self.model, d)
+
+    def state(self) -> np.ndarray:
+        """A copy of ``x = [x11, x12, x21, x22]`` read from ``qpos``/``qvel``."""
+        d, x = self.data, self._x
+        x[0], x[2] = d.qpos
+        x[1], x[3] = d.qvel
+        return x.copy()
+
+    def apply(self, u: np.ndarray, dist: np.ndarray) -> None:
+        """Write ``qfrc_applied = F(x) + control_direction · G(x) u + d`` for the next step.
+
+        ``x`` is read from the CURRENT ``qpos``/``qvel``, so call this after the state of the step has
+        been read and before ``mj_step``: the right-hand side of eq. (79) is then held constant over
+        the step (zero-order hold), and with unit masses ``qacc = qfrc_applied``.
+        """
+        x = self.state()
+        u = np.asarray(u, dtype=float).reshape(2)
+        dist = np.asarray(dist, dtype=float).reshape(2)
+        self.data.qfrc_applied[:] = academic_F(x) + self.control_direction * (academic_G(x) @ u) + dist
+
+    def gain_matrix(self, x: np.ndarray) -> np.ndarray:
+        """``control_direction · G(x)`` of eq. (79) (diagnostics only)."""
+        return self.control_direction * academic_G(x)

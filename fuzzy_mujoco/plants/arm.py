@@ -1,0 +1,280 @@
+"""The plant: the horizontal two-link arm of Boulkroune et al. (2009), Section 5.1.
+
+Closed forms of eq. (76)-(77) and the MuJoCo model that simulates them. The closed forms are what the
+tests hold MuJoCo to; the controllers never see them (the paper's controllers are model-free).
+
+State convention: ``x = [q1, qd1, q2, qd2]`` (rad, rad/s), torques ``u = [u1, u2]`` (N m).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass, fields
+
+import mujoco
+import numpy as np
+from typing import Any
+
+from fuzzy_mujoco.errors import AssetError, ConfigError
+from fuzzy_mujoco.io.resources import asset_path
+
+ASSET_NAME = "two_link_arm.xml"
+
+_INTEGRATORS: dict[str, mujoco.mjtIntegrator] = {
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+
+
+@dataclass(frozen=True)
+class ArmParams:
+    """Physical parameters of the arm of eq. (76); defaults are the values of Section 5.1.
+
+    Attributes
+    ----------
+    m1 : float
+        Mass of link 1 (kg).
+    me : float
+        Mass of link 2 with its load (kg).
+    l1 : float
+        Length of link 1, shoulder to elbow (m).
+    lc1 : float
+        Distance from the shoulder to the centre of mass of link 1 (m).
+    lce : float
+        Distance from the elbow to the centre of mass of link 2 (m).
+    I1 : float
+        Moment of inertia of link 1 about its centre of mass, z axis (kg m^2).
+    Ie : float
+        Moment of inertia of link 2 about its centre of mass, z axis (kg m^2).
+    delta_e_deg : float
+        Angle of link 2's centre of mass from the link axis (deg); the centre of mass lies at
+        ``-delta_e`` in the link-2 frame (see ``assets/README.md``).
+    """
+
+    # Section 5.1: m1 = 1, me = 2, l1 = 1, lc1 = 0.5, lce = 0.6, I1 = 0.12, Ie = 0.25, delta_e = 30 deg.
+    m1: float = 1.0
+    me: float = 2.0
+    l1: float = 1.0
+    lc1: float = 0.5
+    lce: float = 0.6
+    I1: float = 0.12
+    Ie: float = 0.25
+    delta_e_deg: float = 30.0
+
+    @property
+    def delta_e(self) -> float:
+        """``delta_e`` in radians."""
+        return math.radians(self.delta_e_deg)
+
+    def validate(self) -> ArmParams:
+        """Check every field; return ``self`` so calls can be chained.
+
+        Raises
+        ------
+        ConfigError
+            With key ``plant.params.<name>`` if a mass, length or inertia is not a finite positive
+            number, or if ``delta_e_deg`` is not finite.
+        """
+        for f in fields(self):
+            value = getattr(self, f.name)
+            key = f"plant.params.{f.name}"
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise ConfigError(f"expected a number, got {value!r}", key=key)
+            v = float(value)
+            if not math.isfinite(v):
+                raise ConfigError(f"expected a finite number, got {value!r}", key=key)
+            if f.name != "delta_e_deg" and v <= 0.0:
+                raise ConfigError(
+                    f"expected a positive number, got {value!r}; masses, lengths and inertias must be > 0",
+                    key=key,
+                )
+        return self
+
+
+def arm_coefficients(p: ArmParams) -> tuple[float, float, float, float]:
+    """Coefficients a1..a4 of eq. (76).
+
+    ``a1 = I1 + m1 lc1^2 + Ie + me lce^2 + me l1^2``, ``a2 = Ie + me lce^2``,
+    ``a3 = me l1 lce cos(delta_e)``, ``a4 = me l1 lce sin(delta_e)`` (all kg m^2).
+    """
+    a1 = p.I1 + p.m1 * p.lc1**2 + p.Ie + p.me * p.lce**2 + p.me * p.l1**2
+    a2 = p.Ie + p.me * p.lce**2
+    a3 = p.me * p.l1 * p.lce * math.cos(p.delta_e)
+    a4 = p.me * p.l1 * p.lce * math.sin(p.delta_e)
+    return a1, a2, a3, a4
+
+
+def arm_mass_matrix(q: np.ndarray, p: ArmParams) -> np.ndarray:
+    """Inertia matrix M(q) of eq. (76), shape (2, 2), kg m^2.
+
+    Parameters
+    ----------
+    q : array of shape (2,)
+        Joint angles ``[q1, q2]`` (rad); only ``q2`` enters.
+    p : ArmParams
+        Plant parameters.
+    """
+    a1, a2, a3, a4 = arm_coefficients(p)
+    c, s = math.cos(float(q[1])), math.sin(float(q[1]))
+    m11 = a1 + 2.0 * a3 * c + 2.0 * a4 * s
+    m12 = a2 + a3 * c + a4 * s
+    return np.array([[m11, m12], [m12, a2]])
+
+
+def arm_h(q2: float, p: ArmParams) -> float:
+    """``h = a3 sin(q2) - a4 cos(q2)`` of eq. (76) (kg m^2); ``q2`` in rad."""
+    _, _, a3, a4 = arm_coefficients(p)
+    return a3 * math.sin(q2) - a4 * math.cos(q2)
+
+
+def arm_coriolis_matrix(q: np.ndarray, qd: np.ndarray, p: ArmParams) -> np.ndarray:
+    """Coriolis/centrifugal matrix C(q, qd) of eq. (76), shape (2, 2), kg m^2 / s.
+
+    ``C = [[-h qd2, -h (qd1 + qd2)], [h qd1, 0]]`` with ``h = arm_h(q2)``; ``q`` in rad,
+    ``qd`` in rad/s, both of shape (2,).
+    """
+    h = arm_h(float(q[1]), p)
+    qd1, qd2 = float(qd[0]), float(qd[1])
+    return np.array([[-h * qd2, -h * (qd1 + qd2)], [h * qd1, 0.0]])
+
+
+def arm_bias(q: np.ndarray, qd: np.ndarray, p: ArmParams) -> np.ndarray:
+    """Bias torque ``C(q, qd) qd`` of eq. (76), shape (2,), N m (no gravity term: horizontal arm)."""
+    return arm_coriolis_matrix(q, qd, p) @ np.asarray(qd, dtype=float)
+
+
+def arm_F_G(x: np.ndarray, p: ArmParams) -> tuple[np.ndarray, np.ndarray]:
+    """Drift ``F(x)`` and control gain ``G(x)`` of eq. (77), ``qdd = F(x) + G(x) u``.
+
+    Parameters
+    ----------
+    x : array of shape (4,)
+        State ``[q1, qd1, q2, qd2]`` (rad, rad/s).
+    p : ArmParams
+        Plant parameters.
+
+    Returns
+    -------
+    F : array of shape (2,)
+        ``-M^-1 C(q, qd) qd`` (rad/s^2).
+    G : array of shape (2, 2)
+        ``M^-1`` (rad/s^2 per N m); symmetric positive definite (Assumption 1a).
+    """
+    x = np.asarray(x, dtype=float)
+    q, qd = x[[0, 2]], x[[1, 3]]
+    G = np.linalg.inv(arm_mass_matrix(q, p))
+    G = 0.5 * (G + G.T)  # exact symmetry; inv of a symmetric 2x2 is symmetric up to rounding
+    F = -G @ arm_bias(q, qd, p)
+    return F, G
+
+
+def _check_control_direction(control_direction: int) -> int:
+    if isinstance(control_direction, bool) or control_direction not in (1, -1):
+        raise ConfigError(
+            f"expected 1 or -1, got {control_direction!r}; it is the sign of the control gain",
+            key="plant.control_direction",
+        )
+    return int(control_direction)
+
+
+def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1) -> mujoco.MjSpec:
+    """Load ``assets/two_link_arm.xml`` and write the parameters ``p`` into it.
+
+    Overwrites both bodies' mass, centre of mass (``ipos``) and inertia, the elbow position
+    ``(l1, 0, 0)`` and link 1's visual capsule, so any parameter set is simulated without editing the
+    XML. The link-2 centre of mass goes to ``(lce cos delta_e, -lce sin delta_e, 0)`` in the link-2
+    frame, which reproduces eq. (76). The x and y inertias are set equal to the z value (they do not
+    enter planar motion and this satisfies the triangle inequality).
+
+    Parameters
+    ----------
+    p : ArmParams
+        Plant parameters (validated here).
+    control_direction : {1, -1}
+        Gear of both motors: the sign of the control gain, ``qdd = F + control_direction * G u``.
+
+    Raises
+    ------
+    ConfigError
+        For invalid parameters or a control direction other than 1 or -1.
+    AssetError
+        If the asset is missing, cannot be parsed or lacks a named element.
+    """
+    p.validate()
+    direction = _check_control_direction(control_direction)
+    path = asset_path(ASSET_NAME)
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception as exc:  # mujoco raises ValueError with a multi-line message
+        raise AssetError(f"{path}: cannot parse: {' '.join(str(exc).split())}") from None
+
+    link1, link2 = spec.body("link1"), spec.body("link2")
+    geom1 = spec.geom("link1_visual")
+    motors = [spec.actuator(name) for name in ("shoulder_motor", "elbow_motor")]
+    if None in (link1, link2, geom1, *motors):
+        raise AssetError(
+            f"{path}: expected bodies link1, link2, geom link1_visual and actuators "
+            "shoulder_motor, elbow_motor"
+        )
+    link1.mass = p.m1
+    link1.ipos = [p.lc1, 0.0, 0.0]
+    link1.inertia = [p.I1, p.I1, p.I1]
+    link2.pos = [p.l1, 0.0, 0.0]
+    link2.mass = p.me
+    link2.ipos = [p.lce * math.cos(p.delta_e), -p.lce * math.sin(p.delta_e), 0.0]
+    link2.inertia = [p.Ie, p.Ie, p.Ie]
+    geom1.fromto = [0.0, 0.0, 0.0, p.l1, 0.0, 0.0]
+    for motor in motors:
+        motor.gear = [float(direction), 0.0, 0.0, 0.0, 0.0, 0.0]
+    return spec
+
+
+def check_sim(timestep: Any, integrator: Any) -> None:
+    """ConfigError (keys ``sim.timestep``, ``sim.integrator``) unless both are usable by MuJoCo."""
+    if integrator not in _INTEGRATORS:
+        raise ConfigError(
+            f"unknown integrator {integrator!r}; use one of {', '.join(_INTEGRATORS)}",
+            key="sim.integrator",
+        )
+    if isinstance(timestep, bool) or not isinstance(timestep, (int, float)) or not (
+        math.isfinite(timestep) and timestep > 0
+    ):
+        raise ConfigError(f"expected a finite positive step in seconds, got {timestep!r}", key="sim.timestep")
+
+
+def build_arm_model(
+    p: ArmParams = ArmParams(),
+    control_direction: int = 1,
+    timestep: float = 1e-3,
+    integrator: str = "Euler",
+) -> mujoco.MjModel:
+    """Compile the arm of :func:`build_arm_spec` with the given timestep (s) and integrator.
+
+    Parameters
+    ----------
+    p, control_direction
+        See :func:`build_arm_spec`.
+    timestep : float
+        Physics step (s), finite and positive.
+    integrator : {"Euler", "implicitfast", "implicit", "RK4"}
+        MuJoCo integrator.
+
+    Raises
+    ------
+    ConfigError
+        For an invalid timestep (key ``sim.timestep``) or integrator (key ``sim.integrator``), or
+        the errors of :func:`build_arm_spec`.
+    AssetError
+        If MuJoCo fails to compile the model.
+    """
+    check_sim(timestep, integrator)
+    spec = build_arm_spec(p, control_direction)
+    spec.option.timestep = float(timestep)
+    spec.option.integrator = _INTEGRATORS[integrator]
+    try:
+        return spec.compile()
+    except Exception as exc:
+        raise AssetError(f"{ASSET_NAME}: does not compile: {' '.join(str(exc).split())}") from None

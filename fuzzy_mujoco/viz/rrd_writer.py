@@ -1,0 +1,126 @@
+"""Writing ``run.rrd`` in a child process, so that rerun's import and encoding run on the other core.
+
+Importing rerun alone costs about 0.25 s, more than a compiled 20 s run of controller 3; in the
+simulating process that would add ~40 % to the run. :class:`ProcessSink` starts
+``python -m fuzzy_mujoco.viz.rrd_writer`` as early as the CLI knows it will save (the child imports rerun
+while the parent validates the config and sets up), :meth:`ProcessSink.attach` then names the run
+folder (the child rebuilds the experiment from its resolved ``config.yaml``), and each new block of
+rows is streamed to it through a pipe. A thread in the parent does the blocking
+pipe writes, so the simulation never waits for the child. The child ignores SIGINT and SIGTERM: an
+interrupted run still closes the recording properly.
+"""
+
+from __future__ import annotations
+
+import pickle
+import queue
+import signal
+import subprocess
+import sys
+import threading
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from fuzzy_mujoco.errors import FuzzyMujocoError
+
+
+class ProcessSink:
+    """A sink (``write(buf, lo, hi)``, ``close()``) that forwards rows to a ``run.rrd`` writer process.
+
+    Parameters
+    ----------
+    run_dir
+        The run folder (it must already hold the resolved ``config.yaml``); None to start the child
+        now and name the folder later with :meth:`attach`.
+    """
+
+    def __init__(self, run_dir: str | Path | None = None):
+        self._proc = subprocess.Popen(
+            [sys.executable, "-m", "fuzzy_mujoco.viz.rrd_writer"],
+            stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        )
+        self._queue: queue.Queue = queue.Queue()
+        self._pipe_error: BaseException | None = None
+        self._thread = threading.Thread(target=self._pump, name="rrd-pipe", daemon=True)
+        self._thread.start()
+        if run_dir is not None:
+            self.attach(run_dir)
+
+    def attach(self, run_dir: str | Path) -> "ProcessSink":
+        """Name the run folder whose ``config.yaml`` the child builds its recording from."""
+        self._queue.put(str(run_dir))
+        return self
+
+    def abort(self) -> None:
+        """End the child without a recording (the run never started)."""
+        self._queue.put(None)
+        self._thread.join()
+        self._proc.wait()
+
+    def _pump(self) -> None:
+        stdin = self._proc.stdin
+        try:
+            while (item := self._queue.get()) is not None:
+                pickle.dump(item, stdin, protocol=pickle.HIGHEST_PROTOCOL)
+            stdin.close()
+        except BaseException as exc:  # the child died; close() reports its stderr
+            self._pipe_error = exc
+            while self._queue.get() is not None:
+                pass
+
+    def write(self, buf: Mapping[str, np.ndarray], lo: int, hi: int) -> None:
+        # slices are views into preallocated rows that are final once written; the pump pickles them
+        self._queue.put((lo, hi, {k: v[lo:hi] for k, v in buf.items()}))
+
+    def close(self) -> None:
+        self._queue.put(None)
+        self._thread.join()
+        err = self._proc.stderr.read().decode(errors="replace").strip()
+        rc = self._proc.wait()
+        if rc != 0 or self._pipe_error is not None:
+            last = err.splitlines()[-1] if err else f"exit code {rc}"
+            raise FuzzyMujocoError(f"--rerun save: writing run.rrd failed: {last}")
+
+
+def _main() -> int:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when the run ends
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    import rerun  # noqa: F401  (the slow part, done while the parent sets up)
+
+    from fuzzy_mujoco.config.loader import load_config, rerun_stride
+    from fuzzy_mujoco.sim.experiment import Experiment
+    from fuzzy_mujoco.viz.rerun_log import RerunSink
+
+    stdin = sys.stdin.buffer
+    try:
+        run_dir = pickle.load(stdin)
+    except EOFError:  # aborted before the run started
+        return 0
+    cfg = load_config(Path(run_dir) / "config.yaml")
+    exp = Experiment.from_config(cfg)
+    sink = RerunSink("save", path=Path(run_dir) / "run.rrd", every=rerun_stride(cfg),
+                     recording_id=Path(run_dir).name, experiment=exp, timestep=float(cfg["sim"]["timestep"]))
+    n = int(round(cfg["sim"]["duration"] / cfg["sim"]["timestep"]))
+    buf: dict[str, np.ndarray] = {}
+    while True:
+        try:
+            lo, hi, rows = pickle.load(stdin)
+        except EOFError:
+            break
+        for k, v in rows.items():
+            if k not in buf:
+                buf[k] = np.full((n,) + v.shape[1:], np.nan, dtype=v.dtype)
+            buf[k][lo:hi] = v
+        sink.write(buf, lo, hi)
+    sink.close()
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(_main())
+    except Exception as exc:  # one line for the parent's error message
+        print(f"{exc.__class__.__name__}: {exc}", file=sys.stderr)
+        sys.exit(1)
