@@ -17,12 +17,12 @@ set; either way every row recorded so far is kept.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
 import mujoco
 import numpy as np
 
+from fuzzy_mujoco.io.result import RunResult
 from fuzzy_mujoco.sim.experiment import Experiment
 from fuzzy_mujoco.io.metrics import compute_metrics
 from fuzzy_mujoco.io.sign_report import gain_sign_report
@@ -41,18 +41,6 @@ _BADQACC = int(mujoco.mjtWarning.mjWARN_BADQACC)
 
 # Recorded every step, (n_steps, width) each; width p unless noted.
 CORE_SERIES = ("e", "e_dot", "S", "v", "y", "yd", "u", "d")
-
-
-@dataclass
-class RunResult:
-    """What a run produced: status, message, the time series and the metrics."""
-
-    status: str
-    message: str
-    series: dict[str, np.ndarray]
-    metrics: dict[str, Any]
-    wall_time: float = 0.0
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 class Recorder:
