@@ -1,4 +1,4 @@
-"""Cost per physics step of the closed loop against the cost of the physics alone (issue 4).
+"""Cost per physics step of the closed loop against the cost of the physics alone.
 
 Measured in one process, per physics step, median of ``--repeats`` runs after a warm-up:
 
@@ -47,7 +47,7 @@ from fuzzy_mujoco.sim.experiment import Experiment  # noqa: E402
 from fuzzy_mujoco.sim import compiled as engine  # noqa: E402
 from fuzzy_mujoco.sim.runner import simulate  # noqa: E402
 
-DT = 1e-4  # s: the issue's 0.1 ms step (controller 3 on the arm diverges at 1 ms)
+DT = 1e-4  # s: 0.1 ms, small enough for every controller (controller 3 on the arm diverges at 1 ms)
 CONTROLLERS = ("direct", "indirect", "nussbaum")
 PLANTS = ("arm", "academic")
 
@@ -163,11 +163,11 @@ def compile_times() -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--steps", type=int, default=50000, help="physics steps per timed run (default 50000)")
-    ap.add_argument("--repeats", type=int, default=7, help="timed runs per case, >= 5 (default 7)")
-    ap.add_argument("--json", help="write the figures to this JSON file")
-    ap.add_argument("--no-compile-probe", action="store_true", help="skip the fresh-cache subprocesses")
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--steps", type=int, default=50000, help="physics steps per timed run, at dt = 0.1 ms (default: 50000)")
+    ap.add_argument("--repeats", type=int, default=7, help="timed runs per case, >= 5 (default: 7)")
+    ap.add_argument("--json", metavar="PATH", help="also write the figures to this JSON file")
+    ap.add_argument("--no-compile-probe", action="store_true", help="skip the two fresh subprocesses that time numba compiling into an empty cache and loading from it")
     args = ap.parse_args(argv)
     steps, reps = args.steps, max(5, args.repeats)
     cases: dict[str, dict] = {}

@@ -4,7 +4,8 @@ Table 1 choice, on both plants, for both signs of G; and controllers 1 and 2 on 
 
     python scripts/direction_matrix.py [--out docs/direction_matrix.md] [--functions N1,N3] [--set KEY=VALUE ...]
 
-"converged" means the run completed with every tail RMS error below ``TRACK_TOL``.
+"converged" means the run completed with every tail RMS error (last 25 % of the run) below 0.05 rad
+(``TRACK_TOL``; the same figure is used for the academic plant's outputs).
 """
 
 from __future__ import annotations
@@ -73,11 +74,13 @@ def matrix(functions: list[str], overrides: list[str]) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", help="also write the tables to this markdown file")
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", metavar="PATH", help="also write the tables to this markdown file")
     ap.add_argument("--functions", default=",".join(NUSSBAUM_FUNCTIONS),
-                    help="comma-separated Nussbaum functions (default: all)")
-    ap.add_argument("--set", dest="sets", action="append", default=[])
+                    metavar="N1,N3,...",
+                    help="comma-separated Nussbaum functions to try (default: all eight, N1..N4 and N1s..N4s)")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a config key in every run, as `fuzzy-mujoco run --set` (repeatable)")
     args = ap.parse_args(argv)
     text = matrix(args.functions.split(","), args.sets)
     emit(text, args.out)

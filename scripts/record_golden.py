@@ -1,7 +1,7 @@
 """Record the golden series of the six Section 5 experiments (run once, on the commit to hold to).
 
 The fixtures in ``tests/golden/`` were written by this script on main at commit 5dba8a1, before the
-single-chain refactor; ``tests/test_golden.py`` holds every later commit to them (1e-9 relative).
+restructuring of the package; ``tests/test_golden.py`` holds every later commit to them (1e-9 relative).
 Re-record only when a change of the results is intended, and say why in the commit.
 
     python scripts/record_golden.py [--out tests/golden]
@@ -40,8 +40,8 @@ def record(name: str, out: Path) -> None:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="tests/golden", help="folder for the fixtures (default: tests/golden)")
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", default="tests/golden", metavar="DIR", help="folder for the fixtures (default: tests/golden)")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -59,9 +59,10 @@ def markdown(rs: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", help="also write the table to this markdown file")
-    ap.add_argument("--set", dest="sets", action="append", default=[])
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", metavar="PATH", help="also write the table to this markdown file")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a config key in every run, as `fuzzy-mujoco run --set` (repeatable)")
     args = ap.parse_args(argv)
     table = markdown(rows(args.sets))
     emit(table, args.out)

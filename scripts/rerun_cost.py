@@ -33,10 +33,13 @@ def one(config: str, mode: str, out: Path, sets: list[str]) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("config", nargs="?", default=str(DEFAULT_CONFIG))
-    ap.add_argument("--repeats", type=int, default=7)
-    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("config", nargs="?", default=str(DEFAULT_CONFIG), metavar="CONFIG",
+                    help="the experiment to time (default: configs/paper/ex1_controller3.yaml)")
+    ap.add_argument("--repeats", type=int, default=7,
+                    help="timed runs per mode, after one warm-up run of each (default: 7)")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a config key in both modes, as `fuzzy-mujoco run --set` (repeatable)")
     args = ap.parse_args(argv)
     times: dict[str, list[float]] = {"off": [], "save": []}
     with tempfile.TemporaryDirectory() as tmp:

@@ -221,13 +221,15 @@ def take_screenshot(run_dir: str | Path, out: str | Path | None = None, timeout:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description="Screenshot of a saved run (run.rrd) in the rerun viewer.")
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run_dir", help="a run folder written with --rerun save")
-    ap.add_argument("--out", help="PNG to write (default: RUN_DIR/screenshot.png)")
-    ap.add_argument("--timeout", type=float, default=180.0, help="seconds before giving up (default: 180)")
-    ap.add_argument("--window-size", default=WINDOW_SIZE, help=f"viewer window, WxH (default: {WINDOW_SIZE})")
+    ap.add_argument("--out", metavar="PNG", help="PNG to write (default: RUN_DIR/screenshot.png)")
+    ap.add_argument("--timeout", type=float, default=180.0, metavar="SECONDS",
+                    help="wall-time seconds before giving up (default: 180)")
+    ap.add_argument("--window-size", default=WINDOW_SIZE, metavar="WxH",
+                    help=f"viewer window size in pixels, WxH (default: {WINDOW_SIZE}; the PNG is twice as large)")
     ap.add_argument("--recipe", action="store_true",
-                    help="plain --screenshot-to (fast; may catch a long run half loaded)")
+                    help="use the viewer's plain --screenshot-to (faster; may catch a long run half loaded)")
     args = ap.parse_args(argv)
     try:
         path = take_screenshot(args.run_dir, args.out, args.timeout, args.window_size, recipe=args.recipe)

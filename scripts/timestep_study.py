@@ -3,10 +3,11 @@
 
     python scripts/timestep_study.py [--experiments ex1_controller3,...] [--out docs/timesteps.md]
 
-For each experiment, steps from the grid are tried from the smallest up; the answer is the largest
-step such that it and every smaller one converge (run completes over the config's duration with
-every tail RMS error below ``TRACK_TOL``). The discrete loop's stability depends on the step because
-the effective gain (γ1 for the PI law's proportional term, times |N(ζ)| for controller 3) is large.
+For each experiment, the steps of ``GRID`` (0.1 ms to 10 ms) are tried from the smallest up; the answer
+is the largest step such that it and every smaller one converge: the run completes over the config's
+duration with every tail RMS error (last 25 % of the run) below 0.05 rad (``TRACK_TOL``). The discrete
+loop's stability depends on the step because the effective gain (γ1 for the PI law's proportional term,
+times |N(ζ)| for controller 3) is large.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ def converges(name: str, dt: float, overrides: list[str]) -> tuple[bool, str]:
 
 def study(names, overrides) -> str:
     lines = ["| experiment | largest converging dt (s) | first failing dt (s) | what failed |", "|---|---|---|---|"]
+    print("\n".join(lines), flush=True)  # the header first: the rows are printed as they come
     for name in names:
         best, fail, why = None, None, ""
         for dt in GRID:
@@ -51,10 +53,12 @@ def study(names, overrides) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--experiments", default=",".join(EXPERIMENTS))
-    ap.add_argument("--out")
-    ap.add_argument("--set", dest="sets", action="append", default=[])
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--experiments", default=",".join(EXPERIMENTS), metavar="NAME,...",
+                    help="comma-separated configs of configs/paper/, without .yaml (default: all six)")
+    ap.add_argument("--out", metavar="PATH", help="also write the table to this markdown file")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a config key in every run, as `fuzzy-mujoco run --set` (repeatable)")
     args = ap.parse_args(argv)
     text = study(args.experiments.split(","), args.sets)
     emit(text, args.out, echo=False)  # rows were printed as they came
