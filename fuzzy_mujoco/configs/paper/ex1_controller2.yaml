@@ -14,7 +14,8 @@ plant:
     Ie: 0.25
     delta_e_deg: 30.0
 sim:
-  duration: 20.0                # printed: the 20 s horizon of Fig. 2
+  # chosen: 20 s; the paper's text prints no horizon; effect: see docs/reproduction.md
+  duration: 20.0
   timestep: 0.001               # chosen: converges up to 0.005 s (README "Timesteps")
   integrator: Euler             # chosen
 reference:                      # printed: y_d1 = y_d2 = sin t
@@ -23,7 +24,10 @@ reference:                      # printed: y_d1 = y_d2 = sin t
   frequency: 1.0
   phase: 0.0
   offset: 0.0
-disturbance:                    # printed: square waves of amplitude ±1 and period 2π s
+# printed: square waves of amplitude ±1 and period 2π s, "added to the system (76)";
+# chosen: added to the joint torques (qfrc_applied), not to the accelerations; effect: see docs/reproduction.md
+disturbance:
+  # chosen: +1 over the first half period (phase: 0.5 starts with -1); effect: see docs/reproduction.md
   type: square
   amplitude: 1.0
   period: 6.283185307179586
@@ -32,16 +36,24 @@ controller:
   lambda: 2.0                   # printed: λ1 = λ2 = 2
   k1: 0.2                       # printed: k1i = 0.2
   k0: 0.2                       # printed: k0i = 0.2
-  robust: {type: sign}          # printed: K0 Sign(S)
+  # printed: K0 Sign(S); Remark 9(a)'s arctan option is scaled by 2/π (docs/paper_choices.md)
+  robust: {type: sign}
   D: [1, 1]                     # printed: D = I_p (G(x) positive-definite, Section 5.1(b))
+  # unused while fuzzy.inputs is set; chosen there: Section 5.1's z̄_i, without the S that eq. 61
+  # puts in z̄_i; effect: see docs/reproduction.md
   zbar: paper
   adaptation:
     gamma0: 500.0               # printed: γ01 = γ02 = 500
     gamma1: 500.0               # printed: γ11 = γ12 = 500
     sigma: 0.005                # printed: σ1 = σ2 = 0,005
-    theta0: 0.0                 # printed: θ1(0) = θ2(0) = 0
+    # printed: θ1(0) = θ2(0) = 0; chosen: the integral of Remark 3 starts at 0, so with S(0) = 0.5
+    # θ(0) = γ1 S(0) ψ / (1 + γ1 σ |S(0)|): ‖θ(0)‖ = 86.8 and u(0) = 68.1 N·m here;
+    # effect: see docs/reproduction.md
+    theta0: 0.0
   fuzzy:
     inputs: [[q1, qd1, q2, qd2, u2], [q1, qd1, q2, qd2]]   # printed: z̄1 = [q1, qd1, q2, qd2, u2], z̄2 = [q1, qd1, q2, qd2]
-    universe: {lo: -2.0, hi: 2.0, n_sets: 3, kind: triangular}   # printed: 3 triangular sets on [-2, 2]
+    # printed: 3 triangular sets on [-2, 2]; chosen: the edge sets are flat shoulders outside it;
+    # effect: see docs/reproduction.md
+    universe: {lo: -2.0, hi: 2.0, n_sets: 3, kind: triangular}
     universes:
       u2: {lo: -25.0, hi: 25.0, n_sets: 3, kind: triangular}    # printed: u2 on [-25, 25]

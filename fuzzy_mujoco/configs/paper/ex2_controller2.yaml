@@ -5,7 +5,8 @@ plant:
   control_direction: 1
   x0: [0.5, 0.0, 0.5, 0.0]      # printed: x(0) = [0.5 0 0.5 0]
 sim:
-  duration: 20.0                # printed: the 20 s horizon of Figs. 5-7
+  # chosen: 20 s; the paper's text prints no horizon; effect: see docs/reproduction.md
+  duration: 20.0
   timestep: 0.001               # chosen: converges up to 0.01 s (README "Timesteps")
   integrator: Euler             # chosen
 reference:                      # printed: y_d1 = y_d2 = sin t
@@ -14,25 +15,34 @@ reference:                      # printed: y_d1 = y_d2 = sin t
   frequency: 1.0
   phase: 0.0
   offset: 0.0
-disturbance:                    # printed: d1, d2 square waves of amplitude ±1 and period 2π s, added to the accelerations
+disturbance:                    # printed: d1, d2 square waves, amplitude ±1, period 2π s, added to ÿ (eq. 79)
+  # chosen: +1 over the first half period (phase: 0.5 starts with -1); effect: see docs/reproduction.md
   type: square
   amplitude: 1.0
   period: 6.283185307179586
 controller:
   type: indirect
-  lambda: 2.0                   # chosen (garbled in print): as Example 1, controller 1
-  k1: 0.2                       # chosen (garbled in print): as Example 1, controller 1
-  k0: 0.2                       # chosen (garbled in print): as Example 1, controller 1
-  robust: {type: sign}          # printed: K0 Sign(S)
+  # chosen: λ, k1, k0 as Example 1, controller 1; the paper prints them garbled (docs/paper_choices.md)
+  lambda: 2.0
+  k1: 0.2
+  k0: 0.2
+  # printed: K0 Sign(S); Remark 9(a)'s arctan option is scaled by 2/π (docs/paper_choices.md)
+  robust: {type: sign}
   D: [1, 1]                     # true D of eq. 78's G (both leading minors > 0), Section 5.2
+  # unused while fuzzy.inputs is set; chosen there: Section 5.1's z̄_i, without the S that eq. 61
+  # puts in z̄_i; effect: see docs/reproduction.md
   zbar: paper
   adaptation:
     gamma0: 200.0               # printed: γ01 = γ02 = 200
     gamma1: 200.0               # printed: γ11 = γ12 = 200
-    sigma: 0.005                # chosen (garbled in print): as Example 1, controller 1
-    theta0: 0.0                 # printed: θ1(0) = θ2(0) = 0
+    # chosen: as Example 1, controller 1; printed garbled, "σ1 = σ2 = 0, ..." (0 read literally);
+    # effect: see docs/reproduction.md
+    sigma: 0.005
+    theta0: 0.0                 # printed: θ1(0) = θ2(0) = 0 (exact here: S(0) = 0, see docs/reproduction.md)
   fuzzy:
     inputs: [[x11, x12, x21, x22, u2], [x11, x12, x21, x22]]   # printed: z̄1 = [x11, x12, x21, x22, u2], z̄2 = [x11, x12, x21, x22]
-    universe: {lo: -2.0, hi: 2.0, n_sets: 3, kind: triangular}   # printed: 3 triangular sets on [-2, 2]
+    # printed: 3 triangular sets on [-2, 2]; chosen: the edge sets are flat shoulders outside it;
+    # effect: see docs/reproduction.md
+    universe: {lo: -2.0, hi: 2.0, n_sets: 3, kind: triangular}
     universes:
       u2: {lo: -25.0, hi: 25.0, n_sets: 3, kind: triangular}    # printed: u2 on [-25, 25]

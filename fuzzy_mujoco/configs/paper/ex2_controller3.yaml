@@ -5,7 +5,8 @@ plant:
   control_direction: 1
   x0: [0.5, 0.0, 0.5, 0.0]      # printed: x(0) = [0.5 0 0.5 0]
 sim:
-  duration: 20.0                # printed: the 20 s horizon of Figs. 5-7
+  # chosen: 20 s; the paper's text prints no horizon; effect: see docs/reproduction.md
+  duration: 20.0
   timestep: 0.0005              # chosen: converges up to 0.002 s (README "Timesteps")
   integrator: Euler             # chosen
 reference:                      # printed: y_d1 = y_d2 = sin t
@@ -14,28 +15,38 @@ reference:                      # printed: y_d1 = y_d2 = sin t
   frequency: 1.0
   phase: 0.0
   offset: 0.0
-disturbance:                    # printed: d1, d2 square waves of amplitude ±1 and period 2π s, added to the accelerations
+disturbance:                    # printed: d1, d2 square waves, amplitude ±1, period 2π s, added to ÿ (eq. 79)
+  # chosen: +1 over the first half period (phase: 0.5 starts with -1); effect: see docs/reproduction.md
   type: square
   amplitude: 1.0
   period: 6.283185307179586
 controller:
   type: nussbaum
-  lambda: 2.0                   # chosen (garbled in print): as Example 1, controller 3
-  k1: 0.1                       # chosen (garbled in print): as Example 1, controller 3
-  k0: 0.1                       # chosen (garbled in print): as Example 1, controller 3
-  robust: {type: sign}          # printed: K0 Sign(S)
+  # chosen: λ, k1, k0 as Example 1, controller 3; the paper prints them garbled (docs/paper_choices.md)
+  lambda: 2.0
+  k1: 0.1
+  k0: 0.1
+  # printed: K0 Sign(S); Remark 9(a)'s arctan option is scaled by 2/π (docs/paper_choices.md)
+  robust: {type: sign}
+  # unused while fuzzy.inputs is set; chosen there: Section 5.1's z̄_i, without the S that eq. 61
+  # puts in z̄_i; effect: see docs/reproduction.md
   zbar: paper
   nussbaum:
     choice: 1                   # Table 1, choice 1 = eq. 67 with eq. 69
-    function: N3                # printed: N(ζ) = cos(πζ/2) exp(ζ²), eq. 68
+    # printed: N(ζ) = cos(πζ/2) exp(ζ²), eq. 68 (N4, unused here, is extended to ζ < 0 with ln(1+|ζ|))
+    function: N3
     zeta0: 0.0                  # chosen: the paper prints no ζ(0)
   adaptation:
     gamma0: 100.0               # printed: γ01 = γ02 = 100
     gamma1: 100.0               # printed: γ11 = γ12 = 100
-    sigma: 0.1                  # chosen (garbled in print): as Example 1, controller 3
-    theta0: 0.0                 # printed: θ1(0) = θ2(0) = 0
+    # chosen: as Example 1, controller 3; printed garbled, "σ1 = σ2 = 0, ..." (0 read literally);
+    # effect: see docs/reproduction.md
+    sigma: 0.1
+    theta0: 0.0                 # printed: θ1(0) = θ2(0) = 0 (exact here: S(0) = 0, see docs/reproduction.md)
   fuzzy:
     inputs: [[x11, x12, x21, x22, u2], [x11, x12, x21, x22]]   # printed: z̄1 = [x11, x12, x21, x22, u2], z̄2 = [x11, x12, x21, x22]
-    universe: {lo: -2.0, hi: 2.0, n_sets: 3, kind: triangular}   # printed: 3 triangular sets on [-2, 2]
+    # printed: 3 triangular sets on [-2, 2]; chosen: the edge sets are flat shoulders outside it;
+    # effect: see docs/reproduction.md
+    universe: {lo: -2.0, hi: 2.0, n_sets: 3, kind: triangular}
     universes:
       u2: {lo: -25.0, hi: 25.0, n_sets: 3, kind: triangular}    # printed: u2 on [-25, 25]
