@@ -1,29 +1,57 @@
 """Figures in the paper's panel layout (Figs. 2-7 of Section 5) from a run's ``timeseries.npz``.
 
-Two columns of panels, as printed: (a) e1 (dotted) and ė1 (solid), (b) e2 and ė2, (c) u1 (dotted)
-and u2 (solid), (d) ‖θ1‖ (dotted) and ‖θ2‖ (solid), and for controller 3 (when the run recorded
-``zeta`` and ``N``) (e) N(ζ) and (f) ζ. One error panel per output, so a plant with p outputs has
-p + 2 (or p + 4) panels. matplotlib is an optional extra: ``pip install fuzzy-mujoco[plot]``.
+Top row: each output y_i against its reference y_di. Then the paper's panels, two per row and
+lettered as printed: (a) e1 and ė1, (b) e2 and ė2 (one panel per output, e above ė on its own
+axis), (c) u1 (dotted) and u2 (solid), (d) ‖θ1‖ (dotted) and ‖θ2‖ (solid), and for controller 3
+(when the run recorded ``zeta`` and ``N``) (e) N(ζ) and (f) ζ.
+
+The first 2 s of the paper's runs hold a kick (u of tens of N·m) that, on one linear axis, flattens the
+rest of the run (|u| ≤ 15 N·m after t = 2 s). Each lettered panel of a run of 4 s or more is
+therefore split: t ∈ [0, 2] s on a narrow axis with its scale on the left, t ≥ 2 s on a wide axis with
+its own scale on the right. Every y axis names its quantity and unit (the plant's ``OUTPUT_UNITS`` /
+``INPUT_UNITS``, see :mod:`fuzzy_mujoco.viz.plot_text`); legends sit above the axes, never on the
+data; the title states the experiment, how the run ended, and the config keys that differ from the
+nearest packaged config. matplotlib is an optional extra: ``pip install fuzzy-mujoco[plot]``.
+
+Modules: :mod:`~fuzzy_mujoco.viz.plot_panels` (what is drawn), :mod:`~fuzzy_mujoco.viz.plot_axes`
+(drawing a panel), :mod:`~fuzzy_mujoco.viz.plot_lines` (styles, envelopes),
+:mod:`~fuzzy_mujoco.viz.plot_text` (units, title).
 """
 
 from __future__ import annotations
 
-import math
+import io
+import textwrap
+import zipfile
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
+from fuzzy_mujoco.io.safe_write import atomic_write_bytes
+from fuzzy_mujoco.viz import plot_text as ptx
+from fuzzy_mujoco.viz.plot_axes import draw_panel
+from fuzzy_mujoco.viz.plot_panels import (  # noqa: F401  (re-exported: the module's public API)
+    FIG_WIDTH, TITLE_LINES, build_panels, figure_size, has_nussbaum, panel_boxes, panel_count)
 
-PANEL_SIZE = (4.0, 2.8)
-"""Width and height of one panel (inches)."""
-DPI = 150
-"""Resolution of the PNG (dots per inch); the PNG is ``2·PANEL_SIZE[0]·DPI`` pixels wide."""
+DPI = 100
+"""Resolution of the PNG (dots per inch); the PNG is ``FIG_WIDTH·DPI`` pixels wide."""
 FIGURE_NAME = "figure"
 """``figure.png`` and ``figure.pdf`` in the output folder."""
-
-_LETTERS = "abcdefghijklmnopqrstuvwxyz"
+ZOOM_FROM = 2.0
+"""s: split point of each lettered panel (the kick before, the rest of the run after)."""
+SPLIT_MIN_DURATION = 2 * ZOOM_FROM
+"""s: runs shorter than this are drawn on one axis per strip (there is no "rest of the run")."""
+FORMATS = (".png", ".pdf", ".svg")
+"""File name endings ``--out`` takes as one figure file; anything else names a folder."""
+MAX_NPZ_BYTES = 4 << 30
+"""Uncompressed size (4 GiB) beyond which ``timeseries.npz`` is refused instead of read."""
+KEYS = ("t", "e", "e_dot", "u", "y", "yd", "theta_norm", "zeta", "N")
+"""The series the figure reads (others in the file, such as x and S, stay on disk)."""
+REQUIRED = ("t", "e", "e_dot", "u")
+TITLE_WIDTH = 150
+"""Characters per title line before it wraps."""
 
 
 def _pyplot():
@@ -37,120 +65,148 @@ def _pyplot():
     return plt
 
 
-def panel_count(series: Mapping[str, np.ndarray]) -> int:
-    """Number of panels: one per output, u, ‖θ‖ (when recorded), and N(ζ), ζ for controller 3."""
-    p = int(np.shape(series["e"])[1])
-    return p + 1 + ("theta_norm" in series) + 2 * has_nussbaum(series)
-
-
-def has_nussbaum(series: Mapping[str, np.ndarray]) -> bool:
-    return "zeta" in series and "N" in series
-
-
-def figure_pixels(series: Mapping[str, np.ndarray]) -> tuple[int, int]:
+def figure_pixels(series: Mapping[str, np.ndarray], plant_type: str = "arm") -> tuple[int, int]:
     """(width, height) in pixels of the PNG :func:`plot_series` writes for ``series``."""
-    rows = math.ceil(panel_count(series) / 2)
-    return int(round(2 * PANEL_SIZE[0] * DPI)), int(round(rows * PANEL_SIZE[1] * DPI))
+    w, h = figure_size(series, plant_type)
+    return int(round(w * DPI)), int(round(h * DPI))
 
 
-def plot_series(series: Mapping[str, np.ndarray], out_dir: str | Path, title: str = "",
-                plant_name: str = "arm") -> list[Path]:
-    """Write ``figure.png`` and ``figure.pdf`` in ``out_dir``; return their paths.
+def check_series(series: Mapping[str, np.ndarray], source: str = "timeseries.npz") -> None:
+    """FuzzyMujocoError (one line) if a required series is missing or the lengths disagree."""
+    for key in REQUIRED:
+        if key not in series:
+            raise FuzzyMujocoError(f"{source}: no {key!r} series; expected one written by fuzzy-mujoco run")
+    n = len(np.asarray(series["t"]).reshape(-1))
+    for key in KEYS:
+        if key in series and np.asarray(series[key]).shape[:1] != (n,):
+            raise FuzzyMujocoError(f"{source}: {key!r} has shape {np.asarray(series[key]).shape}, "
+                                   f"expected {n} rows like 't'")
+
+
+def make_figure(series: Mapping[str, np.ndarray], title: str = "", plant_type: str = "arm",
+                end_mark: bool = False) -> Any:
+    """The matplotlib Figure of ``series`` (see the module docstring for the layout).
 
     Parameters
     ----------
     series
         Per-step arrays as in ``timeseries.npz``: ``t`` and ``e``, ``e_dot``, ``u`` of shape (N, p),
-        optionally ``theta_norm`` (N, p), ``zeta`` and ``N`` (N,).
-    out_dir
-        Folder to write into (created if needed).
+        optionally ``y``, ``yd``, ``theta_norm`` (N, p), ``zeta`` and ``N`` (N,). N may be 0.
     title
-        Suptitle, e.g. ``"Example 1, controller 3"``.
-    plant_name
-        ``arm`` names the error panels after the links, as the paper does.
+        Suptitle (lines separated by newlines; long lines are wrapped).
+    plant_type
+        ``plant.type``: names the panels (links of the arm) and picks the units.
+    end_mark
+        Mark the last sample on every rest-of-run axis (a diverged or interrupted run).
     """
-    for key in ("t", "e", "e_dot", "u"):
-        if key not in series:
-            raise FuzzyMujocoError(f"timeseries.npz: no {key!r} series; expected one written by fuzzy-mujoco run")
+    check_series(series)
     plt = _pyplot()
-    t = np.asarray(series["t"], float)
-    p = int(np.shape(series["e"])[1])
-    n = panel_count(series)
-    rows = math.ceil(n / 2)
-    fig, axes = plt.subplots(rows, 2, figsize=(2 * PANEL_SIZE[0], rows * PANEL_SIZE[1]), dpi=DPI, squeeze=False)
-    axes = axes.ravel()
-    dotted, solid = {"ls": ":", "lw": 1.4}, {"ls": "-", "lw": 1.0}
-
-    def pair(ax, a, b, la, lb, what):
-        ax.plot(t, a, color="k", **dotted, label=la)
-        ax.plot(t, b, color="k", **solid, label=lb)
-        ax.set_title(what, fontsize=9)
-        ax.legend(fontsize=7, loc="upper right", frameon=False)
-
-    panels = []
-    for i in range(p):
-        who = f"link {i + 1}" if plant_name == "arm" else f"output {i + 1}"
-        panels.append(lambda ax, i=i, who=who: pair(ax, series["e"][:, i], series["e_dot"][:, i],
-                                                    f"$e_{i + 1}$", rf"$\dot e_{i + 1}$", f"tracking errors of {who}"))
-
-    def two_or_each(ax, arr, sym, what):
-        arr = np.asarray(arr).reshape(len(t), -1)
-        if arr.shape[1] == 2:
-            pair(ax, arr[:, 0], arr[:, 1], sym.format(1), sym.format(2), what)
-            return
-        for j in range(arr.shape[1]):
-            ax.plot(t, arr[:, j], lw=1.0, label=sym.format(j + 1))
-        ax.set_title(what, fontsize=9)
-        ax.legend(fontsize=7, loc="upper right", frameon=False)
-
-    panels.append(lambda ax: two_or_each(ax, series["u"], "$u_{}$", "control input signals"))
-    if "theta_norm" in series:
-        panels.append(lambda ax: two_or_each(ax, series["theta_norm"], r"$\|\theta_{}\|$",
-                                             "norm of fuzzy parameters"))
-    if has_nussbaum(series):
-        for key, label in (("N", r"$N(\zeta)$"), ("zeta", r"$\zeta$")):
-            def one(ax, key=key, label=label):
-                ax.plot(t, np.asarray(series[key]).reshape(len(t), -1)[:, 0], color="k", **solid)
-                ax.set_title(f"evolution of {label}", fontsize=9)
-            panels.append(one)
-    for k, (ax, draw) in enumerate(zip(axes, panels)):
-        draw(ax)
-        ax.set_xlabel(f"({_LETTERS[k]})  t (s)", fontsize=8)
-        ax.tick_params(labelsize=7)
-        ax.grid(alpha=0.3, lw=0.5)
-        if t.size:
-            ax.set_xlim(t[0], t[-1])
-    for ax in axes[len(panels):]:
-        ax.set_visible(False)
+    t = np.asarray(series["t"], float).reshape(-1)
+    size, boxes = panel_boxes(build_panels(series, plant_type))
+    fig = plt.figure(figsize=size, dpi=DPI)
+    split_at = ZOOM_FROM if t.size and t[-1] - t[0] >= SPLIT_MIN_DURATION else None
+    for panel, box in boxes:
+        draw_panel(fig, box, panel, t, split_at, end_mark=end_mark)
     if title:
-        fig.suptitle(title, fontsize=10, y=1 - 0.06 / (rows * PANEL_SIZE[1]), va="top")
-    fig.tight_layout(rect=(0, 0, 1, 1 - 0.3 / (rows * PANEL_SIZE[1])) if title else None)
+        lines = [w for line in title.splitlines() for w in textwrap.wrap(line, TITLE_WIDTH)]
+        if len(lines) > TITLE_LINES:
+            lines = lines[:TITLE_LINES - 1] + [lines[TITLE_LINES - 1][:TITLE_WIDTH - 4] + " ..."]
+        fig.suptitle("\n".join(lines), fontsize=10, y=1 - 0.08 / size[1], va="top")
+    return fig
+
+
+def render(fig: Any, fmt: str) -> bytes:
+    """The figure as PNG, PDF or SVG bytes (``fmt`` without the dot)."""
+    buf = io.BytesIO()
+    extra = {"pil_kwargs": {"optimize": True}} if fmt == "png" else {}
+    fig.savefig(buf, format=fmt, dpi=DPI, **extra)  # no bbox_inches="tight": the PNG stays figure_pixels()
+    return buf.getvalue()
+
+
+def plot_series(series: Mapping[str, np.ndarray], out_dir: str | Path, title: str = "",
+                plant_type: str = "arm", end_mark: bool = False) -> list[Path]:
+    """Write ``figure.png`` and ``figure.pdf`` in ``out_dir`` (created if needed); return their paths."""
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = [out_dir / f"{FIGURE_NAME}.png", out_dir / f"{FIGURE_NAME}.pdf"]
-    for path in paths:
-        fig.savefig(path, dpi=DPI)  # no bbox_inches="tight": the pixel size stays figure_pixels()
-    plt.close(fig)
+    _make_dir(out_dir)
+    return _write(make_figure(series, title, plant_type, end_mark),
+                  [out_dir / f"{FIGURE_NAME}.png", out_dir / f"{FIGURE_NAME}.pdf"], overwrite=True)
+
+
+def _write(fig: Any, paths: list[Path], overwrite: bool) -> list[Path]:
+    try:
+        for path in paths:
+            atomic_write_bytes(path, render(fig, path.suffix[1:]), overwrite=overwrite)
+    finally:
+        _pyplot().close(fig)
     return paths
 
 
-def _title(cfg: Mapping[str, Any] | None) -> tuple[str, str]:
-    if not cfg:
-        return "", "arm"
-    plant = cfg.get("plant", {}).get("type", "")
-    ctrl = cfg.get("controller", {}).get("type", "")
-    example = {"arm": "Example 1 (two-link arm)", "academic": "Example 2 (academic plant)"}.get(plant, plant)
-    number = {"direct": "controller 1", "indirect": "controller 2", "nussbaum": "controller 3"}.get(ctrl, ctrl)
-    return f"{example}, {number}", plant
+def _make_dir(path: Path) -> None:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise FuzzyMujocoError(f"{path}: cannot create the folder: {exc.strerror or exc}") from None
 
 
-def plot_run(run_dir: str | Path, out_dir: str | Path | None = None) -> list[Path]:
-    """Figures of a run folder (``timeseries.npz``, and ``config.yaml`` for the title) into ``out_dir``.
+def output_paths(run_dir: Path, out: str | Path | None, overwrite: bool = False) -> tuple[list[Path], bool]:
+    """(files to write, may they replace existing files) for ``plot RUN_DIR [--out OUT]``.
+
+    No ``OUT``: ``RUN_DIR/figure.png`` and ``figure.pdf``, replaced on each plot. ``OUT`` ending in
+    .png, .pdf or .svg: that one file, which must not exist unless ``overwrite``. Any other ``OUT``:
+    a folder (created if needed) for ``figure.png`` and ``figure.pdf``.
 
     Raises
     ------
     FuzzyMujocoError
-        If the folder or its ``timeseries.npz`` is missing or unreadable, or matplotlib is missing.
+        If ``OUT`` is an existing file (and not ``overwrite``), or an existing file that is not a figure.
+    """
+    if out is None:
+        return [run_dir / f"{FIGURE_NAME}.png", run_dir / f"{FIGURE_NAME}.pdf"], True
+    out = Path(out)
+    if out.suffix.lower() in FORMATS and not out.is_dir():
+        if (out.exists() or out.is_symlink()) and not overwrite:
+            raise FuzzyMujocoError(f"--out {out}: already exists; choose another file name or remove it first")
+        return [out], True
+    if out.exists() and not out.is_dir():
+        raise FuzzyMujocoError(f"--out {out}: is a file; expected a folder or a file name ending in "
+                               f"{', '.join(FORMATS)}")
+    return [out / f"{FIGURE_NAME}.png", out / f"{FIGURE_NAME}.pdf"], True
+
+
+def read_series(npz: Path) -> dict[str, np.ndarray]:
+    """The :data:`KEYS` of ``timeseries.npz`` (no pickles; bounded size); FuzzyMujocoError otherwise."""
+    try:
+        with zipfile.ZipFile(npz) as zf:
+            size = sum(info.file_size for info in zf.infolist())
+        if size > MAX_NPZ_BYTES:
+            raise FuzzyMujocoError(f"{npz}: {size / 2**30:.1f} GiB uncompressed, more than the "
+                                   f"{MAX_NPZ_BYTES / 2**30:.0f} GiB plot reads")
+        with np.load(npz, allow_pickle=False) as z:
+            return {k: z[k] for k in KEYS if k in z.files}
+    except FuzzyMujocoError:
+        raise
+    except Exception as exc:
+        raise FuzzyMujocoError(f"{npz}: cannot read: {exc}") from None
+
+
+def plot_run(run_dir: str | Path, out_dir: str | Path | None = None, *, overwrite: bool = False) -> list[Path]:
+    """Figures of a run folder (``timeseries.npz``; ``config.yaml`` and ``metrics.json`` for the title).
+
+    Parameters
+    ----------
+    run_dir
+        The run folder.
+    out_dir
+        None (``RUN_DIR/figure.png`` and ``.pdf``), a folder, or one file ending in .png, .pdf or .svg
+        (see :func:`output_paths`).
+    overwrite
+        Let an ``out_dir`` that names an existing file be replaced.
+
+    Raises
+    ------
+    FuzzyMujocoError
+        If the folder or its ``timeseries.npz`` is missing or unreadable, the output cannot be written,
+        or matplotlib is missing.
     """
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
@@ -158,20 +214,15 @@ def plot_run(run_dir: str | Path, out_dir: str | Path | None = None) -> list[Pat
     npz = run_dir / "timeseries.npz"
     if not npz.is_file():
         raise FuzzyMujocoError(f"{npz}: missing; expected a run folder written by fuzzy-mujoco run")
+    paths, replace = output_paths(run_dir, out_dir, overwrite)
     _pyplot()  # the missing-matplotlib message before any work
-    try:
-        with np.load(npz) as z:
-            series = {k: z[k] for k in z.files}
-    except Exception as exc:
-        raise FuzzyMujocoError(f"{npz}: cannot read: {exc}") from None
-    cfg = None
-    cfg_path = run_dir / "config.yaml"
-    if cfg_path.is_file():
-        import yaml
-
-        try:
-            cfg = yaml.safe_load(cfg_path.read_text())
-        except yaml.YAMLError:
-            cfg = None
-    title, plant = _title(cfg if isinstance(cfg, dict) else None)
-    return plot_series(series, out_dir if out_dir is not None else run_dir, title=title, plant_name=plant)
+    series = read_series(npz)
+    check_series(series, str(npz))
+    cfg, metrics = ptx.read_config(run_dir), ptx.read_metrics(run_dir)
+    t = np.asarray(series["t"], float).reshape(-1)
+    title = ptx.figure_title(cfg, metrics, float(t[-1]) if t.size else None, int(t.size))
+    plant = str((cfg or {}).get("plant", {}).get("type", "arm")) if isinstance((cfg or {}).get("plant"), dict) else "arm"
+    status = str((metrics or {}).get("status", ""))
+    _make_dir(paths[0].parent)
+    fig = make_figure(series, title, plant, end_mark=status.startswith(("diverged", "interrupted")))
+    return _write(fig, paths, overwrite=replace)
