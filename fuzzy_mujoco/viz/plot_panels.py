@@ -6,8 +6,9 @@ Pure data (no drawing), so the layout and the labels can be tested without rende
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -49,6 +50,8 @@ class Line:
 class Strip:
     ylabel: str
     lines: list[Line] = field(default_factory=list)
+    hlines: list[float] = field(default_factory=list)
+    """Levels drawn as grey dashed lines (the torque limit ±u_max)."""
 
 
 @dataclass
@@ -85,8 +88,12 @@ def _units_label(units: list[str]) -> str:
     return ", ".join(dict.fromkeys(units))
 
 
-def build_panels(series: Mapping[str, np.ndarray], plant_type: str = "arm") -> list[Panel]:
-    """The figure's panels, in order: outputs (when recorded), then the paper's (a), (b), ..."""
+def build_panels(series: Mapping[str, np.ndarray], plant_type: str = "arm",
+                 u_limit: Sequence[float] | None = None) -> list[Panel]:
+    """The figure's panels, in order: outputs (when recorded), then the paper's (a), (b), ...
+
+    ``u_limit`` (``sim.torque_limit``, one per input) adds the ±limit lines to the input panel.
+    """
     n, p = len(series["t"]), _outputs(series)
     out_u, in_u = ptx.plant_units(plant_type, p)
     who = [f"link {i + 1}" if plant_type == "arm" else f"output {i + 1}" for i in range(p)]
@@ -113,6 +120,8 @@ def build_panels(series: Mapping[str, np.ndarray], plant_type: str = "arm") -> l
         return Panel(title, [Strip(f"{whole if k > 1 else sym.format(1)} ({unit})", lines)])
 
     lettered.append(pair("u", "$u_{}$", "$u$", "control input signals", _units_label(in_u)))
+    if u_limit:
+        lettered[-1].strips[0].hlines = sorted({s * float(v) for v in u_limit for s in (-1, 1)})
     if "theta_norm" in series:
         # ψ is a vector of normalised firing strengths (dimensionless), so θᵀψ, and ‖θ‖, carry the
         # units of what the fuzzy system estimates: the ideal control (eq. 33) or α (eq. 60), both u's.
@@ -161,5 +170,5 @@ def panel_count(series: Mapping[str, np.ndarray]) -> int:
 
 
 def figure_size(series: Mapping[str, np.ndarray], plant_type: str = "arm") -> tuple[float, float]:
-    """(width, height) in inches of the figure of ``series``."""
+    """(width, height) in inches of the figure of ``series`` (the torque limit does not change it)."""
     return panel_boxes(build_panels(series, plant_type))[0]

@@ -9,10 +9,12 @@ nearest packaged config is the best reference the folder allows.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import yaml
 
@@ -52,12 +54,12 @@ def plant_units(plant_type: str, p: int) -> tuple[list[str], list[str]]:
     :data:`FALLBACK_UNITS`, then :data:`DEFAULT_UNITS`.
     """
     out_fb, in_fb = FALLBACK_UNITS.get(plant_type, DEFAULT_UNITS)
-    cls = None
-    try:
-        from fuzzy_mujoco.plants.plant import get_plant_class
+    from fuzzy_mujoco.errors import FuzzyMujocoError
+    from fuzzy_mujoco.plants.plant import get_plant_class
 
-        cls = get_plant_class(plant_type)
-    except Exception:  # an unknown or broken plug-in plant: the fallback table still labels the axes
+    try:
+        cls: Any = get_plant_class(plant_type)
+    except FuzzyMujocoError:  # a plug-in plant not installed here: the fallback table still labels the axes
         cls = None
     return (_per_output(getattr(cls, "OUTPUT_UNITS", None), p, out_fb),
             _per_output(getattr(cls, "INPUT_UNITS", None), p, in_fb))
@@ -104,6 +106,18 @@ def read_metrics(run_dir: Path) -> dict[str, Any] | None:
     return m if isinstance(m, dict) else None
 
 
+def config_value(cfg: Mapping[str, Any] | None, key: str, kind: type) -> Any:
+    """``cfg[a][b]`` for ``key = "a.b"`` if present and of type ``kind`` (lists: of numbers), else None."""
+    node: Any = cfg
+    for part in key.split("."):
+        if not isinstance(node, Mapping):
+            return None
+        node = node.get(part)
+    if kind is list:
+        return _numbers(node)
+    return node if isinstance(node, kind) else None
+
+
 def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     """Dotted key → leaf value (lists are leaves)."""
     flat: dict[str, Any] = {}
@@ -139,19 +153,17 @@ def config_diff(run: Mapping[str, Any], ref: Mapping[str, Any]) -> list[tuple[st
 def _reference_configs(plant: Any, ctrl: Any) -> list[tuple[str, dict[str, Any]]]:
     """(name, resolved config as plain data) of the packaged paper configs and the built-in defaults."""
     from fuzzy_mujoco.config.loader import dump_config, load_config, resolve_config
+    from fuzzy_mujoco.errors import FuzzyMujocoError
     from fuzzy_mujoco.io.resources import config_path
 
     refs: list[tuple[str, dict[str, Any]]] = []
-    for name in PAPER_CONFIGS:
-        try:
-            refs.append((f"configs/{name}", yaml.safe_load(dump_config(load_config(config_path(name))))))
-        except Exception:  # a packaged config that no longer loads is no reference
-            continue
-    try:
-        base = resolve_config({"plant": {"type": plant}, "controller": {"type": ctrl}})
-        refs.append(("the built-in defaults", yaml.safe_load(dump_config(base))))
-    except Exception:  # a plug-in type that is not installed here: compare with the paper configs only
-        pass
+    loaders = [(f"configs/{name}", lambda name=name: load_config(config_path(name))) for name in PAPER_CONFIGS]
+    loaders.append(("the built-in defaults",
+                    lambda: resolve_config({"plant": {"type": plant}, "controller": {"type": ctrl}})))
+    for label, load in loaders:
+        # a packaged config that no longer loads, or a plug-in type not installed here, is no reference
+        with contextlib.suppress(FuzzyMujocoError):
+            refs.append((label, yaml.safe_load(dump_config(load()))))
     return refs
 
 
@@ -192,8 +204,36 @@ def overrides_text(ref: str, diff: Sequence[tuple[str, Any]], limit: int = MAX_O
     return f"overrides of {ref}: {shown}{more}"
 
 
-def status_text(metrics: Mapping[str, Any] | None, t_last: float | None, n_rows: int) -> str:
-    """How the run ended: ``completed``, ``diverged at t = 0.448 s (u exceeded 1e+09 ...)``, ..."""
+def _numbers(v: Any) -> list[float] | None:
+    if isinstance(v, list) and v and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+        return [float(x) for x in v]
+    return None
+
+
+def _figures(metrics: Mapping[str, Any], out_unit: str, in_unit: str) -> str:
+    """``"tail RMS e = 0.00073, 0.0004 rad; peak |u| = 38.2, 28.9 N·m"`` from what metrics.json holds."""
+    parts = []
+    rms, peak = _numbers(metrics.get("rms_error_tail")), _numbers(metrics.get("max_abs_torque"))
+    if rms:
+        parts.append("tail RMS e = " + ", ".join(f"{v:.2g}" for v in rms) + f" {out_unit}")
+    if peak:
+        parts.append("peak |u| = " + ", ".join(f"{v:.3g}" for v in peak) + f" {in_unit}")
+    return "; ".join(parts)
+
+
+def status_text(metrics: Mapping[str, Any] | None, t_last: float | None, n_rows: int,
+                units: tuple[str, str] = DEFAULT_UNITS) -> str:
+    """How the run ended, e.g. ``completed, tail RMS e = ... rad; ...`` or ``diverged: u exceeded ...``.
+
+    Parameters
+    ----------
+    metrics
+        The run's metrics.json (None when missing).
+    t_last, n_rows
+        Time (s) of the last sample and the number of samples in timeseries.npz.
+    units
+        (output unit, input unit) for the tail error and the peak input.
+    """
     if n_rows == 0:
         rows = "no samples recorded"
     else:
@@ -204,13 +244,17 @@ def status_text(metrics: Mapping[str, Any] | None, t_last: float | None, n_rows:
     tracking = metrics.get("tracking")
     if tracking is False or (isinstance(tracking, str) and tracking.startswith("not")):
         status += ", not tracking"
+    message = " ".join(str(metrics.get("message") or "").split())[:100]
     t_end = metrics.get("t_end")
-    if status.startswith(("diverged", "interrupted")) and isinstance(t_end, (int, float)):
-        status += f" at t = {t_end:.4g} s"
-    message = str(metrics.get("message") or "")
-    if message and not status.startswith("completed"):
-        status += f" ({message[:80]})"
-    return ", ".join(x for x in (status, rows) if x)
+    if status.startswith(("diverged", "interrupted")):
+        if message:
+            status += f": {message}"
+        elif isinstance(t_end, (int, float)):
+            status += f" at t = {t_end:.4g} s"
+    elif message:
+        status += f" ({message})"
+    figures = _figures(metrics, *units) if n_rows and status.startswith("completed") else ""
+    return ", ".join(x for x in (status, rows, figures) if x)
 
 
 def experiment_name(cfg: Mapping[str, Any] | None) -> str:
@@ -225,7 +269,8 @@ def experiment_name(cfg: Mapping[str, Any] | None) -> str:
 def figure_title(cfg: Mapping[str, Any] | None, metrics: Mapping[str, Any] | None,
                  t_last: float | None, n_rows: int) -> str:
     """Two lines: experiment and status; the overrides against the nearest packaged config."""
-    head = f"{experiment_name(cfg)}: {status_text(metrics, t_last, n_rows)}"
+    out_u, in_u = plant_units(config_value(cfg, "plant.type", str) or "", 1)
+    head = f"{experiment_name(cfg)}: {status_text(metrics, t_last, n_rows, (out_u[0], in_u[0]))}"
     if not cfg:
         return head
     return head + "\n" + overrides_text(*config_overrides(cfg))

@@ -23,8 +23,9 @@ from __future__ import annotations
 import io
 import textwrap
 import zipfile
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +34,14 @@ from fuzzy_mujoco.io.safe_write import atomic_write_bytes
 from fuzzy_mujoco.viz import plot_text as ptx
 from fuzzy_mujoco.viz.plot_axes import draw_panel
 from fuzzy_mujoco.viz.plot_panels import (  # noqa: F401  (re-exported: the module's public API)
-    FIG_WIDTH, TITLE_LINES, build_panels, figure_size, has_nussbaum, panel_boxes, panel_count)
+    FIG_WIDTH,
+    TITLE_LINES,
+    build_panels,
+    figure_size,
+    has_nussbaum,
+    panel_boxes,
+    panel_count,
+)
 
 DPI = 100
 """Resolution of the PNG (dots per inch); the PNG is ``FIG_WIDTH·DPI`` pixels wide."""
@@ -50,7 +58,7 @@ MAX_NPZ_BYTES = 4 << 30
 KEYS = ("t", "e", "e_dot", "u", "y", "yd", "theta_norm", "zeta", "N")
 """The series the figure reads (others in the file, such as x and S, stay on disk)."""
 REQUIRED = ("t", "e", "e_dot", "u")
-TITLE_WIDTH = 150
+TITLE_WIDTH = 130
 """Characters per title line before it wraps."""
 
 
@@ -68,7 +76,7 @@ def _pyplot():
 def figure_pixels(series: Mapping[str, np.ndarray], plant_type: str = "arm") -> tuple[int, int]:
     """(width, height) in pixels of the PNG :func:`plot_series` writes for ``series``."""
     w, h = figure_size(series, plant_type)
-    return int(round(w * DPI)), int(round(h * DPI))
+    return round(w * DPI), round(h * DPI)
 
 
 def check_series(series: Mapping[str, np.ndarray], source: str = "timeseries.npz") -> None:
@@ -76,15 +84,21 @@ def check_series(series: Mapping[str, np.ndarray], source: str = "timeseries.npz
     for key in REQUIRED:
         if key not in series:
             raise FuzzyMujocoError(f"{source}: no {key!r} series; expected one written by fuzzy-mujoco run")
-    n = len(np.asarray(series["t"]).reshape(-1))
+    t = np.asarray(series["t"])
+    if t.ndim != 1:
+        raise FuzzyMujocoError(f"{source}: 't' has shape {t.shape}, expected one time per row")
     for key in KEYS:
-        if key in series and np.asarray(series[key]).shape[:1] != (n,):
-            raise FuzzyMujocoError(f"{source}: {key!r} has shape {np.asarray(series[key]).shape}, "
-                                   f"expected {n} rows like 't'")
+        if key not in series:
+            continue
+        arr = np.asarray(series[key])
+        if arr.shape[:1] != t.shape or arr.ndim > 2:
+            raise FuzzyMujocoError(f"{source}: {key!r} has shape {arr.shape}, expected {t.size} rows like 't'")
+        if not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
+            raise FuzzyMujocoError(f"{source}: {key!r} holds {arr.dtype} values, expected numbers")
 
 
 def make_figure(series: Mapping[str, np.ndarray], title: str = "", plant_type: str = "arm",
-                end_mark: bool = False) -> Any:
+                end_mark: bool = False, u_limit: Sequence[float] | None = None) -> Any:
     """The matplotlib Figure of ``series`` (see the module docstring for the layout).
 
     Parameters
@@ -98,11 +112,13 @@ def make_figure(series: Mapping[str, np.ndarray], title: str = "", plant_type: s
         ``plant.type``: names the panels (links of the arm) and picks the units.
     end_mark
         Mark the last sample on every rest-of-run axis (a diverged or interrupted run).
+    u_limit
+        ``sim.torque_limit`` (one per input, or None): drawn as ±limit lines on the input panel.
     """
     check_series(series)
     plt = _pyplot()
     t = np.asarray(series["t"], float).reshape(-1)
-    size, boxes = panel_boxes(build_panels(series, plant_type))
+    size, boxes = panel_boxes(build_panels(series, plant_type, u_limit))
     fig = plt.figure(figsize=size, dpi=DPI)
     split_at = ZOOM_FROM if t.size and t[-1] - t[0] >= SPLIT_MIN_DURATION else None
     for panel, box in boxes:
@@ -183,9 +199,7 @@ def read_series(npz: Path) -> dict[str, np.ndarray]:
                                    f"{MAX_NPZ_BYTES / 2**30:.0f} GiB plot reads")
         with np.load(npz, allow_pickle=False) as z:
             return {k: z[k] for k in KEYS if k in z.files}
-    except FuzzyMujocoError:
-        raise
-    except Exception as exc:
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
         raise FuzzyMujocoError(f"{npz}: cannot read: {exc}") from None
 
 
@@ -224,5 +238,8 @@ def plot_run(run_dir: str | Path, out_dir: str | Path | None = None, *, overwrit
     plant = str((cfg or {}).get("plant", {}).get("type", "arm")) if isinstance((cfg or {}).get("plant"), dict) else "arm"
     status = str((metrics or {}).get("status", ""))
     _make_dir(paths[0].parent)
-    fig = make_figure(series, title, plant, end_mark=status.startswith(("diverged", "interrupted")))
+    limit = ((cfg or {}).get("sim") or {}).get("torque_limit") if isinstance((cfg or {}).get("sim"), dict) else None
+    limit = [float(v) for v in limit] if isinstance(limit, list) and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in limit) else None
+    fig = make_figure(series, title, plant, end_mark=status.startswith(("diverged", "interrupted")), u_limit=limit)
     return _write(fig, paths, overwrite=replace)
