@@ -142,8 +142,10 @@ def test_the_rest_of_the_run_starts_at_2_s_on_a_scale_the_kick_does_not_flatten(
 
 
 def test_short_runs_are_not_split():
-    fig = plotting.make_figure(fake_series(n=300))  # 3 s < SPLIT_MIN_DURATION
+    fig = plotting.make_figure(fake_series(n=240))  # 2.39 s < SPLIT_MIN_DURATION
     assert {ax.get_gid() for ax in fig.axes} == {"full"}
+    fig = plotting.make_figure(fake_series(n=300))  # 2.99 s: the rest of the run is 2-2.99 s
+    assert {ax.get_xlim()[0] for ax in fig.axes if ax.get_gid() == "rest"} == {2.0}
 
 
 def test_legends_sit_above_the_data():
@@ -171,6 +173,10 @@ def test_the_envelope_keeps_min_and_max_and_averages_the_chatter():
     y = np.where(np.arange(1000) % 2, 3.0, -1.0)
     tm, lo, mean, hi = plot_lines.envelope(t, y, bins=100)
     assert tm.size == 100 and np.all(lo == -1.0) and np.all(hi == 3.0) and np.allclose(mean, 1.0)
+    t2 = np.arange(7116) * 5e-4  # not a multiple of the bin count: the blocks still cover the run evenly
+    tm2, lo2, _, hi2 = plot_lines.envelope(t2, np.sin(t2), bins=900)
+    assert tm2.size == 900 and t2[-1] - tm2[-1] < 5e-4 * 7116 / 900
+    assert np.ptp(np.diff(tm2)) < 1e-3 and np.all(hi2 - lo2 < 0.01)
     y[5:15] = np.inf  # non-finite samples are skipped, not an infinite band
     y[20:30] = np.nan  # and a bin with nothing finite is a gap
     _, lo, _, hi = plot_lines.envelope(t, y, bins=100)
@@ -229,18 +235,24 @@ def test_overrides_ignore_output_keys_and_are_counted_beyond_the_limit():
     assert text.startswith("overrides of X: plant.x0=0, sim.duration=3") and text.endswith("and 1 more")
 
 
-def test_the_real_run_through_the_command_handler(tmp_path, capsys):
+@pytest.mark.parametrize("argv, code, status, override", [
+    (["--set", "sim.duration=0.5"], 0, "controller 1: completed", "sim.duration=0.5"),
+    # the README's unknown-direction example at a 1 ms step: diverges at t = 0.448 s, exit 3
+    ([str(config_path("paper/ex1_controller3.yaml")), "--set", "plant.control_direction=-1", "--set", "sim.timestep=0.001"],
+     3, "controller 3: diverged: u exceeded", "plant.control_direction=-1")])
+def test_real_runs_through_the_command_handler(tmp_path, capsys, argv, code, status, override):
     from fuzzy_mujoco.cli.main import main
 
     run = tmp_path / "run"
-    assert main(["run", "--quiet", "--set", "sim.duration=0.5", "--out", str(run)]) == 0
+    assert main(["run", "--quiet", *argv, "--out", str(run)]) == code
+    capsys.readouterr()
     assert inspect_cli.handlers()["plot"](argparse.Namespace(run_dir=str(run), out=None)) == 0
     printed = capsys.readouterr().out.split()
     assert printed == [str(run / "figure.png"), str(run / "figure.pdf")]
     series = dict(np.load(run / "timeseries.npz"))
     assert png_size(run / "figure.png") == plotting.figure_pixels(series)
     title = plot_text.figure_title(plot_text.read_config(run), plot_text.read_metrics(run), 0.5, len(series["t"]))
-    assert "controller 1: completed" in title and "sim.duration=0.5" in title
+    assert status in title and override in title
 
 
 # --- runs that ended early, and where the figure goes --------------------------------------------------

@@ -42,30 +42,24 @@ def finite(y: np.ndarray) -> np.ndarray:
 
 
 def envelope(t: np.ndarray, y: np.ndarray, bins: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(t_mid, lo, mean, hi) of ``y`` over ``bins`` blocks of equal sample count.
+    """(t_mid, lo, mean, hi) of ``y`` over ``bins`` consecutive blocks of (nearly) equal sample count.
 
     With fewer than ``2·bins`` samples the series is returned as it is (lo = mean = hi = y). NaN samples
-    are skipped; an all-NaN block gives NaN (a gap).
+    are skipped; a block with no finite sample gives NaN (a gap).
     """
     t, y = np.asarray(t, float), finite(y)
     n = t.size
     if n < 2 * bins:
         return t, y, y, y
-    size = n // bins
-    m = size * bins
-    tb, yb = t[:m].reshape(bins, size), y[:m].reshape(bins, size)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN blocks of a diverged tail
-        lo, mean, hi = np.nanmin(yb, axis=1), np.nanmean(yb, axis=1), np.nanmax(yb, axis=1)
-    tm = tb.mean(axis=1)
-    if m < n:  # the leftover samples form one more, shorter block: the plot reaches the last sample
-        rest = y[m:]
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            extra = (np.nanmin(rest), np.nanmean(rest), np.nanmax(rest))
-        tm = np.append(tm, t[m:].mean())
-        lo, mean, hi = np.append(lo, extra[0]), np.append(mean, extra[1]), np.append(hi, extra[2])
-    return tm, lo, mean, hi
+    starts = np.linspace(0, n, bins + 1).astype(int)[:-1]  # block sizes differ by at most one sample
+    counts = np.diff(np.append(starts, n))
+    ok = np.isfinite(y)
+    lo, hi = np.fmin.reduceat(y, starts), np.fmax.reduceat(y, starts)  # fmin/fmax skip NaN
+    k = np.add.reduceat(ok.astype(float), starts)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.add.reduceat(np.where(ok, y, 0.0), starts) / k
+    mean[k == 0] = np.nan
+    return np.add.reduceat(t, starts) / counts, lo, mean, hi
 
 
 def draw(ax: Any, t: np.ndarray, y: np.ndarray, style: dict[str, Any], label: str | None, bins: int) -> None:

@@ -6,7 +6,7 @@ axis), (c) u1 (dotted) and u2 (solid), (d) ‖θ1‖ (dotted) and ‖θ2‖ (sol
 (when the run recorded ``zeta`` and ``N``) (e) N(ζ) and (f) ζ.
 
 The first 2 s of the paper's runs hold a kick (u of tens of N·m) that, on one linear axis, flattens the
-rest of the run (|u| ≤ 15 N·m after t = 2 s). Each lettered panel of a run of 4 s or more is
+rest of the run (|u| ≤ 15 N·m after t = 2 s). Each lettered panel of a run of 2.5 s or more is
 therefore split: t ∈ [0, 2] s on a narrow axis with its scale on the left, t ≥ 2 s on a wide axis with
 its own scale on the right. Every y axis names its quantity and unit (the plant's ``OUTPUT_UNITS`` /
 ``INPUT_UNITS``, see :mod:`fuzzy_mujoco.viz.plot_text`); legends sit above the axes, never on the
@@ -49,8 +49,8 @@ FIGURE_NAME = "figure"
 """``figure.png`` and ``figure.pdf`` in the output folder."""
 ZOOM_FROM = 2.0
 """s: split point of each lettered panel (the kick before, the rest of the run after)."""
-SPLIT_MIN_DURATION = 2 * ZOOM_FROM
-"""s: runs shorter than this are drawn on one axis per strip (there is no "rest of the run")."""
+SPLIT_MIN_DURATION = 2.5
+"""s: runs shorter than this are drawn on one axis per strip (too little "rest of the run" to show)."""
 FORMATS = (".png", ".pdf", ".svg")
 """File name endings ``--out`` takes as one figure file; anything else names a folder."""
 MAX_NPZ_BYTES = 4 << 30
