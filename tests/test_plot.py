@@ -15,7 +15,8 @@ import struct
 import subprocess
 import sys
 
-import matplotlib  # noqa: F401  (in the test extra)
+import matplotlib  # (in the test extra)
+import matplotlib.colors
 import numpy as np
 import pytest
 
@@ -165,7 +166,11 @@ def test_u1_and_u2_keep_the_paper_styles_and_a_chattering_u_becomes_a_band():
     assert u1.get_linestyle() == ":" and u2.get_linestyle() == "-"  # the paper: u1 dotted, u2 solid
     assert u1.get_color() != u2.get_color()
     assert len(u2.get_xdata()) <= plot_axes.BINS["rest"] + 1  # decimated: 18 000 samples, one point per bin
-    assert len(u_rest.collections) == 2  # one min-max band per input
+    # u2's min-max band is filled, u1's outlined (two thin edges in u1's colour), so overlaps stay apart
+    assert len(u_rest.collections) == 1 and tuple(u_rest.collections[0].get_facecolor()[0][:3]) == \
+        matplotlib.colors.to_rgb(u2.get_color())
+    edges = [ln for ln in u_rest.get_lines() if ln.get_color() == u1.get_color() and ln is not u1]
+    assert len(edges) == 2 and all(ln.get_linewidth() < u1.get_linewidth() for ln in edges)
 
 
 def test_the_envelope_keeps_min_and_max_and_averages_the_chatter():

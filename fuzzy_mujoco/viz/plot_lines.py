@@ -6,8 +6,9 @@ colour-blind readers), so a panel reads the same printed in grey or on screen.
 
 A sliding-mode term (K0 Sign(S), controller 3 especially) makes u switch at the step rate: drawn sample
 by sample, 10^5 points fill the panel with ink and u1 hides u2. Each series is cut into bins of equal
-length; the bin's min-max range is a translucent band (how hard it chatters) and the bin mean a line
-(the equivalent control), drawn in the series' style on top of the band.
+length; the bin's min-max range is a band (how hard it chatters) and the bin mean a line (the
+equivalent control), drawn in the series' style on top of the band. The solid series' band is filled
+and translucent, the dotted series' band only outlined, so two overlapping bands do not mix colours.
 """
 
 from __future__ import annotations
@@ -18,10 +19,10 @@ from typing import Any
 import numpy as np
 
 BLUE, VERMILLION, GREY = "#0072B2", "#D55E00", "#555555"
-FIRST: dict[str, Any] = {"color": BLUE, "ls": ":", "lw": 1.6}
-"""The paper's dotted line (e_i, u1, ‖θ1‖)."""
-SECOND: dict[str, Any] = {"color": VERMILLION, "ls": "-", "lw": 1.1}
-"""The paper's solid line (ė_i, u2, ‖θ2‖, N(ζ), ζ)."""
+FIRST: dict[str, Any] = {"color": BLUE, "ls": ":", "lw": 1.6, "band": "edges"}
+"""The paper's dotted line (e_i, u1, ‖θ1‖); its min-max band is outlined, not filled."""
+SECOND: dict[str, Any] = {"color": VERMILLION, "ls": "-", "lw": 1.1, "band": "fill"}
+"""The paper's solid line (ė_i, u2, ‖θ2‖, N(ζ), ζ); its min-max band is filled."""
 REFERENCE: dict[str, Any] = {"color": "k", "ls": "--", "lw": 0.9}
 """The reference y_d, under the output it is tracked by."""
 BAND_ALPHA = 0.18
@@ -66,10 +67,12 @@ def draw(ax: Any, t: np.ndarray, y: np.ndarray, style: dict[str, Any], label: st
     """Draw ``y(t)`` on ``ax``: band + mean line when long, markers when very short."""
     tm, lo, mean, hi = envelope(t, y, bins)
     kw = dict(style)
+    band = kw.pop("band", "fill")
     if t.size < MARKERS_BELOW:
         kw.update(marker="o", ms=3)
     if tm.size < t.size:
-        ax.fill_between(tm, lo, hi, color=style["color"], alpha=BAND_ALPHA, lw=0)
+        if band == "fill":  # one band filled, the other outlined: where they overlap both stay legible
+            ax.fill_between(tm, lo, hi, color=style["color"], alpha=BAND_ALPHA, lw=0)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             span = np.nanmax(hi) - np.nanmin(lo) if np.any(np.isfinite(hi)) else 0.0
