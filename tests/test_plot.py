@@ -198,12 +198,14 @@ def test_a_torque_limit_is_drawn_on_the_input_panel():
 
 
 def test_a_diverging_tail_gets_a_symlog_axis_and_an_ordinary_run_does_not():
-    s = fake_series(n=400, nussbaum=False)
-    s["u"][-5:] *= 1e5
-    fig = plotting.make_figure(s, end_mark=True)
-    u_ax = next(ax for ax in fig.axes if ax.get_ylabel() == "$u$ (N·m)")
-    assert u_ax.get_yscale() == "symlog"
-    assert u_ax.get_xlim()[1] > s["t"][-1]  # room for the end mark
+    for n, kind in ((200, "full"), (400, "rest")):  # one axis (2 s), or split (4 s): the tail is on the right
+        s = fake_series(n=n, nussbaum=False)
+        s["u"][-5:] *= 1e5
+        fig = plotting.make_figure(s, end_mark=True)
+        u_ax = next(ax for ax in fig.axes if ax.get_gid() == kind and "u_1" in str(ax.get_legend_handles_labels()))
+        assert u_ax.get_yscale() == "symlog"
+        assert u_ax.get_xlim()[1] > s["t"][-1]  # room for the end mark
+        assert any(list(ln.get_xdata()) == [s["t"][-1]] * 2 for ln in u_ax.get_lines())  # the mark itself
     assert all(ax.get_yscale() == "linear" for ax in plotting.make_figure(fake_series()).axes)
 
 
