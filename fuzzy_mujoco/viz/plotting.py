@@ -158,6 +158,8 @@ def _write(fig: Any, paths: list[Path], overwrite: bool) -> list[Path]:
 
 
 def _make_dir(path: Path) -> None:
+    if path.exists() and not path.is_dir():
+        raise FuzzyMujocoError(f"{path}: is a file, not a folder to write the figure into")
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
