@@ -1,0 +1,143 @@
+"""The actuator stages: zero-order hold, command delay, first-order motor lag, torque limit.
+
+Per physics step k (step h, t_k = k h) the chain does, in this order:
+
+1. **Zero-order hold** (``controller.period`` = K h, K ≥ 1 an integer; ``null`` is K = 1):
+   :func:`zoh_due` (k, K) is true exactly when k ≡ 0 (mod K), once per period. Only then does the chain
+   sample the sensor and call the controller (whose adaptive state then advances by K h); the command
+   u_c is held in ``ActuatorState.held`` between updates.
+2. **Delay** (``actuator.delay`` = D h, D ≥ 0 an integer): a ring buffer of D commands. The command
+   applied at step k is the held command of step k − D; for k < D the buffer's initial content is
+   applied, which is **zeros** (the drive outputs nothing until the first command has crossed the link).
+3. **Motor lag** (``actuator.time_constant`` τ > 0): τ u̇_a = u_d − u_a with u_d held over the step,
+   discretised exactly: ``u_a,k+1 = u_a,k + α (u_d,k − u_a,k)``, ``α = 1 − exp(−h/τ)``. The torque
+   applied over step k is the sample u_a,k (the value at the start of the step), so the response to a
+   unit step at t = 0 from rest is exactly 1 − e^{−t_k/τ} at the sample times. τ = 0 (the default)
+   removes the stage: it does not become a one-step delay.
+4. **Torque limit** (``sim.torque_limit``, N·m per input): ``clip(u_a, −limit, limit)``, last, because
+   a drive limits the torque it produces, whatever its command. Without delay and lag this is the
+   existing behaviour of ``sim.torque_limit``.
+
+MuJoCo's own actuator dynamics
+------------------------------
+``dyntype="filterexact"`` with ``dynprm=τ`` integrates ``act`` by the same exact formula, and with the
+default ``actearly="false"`` the force of step k uses ``act`` at the start of the step, exactly as here
+(the test suite checks the two agree step by step). It is not used because (a) the academic plant
+applies u through ``qfrc_applied``, not an actuator, and one stage must serve both plants; (b) an
+``act`` state would change ``MjData`` (``na`` = 2) under the golden tests and under ``mj_inverse``'s
+scratch data; (c) the delay and the clip must sit before and after the lag in one place, and a
+``forcerange`` clip would be reported as ``actuator_force`` while the logged u stays the command.
+MuJoCo 4.0.1's ``MjSpec`` actuators also expose ``delay``/``nsample``/``interp`` (a control history);
+this stage does not depend on them, so its semantics (zeros first, exact integer shift) are fixed here.
+
+Every stage allocates nothing; D and K are fixed for a run.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections import namedtuple
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from fuzzy_mujoco.errors import ConfigError
+
+_jit = njit(cache=True, nogil=True, error_model="numpy")
+
+ActuatorParams = namedtuple("ActuatorParams", "period delay alpha lag limit")
+ActuatorParams.__doc__ = """Parameters of the actuator stages.
+
+period : int
+    K, physics steps per controller update (1: every step).
+delay : int
+    D, physics steps of command delay (0: none).
+alpha : float
+    1 − exp(−h/τ) of the motor lag.
+lag : int
+    1 if the lag is on, 0 if τ = 0.
+limit : float64 array (nu,)
+    Torque limit per input (N·m); ``inf`` for none.
+"""
+ActuatorState = namedtuple("ActuatorState", "held fifo head u_a")
+ActuatorState.__doc__ = """held (nu,), fifo (max(D, 1), nu) zeros, head int64 (1,), u_a (nu,) zeros."""
+
+
+@_jit
+def zoh_due(k, period):
+    """True when step ``k`` starts a controller period: exactly once per ``period`` steps."""
+    return k % period == 0
+
+
+@_jit
+def actuate(p, s, out):
+    """Torque applied over this step from the held command ``s.held``, written into ``out`` (nu,).
+
+    Call once per physics step, after the chain has written ``s.held`` on an update step.
+    """
+    nu = out.shape[0]
+    if p.delay > 0:
+        h = s.head[0]
+        for i in range(nu):
+            out[i] = s.fifo[h, i]
+            s.fifo[h, i] = s.held[i]
+        s.head[0] = (h + 1) % p.delay
+    else:
+        for i in range(nu):
+            out[i] = s.held[i]
+    if p.lag == 1:
+        for i in range(nu):
+            ua = s.u_a[i]
+            s.u_a[i] = ua + p.alpha * (out[i] - ua)
+            out[i] = ua
+    for i in range(nu):
+        lim = p.limit[i]
+        if out[i] > lim:
+            out[i] = lim
+        elif out[i] < -lim:
+            out[i] = -lim
+
+
+def steps_of(value: Any, dt: float, key: str, allow_zero: bool) -> int:
+    """``value`` (s) as an integer number of steps of ``dt``; ConfigError naming ``key`` otherwise.
+
+    A value within 1e-9 relative of an integer multiple counts as that multiple (0.002 / 0.001 is not
+    exactly 2 in binary floating point).
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+        raise ConfigError(f"expected a finite number of seconds, got {value!r}", key=key)
+    ratio = float(value) / dt
+    n = round(ratio)
+    if abs(ratio - n) > 1e-9 * max(1.0, abs(ratio)) or n < (0 if allow_zero else 1):
+        least = "0" if allow_zero else "one step"
+        raise ConfigError(
+            f"expected a multiple of sim.timestep = {dt:g} s (at least {least}), got {value!r}", key=key)
+    return int(n)
+
+
+def make_actuator(controller_period: Any, delay: Any, time_constant: Any, torque_limit: Any,
+                  nu: int, dt: float) -> tuple[ActuatorParams, ActuatorState]:
+    """Build the actuator stages from ``controller.period``, ``actuator.delay``,
+    ``actuator.time_constant`` and ``sim.torque_limit`` (each may be None) for ``nu`` inputs, step ``dt``.
+    """
+    period = 1 if controller_period is None else steps_of(controller_period, dt, "controller.period", False)
+    n_delay = 0 if delay is None else steps_of(delay, dt, "actuator.delay", True)
+    tau = 0.0 if time_constant is None else time_constant
+    if isinstance(tau, bool) or not isinstance(tau, numbers.Real) or not math.isfinite(tau) or tau < 0:
+        raise ConfigError(f"expected a finite number of seconds >= 0, got {tau!r}",
+                          key="actuator.time_constant")
+    alpha = 1.0 if tau == 0 else -math.expm1(-dt / float(tau))  # 1 − e^{−h/τ} without cancellation
+    if torque_limit is None:
+        limit = np.full(nu, np.inf)
+    else:
+        items = torque_limit if isinstance(torque_limit, (list, tuple)) else [torque_limit] * nu
+        if len(items) != nu or any(isinstance(v, bool) or not isinstance(v, numbers.Real) or not v > 0
+                                   for v in items):
+            raise ConfigError(f"expected null, a number > 0 or a list of {nu} of them, got {torque_limit!r}",
+                              key="sim.torque_limit")
+        limit = np.array([float(v) for v in items])
+    params = ActuatorParams(period, n_delay, float(alpha), int(tau > 0), limit)
+    state = ActuatorState(np.zeros(nu), np.zeros((max(n_delay, 1), nu)), np.zeros(1, np.int64), np.zeros(nu))
+    return params, state
