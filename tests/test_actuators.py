@@ -1,6 +1,5 @@
 """The actuator stages: ZOH once per period, exact delay, exact first-order lag, clip."""
 
-import math
 
 import mujoco
 import numpy as np
@@ -10,35 +9,36 @@ from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.sim.actuators import actuate, make_actuator, zoh_due
 
 
-def _drive(params, state, commands, interpreted=False):
+def _drive(params, commands, interpreted=False):
     """Applied torque per step for a command per step (the chain's order: ZOH, then actuate)."""
     zoh, act = (zoh_due.py_func, actuate.py_func) if interpreted else (zoh_due, actuate)
     out = np.empty_like(commands)
+    held = np.zeros(commands.shape[1])
     updates = []
     for k, u in enumerate(commands):
         if zoh(k, params.period):
             updates.append(k)
-            state.held[:] = u
-        act(params, state, out[k])
+            held[:] = u
+        act(params, held, out[k])
     return out, updates
 
 
 def test_delay_shifts_by_exactly_the_delay_with_zeros_first():
     dt = 1e-3
-    p, s = make_actuator(None, 0.002, None, None, 2, dt)
+    p = make_actuator(None, 0.002, None, None, 2, dt)
     assert p.delay == 2
     u = np.random.default_rng(0).normal(size=(50, 2))
-    out, _ = _drive(p, s, u)
+    out, _ = _drive(p, u)
     assert np.array_equal(out[:2], np.zeros((2, 2)))
     assert np.array_equal(out[2:], u[:-2])
 
 
 def test_zoh_holds_over_the_period_and_updates_once_per_period():
     dt = 1e-4
-    p, s = make_actuator(1e-3, None, None, None, 2, dt)
+    p = make_actuator(1e-3, None, None, None, 2, dt)
     assert p.period == 10
     u = np.random.default_rng(1).normal(size=(95, 2))
-    out, updates = _drive(p, s, u)
+    out, updates = _drive(p, u)
     assert updates == list(range(0, 95, 10))
     for k in range(95):
         assert np.array_equal(out[k], u[10 * (k // 10)])
@@ -46,11 +46,11 @@ def test_zoh_holds_over_the_period_and_updates_once_per_period():
 
 def test_lag_step_response_is_exact_at_the_samples():
     dt, tau = 1e-3, 0.02
-    p, s = make_actuator(None, None, tau, None, 2, dt)
-    out, _ = _drive(p, s, np.ones((200, 2)))
+    p = make_actuator(None, None, tau, None, 2, dt)
+    out, _ = _drive(p, np.ones((200, 2)))
     t = np.arange(200) * dt
     assert np.allclose(out[:, 0], 1 - np.exp(-t / tau), rtol=0, atol=1e-15)
-    o2, _ = _drive(*make_actuator(None, None, tau, None, 2, dt), np.ones((200, 2)), interpreted=True)
+    o2, _ = _drive(make_actuator(None, None, tau, None, 2, dt), np.ones((200, 2)), interpreted=True)
     assert np.array_equal(out, o2)
 
 
@@ -62,9 +62,9 @@ def test_lag_equals_mujoco_filterexact():
       <actuator><general joint="j" dyntype="filterexact" dynprm="{tau}" gainprm="1"/></actuator></mujoco>"""
     m = mujoco.MjModel.from_xml_string(xml)
     d = mujoco.MjData(m)
-    p, s = make_actuator(None, None, tau, None, 1, dt)
+    p = make_actuator(None, None, tau, None, 1, dt)
     cmd = np.sin(np.arange(300) * 0.05)[:, None]
-    ours, _ = _drive(p, s, cmd)
+    ours, _ = _drive(p, cmd)
     theirs = np.empty(300)
     for k in range(300):
         d.ctrl[0] = cmd[k, 0]
@@ -74,12 +74,12 @@ def test_lag_equals_mujoco_filterexact():
 
 
 def test_clip_last_and_off_means_identity():
-    p, s = make_actuator(None, None, None, [1.0, 2.0], 2, 1e-3)
-    out, _ = _drive(p, s, np.array([[3.0, -3.0], [0.5, 1.5]]))
+    p = make_actuator(None, None, None, [1.0, 2.0], 2, 1e-3)
+    out, _ = _drive(p, np.array([[3.0, -3.0], [0.5, 1.5]]))
     assert np.array_equal(out, [[1.0, -2.0], [0.5, 1.5]])
-    p, s = make_actuator(None, None, None, None, 2, 1e-3)
+    p = make_actuator(None, None, None, None, 2, 1e-3)
     u = np.random.default_rng(2).normal(size=(20, 2))
-    assert np.array_equal(_drive(p, s, u)[0], u)
+    assert np.array_equal(_drive(p, u)[0], u)
 
 
 @pytest.mark.parametrize("args,key", [

@@ -4,12 +4,22 @@ import math
 
 import mujoco
 import numpy as np
-import pytest
 
 from fuzzy_mujoco.controllers.baselines_math import (
-    computed_torque, computed_torque_stage, make_computed_torque, make_smc, smc_stage)
+    computed_torque,
+    computed_torque_stage,
+    make_computed_torque,
+    make_smc,
+    smc_stage,
+)
 from fuzzy_mujoco.paper import section5 as paper
-from fuzzy_mujoco.plants.arm import ArmParams, arm_bias, arm_coriolis_matrix, arm_mass_matrix, build_arm_model
+from fuzzy_mujoco.plants.arm import (
+    ArmParams,
+    arm_bias,
+    arm_coriolis_matrix,
+    arm_mass_matrix,
+    build_arm_model,
+)
 from fuzzy_mujoco.sim.disturbances import disturbance_sum, make_disturbance
 from fuzzy_mujoco.sim.reference_build import make_reference
 from fuzzy_mujoco.sim.trajectories import reference_eval
@@ -23,7 +33,7 @@ def _closed_loop(dt, law, T=20.0, dist=None):
     d = mujoco.MjData(m)
     d.qpos[:] = (paper.EX1_X0[0], paper.EX1_X0[2])
     ref, r, u, dv = make_reference({"type": "sinusoid"}, 2), np.empty((3, 2)), np.empty(2), np.zeros(2)
-    n = int(round(T / dt))
+    n = round(T / dt)
     e, ed = np.empty((n, 2)), np.empty((n, 2))
     ctx = law(m)
     for k in range(n):
@@ -33,7 +43,7 @@ def _closed_loop(dt, law, T=20.0, dist=None):
         ctx(q, qd, r, u)
         d.ctrl[:] = u
         if dist is not None:
-            disturbance_sum(dist, k, d.time, dv)
+            disturbance_sum(dist, d.time, dv)
             d.qfrc_applied[:] = dv
         mujoco.mj_step(m, d)
     tail = np.arange(n) * dt >= 0.75 * T
@@ -58,7 +68,7 @@ def _ct_compiled(m):
 
 def test_computed_torque_is_eq76_inverse_dynamics():
     m = build_arm_model(P)
-    params, scratch = make_computed_torque(m, [100.0, 50.0], [20.0, 10.0])
+    params, _scratch = make_computed_torque(m, [100.0, 50.0], [20.0, 10.0])
     q, qd = np.array([0.3, -1.1]), np.array([0.7, -0.4])
     ref = np.array([[0.5, 0.2], [0.1, -0.3], [1.2, -0.8]])
     qacc = ref[2] + np.array([20.0, 10.0]) * (ref[1] - qd) + np.array([100.0, 50.0]) * (ref[0] - q)

@@ -17,7 +17,7 @@ def _series(params, n, interpreted=False, nch=2):
     fn = disturbance_sum.py_func if interpreted else disturbance_sum
     out = np.empty((n, nch))
     for k in range(n):
-        fn(params, k, k * DT, out[k])
+        fn(params, k * DT, out[k])
     return out
 
 

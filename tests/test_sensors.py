@@ -13,11 +13,11 @@ DEG = (2, 2)
 
 
 def _run(cfg, xs, dt=1e-3, seed=None, interpreted=False):
-    params, state = make_sensor(cfg, DEG, dt, seed)
+    params = make_sensor(cfg, DEG, dt, seed)
     fn = sense.py_func if interpreted else sense
     out = np.empty((len(xs), 4))
-    for k, x in enumerate(xs):
-        fn(params, state, k, np.asarray(x, float), out[k])
+    for x, row in zip(xs, out):
+        fn(params, np.asarray(x, float), row)
     return out
 
 

@@ -9,8 +9,15 @@ import pytest
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.plants.arm import ArmParams, arm_mass_matrix, build_arm_model
 from fuzzy_mujoco.plants.unmodelled import (
-    Unmodelled, apply_due_events, build_unmodelled_arm, event_arrays, event_schedule, event_views,
-    payload_mass_matrix, unmodelled_from_config)
+    Unmodelled,
+    apply_due_events,
+    build_unmodelled_arm,
+    event_arrays,
+    event_schedule,
+    event_views,
+    payload_mass_matrix,
+    unmodelled_from_config,
+)
 
 RTOL, ATOL = 1e-12, 1e-13
 P = ArmParams()

@@ -50,16 +50,22 @@ import glob
 import math
 import os
 from collections import namedtuple
-from typing import Sequence
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
 from numba import njit
 
 from fuzzy_mujoco.plants.arm import ArmParams, arm_coefficients
-from fuzzy_mujoco.sim.kernels import _call_void_pp
+from fuzzy_mujoco.sim.trajectories import reference_eval
 
-_jit = njit(cache=True, nogil=True, error_model="numpy")
+try:  # the signal chain's decorators and C call (fuzzy_mujoco/jit.py) once it is merged
+    from fuzzy_mujoco.jit import call_void_pp as _call_void_pp
+    from fuzzy_mujoco.jit import helper as _jit
+    from fuzzy_mujoco.jit import stage as _stage
+except ImportError:  # pragma: no cover - transitional: today's kernels.py
+    from fuzzy_mujoco.sim.kernels import _call_void_pp
+    _jit = _stage = njit(cache=True, nogil=True, error_model="numpy")
 _MJ_INVERSE: int | None = None
 
 
@@ -103,7 +109,7 @@ def make_computed_torque(model: mujoco.MjModel, kp: Sequence[float], kd: Sequenc
     return params, scratch
 
 
-@_jit
+@_stage
 def computed_torque_stage(p, q, qd, ref, out):
     """Compiled computed torque: write u (nv,) into ``out`` from q, q̇ (nv,) and ref (≥ 3, nv)."""
     for i in range(q.shape[0]):
@@ -127,7 +133,7 @@ def make_smc(nominal: ArmParams, lam: Sequence[float], k: Sequence[float], phi: 
     return SMCParams(np.array(arm_coefficients(nominal)), vec[0], vec[1], vec[2], float(gear))
 
 
-@_jit
+@_stage
 def smc_stage(p, q, qd, ref, out):
     """Sliding-mode command u (2,) of the module docstring for the two-link arm of eq. (76)."""
     a1, a2, a3, a4 = p.a[0], p.a[1], p.a[2], p.a[3]
@@ -147,3 +153,40 @@ def smc_stage(p, q, qd, ref, out):
     u1 += p.k[1] * min(1.0, max(-1.0, s1 / p.phi[1]))
     out[0] = u0 / p.gear
     out[1] = u1 / p.gear
+
+
+# ---- the chain's controller signature: torque(cp, cs, t, sig, u, diag) -------------------------------
+
+BaselineParams = namedtuple("BaselineParams", "law ref yd q qd pos vel")
+BaselineParams.__doc__ = """A baseline on the chain's torque interface: ``law`` (CTParams or SMCParams), the
+run's RefParams ``ref`` and scratch ``yd`` (3, p), ``q``, ``qd`` (p,), and the indices ``pos``, ``vel``
+(int64, p) of each joint's angle and rate in the signals vector (its first nx entries are the sensed x)."""
+
+
+def make_baseline(law, ref, pos: Sequence[int], vel: Sequence[int]) -> BaselineParams:
+    """BaselineParams of ``law`` over the reference ``ref`` with the state layout ``pos``, ``vel``."""
+    p = len(pos)
+    return BaselineParams(law, ref, np.zeros((3, p)), np.zeros(p), np.zeros(p),
+                          np.asarray(pos, np.int64), np.asarray(vel, np.int64))
+
+
+@_jit
+def _unpack(cp, t, sig):
+    reference_eval(cp.ref, t, cp.yd)  # ẏ_d, ÿ_d are not in the chain's signals: recomputed from t
+    for i in range(cp.q.shape[0]):
+        cp.q[i] = sig[cp.pos[i]]
+        cp.qd[i] = sig[cp.vel[i]]
+
+
+@_stage
+def ct_torque(cp, cs, t, sig, u, diag):
+    """Computed torque on the sensed state (the chain's controller torque stage; no adaptive state)."""
+    _unpack(cp, t, sig)
+    computed_torque_stage(cp.law, cp.q, cp.qd, cp.yd, u)
+
+
+@_stage
+def smc_torque(cp, cs, t, sig, u, diag):
+    """Sliding mode on the sensed state (the chain's controller torque stage; no adaptive state)."""
+    _unpack(cp, t, sig)
+    smc_stage(cp.law, cp.q, cp.qd, cp.yd, u)

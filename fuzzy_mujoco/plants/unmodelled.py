@@ -30,15 +30,21 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import mujoco
 import numpy as np
 from numba import njit
 
 from fuzzy_mujoco.errors import AssetError, ConfigError
-from fuzzy_mujoco.plants.arm import ArmParams, arm_mass_matrix, build_arm_spec, check_sim
+from fuzzy_mujoco.plants.arm import (
+    ArmParams,
+    arm_mass_matrix,
+    build_arm_spec,
+    check_sim,
+)
 
 PAYLOAD_BODY = "payload"
 SITE = "end_point"
@@ -118,7 +124,7 @@ def build_unmodelled_arm(p: ArmParams, control_direction: int, timestep: float, 
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{integrator.upper()}")
     try:
         model = spec.compile()
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - mujoco raises ValueError with a multi-line message
         raise AssetError(f"two_link_arm.xml with unmodelled dynamics: does not compile: "
                          f"{' '.join(str(exc).split())}") from None
     release_sameframe(model)

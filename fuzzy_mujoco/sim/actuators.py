@@ -4,8 +4,8 @@ Per physics step k (step h, t_k = k h) the chain does, in this order:
 
 1. **Zero-order hold** (``controller.period`` = K h, K ≥ 1 an integer; ``null`` is K = 1):
    :func:`zoh_due` (k, K) is true exactly when k ≡ 0 (mod K), once per period. Only then does the chain
-   sample the sensor and call the controller (whose adaptive state then advances by K h); the command
-   u_c is held in ``ActuatorState.held`` between updates.
+   call the controller (whose adaptive state then advances by K h); the chain holds the command u_c
+   between updates and passes it to :func:`actuate` every step.
 2. **Delay** (``actuator.delay`` = D h, D ≥ 0 an integer): a ring buffer of D commands. The command
    applied at step k is the held command of step k − D; for k < D the buffer's initial content is
    applied, which is **zeros** (the drive outputs nothing until the first command has crossed the link).
@@ -45,13 +45,17 @@ from numba import njit
 
 from fuzzy_mujoco.errors import ConfigError
 
-_jit = njit(cache=True, nogil=True, error_model="numpy")
+try:  # the signal chain's decorators (fuzzy_mujoco/jit.py) once it is merged; plain njit before
+    from fuzzy_mujoco.jit import helper as _jit
+    from fuzzy_mujoco.jit import stage as _stage
+except ImportError:  # pragma: no cover - transitional
+    _jit = _stage = njit(cache=True, nogil=True, error_model="numpy")
 
-ActuatorParams = namedtuple("ActuatorParams", "period delay alpha lag limit")
-ActuatorParams.__doc__ = """Parameters of the actuator stages.
+ActuatorParams = namedtuple("ActuatorParams", "period delay alpha lag limit fifo head u_a")
+ActuatorParams.__doc__ = """Parameters and state of :func:`actuate` (state arrays written in place).
 
 period : int
-    K, physics steps per controller update (1: every step).
+    K, physics steps per controller update (1: every step); the chain's ZOH uses it.
 delay : int
     D, physics steps of command delay (0: none).
 alpha : float
@@ -60,9 +64,11 @@ lag : int
     1 if the lag is on, 0 if τ = 0.
 limit : float64 array (nu,)
     Torque limit per input (N·m); ``inf`` for none.
+fifo : float64 (max(D, 1), nu)
+    The delay line, zeros at the start; head int64 (1,) its next slot.
+u_a : float64 (nu,)
+    The lagged torque, zero at the start.
 """
-ActuatorState = namedtuple("ActuatorState", "held fifo head u_a")
-ActuatorState.__doc__ = """held (nu,), fifo (max(D, 1), nu) zeros, head int64 (1,), u_a (nu,) zeros."""
 
 
 @_jit
@@ -71,26 +77,26 @@ def zoh_due(k, period):
     return k % period == 0
 
 
-@_jit
-def actuate(p, s, out):
-    """Torque applied over this step from the held command ``s.held``, written into ``out`` (nu,).
+@_stage
+def actuate(p, u, out):
+    """Torque applied over this step, from the held command ``u`` (nu,), written into ``out`` (nu,).
 
-    Call once per physics step, after the chain has written ``s.held`` on an update step.
+    The chain's actuator stage: call once per physics step with the command the ZOH holds.
     """
     nu = out.shape[0]
     if p.delay > 0:
-        h = s.head[0]
+        h = p.head[0]
         for i in range(nu):
-            out[i] = s.fifo[h, i]
-            s.fifo[h, i] = s.held[i]
-        s.head[0] = (h + 1) % p.delay
+            out[i] = p.fifo[h, i]
+            p.fifo[h, i] = u[i]
+        p.head[0] = (h + 1) % p.delay
     else:
         for i in range(nu):
-            out[i] = s.held[i]
+            out[i] = u[i]
     if p.lag == 1:
         for i in range(nu):
-            ua = s.u_a[i]
-            s.u_a[i] = ua + p.alpha * (out[i] - ua)
+            ua = p.u_a[i]
+            p.u_a[i] = ua + p.alpha * (out[i] - ua)
             out[i] = ua
     for i in range(nu):
         lim = p.limit[i]
@@ -118,7 +124,7 @@ def steps_of(value: Any, dt: float, key: str, allow_zero: bool) -> int:
 
 
 def make_actuator(controller_period: Any, delay: Any, time_constant: Any, torque_limit: Any,
-                  nu: int, dt: float) -> tuple[ActuatorParams, ActuatorState]:
+                  nu: int, dt: float) -> ActuatorParams:
     """Build the actuator stages from ``controller.period``, ``actuator.delay``,
     ``actuator.time_constant`` and ``sim.torque_limit`` (each may be None) for ``nu`` inputs, step ``dt``.
     """
@@ -138,6 +144,5 @@ def make_actuator(controller_period: Any, delay: Any, time_constant: Any, torque
             raise ConfigError(f"expected null, a number > 0 or a list of {nu} of them, got {torque_limit!r}",
                               key="sim.torque_limit")
         limit = np.array([float(v) for v in items])
-    params = ActuatorParams(period, n_delay, float(alpha), int(tau > 0), limit)
-    state = ActuatorState(np.zeros(nu), np.zeros((max(n_delay, 1), nu)), np.zeros(1, np.int64), np.zeros(nu))
-    return params, state
+    return ActuatorParams(period, n_delay, float(alpha), int(tau > 0), limit, np.zeros((max(n_delay, 1), nu)),
+                          np.zeros(1, np.int64), np.zeros(nu))

@@ -9,8 +9,8 @@ unaffected by the gear). Kinds, per channel c with amplitude A_c:
 - ``impulse``: a rectangular pulse of height A (N·m) on ``[time, time + width)``, so its impulse is
   A·width (N·m·s);
 - ``step``: A for t ≥ ``time``;
-- ``white``: ``std_c · n_k`` with n_k = ``normal(seed, STREAM_DISTURBANCE + 64 j + c, k)`` at physics
-  step k, held over the step. This is discrete white noise of variance std² per step: its power spectral
+- ``white``: ``std_c · n_k`` with n_k = ``normal(seed, STREAM_DISTURBANCE + 64 j + c, k)`` at call k
+  (the physics step index: the chain calls the stage once per step from step 0), held over the step. This is discrete white noise of variance std² per step: its power spectral
   density is std²·h, so the same std at a smaller step disturbs less; pass ``std = σ_c / sqrt(h)`` for a
   step-independent density σ_c² (N²·m²·s).
 
@@ -23,7 +23,8 @@ from __future__ import annotations
 import math
 import numbers
 from collections import namedtuple
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -31,20 +32,26 @@ from numba import njit
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.sim.rng import STREAM_DISTURBANCE, normal_key, stream_key
 
-_jit = njit(cache=True, nogil=True, error_model="numpy")
+try:  # the signal chain's decorator (fuzzy_mujoco/jit.py) once it is merged; plain njit before
+    from fuzzy_mujoco.jit import stage as _stage
+except ImportError:  # pragma: no cover - transitional
+    _stage = njit(cache=True, nogil=True, error_model="numpy")
 
 KINDS = ("square", "sinusoid", "impulse", "step", "white")
 D_SQUARE, D_SINUSOID, D_IMPULSE, D_STEP, D_WHITE = range(5)
 MAX_TERMS = 64
 
-DistParams = namedtuple("DistParams", "kind amp period phase time width keys")
+DistParams = namedtuple("DistParams", "kind amp period phase time width keys k")
 DistParams.__doc__ = """Terms of :func:`disturbance_sum`: kind int64 (J,); amp, period, phase float64 (J, nch)
-(amp is the std of a white term); time, width float64 (J,) (s); keys int64 (J, nch) stream keys."""
+(amp is the std of a white term); time, width float64 (J,) (s); keys int64 (J, nch) stream keys;
+k int64 (1,) the number of calls so far (the physics step index: the white noise counter)."""
 
 
-@_jit
-def disturbance_sum(p, k, t, out):
-    """Write d(t) at physics step ``k`` (time ``t``, s) into ``out`` (nch,)."""
+@_stage
+def disturbance_sum(p, t, out):
+    """Write d(t) (time ``t``, s) into ``out`` (nch,); the chain's disturbance stage, once per step."""
+    k = p.k[0]
+    p.k[0] = k + 1
     for c in range(out.shape[0]):
         out[c] = 0.0
     for j in range(p.kind.shape[0]):
@@ -120,4 +127,4 @@ def make_disturbance(cfg: Mapping[str, Any] | Sequence[Mapping[str, Any]] | None
         return None
     cols = list(zip(*terms))
     return DistParams(np.array(cols[0], np.int64), np.stack(cols[1]), np.stack(cols[2]), np.stack(cols[3]),
-                      np.array(cols[4]), np.array(cols[5]), np.array(cols[6], np.int64))
+                      np.array(cols[4]), np.array(cols[5]), np.array(cols[6], np.int64), np.zeros(1, np.int64))

@@ -15,14 +15,21 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.sim.reference_file import reference_table
-from fuzzy_mujoco.sim.trajectories import REFERENCE_TYPES, RefParams, multisine_params, step_params, table_params
+from fuzzy_mujoco.sim.trajectories import (
+    REFERENCE_TYPES,
+    RefParams,
+    multisine_params,
+    step_params,
+    table_params,
+)
 
 MAX_TERMS = 64
 MAX_STEPS = 10_000

@@ -26,7 +26,10 @@ import math
 
 from numba import njit
 
-_jit = njit(cache=True, nogil=True, error_model="numpy")
+try:  # the signal chain's helper decorator (fuzzy_mujoco/jit.py) once it is merged; plain njit before
+    from fuzzy_mujoco.jit import helper as _jit
+except ImportError:  # pragma: no cover - transitional
+    _jit = njit(cache=True, nogil=True, error_model="numpy")
 
 MASK32 = 0xFFFFFFFF
 STREAM_BLOCK = 1 << 16

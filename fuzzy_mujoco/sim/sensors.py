@@ -15,9 +15,10 @@ eq. 1 for r_i = 2: ``x = [y_1, ẏ_1, ..., y_p, ẏ_p]``):
   ``q_s,−1 = q_s,0``; a real drive does not know the initial velocity either (the paper's x(0) has ẏ = 0).
   Velocity noise is not used in this mode.
 
-Each noise draw is ``normal(seed, STREAM_SENSOR + j, k)`` for state entry j at physics step k
-(:mod:`fuzzy_mujoco.sim.rng`), so the sensed series is a pure function of (seed, step), whatever the
-chunking and the controller period. The stage allocates nothing; its state lives in :class:`SensorState`.
+Each noise draw is ``normal(seed, STREAM_SENSOR + j, k)`` for state entry j at call k, which is the
+physics step index when the chain calls the stage once per step (:mod:`fuzzy_mujoco.sim.rng`). So the
+sensed series is a pure function of (seed, step), whatever the chunking. The stage allocates nothing;
+its state lives in arrays of :class:`SensorParams`.
 """
 
 from __future__ import annotations
@@ -25,7 +26,8 @@ from __future__ import annotations
 import math
 import numbers
 from collections import namedtuple
-from typing import Any, Mapping, Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -33,12 +35,15 @@ from numba import njit
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.sim.rng import STREAM_SENSOR, normal_key, stream_key
 
-_jit = njit(cache=True, nogil=True, error_model="numpy")
+try:  # the signal chain's decorator (fuzzy_mujoco/jit.py) once it is merged; plain njit before
+    from fuzzy_mujoco.jit import stage as _stage
+except ImportError:  # pragma: no cover - transitional
+    _stage = njit(cache=True, nogil=True, error_model="numpy")
 
 VELOCITY_MODES = ("measured", "difference")
 
-SensorParams = namedtuple("SensorParams", "pos vel std res keys diff beta inv_dt")
-SensorParams.__doc__ = """Parameters of :func:`sense`.
+SensorParams = namedtuple("SensorParams", "pos vel std res keys diff beta inv_dt q_prev v_filt primed k")
+SensorParams.__doc__ = """Parameters and state of :func:`sense` (the state arrays are written in place).
 
 pos, vel : int64 arrays (p,)
     Indices of each output's position and velocity in x.
@@ -53,24 +58,29 @@ diff : int
 beta : float
     Low-pass coefficient ``1 − exp(−2π f_c T)`` of the difference mode (1: no filter).
 inv_dt : float
-    1 / T (1/s), T the sensor's sampling period.
+    1 / T (1/s), T the sensor's sampling period (the interval between calls).
+q_prev, v_filt : float64 (p,)
+    State of the difference mode: last quantised position, filtered velocity.
+primed, k : int64 (1,)
+    1 after the first call; the number of calls so far, which is the physics step index k when the
+    chain calls the stage once per step from step 0 (the noise counter).
 """
-SensorState = namedtuple("SensorState", "q_prev v_filt primed")
-SensorState.__doc__ = """State of :func:`sense`: q_prev, v_filt float64 (p,), primed int64 (1,)."""
 
 
-@_jit
-def sense(p, s, k, x, out):
-    """Write the sensed state of true state ``x`` (nx,) at physics step ``k`` into ``out`` (nx,).
+@_stage
+def sense(p, x, out):
+    """Write the sensed state of true state ``x`` (nx,) into ``out`` (nx,); the chain's sensor stage.
 
-    Call once per sensor sample (once per controller update). Entries of x that are neither a position
-    nor a velocity of an output are copied with their noise.
+    Call once per physics step (T = sim.timestep) or once per controller update (T = the period); the
+    noise of call k is ``normal(seed, STREAM_SENSOR + j, k)``. Entries of x that are neither a
+    position nor a velocity of an output are copied with their noise.
     """
+    k = p.k[0]
     for j in range(x.shape[0]):
         out[j] = x[j]
         if p.std[j] != 0.0:
             out[j] += p.std[j] * normal_key(p.keys[j], k)
-    first = s.primed[0] == 0
+    first = p.primed[0] == 0
     for i in range(p.pos.shape[0]):
         jq, jv = p.pos[i], p.vel[i]
         q = out[jq]
@@ -79,13 +89,14 @@ def sense(p, s, k, x, out):
             out[jq] = q
         if p.diff == 1:
             if first:
-                s.v_filt[i] = 0.0
+                p.v_filt[i] = 0.0
             else:
-                w = (q - s.q_prev[i]) * p.inv_dt
-                s.v_filt[i] += p.beta * (w - s.v_filt[i])
-            s.q_prev[i] = q
-            out[jv] = s.v_filt[i]
-    s.primed[0] = 1
+                w = (q - p.q_prev[i]) * p.inv_dt
+                p.v_filt[i] += p.beta * (w - p.v_filt[i])
+            p.q_prev[i] = q
+            out[jv] = p.v_filt[i]
+    p.primed[0] = 1
+    p.k[0] = k + 1
 
 
 def _per_entry(value: Any, n: int, key: str, what: str) -> np.ndarray:
@@ -115,7 +126,7 @@ def state_indices(degrees: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def make_sensor(cfg: Mapping[str, Any] | None, degrees: Sequence[int], dt: float,
-                seed: int | None = None) -> tuple[SensorParams, SensorState] | None:
+                seed: int | None = None) -> SensorParams | None:
     """Build the sensor stage from the ``sensor`` config section; None when it is the identity.
 
     Parameters
@@ -125,7 +136,7 @@ def make_sensor(cfg: Mapping[str, Any] | None, degrees: Sequence[int], dt: float
     degrees : sequence of int
         Relative degree r_i of each output; x has sum(r_i) entries.
     dt : float
-        Sampling period T of the sensor (s): the controller period.
+        Sampling period T of the sensor (s): the interval between calls of :func:`sense`.
     seed : int, optional
         Overrides ``sensor.noise.seed`` (a sweep passes :func:`fuzzy_mujoco.sim.rng.derive_seed`).
     """
@@ -157,6 +168,5 @@ def make_sensor(cfg: Mapping[str, Any] | None, degrees: Sequence[int], dt: float
     if not std.any() and not res.any() and not diff:
         return None
     keys = np.array([stream_key(int(seed), STREAM_SENSOR + j) for j in range(nx)], np.int64)
-    params = SensorParams(pos, vel, std, res, keys, diff, float(beta), 1.0 / float(dt))
-    state = SensorState(np.zeros(p), np.zeros(p), np.zeros(1, np.int64))
-    return params, state
+    return SensorParams(pos, vel, std, res, keys, diff, float(beta), 1.0 / float(dt), np.zeros(p), np.zeros(p),
+                        np.zeros(1, np.int64), np.zeros(1, np.int64))

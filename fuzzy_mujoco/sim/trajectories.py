@@ -29,7 +29,11 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
-_jit = njit(cache=True, nogil=True, error_model="numpy")
+try:  # the signal chain's decorators (fuzzy_mujoco/jit.py) once it is merged; plain njit before
+    from fuzzy_mujoco.jit import helper as _jit
+    from fuzzy_mujoco.jit import stage as _stage
+except ImportError:  # pragma: no cover - transitional
+    _jit = _stage = njit(cache=True, nogil=True, error_model="numpy")
 
 REF_MULTISINE, REF_STEP, REF_SPLINE, REF_HERMITE = range(4)
 REFERENCE_TYPES = ("sinusoid", "multisine", "step", "file")
@@ -208,7 +212,7 @@ def _table(p, t, out):
             _hermite(p, j, t, i, out)
 
 
-@_jit
+@_stage
 def reference_eval(p, t, out):
     """Write y_d and its derivatives at time ``t`` (s) into ``out`` (R + 1, p)."""
     if p.kind == REF_MULTISINE:
