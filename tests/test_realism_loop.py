@@ -37,9 +37,9 @@ try:
 except ImportError:  # before the chain is merged
     from fuzzy_mujoco.sim.kernels import _call_void_pp as call_void_pp
 try:
-    from fuzzy_mujoco.sim.assemble import mj_step_address
-except ImportError:
-    from fuzzy_mujoco.sim.compiled import mj_step_address
+    from fuzzy_mujoco.sim.assemble import mj_step_address, time_view
+except ImportError:  # before the chain is merged
+    from fuzzy_mujoco.sim.compiled import mj_step_address, time_view
 
 DT, N, EVERY = 1e-3, 3000, 2
 
@@ -87,7 +87,6 @@ def _run(compiled):
                                  unmodelled_from_config({"damping": 0.05}, {"offset": [0.0, 0.0]}, events))
     data = mujoco.MjData(model)
     data.qpos[:] = (0.25, 0.25)
-    from fuzzy_mujoco.sim.compiled import time_view
     ref = make_reference({"type": "step", "steps": [{"t": 0.5, "value": [0.5, -0.5]}], "bandwidth": 10.0}, 2)
     sens = make_sensor({"noise": {"std": 1e-4, "seed": 3}, "quantization": 1e-4, "velocity": "difference",
                         "velocity_cutoff": 100.0}, (2, 2), DT)
