@@ -73,9 +73,11 @@ def test_computed_torque_is_eq76_inverse_dynamics():
     ref = np.array([[0.5, 0.2], [0.1, -0.3], [1.2, -0.8]])
     qacc = ref[2] + np.array([20.0, 10.0]) * (ref[1] - qd) + np.array([100.0, 50.0]) * (ref[0] - q)
     want = arm_mass_matrix(q, P) @ qacc + arm_bias(q, qd, P)
-    out = np.empty(2)
+    out, out_py = np.empty(2), np.empty(2)
     computed_torque_stage(params, q, qd, ref, out)
     np.testing.assert_allclose(out, want, rtol=1e-12)
+    computed_torque_stage.py_func(params, q, qd, ref, out_py)  # the interpreted twin calls mj_inverse too
+    assert np.array_equal(out, out_py)
     np.testing.assert_allclose(computed_torque(m, mujoco.MjData(m), q, qd, ref, [100.0, 50.0], [20.0, 10.0]),
                                want, rtol=1e-12)
 

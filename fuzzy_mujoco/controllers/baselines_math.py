@@ -55,6 +55,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from fuzzy_mujoco.plants.arm import ArmParams, arm_coefficients
 from fuzzy_mujoco.sim.trajectories import reference_eval
@@ -67,6 +68,26 @@ except ImportError:  # pragma: no cover - transitional: today's kernels.py
     from fuzzy_mujoco.sim.kernels import _call_void_pp
     _jit = _stage = njit(cache=True, nogil=True, error_model="numpy")
 _MJ_INVERSE: int | None = None
+_CFUNCS: dict[int, object] = {}
+
+
+def call_c_pp(fn: int, a: int, b: int) -> None:
+    """``void fn(void*, void*)`` at address ``fn``: by ctypes in CPython, by a direct call when compiled.
+
+    The one spelling works on both paths, so the interpreted twin of a stage (its ``py_func``) can call
+    MuJoCo's C functions too.
+    """
+    f = _CFUNCS.get(int(fn))
+    if f is None:
+        f = _CFUNCS[int(fn)] = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)(int(fn))
+    f(int(a), int(b))  # type: ignore[operator]
+
+
+@overload(call_c_pp)
+def _call_c_pp_compiled(fn, a, b):
+    def impl(fn, a, b):
+        _call_void_pp(fn, a, b)
+    return impl
 
 
 def mj_inverse_address() -> int:
@@ -116,7 +137,7 @@ def computed_torque_stage(p, q, qd, ref, out):
         p.qpos[i] = q[i]
         p.qvel[i] = qd[i]
         p.qacc[i] = ref[2, i] + p.kd[i] * (ref[1, i] - qd[i]) + p.kp[i] * (ref[0, i] - q[i])
-    _call_void_pp(p.fn, p.m_addr, p.d_addr)
+    call_c_pp(p.fn, p.m_addr, p.d_addr)  # mj_inverse(m, scratch)
     for i in range(q.shape[0]):
         out[i] = p.qfrc[i] / p.gear
 
