@@ -99,7 +99,10 @@ def mj_inverse_address() -> int:
         libs += sorted(glob.glob(os.path.join(here, "libmujoco*.dylib")))
         if not libs:
             raise OSError(f"no libmujoco.so* beside {mujoco.__file__}")
-        _MJ_INVERSE = ctypes.cast(ctypes.CDLL(libs[0]).mj_inverse, ctypes.c_void_p).value
+        address = ctypes.cast(ctypes.CDLL(libs[0]).mj_inverse, ctypes.c_void_p).value
+        if not address:
+            raise OSError(f"{libs[0]} exports no mj_inverse")
+        _MJ_INVERSE = int(address)
     return _MJ_INVERSE
 
 

@@ -198,7 +198,7 @@ def _values(value: Any, n_idx: int, expected: int, field: str, where: str) -> li
     if len(items) != n_idx:
         raise ConfigError(f"expected one number or a list of {n_idx}, got {value!r}", key=where)
     positive = field in ("body_mass", "body_inertia") and "payload" not in where
-    out = []
+    out: list[float] = []
     for v in items:
         if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v) or v < 0 or (
                 positive and v == 0):
@@ -214,14 +214,14 @@ def event_schedule(events: Sequence[Mapping[str, Any]] | None, model: mujoco.MjM
         return []
     if not isinstance(events, (list, tuple)) or len(events) > 10_000:
         raise ConfigError("expected a list of at most 10000 {t, set} mappings", key="events")
-    out = []
+    out: list[tuple[int, str, int, float]] = []
     for i, ev in enumerate(events):
         where = f"events[{i}]"
         if not isinstance(ev, Mapping) or set(ev) != {"t", "set"} or not isinstance(ev["set"], Mapping):
             raise ConfigError(f"expected {{t: seconds, set: {{key: value}}}}, got {ev!r}"[:200], key=where)
         t = ev["t"]
         if isinstance(t, bool) or not isinstance(t, numbers.Real) or not math.isfinite(t) or t < 0 or (
-                duration is not None and t > duration):
+                duration is not None and float(t) > duration):
             raise ConfigError(f"expected a time in [0, {duration if duration is not None else 'inf'}] s, "
                               f"got {t!r}", key=f"{where}.t")
         step = max(0, math.ceil(float(t) / timestep - 1e-9))

@@ -139,10 +139,10 @@ def make_actuator(controller_period: Any, delay: Any, time_constant: Any, torque
         limit = np.full(nu, np.inf)
     else:
         items = torque_limit if isinstance(torque_limit, (list, tuple)) else [torque_limit] * nu
-        if len(items) != nu or any(isinstance(v, bool) or not isinstance(v, numbers.Real) or not v > 0
+        if len(items) != nu or any(isinstance(v, bool) or not isinstance(v, numbers.Real) or not float(v) > 0
                                    for v in items):
             raise ConfigError(f"expected null, a number > 0 or a list of {nu} of them, got {torque_limit!r}",
                               key="sim.torque_limit")
         limit = np.array([float(v) for v in items])
-    return ActuatorParams(period, n_delay, float(alpha), int(tau > 0), limit, np.zeros((max(n_delay, 1), nu)),
+    return ActuatorParams(period, n_delay, float(alpha), int(float(tau) > 0), limit, np.zeros((max(n_delay, 1), nu)),
                           np.zeros(1, np.int64), np.zeros(nu))

@@ -78,7 +78,7 @@ def _vec(value: Any, n: int, key: str, positive: bool = False) -> np.ndarray:
         raise ConfigError(f"expected one number or a list of {n}, got {len(items)} values", key=key)
     for v in items:
         if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v) or (
-                positive and not v > 0):
+                positive and not float(v) > 0):
             raise ConfigError(f"expected finite numbers{' > 0' if positive else ''}, got {v!r}", key=key)
     return np.array([float(v) for v in items])
 
@@ -97,7 +97,7 @@ def _term(term: Mapping[str, Any], j: int, nch: int, prefix: str, seed: int | No
     time = float(_vec(term.get("time", 0.0), 1, f"{prefix}.time")[0])
     width = float(_vec(term.get("width", 1e-3), 1, f"{prefix}.width", positive=code == D_IMPULSE)[0])
     s = term.get("seed", 0) if seed is None else seed
-    if isinstance(s, bool) or not isinstance(s, numbers.Integral) or not 0 <= s < 2**63:
+    if isinstance(s, bool) or not isinstance(s, numbers.Integral) or not 0 <= int(s) < 2**63:
         raise ConfigError(f"expected an integer in [0, 2^63), got {s!r}", key=f"{prefix}.seed")
     keys = [stream_key(int(s), STREAM_DISTURBANCE + 64 * j + c) for c in range(nch)]
     return code, amp, period, phase, time, width, keys

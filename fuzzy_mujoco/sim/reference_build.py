@@ -38,7 +38,7 @@ MIN_FILTER_ORDER = 3  # r + 1 for r = 2: ÿ_d continuous
 
 def _num(value: Any, key: str, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value) or (
-            positive and not value > 0):
+            positive and not float(value) > 0):
         raise ConfigError(f"expected a finite number{' > 0' if positive else ''}, got {value!r}", key=key)
     return float(value)
 
@@ -85,14 +85,14 @@ def make_reference(cfg: Mapping[str, Any], p: int, duration: float | None = None
         if isinstance(order, bool) or not isinstance(order, int) or not MIN_FILTER_ORDER <= order <= 20:
             raise ConfigError(f"expected an integer in [{MIN_FILTER_ORDER}, 20] (n ≥ r + 1 so that ÿ_d is "
                               f"continuous), got {order!r}", key="reference.filter_order")
-        a = _num(cfg.get("bandwidth", 10.0), "reference.bandwidth", positive=True)
-        return step_params(_vec(cfg.get("initial", 0.0), p, "reference.initial"), times, levels, order, a)
+        bandwidth = _num(cfg.get("bandwidth", 10.0), "reference.bandwidth", positive=True)
+        return step_params(_vec(cfg.get("initial", 0.0), p, "reference.initial"), times, levels, order, bandwidth)
     name = cfg.get("file")
     if not isinstance(name, str) or not name:
         raise ConfigError(f"expected the path of a CSV file, got {name!r}", key="reference.file")
     path = Path(base_dir or ".") / name
     alpha = cfg.get("smoothing", 0.0)
-    if isinstance(alpha, bool) or not isinstance(alpha, numbers.Real) or not alpha >= 0 or not math.isfinite(alpha):
+    if isinstance(alpha, bool) or not isinstance(alpha, numbers.Real) or not float(alpha) >= 0 or not math.isfinite(alpha):
         raise ConfigError(f"expected a finite number >= 0 (s^3), got {alpha!r}", key="reference.smoothing")
     kind_code, knots, table = reference_table(path, p, float(alpha))
     if knots[0] > 0.0 or (duration is not None and knots[-1] < duration):

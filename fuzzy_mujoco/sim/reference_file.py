@@ -69,7 +69,9 @@ def read_reference_csv(path: str | os.PathLike, p: int) -> tuple[np.ndarray, np.
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise _fail(path, None, f"expected UTF-8 text (bad byte at offset {exc.start})") from None
-    derivs, ncol, rows = None, 0, []
+    derivs: bool | None = None
+    ncol = 0
+    rows: list[list[float]] = []
     for lineno, line in enumerate(text.splitlines(), 1):
         s = line.strip()
         if not s or s.startswith("#"):

@@ -146,7 +146,7 @@ def make_sensor(cfg: Mapping[str, Any] | None, degrees: Sequence[int], dt: float
     nx, p = int(sum(degrees)), len(degrees)
     std = _per_entry(noise.get("std", 0.0), nx, "sensor.noise.std", "rad and rad/s per state entry")
     seed = noise.get("seed", 0) if seed is None else seed
-    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or not 0 <= seed < 2**63:
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or not 0 <= int(seed) < 2**63:
         raise ConfigError(f"expected an integer in [0, 2^63), got {seed!r}", key="sensor.noise.seed")
     quant = cfg.get("quantization")
     res = np.zeros(p) if quant is None else _per_entry(quant, p, "sensor.quantization", "rad per count")
@@ -156,7 +156,7 @@ def make_sensor(cfg: Mapping[str, Any] | None, degrees: Sequence[int], dt: float
     cutoff = cfg.get("velocity_cutoff")
     if cutoff is None:
         beta = 1.0
-    elif isinstance(cutoff, bool) or not isinstance(cutoff, numbers.Real) or not cutoff > 0 or \
+    elif isinstance(cutoff, bool) or not isinstance(cutoff, numbers.Real) or not float(cutoff) > 0 or \
             not math.isfinite(cutoff):
         raise ConfigError(f"expected a finite cutoff > 0 in Hz or null, got {cutoff!r}",
                           key="sensor.velocity_cutoff")
