@@ -130,3 +130,17 @@ def test_payload_event_without_its_body_is_refused():
 def test_bad_unmodelled_values_name_the_key(extra, payload, key):
     with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
         unmodelled_from_config(extra, payload)
+
+
+def test_defaults_and_a_massless_payload_body_leave_the_trajectory_bit_identical():
+    runs = []
+    for model in (build_arm_model(P), build_unmodelled_arm(P, 1, 1e-3, "Euler", Unmodelled()),
+                  build_unmodelled_arm(P, 1, 1e-3, "Euler", Unmodelled(payload_body=True))):
+        d = mujoco.MjData(model)
+        d.qpos[:] = (0.25, 0.25)
+        for k in range(2000):
+            d.ctrl[:] = (3 * math.sin(k * 1e-3), math.cos(k * 1e-3))
+            d.qfrc_applied[:] = (1.0, -1.0)
+            mujoco.mj_step(model, d)
+        runs.append(np.concatenate([d.qpos, d.qvel]))
+    assert np.array_equal(runs[0], runs[1]) and np.array_equal(runs[0], runs[2])

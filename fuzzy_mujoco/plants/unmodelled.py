@@ -127,7 +127,8 @@ def build_unmodelled_arm(p: ArmParams, control_direction: int, timestep: float, 
     except Exception as exc:  # noqa: BLE001 - mujoco raises ValueError with a multi-line message
         raise AssetError(f"two_link_arm.xml with unmodelled dynamics: does not compile: "
                          f"{' '.join(str(exc).split())}") from None
-    release_sameframe(model)
+    if u.payload_body:
+        release_sameframe(model)
     return model
 
 
