@@ -84,6 +84,9 @@ def test_file_spline_interpolates_and_differentiates(tmp_path):
         assert np.allclose(out[:3, 0], [math.sin(s), math.cos(s), -math.sin(s)], atol=[1e-7, 1e-5, 2e-3])
         assert np.array_equal(out, _eval(p, s, interpreted=True))
     _check_fd(p, [1.2345, 4.321, 7.77], 1e-6, 1e-5, orders=2)
+    assert abs(_eval(p, 0.0)[1, 0] - 1.0) < 1e-4  # the first and last samples belong to the table
+    # natural end conditions force ÿ = 0 at the ends: sin has ÿ(10) ≠ 0, so the end slope is only O(h)
+    assert abs(_eval(p, 10.0)[1, 0] - math.cos(10.0)) < 1e-2
 
 
 def test_smoothing_spline_limits():

@@ -14,7 +14,9 @@ The smoothing spline is Reinsch's: it minimises ``Σ (y_i − g(t_i))² + α ∫
 cubic splines g with knots at the samples (Green & Silverman 1994, ch. 2): with the banded matrices Q
 (n × (n−2)) and R ((n−2) × (n−2)), solve ``(R + α QᵀQ) γ = Qᵀ y`` and set ``g = y − α Q γ``; γ are the
 second derivatives at the interior knots (zero at both ends). α = 0 interpolates. α
-(``reference.smoothing``) has units of s³ for a time in s.
+(``reference.smoothing``) has units of s³ for a time in s. The natural end conditions make ÿ_d = 0 at the
+first and last samples, so the derivatives near the ends are only first-order accurate when the true
+ÿ_d is not zero there: start and end the file at rest, or give the derivative columns.
 """
 
 from __future__ import annotations

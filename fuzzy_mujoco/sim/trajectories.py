@@ -102,6 +102,16 @@ def _erlang_cdf(n, x):
 
 
 @_jit
+def _ipow(w, m):
+    """w**m for an integer m ≥ 0 by repeated multiplication: the same double compiled and interpreted
+    (``**`` is a loop in numba but C ``pow`` in CPython, which may differ in the last bit for m ≥ 3)."""
+    r = 1.0
+    for _ in range(m):
+        r *= w
+    return r
+
+
+@_jit
 def _binom(m, l_):
     c = 1.0
     for j in range(l_):
@@ -116,7 +126,7 @@ def _multisine(p, t, out):
             acc = p.offset[i] if m == 0 else 0.0
             for k in range(p.amp.shape[1]):
                 w = p.freq[i, k]
-                acc += p.amp[i, k] * w**m * math.sin(w * t + p.phase[i, k] + 0.5 * math.pi * m)
+                acc += p.amp[i, k] * _ipow(w, m) * math.sin(w * t + p.phase[i, k] + 0.5 * math.pi * m)
             out[m, i] = acc
 
 
@@ -135,7 +145,7 @@ def _steps(p, t, out):
             for l_ in range(m + 1):
                 sign = 1.0 if l_ % 2 == 0 else -1.0
                 d += _binom(m, l_) * sign * _erlang_cdf(n - m + l_, x)
-            d *= a**m
+            d *= _ipow(a, m)
             for i in range(out.shape[1]):
                 out[m, i] += p.heights[j, i] * d
 
@@ -161,7 +171,7 @@ def _spline(p, j, t, i, out):
     b = 1.0 - a
     g0, g1 = p.table[i, 0, j], p.table[i, 0, j + 1]
     c0, c1 = p.table[i, 1, j], p.table[i, 1, j + 1]
-    vals = (a * g0 + b * g1 + ((a**3 - a) * c0 + (b**3 - b) * c1) * h * h / 6.0,
+    vals = (a * g0 + b * g1 + ((a * a * a - a) * c0 + (b * b * b - b) * c1) * h * h / 6.0,
             (g1 - g0) / h - (3.0 * a * a - 1.0) * h * c0 / 6.0 + (3.0 * b * b - 1.0) * h * c1 / 6.0,
             a * c0 + b * c1,
             (c1 - c0) / h)
@@ -191,7 +201,7 @@ def _hermite(p, j, t, i, out):
                 for r in range(m):
                     fall *= q - r
                 acc = acc * s + fall * cs[q]
-            acc /= h**m
+            acc /= _ipow(h, m)
         out[m, i] = acc
 
 
@@ -199,8 +209,8 @@ def _hermite(p, j, t, i, out):
 def _table(p, t, out):
     n = p.knots.shape[0]
     for i in range(out.shape[1]):
-        if t <= p.knots[0] or t >= p.knots[n - 1]:
-            end = 0 if t <= p.knots[0] else n - 1
+        if t < p.knots[0] or t > p.knots[n - 1]:
+            end = 0 if t < p.knots[0] else n - 1
             out[0, i] = p.table[i, 0, end]  # g (spline) or y (Hermite) at the end sample
             for m in range(1, out.shape[0]):
                 out[m, i] = 0.0
