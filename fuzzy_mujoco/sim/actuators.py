@@ -51,7 +51,7 @@ try:  # the signal chain's decorators (fuzzy_mujoco/jit.py) once it is merged; p
 except ImportError:  # pragma: no cover - transitional
     _jit = _stage = njit(cache=True, nogil=True, error_model="numpy")
 
-ActuatorParams = namedtuple("ActuatorParams", "period delay alpha lag limit fifo head u_a")
+ActuatorParams = namedtuple("ActuatorParams", "period delay alpha lag limit fifo head u_a use_limit")
 ActuatorParams.__doc__ = """Parameters and state of :func:`actuate` (state arrays written in place).
 
 period : int
@@ -68,6 +68,8 @@ fifo : float64 (max(D, 1), nu)
     The delay line, zeros at the start; head int64 (1,) its next slot.
 u_a : float64 (nu,)
     The lagged torque, zero at the start.
+use_limit : bool
+    True when ``sim.torque_limit`` is set (the chain then records the command as ``u_cmd``).
 """
 
 
@@ -145,4 +147,4 @@ def make_actuator(controller_period: Any, delay: Any, time_constant: Any, torque
                               key="sim.torque_limit")
         limit = np.array([float(v) for v in items])
     return ActuatorParams(period, n_delay, float(alpha), int(float(tau) > 0), limit, np.zeros((max(n_delay, 1), nu)),
-                          np.zeros(1, np.int64), np.zeros(nu))
+                          np.zeros(1, np.int64), np.zeros(nu), torque_limit is not None)
