@@ -6,6 +6,27 @@ Every error a user can cause (a bad config, a missing file, a broken asset) is a
 
 from __future__ import annotations
 
+import reprlib
+from typing import Any
+
+MAX_MESSAGE = 500  # characters of a message's text; a value in it is already a truncated repr
+
+_REPR = reprlib.Repr()
+_REPR.maxstring = _REPR.maxother = 60
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxset = 6
+_REPR.maxdict = 4
+_REPR.maxlevel = 2
+_REPR.maxlong = 40
+
+
+def short_repr(value: Any) -> str:
+    """``repr(value)`` truncated (strings, lists, nesting and long integers), in bounded work.
+
+    Messages quote user values through this, so a huge or alias-expanded value can neither make a
+    message long nor make building it slow.
+    """
+    return _REPR.repr(value)
+
 
 def one_line(text: str) -> str:
     """``text`` with line breaks and other control characters escaped, so a message stays one line."""
@@ -37,7 +58,8 @@ class ConfigError(FuzzyMujocoError, ValueError):
 
     def __str__(self) -> str:  # one line: "file: key: what was expected"
         parts = [p for p in (self.source, self.key) if p]
-        return one_line(": ".join(parts + [self.message]))
+        message = self.message if len(self.message) <= MAX_MESSAGE else self.message[:MAX_MESSAGE] + "..."
+        return one_line(": ".join(parts + [message]))
 
 
 class AssetError(FuzzyMujocoError):

@@ -19,13 +19,10 @@ from fuzzy_mujoco.paper.fuzzy_basis import FuzzyBasis, InputUniverse
 from fuzzy_mujoco.paper.section5 import N_SETS, STATE_UNIVERSE, U_UNIVERSE
 from fuzzy_mujoco.paper.robust_terms import ROBUST_KINDS, robust_function
 from fuzzy_mujoco.controllers.controller import Controller, Observation, PlantInfo
+from fuzzy_mujoco.config.schema import Vec  # noqa: F401  (the marker lives with the schema; re-exported)
 
 _OBS_SIGNALS = {"e": "e", "ed": "e_dot", "S": "S", "v": "v", "yd": "yd"}
 _NAME = re.compile(r"^(e|ed|S|v|yd|u|x)([1-9][0-9]*)$")
-
-
-class Vec(float):
-    """Marks a per-output default in ``DEFAULTS``: a scalar broadcast to a list of length p."""
 
 
 FUZZY_DEFAULTS: dict[str, Any] = {

@@ -1,0 +1,275 @@
+"""The config schema: every key with its default, type, allowed values, unit and a one-line doc.
+
+This module is the one place a config key is declared. The validator
+(:mod:`fuzzy_mujoco.config.validator`), the resolved ``config.yaml`` (its keys, order and defaults) and
+the README's key table (``python -m fuzzy_mujoco.config.schema --markdown``) all read from it.
+
+The base keys (plant, sim, reference, disturbance, metrics, output) are the :data:`BASE_KEYS` below.
+A plugin declares its own keys through the same mechanism: a controller's ``DEFAULTS`` and
+``CONSTRAINTS`` (below ``controller.``), a plant's ``PARAM_DEFAULTS`` and ``PARAM_CONSTRAINTS`` (below
+``plant.params.``) become :class:`Key` entries by :func:`plugin_keys`, with the one-line docs and units of
+the class attributes ``DOCS`` / ``UNITS`` (``PARAM_DOCS`` / ``PARAM_UNITS`` for a plant), dotted keys
+relative to the plugin's prefix. The built-ins that do not carry ``DOCS`` yet take theirs from
+:data:`BUILTIN_DOCS`.
+
+Kinds (inferred from the default when not given): ``number`` (a finite float), ``integer``, ``bool``,
+``string``, ``vec`` (*per output*: a number or one number per output, marked by :class:`Vec`), ``mapping``
+(free-form, checked by its consumer), ``any`` (checked by its consumer), ``map_of`` (NAME → a partial copy
+of a sibling section, marked by :class:`MapOf`), ``state`` (one number per state entry), ``stride``
+(``auto`` or an integer >= 1), ``url`` (a rerun URL). Rules: ``"positive"``, ``"nonnegative"``,
+``"int>=N"`` or a tuple of allowed values.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Mapping
+
+from fuzzy_mujoco.paper import section5 as paper
+from fuzzy_mujoco.sim.references import DISTURBANCE_KINDS, REFERENCE_KINDS
+
+
+class Vec(float):
+    """Marks a per-output default in ``DEFAULTS``: a scalar broadcast to a list of length p."""
+
+
+class MapOf(dict):
+    """Marks a mapping NAME → partial copy of the sibling section ``template`` (an empty dict otherwise).
+
+    E.g. ``"universes": MapOf("universe")``: each ``universes.q1`` may set any key of ``universe``.
+    """
+
+    def __init__(self, template: str):
+        super().__init__()
+        self.template = template
+
+    def __reduce__(self):  # deep copies and pickles keep the marker
+        return (MapOf, (self.template,), None, None, iter(self.items()))
+
+
+RERUN_MODES = ("off", "save", "spawn", "connect")
+INTEGRATORS = ("Euler", "implicitfast", "implicit", "RK4")
+ENGINES = ("auto", "compiled", "interpreted")
+ENGINE_ALIASES = {"reference": "interpreted"}  # deprecated name → name
+FALLBACK_TIMESTEP = 1e-3  # s: sim.timestep when the controller recommends none for the plant
+RERUN_AUTO_PERIOD = 1e-3  # s: output.rerun_every auto streams at most at 1 kHz of simulated time
+
+
+@dataclass(frozen=True)
+class Key:
+    """One config key.
+
+    Attributes
+    ----------
+    path
+        Dotted key, e.g. ``sim.timestep``.
+    default
+        The value a config that does not set the key gets (``None``: see ``doc``).
+    doc
+        One line: what the key means (and what ``null`` means when it is allowed).
+    unit
+        Physical unit of the value, empty when it has none.
+    kind
+        The type (see the module docstring); inferred from ``default`` when empty.
+    rule
+        ``"positive"``, ``"nonnegative"``, ``"int>=N"``, a tuple of allowed values, or None.
+    nullable
+        Whether ``null`` is accepted (it then means what ``doc`` says).
+    aliases
+        Deprecated value → the value it resolves to, with a deprecation notice.
+    template
+        For ``map_of``: the dotted key of the section each entry partially copies.
+    """
+
+    path: str
+    default: Any
+    doc: str
+    unit: str = ""
+    kind: str = ""
+    rule: Any = None
+    nullable: bool = False
+    aliases: Mapping[str, str] = field(default_factory=dict)
+    template: str = ""
+
+    def __post_init__(self):
+        if not self.kind:
+            object.__setattr__(self, "kind", infer_kind(self.default))
+
+
+def infer_kind(default: Any) -> str:
+    """The kind of a plugin default: its Python type, or the marker it carries."""
+    if isinstance(default, Vec):
+        return "vec"
+    for typ, kind in ((bool, "bool"), (int, "integer"), (float, "number"), (str, "string"), (MapOf, "map_of")):
+        if isinstance(default, typ):
+            return kind
+    return "mapping" if isinstance(default, dict) else "any"
+
+
+ARM_UNITS = "rad (arm), plant units (academic)"
+
+BASE_KEYS: tuple[Key, ...] = (
+    Key("plant.type", "arm", "the plant: `arm` (eq. 76), `academic` (eq. 78) or a registered plugin"),
+    Key("plant.control_direction", 1, "`-1` flips the sign of G(x) (both actuators' gear for the arm)", rule=(1, -1)),
+    Key("plant.x0", None, "x(0), one number per state entry (arm: [q1, q̇1, q2, q̇2]); default: the plant's",
+        unit="rad, rad/s (arm)", kind="state"),
+    Key("sim.duration", paper.DURATION, "simulated time (Figs. 2-7; the paper prints no horizon)", unit="s",
+        rule="positive"),
+    Key("sim.timestep", None, "physics step, the controller runs once per step; null: the controller's "
+        "recommended step for the plant (else 0.001); above its stable step a warning names the safe one",
+        unit="s", kind="number", rule="positive", nullable=True),
+    Key("sim.integrator", "Euler", "MuJoCo's integrator (u is held over the step for all of them)", rule=INTEGRATORS),
+    Key("sim.engine", "auto", "`auto` (compiled when supported), `compiled` or `interpreted` (the same chain run "
+        "by CPython); `reference` is the deprecated name of `interpreted`", rule=ENGINES, aliases=ENGINE_ALIASES),
+    Key("sim.divergence_bound", 1.0e6, "a state entry beyond this ends the run as `diverged`", unit=ARM_UNITS,
+        rule="positive"),
+    Key("sim.torque_limit", None, "null, or \\|u_i\\| ≤ limit_i *per output*: the applied torque is clipped, the "
+        "command kept as `u_cmd`", unit="N·m (arm)", kind="vec", rule="positive", nullable=True),
+    Key("sim.seed", None, "the base of every random stream of the run (sweeps set it per run); null: the streams' "
+        "fixed default, so a run stays reproducible", kind="integer", rule="int>=0", nullable=True),
+    Key("reference.type", "sinusoid", "the desired trajectory: y_di = A sin(ωt + φ) + c", rule=REFERENCE_KINDS),
+    Key("reference.amplitude", Vec(paper.YD_AMPLITUDE), "A_i, *per output*", unit=ARM_UNITS),
+    Key("reference.frequency", Vec(paper.YD_FREQUENCY), "ω_i, *per output*", unit="rad/s"),
+    Key("reference.phase", Vec(0.0), "φ_i, *per output*", unit="rad"),
+    Key("reference.offset", Vec(0.0), "c_i, *per output*", unit=ARM_UNITS),
+    Key("disturbance.type", "square", "`square` (starts at +A), `sinusoid` or `none`", rule=DISTURBANCE_KINDS),
+    Key("disturbance.amplitude", Vec(paper.DISTURBANCE_AMPLITUDE), "*per output*; added to each joint torque "
+        "(arm) or acceleration (academic)", unit="N·m (arm)"),
+    Key("disturbance.period", Vec(paper.DISTURBANCE_PERIOD), "*per output*", unit="s", rule="positive"),
+    Key("disturbance.phase", Vec(0.0), "*per output*; advances the wave by this fraction of a period",
+        unit="periods"),
+    Key("controller.type", "direct", "a registered controller (`fuzzy-mujoco controllers`); its keys follow"),
+    Key("metrics.tracking_tolerance", 0.05, "a completed run whose tail RMS error exceeds this is `not tracking`",
+        unit=ARM_UNITS, rule="positive"),
+    Key("output.rerun", "off", "as `--rerun`", rule=RERUN_MODES),
+    Key("output.rerun_url", None, "with `connect`: the viewer's URL; null: rerun's local default. A host other "
+        "than loopback is accepted only from the command line", kind="url", nullable=True),
+    Key("output.rerun_every", "auto", "stream every k-th step to rerun; `auto`: at most 1 kHz of simulated time "
+        "(the `.npz` keeps every step)", kind="stride", nullable=True),
+    Key("output.progress", "auto", "progress bar: `auto` (on a terminal), `on`, `off`", rule=("auto", "on", "off")),
+)
+
+# One-line docs and units of the built-in plugins' keys, until their classes carry DOCS / UNITS.
+# Relative to the plugin's prefix: controller keys below ``controller.``, plant keys below ``plant.params.``.
+BUILTIN_DOCS: dict[str, dict[str, tuple[str, str]]] = {
+    "controller": {
+        "lambda": ("λ_i of eq. 5, *per output*", "1/s"),
+        "k1": ("k1i of eq. 39, *per output*", ""),
+        "k0": ("k0i of eq. 39, *per output*", ""),
+        "kp": ("proportional gain, *per output*", "N·m/rad (arm)"),
+        "kd": ("derivative gain, *per output*", "N·m·s/rad (arm)"),
+        "robust.type": ("`sign` (the paper's), or Remark 9(a)'s `tanh`, `sat`, `arctan`, `ratio` (S/(ε+\\|S\\|))", ""),
+        "robust.k": ("slope k_ri of the smooth replacements", ""),
+        "robust.eps": ("ε_ri of the smooth replacements", ""),
+        "k0_adaptive.enabled": ("Remark 9(b): k0 adapts, k̇0i = γ2i \\|S_i\\|", ""),
+        "k0_adaptive.gamma2": ("γ2i of Remark 9(b), *per output*", ""),
+        "adaptation.gamma0": ("γ0i of eq. 42 (integral gain), *per output*", ""),
+        "adaptation.gamma1": ("γ1i of eq. 42 (proportional gain), *per output*", ""),
+        "adaptation.sigma": ("σ_i of eq. 42 (e-modification), *per output*", ""),
+        "adaptation.theta0": ("initial value of every entry of the integral part of θ (Remark 3)", ""),
+        "fuzzy.inputs": ("one list of input names per output: state names, `e1`, `ed1`, `S1`, `v1`, `yd1`, and for "
+                         "the indirect schemes `u2..up`; null: the controller's default (Section 5.1)", ""),
+        "fuzzy.universe.lo": ("lower end of every input's universe", ARM_UNITS),
+        "fuzzy.universe.hi": ("upper end of every input's universe", ARM_UNITS),
+        "fuzzy.universe.n_sets": ("fuzzy sets per input (flat shoulders at both ends)", ""),
+        "fuzzy.universe.kind": ("membership functions: `triangular` or `gaussian`", ""),
+        "fuzzy.universes": ("per input NAME, overrides of any key of `universe` (control inputs default to "
+                            "[-25, 25])", ""),
+        "D": ("the diagonal of D, each ±1 (eq. 63, Lemma 2)", ""),
+        "zbar": ("default fuzzy inputs when `fuzzy.inputs` is null: `paper`: z̄_i = [x, u_{i+1..p}] (Section "
+                 "5.1(b)); `x`: the state (Remark 5); `x_E`: the state and e_i, ė_i", ""),
+        "nussbaum.choice": ("Table 1's sign choice, 1-4", ""),
+        "nussbaum.function": ("`N1`..`N4` or the sine variants `N1s`..`N4s` (N3 = cos(πζ/2)e^{ζ²}, eq. 68)", ""),
+        "nussbaum.zeta0": ("ζ(0) (chosen; the paper prints none)", ""),
+    },
+    "plant.params": {
+        "m1": ("mass of link 1 (Section 5.1)", "kg"),
+        "me": ("mass of link 2 with its load", "kg"),
+        "l1": ("length of link 1, shoulder to elbow", "m"),
+        "lc1": ("shoulder to the centre of mass of link 1", "m"),
+        "lce": ("elbow to the centre of mass of link 2", "m"),
+        "I1": ("moment of inertia of link 1 about its centre of mass", "kg·m²"),
+        "Ie": ("moment of inertia of link 2 about its centre of mass", "kg·m²"),
+        "delta_e_deg": ("angle of link 2's centre of mass from the link axis", "deg"),
+    },
+}
+
+# Shared sections whose free-form ``{}`` default means NAME → partial copy of a sibling section.
+BUILTIN_TEMPLATES = {"controller.fuzzy.universes": "controller.fuzzy.universe"}
+
+
+def _flatten(tree: Mapping[str, Any], prefix: str = "") -> Iterable[tuple[str, Any]]:
+    for k, v in tree.items():
+        rel = f"{prefix}.{k}" if prefix else str(k)
+        if isinstance(v, dict) and v and not isinstance(v, MapOf):
+            yield from _flatten(v, rel)
+        else:
+            yield rel, v
+
+
+def plugin_keys(prefix: str, defaults: Mapping[str, Any], constraints: Mapping[str, Any],
+                docs: Mapping[str, str] | None = None, units: Mapping[str, str] | None = None) -> list[Key]:
+    """The :class:`Key` entries of a plugin's defaults below ``prefix`` (``controller`` or ``plant.params``)."""
+    docs, units = dict(docs or {}), dict(units or {})
+    fallback = BUILTIN_DOCS.get(prefix, {})
+    keys = []
+    for rel, default in _flatten(defaults):
+        path = f"{prefix}.{rel}"
+        doc, unit = fallback.get(rel, ("", ""))
+        template = default.template if isinstance(default, MapOf) else BUILTIN_TEMPLATES.get(path, "")
+        if isinstance(default, MapOf):
+            template = path.rsplit(".", 1)[0] + "." + template
+        keys.append(Key(path, default, docs.get(rel, doc), unit=units.get(rel, unit), rule=constraints.get(rel),
+                        kind="map_of" if template else "", template=template))
+    return keys
+
+
+def controller_keys(ctrl_cls: Any) -> list[Key]:
+    """The keys below ``controller.`` of a controller class (beside ``controller.type``)."""
+    return plugin_keys("controller", ctrl_cls.DEFAULTS, getattr(ctrl_cls, "CONSTRAINTS", {}),
+                       getattr(ctrl_cls, "DOCS", None), getattr(ctrl_cls, "UNITS", None))
+
+
+def plant_keys(plant_cls: Any) -> list[Key]:
+    """The keys below ``plant.params.`` of a plant class; a plant without parameters has one free-form key."""
+    if not plant_cls.PARAM_DEFAULTS:
+        return [Key("plant.params", {}, "the plant's physical parameters (this plant has none)", kind="mapping")]
+    return plugin_keys("plant.params", plant_cls.PARAM_DEFAULTS, plant_cls.PARAM_CONSTRAINTS,
+                       getattr(plant_cls, "PARAM_DOCS", None), getattr(plant_cls, "PARAM_UNITS", None))
+
+
+def config_keys(plant_cls: Any, ctrl_cls: Any) -> list[Key]:
+    """Every key of a config with this plant and controller, in the order of the resolved config."""
+    base = list(BASE_KEYS)
+    at = next(i for i, k in enumerate(base) if k.path == "sim.duration")
+    ct = next(i for i, k in enumerate(base) if k.path == "controller.type") + 1
+    x0 = [Key("plant.x0", [float(v) for v in plant_cls.X0_DEFAULT], base[2].doc, base[2].unit, kind="state")]
+    return base[:2] + x0 + plant_keys(plant_cls) + base[at:ct] + controller_keys(ctrl_cls) + base[ct:]
+
+
+def key_tree(keys: Iterable[Key]) -> dict[str, Any]:
+    """Nested sections of :class:`Key` leaves, in declaration order."""
+    tree: dict[str, Any] = {}
+    for key in keys:
+        node = tree
+        *sections, leaf = key.path.split(".")
+        for s in sections:
+            node = node.setdefault(s, {})
+        node[leaf] = key
+    return tree
+
+
+def lookup(tree: Mapping[str, Any], path: str) -> Any:
+    """The section or Key at a dotted path of a :func:`key_tree`, or None."""
+    node: Any = tree
+    for part in path.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+if __name__ == "__main__":  # pragma: no cover - thin entry point over config.schema_table
+    from fuzzy_mujoco.config.schema_table import main
+
+    raise SystemExit(main())

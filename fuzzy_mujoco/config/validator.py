@@ -1,0 +1,242 @@
+"""Check a raw config tree against a tree of schema keys; return it complete and in canonical form.
+
+Every problem is a one-line :class:`ConfigError` naming the dotted key and what was expected; an unknown
+key gets the nearest valid one suggested. Values in messages are truncated reprs, so no input makes a
+message (or the work of building it) large.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+from urllib.parse import urlsplit
+
+from fuzzy_mujoco.config.schema import Key, lookup
+from fuzzy_mujoco.errors import ConfigError, short_repr
+
+MAX_NODES = 100_000  # values in one config after alias expansion; the largest real config has a few hundred
+
+
+@dataclass
+class Context:
+    """What a check needs beyond the value: the plant's shape and where notices go."""
+
+    p: int
+    n_state: int
+    tree: Mapping[str, Any]  # the key tree (for map_of templates)
+    notices: list[str] = field(default_factory=list)
+    hint: Callable[[str], str] = lambda path: ""  # extra words for an unknown key (e.g. its controller.type)
+
+
+# Characters a reader confuses when typing a short key: l/1, o/0 (``controller.kl`` means ``k1``).
+_LOOKALIKE = str.maketrans({"l": "1", "I": "1", "i": "1", "o": "0", "O": "0"})
+
+
+def suggest(name: str, options: list[str]) -> str:
+    """`` (did you mean 'x'?)`` for the nearest option, or an empty string."""
+    name = str(name)
+    close = difflib.get_close_matches(name, options, n=1)
+    if not close:
+        folded = {o.translate(_LOOKALIKE): o for o in options}
+        hit = folded.get(name.translate(_LOOKALIKE))
+        close = [hit] if hit else difflib.get_close_matches(name, options, n=1, cutoff=0.5 if len(name) <= 4 else 0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+_FLOAT_TEXT = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+$")
+
+
+def numeric_text(v: Any) -> Any:
+    # YAML 1.1 reads "5e-4" (no dot) as a string; take it as the number it plainly is.
+    if isinstance(v, str) and len(v) < 64 and _FLOAT_TEXT.match(v.strip()):
+        return float(v)
+    return v
+
+
+def _number(value: Any, key: Key, ctx: Context) -> float:
+    value = numeric_text(value)
+    if not is_number(value) or not math.isfinite(value):
+        raise ConfigError(f"expected a finite number, got {short_repr(value)}", key=key.path)
+    return float(value)
+
+
+def _integer(value: Any, key: Key, ctx: Context) -> int:
+    if not isinstance(value, int) or isinstance(value, bool):
+        raise ConfigError(f"expected an integer, got {short_repr(value)}", key=key.path)
+    return value
+
+
+def _bool(value: Any, key: Key, ctx: Context) -> bool:
+    if not isinstance(value, bool):
+        raise ConfigError(f"expected true or false, got {short_repr(value)}", key=key.path)
+    return value
+
+
+def _string(value: Any, key: Key, ctx: Context) -> str:
+    choices = key.rule if isinstance(key.rule, tuple) else ()
+    if isinstance(value, bool) and ("on" if value else "off") in choices:
+        value = "on" if value else "off"  # YAML 1.1 reads a bare on / off as true / false
+    if not isinstance(value, str):
+        raise ConfigError(f"expected a string, got {short_repr(value)}", key=key.path)
+    if value in key.aliases:
+        ctx.notices.append(f"{key.path}: {value!r} is deprecated; it means {key.aliases[value]!r} (use that)")
+        value = key.aliases[value]
+    return value
+
+
+def _vec(value: Any, key: Key, ctx: Context) -> list[float]:
+    value = [numeric_text(v) for v in value] if isinstance(value, list) else numeric_text(value)
+    vals = [value] * ctx.p if is_number(value) else value
+    if not isinstance(vals, list) or not all(is_number(v) for v in vals):
+        raise ConfigError(f"expected a number or a list of one number per output, got {short_repr(value)}",
+                          key=key.path)
+    if len(vals) != ctx.p:
+        raise ConfigError(f"expected {ctx.p} values (one per output), got {len(vals)}", key=key.path)
+    out = [float(v) for v in vals]
+    if not all(math.isfinite(v) for v in out):
+        raise ConfigError(f"expected finite numbers, got {short_repr(value)}", key=key.path)
+    return out
+
+
+def _state(value: Any, key: Key, ctx: Context) -> list[float]:
+    n = ctx.n_state
+    if not (isinstance(value, list) and len(value) == n and all(is_number(v) and math.isfinite(v) for v in value)):
+        raise ConfigError(f"expected a list of {n} finite numbers, got {short_repr(value)}", key=key.path)
+    return [float(v) for v in value]
+
+
+def _stride(value: Any, key: Key, ctx: Context) -> str | int:
+    if value is None or value == "auto":
+        return "auto"
+    if not (isinstance(value, int) and not isinstance(value, bool) and value >= 1):
+        raise ConfigError(f"expected auto or an integer >= 1, got {short_repr(value)}", key=key.path)
+    return value
+
+
+def url_host(url: str) -> str | None:
+    """The host of a rerun URL (``rerun+http://127.0.0.1:9876/proxy`` → ``127.0.0.1``), or None."""
+    try:
+        return urlsplit(url).hostname
+    except ValueError:
+        return None
+
+
+def _url(value: Any, key: Key, ctx: Context) -> str:
+    if not isinstance(value, str) or not url_host(value):
+        raise ConfigError(f"expected a URL like rerun+http://127.0.0.1:9876/proxy, got {short_repr(value)}",
+                          key=key.path)
+    return value
+
+
+def _mapping(value: Any, key: Key, ctx: Context) -> Any:
+    if key.kind == "mapping" and not isinstance(value, dict):
+        raise ConfigError(f"expected a mapping, got {short_repr(value)}", key=key.path)
+    return copy.deepcopy(value)
+
+
+def _map_of(value: Any, key: Key, ctx: Context) -> dict[str, Any]:
+    """NAME → a partial copy of the template section: only the keys given, each checked."""
+    template = lookup(ctx.tree, key.template)
+    names = ", ".join(template) if isinstance(template, dict) else ""
+    if not isinstance(value, dict):
+        raise ConfigError(f"expected a mapping of names to mappings with {names}, got {short_repr(value)}",
+                          key=key.path)
+    out = {}
+    for name, entry in value.items():
+        where = f"{key.path}.{name}"
+        if not isinstance(name, str):
+            raise ConfigError(f"expected a name, got {short_repr(name)}", key=key.path)
+        if not isinstance(entry, dict):
+            raise ConfigError(f"expected a mapping with {names}, got {short_repr(entry)}", key=where)
+        for k in entry:
+            if k not in template:
+                raise ConfigError(f"unknown key {short_repr(k)}{suggest(str(k), list(template))}; expected {names}",
+                                  key=where)
+        out[name] = {k: check_value(v, template[k], ctx, f"{where}.{k}") for k, v in entry.items()}
+    return out
+
+
+_KINDS: dict[str, Callable[[Any, Key, Context], Any]] = {
+    "number": _number, "integer": _integer, "bool": _bool, "string": _string, "vec": _vec, "state": _state,
+    "stride": _stride, "url": _url, "mapping": _mapping, "any": _mapping, "map_of": _map_of,
+}
+
+
+def check_rule(value: Any, rule: Any, path: str) -> None:
+    """Raise ConfigError unless ``value`` (a number, a list of numbers or a choice) obeys ``rule``."""
+    vals = value if isinstance(value, list) else [value]
+    if isinstance(rule, tuple):
+        if value not in rule:
+            hint = suggest(value, [str(r) for r in rule]) if isinstance(value, str) else ""
+            raise ConfigError(f"expected one of {', '.join(map(str, rule))}, got {short_repr(value)}{hint}", key=path)
+    elif rule == "positive":
+        if not all(v > 0 for v in vals):
+            raise ConfigError(f"expected a positive finite number, got {short_repr(value)}", key=path)
+    elif rule == "nonnegative":
+        if not all(v >= 0 for v in vals):
+            raise ConfigError(f"expected a non-negative number, got {short_repr(value)}", key=path)
+    elif isinstance(rule, str) and rule.startswith("int>="):
+        lo = int(rule[5:])
+        if not all(isinstance(v, int) and not isinstance(v, bool) and v >= lo for v in vals):
+            raise ConfigError(f"expected an integer >= {lo}, got {short_repr(value)}", key=path)
+
+
+def check_value(value: Any, key: Key, ctx: Context, path: str | None = None) -> Any:
+    """One value against its key: the canonical value (lists for *per output*, floats for numbers)."""
+    if value is None and key.nullable and key.kind != "stride":
+        return None
+    try:
+        out = _KINDS[key.kind](value, key, ctx)
+        if key.rule is not None and out is not None:
+            check_rule(out, key.rule, key.path)
+    except ConfigError as exc:
+        if path is not None:  # a map_of entry: name the entry, not the template
+            exc.key = path
+            exc.args = (str(exc),)
+        raise
+    return out
+
+
+def validate(tree: Any, keys: Mapping[str, Any], ctx: Context, prefix: str = "") -> dict[str, Any]:
+    """Check ``tree`` against the key tree ``keys``; return every key, given or defaulted, checked."""
+    if not isinstance(tree, dict):
+        raise ConfigError(f"expected a mapping, got {short_repr(tree)}", key=prefix or None)
+    for k in tree:
+        if not isinstance(k, str) or k not in keys:
+            where = f"{prefix}.{k}" if prefix else str(k)
+            raise ConfigError(f"unknown key{suggest(str(k), list(keys))}{ctx.hint(where)}", key=where)
+    out: dict[str, Any] = {}
+    for k, node in keys.items():
+        if isinstance(node, Key):
+            out[k] = check_value(tree.get(k, copy.deepcopy(node.default)), node, ctx)
+        else:
+            out[k] = validate(tree.get(k, {}), node, ctx, f"{prefix}.{k}" if prefix else k)
+    return out
+
+
+def count_nodes(tree: Any, limit: int = MAX_NODES) -> int:
+    """The number of values in ``tree`` counting every shared or repeated reference; ConfigError past ``limit``.
+
+    Iterative and stopped at the limit, so a structure that shares or contains itself costs at most
+    ``limit`` steps.
+    """
+    n, stack = 0, [tree]
+    while stack:
+        v = stack.pop()
+        n += 1
+        if n > limit:
+            raise ConfigError(f"more than {limit} values (after expanding aliases); refused")
+        if isinstance(v, dict):
+            stack.extend(v.keys())
+            stack.extend(v.values())
+        elif isinstance(v, (list, tuple)):
+            stack.extend(v)
+    return n
