@@ -66,6 +66,13 @@ def test_set_takes_yaml_typed_dotted_values():
         (["controller.fuzzy.universes.q1.lo=3"], "controller.fuzzy.universes.q1", ""),
         (["sim.integrator=Verlet"], "sim.integrator", "Euler"),
         (["output.rerun=loud"], "output.rerun", "save"),
+        (["sim.integrator=rk4"], "sim.integrator", "did you mean 'RK4'"),
+        (["plant.type=acadmic"], "plant.type", "did you mean 'academic'"),
+        (["controller.kl=1"], "controller.kl", "did you mean 'k1'"),
+        (["controller.zbar=x"], "controller.zbar", "controller.type indirect or nussbaum"),
+        (["disturbance.period=0"], "disturbance.period", "positive"),
+        (["sim.seed=-1"], "sim.seed", ">= 0"),
+        (["sim.duration=0.0001"], "sim.duration", "at least one physics step"),
     ],
 )
 def test_bad_overrides_name_the_key(overrides, key, fragment):

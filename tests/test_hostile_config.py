@@ -170,3 +170,11 @@ def test_rerun_url_must_be_a_url():
     for bad in ("42", "not a url", "[1]"):
         with pytest.raises(ConfigError, match="output.rerun_url: expected a URL"):
             load_config(overrides=[f"output.rerun_url={bad}"])
+
+
+def test_a_run_of_more_steps_than_can_be_recorded_is_refused_at_validation():
+    from fuzzy_mujoco.config.schema import MAX_STEPS
+
+    with pytest.raises(ConfigError, match=r"sim\.duration: .* steps; a run records every step"):
+        load_config(overrides=["sim.duration=1e9"])
+    assert load_config(overrides=[f"sim.duration={MAX_STEPS * 1e-3:g}"])["sim"]["duration"] == MAX_STEPS * 1e-3

@@ -136,6 +136,11 @@ def _resolve_timestep(cfg: dict, plant_cls: Any, ctrl_cls: Any) -> None:
     if sim["duration"] < sim["timestep"]:
         raise ConfigError(f"expected at least one physics step: {sim['duration']:g} s is shorter than sim.timestep = "
                           f"{sim['timestep']:g} s", key="sim.duration")
+    steps = sim["duration"] / sim["timestep"]
+    if steps > schema.MAX_STEPS:
+        raise ConfigError(f"{sim['duration']:g} s at sim.timestep = {sim['timestep']:g} s is {steps:.3g} steps; a run "
+                          f"records every step, so at most {schema.MAX_STEPS:,} are accepted: shorten the run or "
+                          "lengthen the step", key="sim.duration")
 
 
 def resolve_config(raw: Mapping[str, Any], source: str = "<defaults>",

@@ -52,6 +52,7 @@ INTEGRATORS = ("Euler", "implicitfast", "implicit", "RK4")
 ENGINES = ("auto", "compiled", "interpreted")
 ENGINE_ALIASES = {"reference": "interpreted"}  # deprecated name → name
 FALLBACK_TIMESTEP = 1e-3  # s: sim.timestep when the controller recommends none for the plant
+MAX_STEPS = 10_000_000  # physics steps of one run: every step is recorded (about 200 bytes), so about 2 GB
 RERUN_AUTO_PERIOD = 1e-3  # s: output.rerun_every auto streams at most at 1 kHz of simulated time
 
 

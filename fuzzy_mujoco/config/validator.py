@@ -38,8 +38,8 @@ _LOOKALIKE = str.maketrans({"l": "1", "I": "1", "i": "1", "o": "0", "O": "0"})
 
 def suggest(name: str, options: list[str]) -> str:
     """`` (did you mean 'x'?)`` for the nearest option, or an empty string."""
-    name = str(name)
-    close = difflib.get_close_matches(name, options, n=1)
+    name = str(name)[:100]
+    close = [o for o in options if o.lower() == name.lower()] or difflib.get_close_matches(name, options, n=1)
     if not close:
         folded = {o.translate(_LOOKALIKE): o for o in options}
         hit = folded.get(name.translate(_LOOKALIKE))
