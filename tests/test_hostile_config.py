@@ -41,7 +41,7 @@ print(json.dumps({"msg": msg, "s": t, "peak_kb": resource.getrusage(resource.RUS
 
 def _measure(path, overrides=()):
     proc = subprocess.run([sys.executable, "-c", _MEASURE, json.dumps([path, list(overrides)])],
-                          capture_output=True, text=True, timeout=120)
+                          check=False, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     return json.loads(proc.stdout)
 
@@ -126,7 +126,7 @@ def test_bad_universe_values_are_config_errors(override, key, fragment):
                                       "controller.fuzzy.universes.q1.n_sets=2.5"])
 def test_bad_universe_values_exit_2_without_traceback(tmp_path, override):
     proc = subprocess.run([sys.executable, "-m", "fuzzy_mujoco", "validate", "--set", override],
-                          capture_output=True, text=True, timeout=120)
+                          check=False, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1 and override.split("=")[0] in proc.stderr
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import ClassVar
 
 import pytest
 
@@ -77,10 +78,10 @@ def test_validator_reads_the_schema(monkeypatch):
 
 class _Plugin(Controller):
     name = "schema_test_plugin"
-    DEFAULTS = {"gain": schema.Vec(3.0), "mode": "a", "inner": {"steps": 4}}
-    CONSTRAINTS = {"gain": "positive", "mode": ("a", "b"), "inner.steps": "int>=1"}
-    DOCS = {"gain": "the plugin's gain", "mode": "a or b", "inner.steps": "how many"}
-    UNITS = {"gain": "N·m/rad"}
+    DEFAULTS: ClassVar[dict] = {"gain": schema.Vec(3.0), "mode": "a", "inner": {"steps": 4}}
+    CONSTRAINTS: ClassVar[dict] = {"gain": "positive", "mode": ("a", "b"), "inner.steps": "int>=1"}
+    DOCS: ClassVar[dict] = {"gain": "the plugin's gain", "mode": "a or b", "inner.steps": "how many"}
+    UNITS: ClassVar[dict] = {"gain": "N·m/rad"}
 
 
 @pytest.fixture

@@ -19,16 +19,27 @@ import dataclasses
 import ipaddress
 import math
 import warnings as _warnings
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import yaml
 
 from fuzzy_mujoco.config import schema
 from fuzzy_mujoco.config.bounded_yaml import parse_yaml, read_yaml
 from fuzzy_mujoco.config.schema import ENGINES, INTEGRATORS, RERUN_MODES, Vec  # noqa: F401  (re-exported)
-from fuzzy_mujoco.config.validator import Context, count_nodes, suggest, url_host, validate
-from fuzzy_mujoco.controllers import PlantInfo, available_controllers, get_controller_class
+from fuzzy_mujoco.config.validator import (
+    Context,
+    count_nodes,
+    suggest,
+    url_host,
+    validate,
+)
+from fuzzy_mujoco.controllers import (
+    PlantInfo,
+    available_controllers,
+    get_controller_class,
+)
 from fuzzy_mujoco.errors import ConfigError, short_repr
 
 RERUN_AUTO_PERIOD = schema.RERUN_AUTO_PERIOD
@@ -86,7 +97,7 @@ def _owner_hint(path: str, ctrl_type: str, plant_type: str) -> str:
                 continue
             try:
                 paths = _flat_paths(schema.controller_keys(get_controller_class(name)))
-            except Exception:  # noqa: BLE001 - a broken third-party plugin must not hide the user's error
+            except Exception:  # noqa: BLE001, S112 - a broken third-party plugin must not hide the user's error
                 continue
             if any(p == path or path.startswith(p + ".") or p.startswith(path + ".") for p in paths):
                 owners.append(name)
@@ -102,7 +113,7 @@ def _owner_hint(path: str, ctrl_type: str, plant_type: str) -> str:
     return ""
 
 
-def _plugins(raw: dict) -> tuple[Any, Any]:
+def _plugins(raw: Mapping[str, Any]) -> tuple[Any, Any]:
     from fuzzy_mujoco.plants.plant import get_plant_class
 
     plant_raw = raw.get("plant", {}) or {}
@@ -210,8 +221,8 @@ def config_warnings(cfg: Mapping[str, Any]) -> list[str]:
     if stable is None or dt <= stable:
         return []
     safe = getattr(ctrl_cls, "RECOMMENDED_TIMESTEP", {}).get(plant) or stable
-    return [f"sim.timestep: {dt:g} s is above the largest stable step of controller {ctrl_cls.name} on the "
-            f"{plant} plant ({stable:g} s); the run may diverge: use sim.timestep={safe:g} (or leave it unset)"]
+    return [(f"sim.timestep: {dt:g} s is above the largest stable step of controller {ctrl_cls.name} on the "
+             f"{plant} plant ({stable:g} s); the run may diverge: use sim.timestep={safe:g} (or leave it unset)")]
 
 
 def _check_remote_url(cfg: Mapping[str, Any], path: Any, set_keys: set[str]) -> None:
@@ -275,7 +286,7 @@ def plant_info(cfg: Mapping[str, Any]) -> PlantInfo:
     from fuzzy_mujoco.plants.plant import get_plant_class
 
     cls = get_plant_class(cfg["plant"]["type"])
-    kw = dict(p=cls.P, degrees=cls.DEGREES, state_names=cls.STATE_NAMES)
+    kw: dict[str, Any] = {"p": cls.P, "degrees": cls.DEGREES, "state_names": cls.STATE_NAMES}
     if "dt" in {f.name for f in dataclasses.fields(PlantInfo)}:  # PlantInfo.dt is on its way out (issue 9)
         kw["dt"] = cfg["sim"]["timestep"]
     return PlantInfo(**kw)

@@ -22,8 +22,9 @@ of a sibling section, marked by :class:`MapOf`), ``state`` (one number per state
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Mapping
+from typing import Any
 
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.sim.references import DISTURBANCE_KINDS, REFERENCE_KINDS
@@ -168,17 +169,17 @@ BUILTIN_DOCS: dict[str, dict[str, tuple[str, str]]] = {
         "adaptation.gamma1": ("γ1i of eq. 42 (proportional gain), *per output*", ""),
         "adaptation.sigma": ("σ_i of eq. 42 (e-modification), *per output*", ""),
         "adaptation.theta0": ("initial value of every entry of the integral part of θ (Remark 3)", ""),
-        "fuzzy.inputs": ("one list of input names per output: state names, `e1`, `ed1`, `S1`, `v1`, `yd1`, and for "
-                         "the indirect schemes `u2..up`; null: the controller's default (Section 5.1)", ""),
+        "fuzzy.inputs": (("one list of input names per output: state names, `e1`, `ed1`, `S1`, `v1`, `yd1`, and "
+                          "for the indirect schemes `u2..up`; null: the controller's default (Section 5.1)"), ""),
         "fuzzy.universe.lo": ("lower end of every input's universe", ARM_UNITS),
         "fuzzy.universe.hi": ("upper end of every input's universe", ARM_UNITS),
         "fuzzy.universe.n_sets": ("fuzzy sets per input (flat shoulders at both ends)", ""),
         "fuzzy.universe.kind": ("membership functions: `triangular` or `gaussian`", ""),
-        "fuzzy.universes": ("per input NAME, overrides of any key of `universe` (control inputs default to "
-                            "[-25, 25])", ""),
+        "fuzzy.universes": (("per input NAME, overrides of any key of `universe` (control inputs default to "
+                             "[-25, 25])"), ""),
         "D": ("the diagonal of D, each ±1 (eq. 63, Lemma 2)", ""),
-        "zbar": ("default fuzzy inputs when `fuzzy.inputs` is null: `paper`: z̄_i = [x, u_{i+1..p}] (Section "
-                 "5.1(b)); `x`: the state (Remark 5); `x_E`: the state and e_i, ė_i", ""),
+        "zbar": (("default fuzzy inputs when `fuzzy.inputs` is null: `paper`: z̄_i = [x, u_{i+1..p}] (Section "
+                  "5.1(b)); `x`: the state (Remark 5); `x_E`: the state and e_i, ė_i"), ""),
         "nussbaum.choice": ("Table 1's sign choice, 1-4", ""),
         "nussbaum.function": ("`N1`..`N4` or the sine variants `N1s`..`N4s` (N3 = cos(πζ/2)e^{ζ²}, eq. 68)", ""),
         "nussbaum.zeta0": ("ζ(0) (chosen; the paper prints none)", ""),

@@ -19,7 +19,7 @@ from fuzzy_mujoco.config import schema
 
 START = "<!-- schema-table:start (generated from fuzzy_mujoco/config/schema.py; do not edit by hand) -->"
 END = "<!-- schema-table:end -->"
-_BLOCK = re.compile(r"<!-- schema-table:start[^\n]*-->\n.*?<!-- schema-table:end -->", re.S)
+_BLOCK = re.compile(r"<!-- schema-table:start[^\n]*-->\n.*?<!-- schema-table:end -->", re.DOTALL)
 
 
 def fmt(v: Any) -> str:

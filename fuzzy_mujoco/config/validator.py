@@ -11,8 +11,9 @@ import copy
 import difflib
 import math
 import re
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any
 from urllib.parse import urlsplit
 
 from fuzzy_mujoco.config.schema import Key, lookup
