@@ -178,3 +178,8 @@ def test_a_run_of_more_steps_than_can_be_recorded_is_refused_at_validation():
     with pytest.raises(ConfigError, match=r"sim\.duration: .* steps; a run records every step"):
         load_config(overrides=["sim.duration=1e9"])
     assert load_config(overrides=[f"sim.duration={MAX_STEPS * 1e-3:g}"])["sim"]["duration"] == MAX_STEPS * 1e-3
+
+
+def test_a_key_value_given_as_the_config_path_says_to_use_set():
+    with pytest.raises(ConfigError, match=r"^sim\.duration=5: file not found; to override a key, write --set"):
+        load_config("sim.duration=5")

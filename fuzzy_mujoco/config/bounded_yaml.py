@@ -84,7 +84,8 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     path = Path(path)
     src = str(path)
     if not path.exists():
-        raise ConfigError("file not found", source=src)
+        hint = f"; to override a key, write --set {src}" if "=" in src and not src.startswith("=") else ""
+        raise ConfigError(f"file not found{hint}", source=src)
     if path.is_dir():
         raise ConfigError("is a folder, expected a YAML file", source=src)
     try:
