@@ -35,7 +35,12 @@ try:
 except ConfigError as exc:
     msg = str(exc)
 t = time.perf_counter() - t0
-print(json.dumps({"msg": msg, "s": t, "peak_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "base_kb": base}))
+# ru_maxrss survives fork + exec on Linux (it would report the pytest worker's peak); VmHWM is this process's own.
+try:
+    peak = int(next(l for l in open("/proc/self/status") if l.startswith("VmHWM")).split()[1])
+except (OSError, StopIteration):
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(json.dumps({"msg": msg, "s": t, "peak_kb": peak, "base_kb": base}))
 """
 
 
