@@ -5,6 +5,10 @@ with the default blueprint stored in the file (Figs. 2-7 beside the 3D view). ``
 ``figure.png`` and ``figure.pdf`` in the paper's panel layout from ``timeseries.npz``
 (:mod:`fuzzy_mujoco.viz.plotting`; needs ``pip install fuzzy-mujoco[plot]``).
 
+``view`` needs a display: without one (Linux: ``DISPLAY`` and ``WAYLAND_DISPLAY`` unset) it says so in one
+line and exits 5, suggesting ``plot`` or ``scripts/screenshot.py``. The viewer's gRPC server listens on
+127.0.0.1 unless ``--bind`` names another address.
+
 Wiring (in :mod:`fuzzy_mujoco.cli.main`): ``add_parsers(sub)`` after the other sub-commands, and
 ``**handlers()`` in the dispatch table.
 """
@@ -12,9 +16,7 @@ Wiring (in :mod:`fuzzy_mujoco.cli.main`): ``add_parsers(sub)`` after the other s
 from __future__ import annotations
 
 import argparse
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 from typing import Callable
 
@@ -25,18 +27,12 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``view`` and ``plot`` sub-commands to the ``fuzzy-mujoco`` parser."""
     view = subparsers.add_parser("view", help="open a saved run (RUN_DIR/run.rrd) in the rerun viewer")
     view.add_argument("run_dir", metavar="RUN_DIR", help="a run folder written with --rerun save")
+    view.add_argument("--bind", default="127.0.0.1", metavar="ADDR",
+                      help="address the viewer's gRPC server listens on (default: 127.0.0.1)")
+    view.add_argument("--port", type=int, default=9876, help="the viewer's gRPC port (default: 9876)")
     plot = subparsers.add_parser("plot", help="write PNG and PDF figures in the paper's panel layout")
     plot.add_argument("run_dir", metavar="RUN_DIR", help="a run folder (reads timeseries.npz)")
     plot.add_argument("--out", metavar="DIR", help="folder for figure.png and figure.pdf (default: RUN_DIR)")
-
-
-def viewer_command() -> list[str]:
-    """The bundled viewer: the ``rerun`` executable next to this Python, else ``python -m rerun``."""
-    exe = Path(sys.executable).with_name("rerun")
-    if exe.is_file():
-        return [str(exe)]
-    found = shutil.which("rerun")
-    return [found] if found else [sys.executable, "-m", "rerun"]
 
 
 def rrd_path(run_dir: str | Path) -> Path:
@@ -53,12 +49,21 @@ def rrd_path(run_dir: str | Path) -> Path:
 
 def cmd_view(args: argparse.Namespace) -> int:
     """Run the viewer on the saved recording and wait for it; its exit code is returned."""
+    from fuzzy_mujoco.api.viewer import UnsuitableEnvironment, require_display, viewer_command, viewer_env
+
     rrd = rrd_path(args.run_dir)
-    cmd = [*viewer_command(), str(rrd)]
+    if not 0 < args.port < 65536:
+        raise FuzzyMujocoError(f"--port {args.port}: expected a port number in 1-65535")
+    require_display("view")
+    cmd = [*viewer_command(), "--bind", args.bind, "--port", str(args.port), str(rrd)]
     try:
-        return subprocess.call(cmd)
+        rc = subprocess.call(cmd, env=viewer_env())
     except OSError as exc:
         raise FuzzyMujocoError(f"cannot start the rerun viewer ({cmd[0]}): {exc.strerror or exc}") from None
+    if rc != 0:  # the viewer printed why; the exit code says "environment", not "internal error"
+        raise UnsuitableEnvironment(f"view: the rerun viewer exited with code {rc}; try 'fuzzy-mujoco plot "
+                                    f"{args.run_dir}' or scripts/screenshot.py")
+    return 0
 
 
 def cmd_plot(args: argparse.Namespace) -> int:

@@ -1,21 +1,25 @@
-"""The ``fuzzy-mujoco`` command line.
+"""The ``fuzzy-mujoco`` command line: argument parsing and printing over :mod:`fuzzy_mujoco.api`.
 
-Exit codes: 0 completed; 2 bad input (config, files, assets); 3 the run diverged;
-4 the run was interrupted (SIGINT/SIGTERM); 1 an unexpected internal error.
+Exit codes: 0 completed (also "completed, not tracking"); 1 an unexpected internal error; 2 bad input
+(config, arguments, files, assets, an unreachable ``--rerun connect`` URL); 3 the run diverged; 4 the run
+was interrupted (SIGINT/SIGTERM); 5 the environment cannot do what was asked (no display for a viewer).
+No command prints a traceback: an internal error is one line too (``FUZZY_MUJOCO_DEBUG=1`` shows it).
 """
 
 from __future__ import annotations
 
 import argparse
-import signal
+import os
 import sys
-from typing import Sequence
+import time
+from typing import Any, Callable, Sequence
 
 from fuzzy_mujoco import __version__
 from fuzzy_mujoco.cli.inspect import add_parsers as add_inspect_parsers
 from fuzzy_mujoco.cli.inspect import handlers as inspect_handlers
 
-EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 4
+EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_ENVIRONMENT = 0, 1, 2, 3, 4, 5
+EXIT_CODES = (EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_ENVIRONMENT)
 STATUS_EXIT = {"completed": EXIT_OK, "diverged": EXIT_DIVERGED, "interrupted": EXIT_INTERRUPTED}
 
 
@@ -26,102 +30,168 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"fuzzy-mujoco: error: {message} (see fuzzy-mujoco --help)\n")
 
 
-def _parser() -> argparse.ArgumentParser:
-    ap = _Parser(
-        prog="fuzzy-mujoco",
-        description="Adaptive fuzzy control of MIMO plants in MuJoCo (Boulkroune et al., 2009).",
-    )
-    ap.add_argument("--version", action="version", version=f"fuzzy-mujoco {__version__}")
-    sub = ap.add_subparsers(dest="command", parser_class=_Parser)
-    run = sub.add_parser("run", help="run an experiment (default: Example 1 with controller 1)")
-    run.add_argument("config", nargs="?", help="YAML experiment; built-in defaults when omitted")
+def _add_run_parser(sub: Any) -> None:
+    run = sub.add_parser("run", help="run an experiment and write its run folder")
+    run.add_argument("config", nargs="?", help="YAML file or packaged experiment, e.g. paper/ex1_controller3 "
+                     "(fuzzy-mujoco configs lists them); built-in defaults when omitted")
     run.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                      help="override a dotted key with a YAML value, e.g. --set sim.timestep=0.0005")
     run.add_argument("--out", help="write the run folder exactly here (must not exist)")
     run.add_argument("--runs-root", default="runs", help="where new run folders go without --out (default: runs)")
     run.add_argument("--rerun", nargs="+", default=None, metavar="MODE",
                      help="off | save | spawn | connect [URL] (default: output.rerun of the config)")
-    run.add_argument("--rerun-url", help="gRPC URL for --rerun connect")
+    run.add_argument("--rerun-url", help="gRPC URL of a running viewer for --rerun connect; may name another "
+                     "machine (a config file may name only this one)")
+    run.add_argument("--rerun-fallback", choices=("fail", "save"), default="fail",
+                     help="when the viewer cannot be reached or opened: fail before the run (default) or save "
+                     "run.rrd instead")
+    run.add_argument("--bind", default="127.0.0.1", metavar="ADDR",
+                     help="address a viewer started by --rerun spawn listens on (default: 127.0.0.1)")
     run.add_argument("--engine", choices=("auto", "reference", "compiled"),
                      help="compiled kernel or numpy reference (default: sim.engine of the config, auto)")
     run.add_argument("--profile", action="store_true",
-                     help="print where the run's time went (kernel phases, or a cProfile table for the reference)")
+                     help="print where the run's time went (engine phases and a cProfile table)")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = _Parser(prog="fuzzy-mujoco",
+                 description="Adaptive fuzzy control of MIMO plants in MuJoCo (Boulkroune et al., 2009).",
+                 epilog="exit codes: 0 completed, 1 internal error, 2 bad input, 3 diverged, 4 interrupted, "
+                        "5 unsuitable environment (e.g. no display)")
+    ap.add_argument("--version", action="version", version=f"fuzzy-mujoco {__version__}")
+    sub = ap.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    _add_run_parser(sub)
     val = sub.add_parser("validate", help="check a config and print it fully resolved")
-    val.add_argument("config", nargs="?", help="YAML experiment; built-in defaults when omitted")
-    val.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
+    val.add_argument("config", nargs="?", help="YAML file or packaged experiment; built-in defaults when omitted")
+    val.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a dotted key, as for run")
+    sub.add_parser("configs", help="list the packaged experiments (paper figure, plant, controller, timestep)")
     sub.add_parser("controllers", help="list the available controllers")
     add_inspect_parsers(sub)
     return ap
 
 
-class _Progress:
-    def __init__(self, enabled: bool):
+class Progress:
+    """The progress line on stderr: bar, percentage, simulated time and the estimated time left.
+
+    Parameters
+    ----------
+    enabled
+        Draw nothing when False.
+    duration
+        ``sim.duration`` (s), to show the simulated time reached.
+    clock
+        Wall clock (s), replaceable in tests.
+    stream
+        Where to draw (stderr).
+    """
+
+    WIDTH = 30
+
+    def __init__(self, enabled: bool, duration: float, clock: Callable[[], float] = time.monotonic,
+                 stream: Any = None):
         self.enabled = enabled
+        self.duration = float(duration)
+        self.clock = clock
+        self.stream = stream if stream is not None else sys.stderr
+        self._first: tuple[float, float] | None = None
+        self._drawn = False
+
+    def line(self, frac: float) -> str:
+        """The text for a completed fraction ``frac``; the ETA extrapolates the rate since the first update."""
+        now = self.clock()
+        if self._first is None:
+            self._first = (now, frac)
+        t0, f0 = self._first
+        eta = "ETA --" if frac <= f0 else f"ETA {(now - t0) / (frac - f0) * (1.0 - frac):.1f} s"
+        n = int(frac * self.WIDTH)
+        return (f"[{'#' * n}{'.' * (self.WIDTH - n)}] {100 * frac:5.1f}%  "
+                f"t = {frac * self.duration:.3g}/{self.duration:.3g} s  {eta}")
 
     def __call__(self, frac: float) -> None:
         if self.enabled:
-            n = int(frac * 30)
-            sys.stderr.write(f"\r[{'#' * n}{'.' * (30 - n)}] {100 * frac:5.1f}%")
-            sys.stderr.flush()
+            self.stream.write("\r" + self.line(frac) + "\033[K")
+            self.stream.flush()
+            self._drawn = True
 
-    def done(self) -> None:
-        if self.enabled:
-            sys.stderr.write("\r" + " " * 40 + "\r")
-            sys.stderr.flush()
+    def clear(self) -> None:
+        """Erase the progress line (before a notice, and at the end)."""
+        if self.enabled and self._drawn:
+            self.stream.write("\r\033[K")
+            self.stream.flush()
+            self._drawn = False
+
+    def notice(self, text: str) -> None:
+        """One line on stderr above the progress bar (e.g. "compiling the kernels, once")."""
+        self.clear()
+        print(f"fuzzy-mujoco: {text}", file=sys.stderr, flush=True)
 
 
-def _fmt(values) -> str:
-    return "[" + ", ".join(f"{v:.3g}" for v in values) + "]" if values is not None else "-"
+def _fmt(values: Any) -> str:
+    return "[" + ", ".join("-" if v is None else f"{v:.3g}" for v in values) + "]" if values is not None else "-"
+
+
+def _units(plant_type: str) -> tuple[str, str]:
+    """(output units, input units) of a plant: ``OUTPUT_UNITS``/``INPUT_UNITS`` of its class when declared."""
+    try:
+        from fuzzy_mujoco.plants.plant import get_plant_class
+
+        cls = get_plant_class(plant_type)
+    except Exception:  # a plugin plant that cannot be looked up: generic units
+        cls = None
+    fallback = ("rad", "N·m") if plant_type == "arm" else ("units", "units")
+    out = []
+    for attr, default in zip(("OUTPUT_UNITS", "INPUT_UNITS"), fallback):
+        value = getattr(cls, attr, None)
+        if isinstance(value, str):
+            out.append(value)
+        elif isinstance(value, (list, tuple)) and value and all(isinstance(v, str) for v in value):
+            out.append(value[0] if len(set(value)) == 1 else "/".join(value))
+        else:
+            out.append(default)
+    return out[0], out[1]
+
+
+def summary_line(result: Any) -> str:
+    """``completed[, not tracking]: t_end, tail RMS e, peak |u| (after the first step), run folder``."""
+    m, cfg = result.metrics, result.config or {}
+    y_unit, u_unit = _units(str(cfg.get("plant", {}).get("type", "")))
+    status = result.status + (", not tracking" if result.status == "completed" and not m.get("tracking") else "")
+    line = (f"{status}: t_end = {m['t_end']:.3g} s, tail RMS e = {_fmt(m.get('rms_error_tail'))} {y_unit} "
+            f"(tolerance {m.get('tracking_tolerance', 0.05):g}), peak |u| = {_fmt(m.get('max_abs_torque'))} {u_unit}"
+            f" (after the first step {_fmt(m.get('max_abs_torque_after_first_step'))}), "
+            f"run folder: {result.run_dir}")
+    if result.message:
+        line += f" ({result.message})"
+    return line
+
+
+def _rerun_options(args: argparse.Namespace) -> Any:
+    from fuzzy_mujoco.api import RerunOptions
+    from fuzzy_mujoco.errors import FuzzyMujocoError
+
+    mode, url = None, args.rerun_url
+    if args.rerun is not None:
+        mode, *rest = args.rerun
+        if len(rest) > (1 if mode == "connect" else 0):
+            raise FuzzyMujocoError(f"--rerun: expected one of off, save, spawn, connect (connect may take a URL), "
+                                   f"got {' '.join(args.rerun)!r}")
+        url = rest[0] if rest else url
+    return RerunOptions(mode=mode, url=url, fallback=args.rerun_fallback, bind=args.bind)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from fuzzy_mujoco.config.loader import RERUN_MODES, dump_config, load_config
-    from fuzzy_mujoco.errors import FuzzyMujocoError
-    from fuzzy_mujoco.sim.experiment import Experiment
-    from fuzzy_mujoco.io.run_folder import new_run_dir, write_config, write_metrics, write_timeseries
-    from fuzzy_mujoco.sim.engine import run
-    from fuzzy_mujoco.sim.runner import StopFlag
+    """``fuzzy-mujoco run``: :func:`fuzzy_mujoco.api.run` with a progress bar and a summary line."""
+    from fuzzy_mujoco import api
 
-    sets = list(args.sets)
-    if args.rerun is not None:
-        mode, *url = args.rerun
-        if mode not in RERUN_MODES or len(url) > (1 if mode == "connect" else 0):
-            raise FuzzyMujocoError(
-                f"--rerun: expected one of {', '.join(RERUN_MODES)} (connect may take a URL), got {' '.join(args.rerun)!r}"
-            )
-        sets.append(f"output.rerun={mode}")
-        if url:
-            sets.append(f"output.rerun_url={url[0]}")
-    if args.engine:
-        sets.append(f"sim.engine={args.engine}")
-    if args.rerun_url:
-        sets.append(f"output.rerun_url={args.rerun_url}")
-    early = None
-    if args.rerun and args.rerun[0] == "save":
-        from fuzzy_mujoco.viz.rrd_writer import ProcessSink
-
-        early = ProcessSink()  # rerun's slow import overlaps the set-up below
-    try:
-        cfg = load_config(args.config, sets)
-        exp = Experiment.from_config(cfg)  # asset and controller errors surface before a folder exists
-        name = f"{cfg['plant']['type']}-{cfg['controller']['type']}"
-        run_dir = new_run_dir(args.out, name=name, root=args.runs_root)
-    except BaseException:
-        if early is not None:
-            early.abort()
-        raise
-    write_config(run_dir, dump_config(cfg))
-    sinks = []
-    if cfg["output"]["rerun"] != "off":
-        from fuzzy_mujoco.viz.rerun_log import make_sink
-
-        sinks.append(make_sink(cfg, run_dir, exp, started=early))
-    stop = StopFlag()
-    old = {s: signal.signal(s, lambda signum, frame: stop(signal.Signals(signum).name))
-           for s in (signal.SIGINT, signal.SIGTERM)}
-    show = cfg["output"]["progress"] == "on" or (cfg["output"]["progress"] == "auto" and sys.stderr.isatty())
-    progress = _Progress(show and not args.quiet)
+    sets = list(args.sets) + ([f"sim.engine={args.engine}"] if args.engine else [])
+    opts = _rerun_options(args)
+    # The bar is drawn when output.progress says so; its duration comes from the resolved config.
+    cfg_probe = api.configs.load(args.config, api.configs.override_strings(sets))[0]
+    wanted = cfg_probe["output"]["progress"]
+    show = not args.quiet and (wanted == "on" or (wanted == "auto" and sys.stderr.isatty()))
+    progress = Progress(show, cfg_probe["sim"]["duration"])
     profiler = None
     if args.profile:
         import cProfile
@@ -129,31 +199,20 @@ def cmd_run(args: argparse.Namespace) -> int:
         profiler = cProfile.Profile()
         profiler.enable()
     try:
-        result = run(cfg, experiment=exp, sinks=tuple(sinks), stop=stop, progress=progress)
+        result = api.run(args.config, sets, out=args.out, runs_root=args.runs_root, rerun=opts,
+                         progress=progress, notice=progress.notice, catch_signals=True)
     finally:
         if profiler is not None:
             profiler.disable()
-        for s, h in old.items():
-            signal.signal(s, h)
-        progress.done()
-    result.metrics["engine"] = result.extra.get("engine", "reference")
-    write_timeseries(run_dir, result.series)
-    write_metrics(run_dir, result.metrics)
+        progress.clear()
     if profiler is not None:
         _print_profile(result, profiler)
-    for s in sinks:
-        s.close()
     if not args.quiet:
-        m = result.metrics
-        line = (f"{result.status}: t_end = {m['t_end']:.3g} s, tail RMS e = {_fmt(m.get('rms_error_tail'))} rad, "
-                f"peak |u| = {_fmt(m.get('max_abs_torque'))}, run folder: {run_dir}")
-        if result.message:
-            line += f" ({result.message})"
-        print(line)
+        print(summary_line(result))
     return STATUS_EXIT[result.status]
 
 
-def _print_profile(result, profiler) -> None:
+def _print_profile(result: Any, profiler: Any) -> None:
     """Where the time went: the compiled engine's phases, then the top of the Python profile."""
     import io
     import pstats
@@ -163,48 +222,75 @@ def _print_profile(result, profiler) -> None:
     n = max(1, int(result.metrics.get("n_steps", 0)))
     print(f"profile: engine {result.extra.get('engine', 'reference')}, {n} steps, "
           f"wall {result.wall_time:.3f} s = {1e6 * result.wall_time / n:.2f} us/step", file=out)
-    if timing:
-        for k, v in timing.items():
-            print(f"profile:   {k} = {v:.4g}" if isinstance(v, float) else f"profile:   {k} = {v}", file=out)
+    for k, v in (timing or {}).items():
+        print(f"profile:   {k} = {v:.4g}" if isinstance(v, float) else f"profile:   {k} = {v}", file=out)
     buf = io.StringIO()
     pstats.Stats(profiler, stream=buf).sort_stats("cumulative").print_stats(25)
     out.write(buf.getvalue())
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
-    from fuzzy_mujoco.config.loader import dump_config, load_config
-    from fuzzy_mujoco.sim.experiment import Experiment
+    """``fuzzy-mujoco validate``: the resolved config on stdout, warnings on stderr; the model compiles too."""
+    from fuzzy_mujoco.api.running import build_experiment, prepare
+    from fuzzy_mujoco.config.loader import dump_config
 
-    cfg = load_config(args.config, args.sets)
-    Experiment.from_config(cfg)  # compiles the model too
-    sys.stdout.write(dump_config(cfg))
+    prep = prepare(args.config, args.sets, contact=False)
+    for w in prep.warnings:
+        print(f"fuzzy-mujoco: warning: {w}", file=sys.stderr)
+    build_experiment(prep.cfg)
+    sys.stdout.write(dump_config(prep.cfg))
+    return EXIT_OK
+
+
+def cmd_configs(args: argparse.Namespace) -> int:
+    """``fuzzy-mujoco configs``: one line per packaged experiment."""
+    from fuzzy_mujoco.api import list_configs
+
+    for info in list_configs():
+        print(info.line())
     return EXIT_OK
 
 
 def cmd_controllers(args: argparse.Namespace) -> int:
-    from fuzzy_mujoco.controllers import available_controllers
+    """``fuzzy-mujoco controllers``: the names ``controller.type`` accepts."""
+    from fuzzy_mujoco.api import controllers
 
-    print("\n".join(available_controllers()))
+    print("\n".join(controllers()))
     return EXIT_OK
 
 
+def _handlers() -> dict[str, Callable[[argparse.Namespace], int]]:
+    return {"run": cmd_run, "validate": cmd_validate, "configs": cmd_configs, "controllers": cmd_controllers,
+            **inspect_handlers()}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``fuzzy-mujoco`` console script; returns the exit code."""
+    """Entry point of the ``fuzzy-mujoco`` console script; returns the exit code (:data:`EXIT_CODES`)."""
     from fuzzy_mujoco.errors import FuzzyMujocoError, one_line
 
-    args = _parser().parse_args(argv)
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:  # --help, --version and argparse errors
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     if args.command is None:
         _parser().print_help()
         return EXIT_BAD_INPUT
-    handler = {"run": cmd_run, "validate": cmd_validate, "controllers": cmd_controllers, **inspect_handlers()}[args.command]
     try:
-        return handler(args)
+        return _handlers()[args.command](args)
     except FuzzyMujocoError as exc:
+        from fuzzy_mujoco.api.viewer import UnsuitableEnvironment
+
         print(f"fuzzy-mujoco: error: {one_line(str(exc))}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return EXIT_ENVIRONMENT if isinstance(exc, UnsuitableEnvironment) else EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("fuzzy-mujoco: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except Exception as exc:  # a bug: one line, the traceback only on request
+        if os.environ.get("FUZZY_MUJOCO_DEBUG"):
+            raise
+        print(f"fuzzy-mujoco: internal error: {exc.__class__.__name__}: {one_line(str(exc))[:300]} "
+              "(rerun with FUZZY_MUJOCO_DEBUG=1 for the traceback, and please report it)", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -141,14 +141,18 @@ class RerunSink:
         Samples per second of simulated time for the plant's D and leading minors.
     flush_seconds
         Least wall time between two sends (:meth:`write`); 0 sends every chunk as it comes.
+    flush_timeout
+        Longest wait (s) for the last data to leave in :meth:`close` (None: as long as it takes, for ``save``).
     """
 
     def __init__(self, mode: str, path: str | Path | None = None, url: str | None = None, every: int = 1,
                  application_id: str = "fuzzy_mujoco", recording_id: str | None = None,
                  experiment: Any = None, timestep: float | None = None, fps: float = FRAME_RATE,
-                 plant_rate: float = PLANT_RATE, flush_seconds: float = FLUSH_SECONDS):
+                 plant_rate: float = PLANT_RATE, flush_seconds: float = FLUSH_SECONDS,
+                 flush_timeout: float | None = None):
         import rerun as rr
 
+        self.flush_timeout = flush_timeout
         self.rr = rr
         self.every = max(1, int(every))
         self.experiment = experiment
@@ -160,8 +164,10 @@ class RerunSink:
         try:
             if mode == "save":
                 self.rec.save(str(path))
-            elif mode == "spawn":
-                self.rec.spawn()
+            elif mode == "spawn":  # our own spawn: the viewer binds 127.0.0.1, not rerun's 0.0.0.0
+                from fuzzy_mujoco.api.viewer import spawn_viewer
+
+                self.rec.connect_grpc(spawn_viewer())
             elif mode == "connect":
                 self.rec.connect_grpc(url) if url else self.rec.connect_grpc()
             else:
@@ -313,8 +319,21 @@ class RerunSink:
                 self.rec.send_blueprint(build_blueprint(1, nussbaum=False, scene=False))
             except Exception:
                 pass
-        self.rec.flush()
-        self.rec.disconnect()
+        try:
+            if self.flush_timeout is None:
+                self.rec.flush()
+            else:
+                self.rec.flush(timeout_sec=self.flush_timeout)
+            self.rec.disconnect()
+        except Exception as exc:  # e.g. "gRPC has been unable to connect": one line, never a traceback
+            raise FuzzyMujocoError(f"the rerun viewer did not take the recording: {str(exc).splitlines()[0]}") from None
+
+
+def sink_options(cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """``every`` and ``timestep`` of a :class:`RerunSink` for a resolved config."""
+    from fuzzy_mujoco.config.loader import rerun_stride
+
+    return {"every": rerun_stride(cfg), "timestep": float(cfg["sim"]["timestep"])}
 
 
 def make_sink(cfg: Mapping[str, Any], run_dir: Path, experiment: Any, started: Any = None) -> Any:

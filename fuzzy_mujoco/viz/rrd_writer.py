@@ -8,10 +8,16 @@ folder (the child rebuilds the experiment from its resolved ``config.yaml``), an
 rows is streamed to it through a pipe. A thread in the parent does the blocking
 pipe writes, so the simulation never waits for the child. The child ignores SIGINT and SIGTERM: an
 interrupted run still closes the recording properly.
+
+The child starts isolated from the working folder (``python -P``, so neither the working folder nor a script
+folder is put on ``sys.path``, and ``cwd`` fixed to the folder that holds the package): a ``rerun.py`` or
+``numpy.py`` planted where the user runs the command is never imported. ``PYTHONPATH`` keeps its absolute
+entries, led by the parent's own copy of the package, so the child runs the same code as the parent.
 """
 
 from __future__ import annotations
 
+import os
 import pickle
 import queue
 import signal
@@ -24,6 +30,22 @@ from typing import Mapping
 import numpy as np
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
+
+PACKAGE_ROOT = Path(__file__).resolve().parent.parent.parent
+"""The folder that holds the ``fuzzy_mujoco`` package the parent runs: the child's cwd and first path entry."""
+
+
+def child_command() -> list[str]:
+    """``python -P -m fuzzy_mujoco.viz.rrd_writer`` (``-P``: the working folder is not on ``sys.path``)."""
+    return [sys.executable, "-P", "-m", "fuzzy_mujoco.viz.rrd_writer"]
+
+
+def child_env() -> dict[str, str]:
+    """The parent's environment with ``PYTHONPATH`` = the package root, then the absolute entries only
+    (an empty or relative entry would mean the working folder again)."""
+    kept = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p and os.path.isabs(p)]
+    entries = [str(PACKAGE_ROOT)] + [p for p in kept if p != str(PACKAGE_ROOT)]
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(entries)}
 
 
 class ProcessSink:
@@ -38,8 +60,8 @@ class ProcessSink:
 
     def __init__(self, run_dir: str | Path | None = None):
         self._proc = subprocess.Popen(
-            [sys.executable, "-m", "fuzzy_mujoco.viz.rrd_writer"],
-            stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+            child_command(), stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+            cwd=PACKAGE_ROOT, env=child_env(),
         )
         self._queue: queue.Queue = queue.Queue()
         self._pipe_error: BaseException | None = None
@@ -48,9 +70,11 @@ class ProcessSink:
         if run_dir is not None:
             self.attach(run_dir)
 
-    def attach(self, run_dir: str | Path) -> "ProcessSink":
-        """Name the run folder whose ``config.yaml`` the child builds its recording from."""
-        self._queue.put(str(run_dir))
+    def attach(self, run_dir: str | Path, recording_id: str | None = None) -> "ProcessSink":
+        """Name the run folder whose ``config.yaml`` the child builds its recording from (made absolute:
+        the child's cwd is not the parent's) and the recording's id (default: the folder's name)."""
+        path = Path(run_dir).resolve()
+        self._queue.put((str(path), recording_id or path.name))
         return self
 
     def abort(self) -> None:
@@ -95,13 +119,13 @@ def _main() -> int:
 
     stdin = sys.stdin.buffer
     try:
-        run_dir = pickle.load(stdin)
+        run_dir, recording_id = pickle.load(stdin)
     except EOFError:  # aborted before the run started
         return 0
     cfg = load_config(Path(run_dir) / "config.yaml")
     exp = Experiment.from_config(cfg)
     sink = RerunSink("save", path=Path(run_dir) / "run.rrd", every=rerun_stride(cfg),
-                     recording_id=Path(run_dir).name, experiment=exp, timestep=float(cfg["sim"]["timestep"]))
+                     recording_id=recording_id, experiment=exp, timestep=float(cfg["sim"]["timestep"]))
     n = int(round(cfg["sim"]["duration"] / cfg["sim"]["timestep"]))
     buf: dict[str, np.ndarray] = {}
     while True:

@@ -1,0 +1,162 @@
+"""Turning what a caller passes (a path, a packaged name, a dict, a loaded config; overrides) into a config."""
+
+from __future__ import annotations
+
+import copy
+import os
+import warnings
+from pathlib import Path
+from typing import Any, Mapping, Sequence, Union
+
+import yaml
+
+from fuzzy_mujoco.errors import ConfigError, one_line
+
+ConfigLike = Union[str, "os.PathLike[str]", Mapping[str, Any], None]
+"""A YAML path, a packaged experiment name (``paper/ex1_controller3``), a config tree or a loaded config;
+None for the built-in defaults (Example 1 with controller 1)."""
+
+OverridesLike = Union[Sequence[str], Mapping[str, Any], None]
+"""``["sim.duration=5", ...]`` (YAML values, as ``--set``) or ``{"sim.duration": 5, ...}`` (dotted keys)."""
+
+_EXPECTED = "expected a list of KEY=VALUE strings or a dict of dotted keys"
+
+
+def _short(v: Any, limit: int = 60) -> str:
+    text = repr(v)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _yaml_value(key: str, value: Any) -> str:
+    """The YAML text of one dict override value, so that it reads back as the same value."""
+    if hasattr(value, "tolist"):  # numpy scalars and arrays
+        value = value.tolist()
+    try:
+        text = yaml.safe_dump([value], default_flow_style=True, width=1 << 30).strip()
+    except yaml.YAMLError:
+        raise ConfigError(f"expected a YAML value (number, string, list, mapping), got {_short(value)}",
+                          key=key, source="overrides") from None
+    return text[1:-1]
+
+
+def override_strings(overrides: OverridesLike) -> list[str]:
+    """``overrides`` as ``KEY=VALUE`` strings, each checked for its ``=`` and a dotted key.
+
+    Raises
+    ------
+    ConfigError
+        For a bare string (not a list), a non-string item or key, or an item without ``=``.
+    """
+    if overrides is None:
+        return []
+    if isinstance(overrides, (str, bytes)):
+        raise ConfigError(f"{_EXPECTED}, got the string {_short(overrides)}; wrap it in a list", source="overrides")
+    if isinstance(overrides, Mapping):
+        out = []
+        for key, value in overrides.items():
+            if not isinstance(key, str) or not key or "=" in key:
+                raise ConfigError(f"{_EXPECTED}; the key {_short(key)} is not a dotted key", source="overrides")
+            out.append(f"{key}={_yaml_value(key, value)}")
+        return out
+    if not isinstance(overrides, (list, tuple)):
+        raise ConfigError(f"{_EXPECTED}, got {type(overrides).__name__}", source="overrides")
+    for item in overrides:
+        if not isinstance(item, str):
+            raise ConfigError(f"{_EXPECTED}; the item {_short(item)} is not a string", source="overrides")
+        if "=" not in item:
+            raise ConfigError(f"expected KEY=VALUE, got {_short(item)} (no '='), e.g. --set sim.duration=5",
+                              source="--set")
+    return list(overrides)
+
+
+def override_keys(strings: Sequence[str]) -> set[str]:
+    """The dotted keys of ``KEY=VALUE`` strings."""
+    return {s.split("=", 1)[0].strip() for s in strings}
+
+
+def _load(config: ConfigLike, strings: list[str]) -> dict[str, Any]:
+    from fuzzy_mujoco.api.catalog import config_source
+    from fuzzy_mujoco.config.loader import load_config, parse_override, resolve_config
+
+    if config is None:
+        return load_config(None, strings)
+    if isinstance(config, (str, os.PathLike)):
+        return load_config(config_source(os.fspath(config)), strings)
+    if isinstance(config, Mapping):
+        tree = copy.deepcopy(dict(config))
+        for text in strings:
+            parts, value = parse_override(text)
+            _set_dotted(tree, parts, value)
+        return resolve_config(tree, source="<dict>")
+    raise ConfigError(f"expected a path, a packaged experiment name, a dict or a loaded config, got "
+                      f"{type(config).__name__}", source="config")
+
+
+def _set_dotted(tree: dict[str, Any], parts: list[str], value: Any) -> None:
+    node = tree
+    for i, k in enumerate(parts[:-1]):
+        nxt = node.get(k)
+        if nxt is None:
+            nxt = node[k] = {}
+        if not isinstance(nxt, dict):
+            raise ConfigError("cannot set a key below a value that is not a mapping",
+                              key=".".join(parts[: i + 1]), source="overrides")
+        node = nxt
+    node[parts[-1]] = value
+
+
+def load(config: ConfigLike = None, overrides: OverridesLike = None) -> tuple[dict[str, Any], list[str]]:
+    """The resolved config of ``config`` with ``overrides``, and the config warnings (one line each).
+
+    Warnings are what the loader reports through :mod:`warnings` or a ``config_warnings(cfg)`` function.
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file (or ``--set``/``overrides``), the key and what was expected.
+    """
+    strings = override_strings(overrides)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        cfg = _load(config, strings)
+    found = [one_line(str(w.message)) for w in caught
+             if not issubclass(w.category, (DeprecationWarning, PendingDeprecationWarning))
+             or "fuzzy_mujoco" in str(w.filename)]
+    from fuzzy_mujoco.config import loader
+
+    extra = getattr(loader, "config_warnings", None)
+    if callable(extra):
+        found += [one_line(str(w)) for w in extra(cfg) if one_line(str(w)) not in found]
+    return cfg, found
+
+
+def load_config(config: ConfigLike = None, overrides: OverridesLike = None) -> dict[str, Any]:
+    """The resolved config of a path, a packaged name, a dict or a loaded config, with overrides.
+
+    Parameters
+    ----------
+    config
+        A YAML path (an existing path wins), a packaged experiment name such as ``paper/ex1_controller3``
+        (with or without ``.yaml``; :func:`fuzzy_mujoco.list_configs`), a config tree or a loaded config;
+        None for the built-in defaults.
+    overrides
+        ``["sim.duration=5"]`` (YAML values) or ``{"sim.duration": 5}`` (dotted keys).
+
+    Returns
+    -------
+    dict
+        The fully resolved config (every key present, per-output values as lists).
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file, the key and what was expected.
+    """
+    return load(config, overrides)[0]
+
+
+def describe_source(config: ConfigLike) -> str:
+    """A short name of the config for run folder names and messages."""
+    if isinstance(config, (str, os.PathLike)):
+        return Path(os.fspath(config)).stem
+    return "dict" if isinstance(config, Mapping) else "defaults"

@@ -1,0 +1,332 @@
+"""Running an experiment: config → checks → engine → metrics → run folder. The CLI calls only this.
+
+:func:`run` does, in order: resolve and validate the config (every error before anything is made); check
+where rerun data would go (:mod:`fuzzy_mujoco.api.viewer`); make the run folder in a hidden staging place
+(:class:`fuzzy_mujoco.io.run_folder.RunFolder`); start the sinks; step the engine with MuJoCo's warnings
+captured (:mod:`fuzzy_mujoco.io.mujoco_warnings`) and SIGINT/SIGTERM turned into a clean stop; add the
+tracking verdict; write the files and move the folder into place. A run that fails to start leaves no
+folder behind.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import inspect
+import signal
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Iterator, Mapping
+
+from fuzzy_mujoco.api import viewer
+from fuzzy_mujoco.api.configs import ConfigLike, OverridesLike, describe_source, load, override_keys, override_strings
+from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, one_line
+from fuzzy_mujoco.io.result import RunResult
+
+Notice = Callable[[str], None]
+NETWORK_FLUSH_TIMEOUT = 10.0  # s: a viewer that went away must not hold the run's end for long
+
+
+@dataclass(frozen=True)
+class RerunOptions:
+    """Where a run's rerun recording goes.
+
+    Attributes
+    ----------
+    mode
+        ``off``, ``save`` (``run.rrd`` in the run folder), ``spawn`` (start the bundled viewer) or
+        ``connect`` (stream to a running viewer); None keeps ``output.rerun`` of the config.
+    url
+        The viewer's gRPC URL for ``connect``; given here (the command line) it may name another machine.
+    fallback
+        What to do when the viewer cannot be reached or opened: ``fail`` before the run (default) or ``save``
+        (go on and save ``run.rrd``).
+    bind
+        Address a spawned viewer listens on (default 127.0.0.1).
+    """
+
+    mode: str | None = None
+    url: str | None = None
+    fallback: str = "fail"
+    bind: str = viewer.DEFAULT_BIND
+
+    @classmethod
+    def coerce(cls, value: "RerunOptions | str | None") -> "RerunOptions":
+        """A RerunOptions from a mode name, None or a RerunOptions; ConfigError for anything else."""
+        from fuzzy_mujoco.config.loader import RERUN_MODES
+
+        opts = cls(mode=value) if value is None or isinstance(value, str) else value
+        if not isinstance(opts, cls):
+            raise ConfigError(f"expected a mode name or RerunOptions, got {type(value).__name__}", source="rerun")
+        if opts.mode is not None and opts.mode not in RERUN_MODES:
+            raise FuzzyMujocoError(f"--rerun: expected one of {', '.join(RERUN_MODES)} (connect may take a URL), "
+                                   f"got {opts.mode!r}")
+        if opts.fallback not in viewer.FALLBACKS:
+            raise FuzzyMujocoError(f"--rerun-fallback: expected one of {', '.join(viewer.FALLBACKS)}, "
+                                   f"got {opts.fallback!r}")
+        return opts
+
+
+@dataclass
+class Prepared:
+    """A config checked and ready to run: resolved config, warnings, and where rerun data goes."""
+
+    cfg: dict[str, Any]
+    warnings: list[str]
+    mode: str
+    url: str | None
+
+
+def prepare(config: ConfigLike = None, overrides: OverridesLike = None, rerun: RerunOptions | str | None = None,
+            notice: Notice | None = None, contact: bool = True) -> Prepared:
+    """Resolve the config and check the rerun destination; nothing is created.
+
+    ``contact`` False skips every network and display check (``validate``); the loopback policy is
+    checked either way.
+    """
+    opts = RerunOptions.coerce(rerun)
+    strings = override_strings(overrides)
+    if opts.mode is not None:
+        strings.append(f"output.rerun={opts.mode}")
+    if opts.url is not None:
+        strings.append(f"output.rerun_url={opts.url}")
+    cfg, warnings = load(config, strings)
+    mode, url = cfg["output"]["rerun"], cfg["output"].get("rerun_url")
+    if mode == "connect":
+        url = url or viewer.DEFAULT_URL
+        trusted = opts.url is not None or "output.rerun_url" in override_keys(strings) or isinstance(config, Mapping)
+        viewer.check_url_allowed(url, from_command_line=trusted)
+    if contact and mode in ("connect", "spawn"):
+        try:
+            if mode == "connect":
+                viewer.require_listening(url)
+            else:
+                viewer.require_display("--rerun spawn")
+        except FuzzyMujocoError as exc:
+            if opts.fallback != "save":
+                raise
+            if notice is not None:
+                notice(f"{exc}; --rerun-fallback save: saving run.rrd instead")
+            mode = "save"
+            cfg["output"]["rerun"] = "save"
+    return Prepared(cfg, warnings, mode, url)
+
+
+def _accepts(fn: Callable[..., Any], name: str) -> bool:
+    try:
+        params = inspect.signature(fn).parameters
+    except (TypeError, ValueError):
+        return False
+    return name in params  # not **kwargs: today's dispatcher forwards them to engines without ``notice``
+
+
+def build_experiment(cfg: Mapping[str, Any]) -> Any:
+    """The engine's experiment objects (plant, controller, ...) for a resolved config; None if the engine
+    has no such step. Asset and controller errors surface here, before any folder exists."""
+    try:
+        from fuzzy_mujoco.sim.experiment import Experiment
+    except ImportError:
+        return None
+    factory = getattr(Experiment, "from_config", None)
+    return factory(cfg) if callable(factory) else None
+
+
+@contextlib.contextmanager
+def _signals_to(stop: Any, enabled: bool) -> Iterator[None]:
+    """SIGINT/SIGTERM set ``stop`` (the run ends as interrupted and keeps what it has) while the block runs."""
+    if not enabled or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {s: signal.signal(s, lambda signum, frame: stop(signal.Signals(signum).name))
+           for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def _make_stop() -> Any:
+    try:
+        from fuzzy_mujoco.sim.runner import StopFlag
+    except ImportError:  # pragma: no cover - the engine keeps StopFlag today
+        return None
+    return StopFlag()
+
+
+def _sinks(prep: Prepared, folder: Any, exp: Any, early: Any, bind: str) -> list[Any]:
+    from fuzzy_mujoco.viz.rerun_log import RerunSink, sink_options
+
+    if prep.mode == "off":
+        return []
+    if prep.mode == "save":
+        if folder is None:
+            raise ConfigError("save needs a run folder: pass out= or runs_root= (or use spawn/connect)",
+                              key="output.rerun")
+        from fuzzy_mujoco.viz.rrd_writer import ProcessSink
+
+        sink = early if early is not None else ProcessSink()
+        return [sink.attach(folder.path, recording_id=folder.leaf)]
+    url = prep.url if prep.mode == "connect" else viewer.spawn_viewer(bind)
+    recording_id = folder.leaf if folder is not None else None
+    return [RerunSink("connect", url=url, experiment=exp, recording_id=recording_id,
+                      flush_timeout=NETWORK_FLUSH_TIMEOUT, **sink_options(prep.cfg))]
+
+
+def _finish(result: RunResult, cfg: dict[str, Any], mj_messages: list[str]) -> None:
+    from fuzzy_mujoco.io.metrics import TRACKING_TOLERANCE, tracking_verdict
+
+    result.config = cfg
+    result.metrics["engine"] = result.extra.get("engine", result.metrics.get("engine", "reference"))
+    tol = (cfg.get("metrics") or {}).get("tracking_tolerance", TRACKING_TOLERANCE)
+    result.metrics.update(tracking_verdict(result.metrics, float(tol)))
+    if mj_messages:
+        result.metrics["mujoco_warnings"] = list(mj_messages)
+
+
+def _close_sinks(sinks: list[Any], notice: Notice | None) -> list[str]:
+    problems = []
+    for s in sinks:
+        try:
+            s.close()
+        except Exception as exc:  # a viewer that went away must not lose the run
+            problems.append(one_line(f"rerun: {exc}"))
+    for p in problems:
+        if notice is not None:
+            notice(p)
+    return problems
+
+
+def _engine_kwargs(engine_run: Callable[..., Any], exp: Any, notice: Notice | None) -> dict[str, Any]:
+    kwargs: dict[str, Any] = {}
+    if exp is not None and _accepts(engine_run, "experiment"):
+        kwargs["experiment"] = exp
+    if notice is not None and _accepts(engine_run, "notice"):
+        kwargs["notice"] = notice
+    return kwargs
+
+
+def run(
+    config: ConfigLike = None,
+    overrides: OverridesLike = None,
+    *,
+    out: str | Path | None = None,
+    runs_root: str | Path | None = None,
+    rerun: RerunOptions | str | None = None,
+    progress: Callable[[float], None] | None = None,
+    notice: Notice | None = None,
+    stop: Any = None,
+    catch_signals: bool = False,
+) -> RunResult:
+    """Run one experiment and return its result; with ``out`` or ``runs_root``, also write its run folder.
+
+    Parameters
+    ----------
+    config
+        A YAML path, a packaged name (``paper/ex1_controller3``), a dict or a loaded config; None: defaults.
+    overrides
+        ``["sim.duration=5"]`` or ``{"sim.duration": 5}``.
+    out
+        Write the run folder exactly here (must not exist).
+    runs_root
+        Write a new uniquely named run folder under this folder.
+    rerun
+        ``"off" | "save" | "spawn" | "connect"`` or :class:`RerunOptions`; None keeps ``output.rerun``.
+    progress
+        Called with the completed fraction (0-1) as the run goes.
+    notice
+        Called with one-line notices (config warnings, a cold numba compile, MuJoCo warnings, a viewer
+        fallback). None: config warnings stay Python warnings.
+    stop
+        A :class:`fuzzy_mujoco.sim.runner.StopFlag`; when set, the run ends as ``interrupted``.
+    catch_signals
+        Turn SIGINT/SIGTERM into ``stop`` while the run steps (main thread only).
+
+    Returns
+    -------
+    RunResult
+        ``status``, ``message``, ``metrics`` (with ``tracking``), ``series``, ``config`` and ``run_dir``.
+
+    Raises
+    ------
+    ConfigError
+        For a bad config, override or argument (nothing is created).
+    FuzzyMujocoError
+        For a missing viewer, an existing ``out``, an unwritable folder (nothing is left behind).
+    """
+    opts = RerunOptions.coerce(rerun)
+    early = None
+    if opts.mode == "save" and (out is not None or runs_root is not None):
+        from fuzzy_mujoco.viz.rrd_writer import ProcessSink
+
+        early = ProcessSink()  # rerun's slow import in the child overlaps the checks below
+    sinks: list[Any] = []
+    folder = None
+    try:
+        prep = prepare(config, overrides, opts, notice)
+        for w in prep.warnings:
+            if notice is not None:
+                notice(f"warning: {w}")
+        exp = build_experiment(prep.cfg)
+        if out is not None or runs_root is not None:
+            from fuzzy_mujoco.config.loader import dump_config
+            from fuzzy_mujoco.io.run_folder import RunFolder, write_config
+
+            name = f"{prep.cfg['plant']['type']}-{prep.cfg['controller']['type']}"
+            folder = RunFolder(out, root=runs_root if runs_root is not None else "runs", name=name)
+            write_config(folder.path, dump_config(prep.cfg))
+        if early is not None and prep.mode != "save":
+            early.abort()
+            early = None
+        sinks = _sinks(prep, folder, exp, early, opts.bind)
+        early = None
+        result = _step(prep, exp, sinks, stop, catch_signals, progress, notice)
+    except BaseException:
+        if early is not None:
+            early.abort()
+        for s in sinks:
+            with contextlib.suppress(Exception):
+                getattr(s, "abort", s.close)()
+        if folder is not None:
+            folder.discard()
+        raise
+    return _save(result, prep.cfg, folder, sinks, notice)
+
+
+def _step(prep: Prepared, exp: Any, sinks: list[Any], stop: Any, catch_signals: bool,
+          progress: Callable[[float], None] | None, notice: Notice | None) -> RunResult:
+    from fuzzy_mujoco.io.mujoco_warnings import capture_mujoco_warnings
+    from fuzzy_mujoco.sim.engine import run as engine_run
+
+    if stop is None and catch_signals:
+        stop = _make_stop()
+    kwargs = _engine_kwargs(engine_run, exp, notice)
+    with capture_mujoco_warnings() as mjlog, _signals_to(stop, catch_signals):
+        result = engine_run(prep.cfg, sinks=tuple(sinks), stop=stop, progress=progress, **kwargs)
+    _finish(result, prep.cfg, mjlog.messages)
+    if notice is not None:
+        for m in mjlog.messages:
+            notice(f"MuJoCo: {m}")
+    return result
+
+
+def _save(result: RunResult, cfg: dict[str, Any], folder: Any, sinks: list[Any], notice: Notice | None) -> RunResult:
+    problems = []
+    if folder is None:
+        problems = _close_sinks(sinks, notice)
+    else:
+        from fuzzy_mujoco.io.run_folder import write_metrics, write_timeseries
+
+        try:
+            write_timeseries(folder.path, result.series)
+            write_metrics(folder.path, result.metrics)
+            problems = _close_sinks(sinks, notice)
+            result.run_dir = folder.commit()
+        except BaseException:
+            if notice is not None:
+                notice(f"the run's files are kept in {folder.path}")
+            raise
+    if problems:
+        result.extra["sink_problems"] = problems
+    return result
+
