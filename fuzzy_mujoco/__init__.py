@@ -11,6 +11,8 @@ The public API (:mod:`fuzzy_mujoco.api`) is imported on first use, so ``import f
 from __future__ import annotations
 
 import importlib
+import sys
+import types
 from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
@@ -39,8 +41,42 @@ _ERRORS = ("ConfigError", "FuzzyMujocoError")
 __all__ = ["__version__", *_API, *_ERRORS]
 
 
+_CALLABLE_SUBPACKAGES = ("controllers", "plants")
+
+
+class _CallableModule(types.ModuleType):
+    """``fuzzy_mujoco.controllers`` and ``fuzzy_mujoco.plants`` are subpackages *and* the API's listings:
+    ``fm.controllers()`` calls :func:`fuzzy_mujoco.api.catalog.controllers` (likewise ``plants``), while
+    ``from fuzzy_mujoco.controllers import Controller`` keeps working."""
+
+    def __call__(self) -> list[str]:
+        catalog = importlib.import_module("fuzzy_mujoco.api.catalog")
+        return getattr(catalog, self.__name__.rsplit(".", 1)[1])()
+
+
+def _callable(module: types.ModuleType) -> types.ModuleType:
+    if not isinstance(module, _CallableModule):
+        module.__class__ = _CallableModule
+    return module
+
+
+class _Package(types.ModuleType):
+    """This package's module type: a subpackage imported directly is made callable on first access."""
+
+    def __getattribute__(self, name: str) -> Any:
+        value = super().__getattribute__(name)
+        if name in _CALLABLE_SUBPACKAGES and isinstance(value, types.ModuleType):
+            return _callable(value)
+        return value
+
+
+sys.modules[__name__].__class__ = _Package
+
+
 def __getattr__(name: str) -> Any:
     """Import the public API lazily (PEP 562)."""
+    if name in _CALLABLE_SUBPACKAGES:
+        return _callable(importlib.import_module(f"fuzzy_mujoco.{name}"))
     if name in _API:
         value = getattr(importlib.import_module("fuzzy_mujoco.api"), name)
     elif name in _ERRORS:

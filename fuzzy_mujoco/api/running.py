@@ -106,7 +106,7 @@ def prepare(config: ConfigLike = None, overrides: OverridesLike = None, rerun: R
             if opts.fallback != "save":
                 raise
             if notice is not None:
-                notice(f"{exc}; --rerun-fallback save: saving run.rrd instead")
+                notice(f"{str(exc).split(';')[0]}; --rerun-fallback save: saving run.rrd instead")
             mode = "save"
             cfg["output"]["rerun"] = "save"
     return Prepared(cfg, warnings, mode, url)

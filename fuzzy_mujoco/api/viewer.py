@@ -98,7 +98,7 @@ def has_display() -> bool:
     """Whether a window can open: always on macOS and Windows; on Linux/BSD, ``DISPLAY`` or ``WAYLAND_DISPLAY``."""
     if sys.platform == "darwin" or sys.platform.startswith("win"):
         return True
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return any(os.environ.get(k) for k in ("DISPLAY", "WAYLAND_DISPLAY", "WAYLAND_SOCKET"))
 
 
 def require_display(what: str) -> None:

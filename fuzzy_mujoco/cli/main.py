@@ -31,16 +31,19 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _add_run_parser(sub: Any) -> None:
-    run = sub.add_parser("run", help="run an experiment and write its run folder")
+    run = sub.add_parser("run", help="run an experiment and write its run folder",
+                         description="Run an experiment and write its run folder (config.yaml, metrics.json, "
+                         "timeseries.npz, and run.rrd with --rerun save). Example: fuzzy-mujoco run "
+                         "paper/ex1_controller3 --set sim.duration=5")
     run.add_argument("config", nargs="?", help="YAML file or packaged experiment, e.g. paper/ex1_controller3 "
                      "(fuzzy-mujoco configs lists them); built-in defaults when omitted")
     run.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                      help="override a dotted key with a YAML value, e.g. --set sim.timestep=0.0005")
-    run.add_argument("--out", help="write the run folder exactly here (must not exist)")
-    run.add_argument("--runs-root", default="runs", help="where new run folders go without --out (default: runs)")
-    run.add_argument("--rerun", nargs="+", default=None, metavar="MODE",
+    run.add_argument("--out", metavar="DIR", help="write the run folder exactly here (must not exist)")
+    run.add_argument("--runs-root", default="runs", metavar="DIR", help="where new run folders go without --out (default: runs)")
+    run.add_argument("--rerun", nargs="+", default=None, metavar=("MODE", "URL"),
                      help="off | save | spawn | connect [URL] (default: output.rerun of the config)")
-    run.add_argument("--rerun-url", help="gRPC URL of a running viewer for --rerun connect; may name another "
+    run.add_argument("--rerun-url", metavar="URL", help="gRPC URL of a running viewer for --rerun connect; may name another "
                      "machine (a config file may name only this one)")
     run.add_argument("--rerun-fallback", choices=("fail", "save"), default="fail",
                      help="when the viewer cannot be reached or opened: fail before the run (default) or save "
@@ -185,6 +188,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     """``fuzzy-mujoco run``: :func:`fuzzy_mujoco.api.run` with a progress bar and a summary line."""
     from fuzzy_mujoco import api
 
+    # rerun's Rust log lines (gRPC retries, "failed to flush") would repeat our own one-line messages
+    os.environ.setdefault("RUST_LOG", "off")
     sets = list(args.sets) + ([f"sim.engine={args.engine}"] if args.engine else [])
     opts = _rerun_options(args)
     # The bar is drawn when output.progress says so; its duration comes from the resolved config.
