@@ -110,12 +110,18 @@ def test_diverged_run_writes_what_it_has(tmp_path):
     assert proc.stdout.startswith("diverged")
 
 
-def test_console_script_and_module_agree():
+def test_console_script_and_module_agree(tmp_path):
     exe = os.path.join(os.path.dirname(sys.executable), "fuzzy-mujoco")
     if not os.path.exists(exe):
         pytest.fail(f"console script missing at {exe}: install the package (pip install .)")
-    proc = subprocess.run([exe, "controllers"], capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 0 and "direct" in proc.stdout.split()
+    for args in (["controllers"], ["configs"], ["validate", "paper/ex1_controller2", "--set", "sim.duration=3"],
+                 ["--version"], ["run", "--set", "sim.duration"]):
+        script = subprocess.run([exe, *args], capture_output=True, text=True, timeout=60, cwd=tmp_path)
+        module = _cli(*args, cwd=tmp_path, timeout=60)
+        assert (script.returncode, script.stdout, script.stderr) == (module.returncode, module.stdout,
+                                                                      module.stderr), args
+        assert script.stdout or script.stderr, args
+    assert script.returncode == 2 and "expected KEY=VALUE" in script.stderr
 
 
 def test_installed_package_finds_its_asset_and_default_experiment(tmp_path):
@@ -139,4 +145,7 @@ def test_progress_bar_when_asked(tmp_path):
     proc = _cli("run", "--set", "sim.duration=3", "--set", "output.progress=on", "--engine", "reference",
                 "--out", str(tmp_path / "p"))
     assert proc.returncode == 0
-    assert "%" in proc.stderr and "[" in proc.stderr
+    # the reference engine reports every 2000 steps: 2000 of 3000, t = 2 of 3 s; the ETA needs two reports
+    # (text mode reads the bar's carriage returns as newlines)
+    assert "\n[####################..........]  66.7%  t = 2/3 s  ETA --\033[K" in proc.stderr
+    assert proc.stderr.endswith("\n\033[K")  # the bar is erased before the summary line

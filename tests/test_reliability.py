@@ -105,8 +105,10 @@ def test_signal_during_a_run_keeps_partial_outputs(tmp_path, sig, name, engine, 
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
     deadline = time.time() + 60
-    while not (out / "run.rrd").exists() and time.time() < deadline:
+    # the run is made in a hidden staging folder (.run.partial-PID) and moved to --out when it ends
+    while not list(tmp_path.glob(".run.partial-*/run.rrd")) and time.time() < deadline:
         time.sleep(0.1)
+    assert not out.exists()
     time.sleep(1.5)  # let it simulate a while
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=120)

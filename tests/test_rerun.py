@@ -113,7 +113,44 @@ def test_series_are_named_per_output(nussbaum_run):
     assert names["/nussbaum/N"] == ["N(ζ)"]
     assert names["/nussbaum/zeta_dot"] == ["ζ̇"]
     assert "/plant/x" not in names and "/errors/v" not in names  # in timeseries.npz only
-    assert set(STREAMS["e"]) <= {"/errors/e", "e"}
+
+
+def _readme_paths() -> list[str]:
+    """Entity paths of the README's rerun table (backticked, in the rows after "| path | signal |")."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    table = text[text.index("| path | signal |"):]
+    table = table[: table.index("\n\n")]
+    return re.findall(r"`(/[^`]+)`", table)
+
+
+def _documented(path: str, documented: list[str]) -> bool:
+    for doc in documented:
+        if "<" in doc or doc.endswith("..."):
+            prefix = doc.split("<")[0].removesuffix("...")
+            if path.startswith(prefix):
+                return True
+        elif path == doc:
+            return True
+    return False
+
+
+def test_every_streamed_entity_is_in_the_readme_table(nussbaum_run):
+    """The recording of controller 3 against the README's table (not STREAMS against itself)."""
+    out, _ = nussbaum_run
+    documented = _readme_paths()
+    assert len(documented) >= 15
+    recorded = {c.entity_path for c in RrdReader(out / "run.rrd").stream().to_chunks()
+                if not c.is_static and not c.entity_path.startswith("/scene/")}
+    assert {"/errors/e", "/errors/e_dot", "/errors/S", "/outputs/y", "/outputs/yd", "/control/u", "/control/d",
+            "/adaptation/theta_norm", "/nussbaum/zeta", "/nussbaum/N", "/nussbaum/zeta_dot", "/plant/D",
+            "/plant/minors"} <= recorded
+    undocumented = sorted(p for p in recorded if not _documented(p, documented))
+    assert undocumented == []
+    for key, (path, _) in STREAMS.items():  # every stream the sink can send is documented by name
+        assert path in documented, key
 
 
 def test_the_blueprint_is_stored_with_the_papers_panels(nussbaum_run):

@@ -27,7 +27,9 @@ class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (no usage block), exit code 2 like every bad input."""
 
     def error(self, message: str):  # noqa: D102
-        self.exit(EXIT_BAD_INPUT, f"fuzzy-mujoco: error: {message} (see fuzzy-mujoco --help)\n")
+        from fuzzy_mujoco.errors import one_line
+
+        self.exit(EXIT_BAD_INPUT, f"fuzzy-mujoco: error: {one_line(message)} (see fuzzy-mujoco --help)\n")
 
 
 def _add_run_parser(sub: Any) -> None:
