@@ -38,7 +38,23 @@ _API = ("ConfigInfo", "ConfigLike", "OverridesLike", "RerunOptions", "RunResult"
         "controllers", "list_configs", "load_config", "load_run", "plants", "run")
 _ERRORS = ("ConfigError", "FuzzyMujocoError")
 
-__all__ = ["__version__", *_API, *_ERRORS]
+__all__ = [
+    "ConfigError",
+    "ConfigInfo",
+    "ConfigLike",
+    "FuzzyMujocoError",
+    "OverridesLike",
+    "RerunOptions",
+    "RunResult",
+    "UnsuitableEnvironment",
+    "__version__",
+    "controllers",
+    "list_configs",
+    "load_config",
+    "load_run",
+    "plants",
+    "run",
+]
 
 
 _CALLABLE_SUBPACKAGES = ("controllers", "plants")

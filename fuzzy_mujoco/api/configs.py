@@ -5,7 +5,6 @@ from __future__ import annotations
 import copy
 import os
 import warnings
-from pathlib import Path
 from typing import Any, Mapping, Sequence, Union
 
 import yaml
@@ -154,9 +153,3 @@ def load_config(config: ConfigLike = None, overrides: OverridesLike = None) -> d
     """
     return load(config, overrides)[0]
 
-
-def describe_source(config: ConfigLike) -> str:
-    """A short name of the config for run folder names and messages."""
-    if isinstance(config, (str, os.PathLike)):
-        return Path(os.fspath(config)).stem
-    return "dict" if isinstance(config, Mapping) else "defaults"

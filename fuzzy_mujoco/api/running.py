@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping
 
 from fuzzy_mujoco.api import viewer
-from fuzzy_mujoco.api.configs import ConfigLike, OverridesLike, describe_source, load, override_keys, override_strings
+from fuzzy_mujoco.api.configs import ConfigLike, OverridesLike, load, override_keys, override_strings
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, one_line
 from fuzzy_mujoco.io.result import RunResult
 
@@ -154,9 +154,26 @@ def _make_stop() -> Any:
     return StopFlag()
 
 
-def _sinks(prep: Prepared, folder: Any, exp: Any, early: Any, bind: str) -> list[Any]:
+def _viewer_url(prep: Prepared, opts: RerunOptions, notice: Notice | None) -> str | None:
+    """The URL to stream to; None when a spawn failed and ``fallback`` is ``save`` (``prep.mode`` becomes save)."""
+    if prep.mode == "connect":
+        return prep.url
+    try:
+        return viewer.spawn_viewer(opts.bind)
+    except FuzzyMujocoError as exc:
+        if opts.fallback != "save":
+            raise
+        if notice is not None:
+            notice(f"{exc}; --rerun-fallback save: saving run.rrd instead")
+        prep.mode = prep.cfg["output"]["rerun"] = "save"
+        return None
+
+
+def _sinks(prep: Prepared, folder: Any, exp: Any, early: Any, opts: RerunOptions,
+           notice: Notice | None) -> list[Any]:
     from fuzzy_mujoco.viz.rerun_log import RerunSink, sink_options
 
+    url = _viewer_url(prep, opts, notice) if prep.mode in ("connect", "spawn") else None
     if prep.mode == "off":
         return []
     if prep.mode == "save":
@@ -167,7 +184,6 @@ def _sinks(prep: Prepared, folder: Any, exp: Any, early: Any, bind: str) -> list
 
         sink = early if early is not None else ProcessSink()
         return [sink.attach(folder.path, recording_id=folder.leaf)]
-    url = prep.url if prep.mode == "connect" else viewer.spawn_viewer(bind)
     recording_id = folder.leaf if folder is not None else None
     return [RerunSink("connect", url=url, experiment=exp, recording_id=recording_id,
                       flush_timeout=NETWORK_FLUSH_TIMEOUT, **sink_options(prep.cfg))]
@@ -269,17 +285,15 @@ def run(
                 notice(f"warning: {w}")
         exp = build_experiment(prep.cfg)
         if out is not None or runs_root is not None:
-            from fuzzy_mujoco.config.loader import dump_config
-            from fuzzy_mujoco.io.run_folder import RunFolder, write_config
-
-            name = f"{prep.cfg['plant']['type']}-{prep.cfg['controller']['type']}"
-            folder = RunFolder(out, root=runs_root if runs_root is not None else "runs", name=name)
-            write_config(folder.path, dump_config(prep.cfg))
+            folder = _open_folder(prep.cfg, out, runs_root)
+        mode_written = prep.mode
         if early is not None and prep.mode != "save":
             early.abort()
             early = None
-        sinks = _sinks(prep, folder, exp, early, opts.bind)
+        sinks = _sinks(prep, folder, exp, early, opts, notice)
         early = None
+        if folder is not None and prep.mode != mode_written:  # a viewer fallback: config.yaml says save
+            _write_resolved(folder, prep.cfg)
         result = _step(prep, exp, sinks, stop, catch_signals, progress, notice)
     except BaseException:
         if early is not None:
@@ -291,6 +305,27 @@ def run(
             folder.discard()
         raise
     return _save(result, prep.cfg, folder, sinks, notice)
+
+
+def _write_resolved(folder: Any, cfg: Mapping[str, Any]) -> None:
+    from fuzzy_mujoco.config.loader import dump_config
+    from fuzzy_mujoco.io.run_folder import write_config
+
+    write_config(folder.path, dump_config(cfg))
+
+
+def _open_folder(cfg: Mapping[str, Any], out: str | Path | None, runs_root: str | Path | None) -> Any:
+    """The staging run folder, holding the resolved ``config.yaml`` (the rrd writer child reads it)."""
+    from fuzzy_mujoco.io.run_folder import RunFolder
+
+    name = f"{cfg['plant']['type']}-{cfg['controller']['type']}"
+    folder = RunFolder(out, root=runs_root if runs_root is not None else "runs", name=name)
+    try:
+        _write_resolved(folder, cfg)
+    except BaseException:
+        folder.discard()
+        raise
+    return folder
 
 
 def _step(prep: Prepared, exp: Any, sinks: list[Any], stop: Any, catch_signals: bool,

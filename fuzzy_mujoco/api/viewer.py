@@ -143,7 +143,8 @@ def spawn_viewer(bind: str = DEFAULT_BIND, port: int = DEFAULT_PORT) -> str:
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 env=viewer_env(), start_new_session=True)
     except OSError as exc:
-        raise FuzzyMujocoError(f"--rerun spawn: cannot start the rerun viewer ({cmd[0]}): {exc.strerror or exc}") from None
+        raise FuzzyMujocoError(f"--rerun spawn: cannot start the rerun viewer ({cmd[0]}): "
+                               f"{exc.strerror or exc}") from None
     deadline = time.monotonic() + SPAWN_TIMEOUT
     while time.monotonic() < deadline:
         if proc.poll() is not None:

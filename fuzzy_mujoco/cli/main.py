@@ -12,7 +12,7 @@ import argparse
 import os
 import sys
 import time
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, NoReturn, Sequence
 
 from fuzzy_mujoco import __version__
 from fuzzy_mujoco.cli.inspect import add_parsers as add_inspect_parsers
@@ -26,7 +26,7 @@ STATUS_EXIT = {"completed": EXIT_OK, "diverged": EXIT_DIVERGED, "interrupted": E
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (no usage block), exit code 2 like every bad input."""
 
-    def error(self, message: str):  # noqa: D102
+    def error(self, message: str) -> NoReturn:  # noqa: D102
         from fuzzy_mujoco.errors import one_line
 
         self.exit(EXIT_BAD_INPUT, f"fuzzy-mujoco: error: {one_line(message)} (see fuzzy-mujoco --help)\n")
@@ -42,11 +42,12 @@ def _add_run_parser(sub: Any) -> None:
     run.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                      help="override a dotted key with a YAML value, e.g. --set sim.timestep=0.0005")
     run.add_argument("--out", metavar="DIR", help="write the run folder exactly here (must not exist)")
-    run.add_argument("--runs-root", default="runs", metavar="DIR", help="where new run folders go without --out (default: runs)")
+    run.add_argument("--runs-root", default="runs", metavar="DIR",
+                     help="where new run folders go without --out (default: runs)")
     run.add_argument("--rerun", nargs="+", default=None, metavar=("MODE", "URL"),
                      help="off | save | spawn | connect [URL] (default: output.rerun of the config)")
-    run.add_argument("--rerun-url", metavar="URL", help="gRPC URL of a running viewer for --rerun connect; may name another "
-                     "machine (a config file may name only this one)")
+    run.add_argument("--rerun-url", metavar="URL", help="gRPC URL of a running viewer for --rerun connect; "
+                     "may name another machine (a config file may name only this one)")
     run.add_argument("--rerun-fallback", choices=("fail", "save"), default="fail",
                      help="when the viewer cannot be reached or opened: fail before the run (default) or save "
                      "run.rrd instead")
@@ -147,7 +148,7 @@ def _units(plant_type: str) -> tuple[str, str]:
         cls = None
     fallback = ("rad", "N·m") if plant_type == "arm" else ("units", "units")
     out = []
-    for attr, default in zip(("OUTPUT_UNITS", "INPUT_UNITS"), fallback):
+    for attr, default in zip(("OUTPUT_UNITS", "INPUT_UNITS"), fallback, strict=True):
         value = getattr(cls, attr, None)
         if isinstance(value, str):
             out.append(value)

@@ -72,7 +72,8 @@ def tracking_verdict(metrics: Mapping[str, Any], tolerance: float = TRACKING_TOL
     return {"tracking": bool(ok), "tracking_tolerance": float(tolerance)}
 
 
-def _metrics(series, dt, status, t_end, message, torque_limit) -> dict[str, Any]:
+def _metrics(series: Mapping[str, np.ndarray], dt: float, status: str, t_end: float, message: str,
+             torque_limit: np.ndarray | None) -> dict[str, Any]:
     out: dict[str, Any] = {"status": status, "message": message, "t_end": float(t_end)}
     t, e, u = series["t"], series["e"], series["u"]
     n = len(t)

@@ -148,7 +148,7 @@ def write_metrics(run_dir: str | Path, metrics: Mapping[str, Any]) -> None:
 def write_timeseries(run_dir: str | Path, series: Mapping[str, np.ndarray]) -> None:
     """``timeseries.npz``: one row per physics step for every array (``t`` first)."""
     bio = io.BytesIO()
-    np.savez(bio, **{k: np.asarray(v) for k, v in series.items()})
+    np.savez(bio, **{k: np.asarray(v) for k, v in series.items()})  # type: ignore[arg-type]  # numpy stubs
     atomic_write_bytes(Path(run_dir) / "timeseries.npz", bio.getvalue())
 
 
