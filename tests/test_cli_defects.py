@@ -237,3 +237,17 @@ def test_exit_codes_are_documented():
     assert EXIT_CODES == (0, 1, 2, 3, 4, 5)
     for code, word in ((0, "completed"), (2, "bad input"), (3, "diverged"), (4, "interrupted"), (5, "environment")):
         assert f"{code} " in main_mod.__doc__ and word in main_mod.__doc__
+
+
+def test_the_six_paper_experiments_track_at_the_default_tolerance():
+    """The golden metrics of Figs. 2-7 (tests/golden) all pass the documented verdict; the closest is Example 1
+    with controller 2 (tail RMS e1 = 0.045 rad against 0.05)."""
+    from pathlib import Path
+
+    from fuzzy_mujoco.io.metrics import TRACKING_TOLERANCE, tracking_verdict
+
+    files = sorted((Path(__file__).parent / "golden").glob("*.metrics.json"))
+    assert len(files) == 6
+    for f in files:
+        m = json.loads(f.read_text())
+        assert tracking_verdict(m, TRACKING_TOLERANCE)["tracking"], f.name
