@@ -112,7 +112,6 @@ def controllers() -> list[str]:
 
 def plants() -> list[str]:
     """Names accepted by ``plant.type``."""
-    import fuzzy_mujoco.plants  # noqa: F401  (registers the built-in plants)
     from fuzzy_mujoco.plants import plant as registry
 
     lister: Any = getattr(registry, "available_plants", None)

@@ -5,7 +5,8 @@ from __future__ import annotations
 import copy
 import os
 import warnings
-from typing import Any, Mapping, Sequence, Union
+from collections.abc import Mapping, Sequence
+from typing import Any, Union
 
 import yaml
 

@@ -14,9 +14,10 @@ import contextlib
 import inspect
 import signal
 import threading
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator, Mapping
+from typing import Any
 
 from fuzzy_mujoco.api import viewer
 from fuzzy_mujoco.api.configs import ConfigLike, OverridesLike, load, override_keys, override_strings
@@ -51,7 +52,7 @@ class RerunOptions:
     bind: str = viewer.DEFAULT_BIND
 
     @classmethod
-    def coerce(cls, value: "RerunOptions | str | None") -> "RerunOptions":
+    def coerce(cls, value: RerunOptions | str | None) -> RerunOptions:
         """A RerunOptions from a mode name, None or a RerunOptions; ConfigError for anything else."""
         from fuzzy_mujoco.config.loader import RERUN_MODES
 

@@ -118,11 +118,6 @@ def viewer_command() -> list[str]:
     return [found] if found else [sys.executable, "-m", "rerun"]
 
 
-def viewer_env() -> dict[str, str]:
-    """The viewer's environment: rerun's analytics off, so no banner is printed."""
-    return {**os.environ, "RERUN_ANALYTICS": "0"}
-
-
 def spawn_viewer(bind: str = DEFAULT_BIND, port: int = DEFAULT_PORT) -> str:
     """Start the bundled viewer listening on ``bind:port`` (or use one already there); return its URL.
 
@@ -141,7 +136,7 @@ def spawn_viewer(bind: str = DEFAULT_BIND, port: int = DEFAULT_PORT) -> str:
     cmd = [*viewer_command(), "--bind", bind, "--port", str(port)]
     try:
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                env=viewer_env(), start_new_session=True)
+                                start_new_session=True)
     except OSError as exc:
         raise FuzzyMujocoError(f"--rerun spawn: cannot start the rerun viewer ({cmd[0]}): "
                                f"{exc.strerror or exc}") from None

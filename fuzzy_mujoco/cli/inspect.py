@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import argparse
 import subprocess
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
 
@@ -49,15 +49,22 @@ def rrd_path(run_dir: str | Path) -> Path:
 
 def cmd_view(args: argparse.Namespace) -> int:
     """Run the viewer on the saved recording and wait for it; its exit code is returned."""
-    from fuzzy_mujoco.api.viewer import UnsuitableEnvironment, require_display, viewer_command, viewer_env
+    from fuzzy_mujoco.api.viewer import (
+        DEFAULT_BIND,
+        DEFAULT_PORT,
+        UnsuitableEnvironment,
+        require_display,
+        viewer_command,
+    )
 
     rrd = rrd_path(args.run_dir)
-    if not 0 < args.port < 65536:
-        raise FuzzyMujocoError(f"--port {args.port}: expected a port number in 1-65535")
+    bind, port = getattr(args, "bind", DEFAULT_BIND), getattr(args, "port", DEFAULT_PORT)
+    if not 0 < port < 65536:
+        raise FuzzyMujocoError(f"--port {port}: expected a port number in 1-65535")
     require_display("view")
-    cmd = [*viewer_command(), "--bind", args.bind, "--port", str(args.port), str(rrd)]
+    cmd = [*viewer_command(), "--bind", bind, "--port", str(port), str(rrd)]
     try:
-        rc = subprocess.call(cmd, env=viewer_env())
+        rc = subprocess.call(cmd)
     except OSError as exc:
         raise FuzzyMujocoError(f"cannot start the rerun viewer ({cmd[0]}): {exc.strerror or exc}") from None
     if rc != 0:  # the viewer printed why; the exit code says "environment", not "internal error"

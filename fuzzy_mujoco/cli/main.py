@@ -12,7 +12,8 @@ import argparse
 import os
 import sys
 import time
-from typing import Any, Callable, NoReturn, Sequence
+from collections.abc import Callable, Sequence
+from typing import Any, NoReturn
 
 from fuzzy_mujoco import __version__
 from fuzzy_mujoco.cli.inspect import add_parsers as add_inspect_parsers
@@ -26,7 +27,7 @@ STATUS_EXIT = {"completed": EXIT_OK, "diverged": EXIT_DIVERGED, "interrupted": E
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (no usage block), exit code 2 like every bad input."""
 
-    def error(self, message: str) -> NoReturn:  # noqa: D102
+    def error(self, message: str) -> NoReturn:
         from fuzzy_mujoco.errors import one_line
 
         self.exit(EXIT_BAD_INPUT, f"fuzzy-mujoco: error: {one_line(message)} (see fuzzy-mujoco --help)\n")
@@ -191,8 +192,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     """``fuzzy-mujoco run``: :func:`fuzzy_mujoco.api.run` with a progress bar and a summary line."""
     from fuzzy_mujoco import api
 
-    # rerun's Rust log lines (gRPC retries, "failed to flush") would repeat our own one-line messages
-    os.environ.setdefault("RUST_LOG", "off")
     sets = list(args.sets) + ([f"sim.engine={args.engine}"] if args.engine else [])
     opts = _rerun_options(args)
     # The bar is drawn when output.progress says so; its duration comes from the resolved config.
@@ -206,10 +205,16 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         profiler = cProfile.Profile()
         profiler.enable()
+    # rerun's Rust log lines (gRPC retries, "failed to flush") would repeat our one-line messages; rerun reads
+    # RUST_LOG once, when it loads, so it is set only while the run goes (and not for the viewers it starts)
+    rust_log = os.environ.get("RUST_LOG")
+    os.environ.setdefault("RUST_LOG", "off")
     try:
         result = api.run(args.config, sets, out=args.out, runs_root=args.runs_root, rerun=opts,
                          progress=progress, notice=progress.notice, catch_signals=True)
     finally:
+        if rust_log is None:
+            os.environ.pop("RUST_LOG", None)
         if profiler is not None:
             profiler.disable()
         progress.clear()

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import threading
-from typing import Iterator
+from collections.abc import Iterator
 
 MAX_KEPT = 20  # a diverging batch of runs could warn without end; keep the first few
 _lock = threading.Lock()

@@ -92,7 +92,7 @@ class RunResult:
             raise FuzzyMujocoError("plot needs a run folder: call .save(path) first")
         return [Path(p) for p in plot_run(self.run_dir, out)]
 
-    def to_pandas(self) -> "pandas.DataFrame":
+    def to_pandas(self) -> pandas.DataFrame:
         """The series as a DataFrame indexed by ``t`` (s), one column per signal and output (``e1``, ``e2``, ...).
 
         Raises
