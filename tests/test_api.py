@@ -168,3 +168,8 @@ def test_import_is_cheap():
             "if m in sys.modules]; print(heavy)")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and proc.stdout.strip() == "[]", proc.stdout + proc.stderr
+
+
+def test_an_unknown_key_in_dict_overrides_names_the_nearest_one():
+    with pytest.raises(ConfigError, match=r"sim\.timestepp: unknown key \(did you mean 'timestep'\?\)"):
+        fm.run(overrides={"sim.timestepp": 0.001})
