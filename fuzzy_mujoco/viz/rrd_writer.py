@@ -113,8 +113,8 @@ def _main() -> int:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     import rerun  # noqa: F401  (the slow part, done while the parent sets up)
 
+    from fuzzy_mujoco.api.running import build_experiment
     from fuzzy_mujoco.config.loader import load_config, rerun_stride
-    from fuzzy_mujoco.sim.experiment import Experiment
     from fuzzy_mujoco.viz.rerun_log import RerunSink
 
     stdin = sys.stdin.buffer
@@ -123,7 +123,7 @@ def _main() -> int:
     except EOFError:  # aborted before the run started
         return 0
     cfg = load_config(Path(run_dir) / "config.yaml")
-    exp = Experiment.from_config(cfg)
+    exp = build_experiment(cfg)  # the 3D scene and the plant's D come from it (None: scalar streams only)
     sink = RerunSink("save", path=Path(run_dir) / "run.rrd", every=rerun_stride(cfg),
                      recording_id=recording_id, experiment=exp, timestep=float(cfg["sim"]["timestep"]))
     n = int(round(cfg["sim"]["duration"] / cfg["sim"]["timestep"]))
