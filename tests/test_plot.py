@@ -369,11 +369,14 @@ def test_view_runs_the_bundled_viewer_on_run_rrd(tmp_path, monkeypatch):
     run.mkdir()
     (run / "run.rrd").write_bytes(b"")
     calls = []
+    monkeypatch.setenv("DISPLAY", ":99")  # view refuses to start a window without a display
     monkeypatch.setattr(inspect_cli.subprocess, "call", lambda cmd: calls.append(cmd) or 0)
-    assert inspect_cli.handlers()["view"](argparse.Namespace(run_dir=str(run))) == 0
+    args = argparse.Namespace(run_dir=str(run), bind="127.0.0.1", port=9876)
+    assert inspect_cli.handlers()["view"](args) == 0
     (cmd,) = calls
     assert cmd[-1] == str(run / "run.rrd")
     assert cmd[0].endswith("rerun") or cmd[1:3] == ["-m", "rerun"]
+    assert "127.0.0.1" in cmd  # bound to loopback
 
 
 def test_the_parsers_accept_view_and_plot():
