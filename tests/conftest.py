@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from fuzzy_mujoco.config.loader import load_config
-from fuzzy_mujoco.sim.runner import simulate
+from fuzzy_mujoco.sim.engine import run as simulate
 
 
 @pytest.fixture(scope="session")

@@ -81,7 +81,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from fuzzy_mujoco.sim.experiment import Experiment
     from fuzzy_mujoco.io.run_folder import new_run_dir, write_config, write_metrics, write_timeseries
     from fuzzy_mujoco.sim.engine import run
-    from fuzzy_mujoco.sim.runner import StopFlag
+    from fuzzy_mujoco.sim.engine import StopFlag
 
     sets = list(args.sets)
     if args.rerun is not None:

@@ -28,7 +28,7 @@ from fuzzy_mujoco.sim.references import DISTURBANCE_KINDS, REFERENCE_KINDS
 
 RERUN_MODES = ("off", "save", "spawn", "connect")
 INTEGRATORS = ("Euler", "implicitfast", "implicit", "RK4")
-ENGINES = ("auto", "reference", "compiled")
+ENGINES = ("auto", "compiled", "interpreted", "reference")  # reference: deprecated alias of interpreted
 
 BASE_DEFAULTS: dict[str, Any] = {
     "plant": {"type": "arm", "control_direction": 1, "x0": None, "params": None},
@@ -326,7 +326,7 @@ def plant_info(cfg: Mapping[str, Any]) -> PlantInfo:
     from fuzzy_mujoco.plants.plant import get_plant_class
 
     cls = get_plant_class(cfg["plant"]["type"])
-    return PlantInfo(p=cls.P, degrees=cls.DEGREES, state_names=cls.STATE_NAMES, dt=cfg["sim"]["timestep"])
+    return PlantInfo(p=cls.P, degrees=cls.DEGREES, state_names=cls.STATE_NAMES)
 
 
 def load_config(path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = ()) -> dict[str, Any]:

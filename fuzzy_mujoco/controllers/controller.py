@@ -1,20 +1,52 @@
-"""The controller plugin interface, the registry, and the per-step observation.
+"""The controller plugin interface, the registry, and the per-step signals a controller sees.
 
-A controller owns its adaptive state. Each physics step the runner calls, in this order:
+Writing a controller (built-in or third-party: the same interface, there is no private fast path)
+--------------------------------------------------------------------------------------------------
+A controller is a :class:`Controller` subclass with
 
-1. ``torque(obs)`` — u from the state at the start of the step. Read-only: calling it twice
-   with the same observation gives the same u and changes nothing.
-2. ``advance(dt)`` — the one update of the step: every adaptive state (θ integrals, ζ, k0)
-   moves forward by dt using what ``torque`` computed for this step.
-3. ``diagnostics()`` — read-only values for logging (‖θ_i‖, ζ, N(ζ), k0), as of the last
-   ``torque`` call.
+- ``name`` (the ``controller.type`` it answers to), ``DEFAULTS`` (its config keys with default values;
+  a :class:`~fuzzy_mujoco.controllers.fuzzy_terms.Vec` is a per-output scalar broadcast to p entries) and
+  ``CONSTRAINTS`` (dotted key below ``controller`` → ``"positive"``, ``"nonnegative"``, ``"int>=2"`` or a
+  tuple of allowed values). The config loader validates ``controller.*`` with them, then calls the
+  classmethod ``resolve(cfg, info)`` to fill plant-dependent values;
+- ``RECOMMENDED_TIMESTEP`` and ``MAX_STABLE_TIMESTEP``: per plant name, the step (s) to use and the largest
+  step that held in the timestep study (``None``: unknown);
+- ``__init__(cfg, info)``, which builds the controller's constants and its adaptive state as numpy arrays;
+- ``build()``, returning :class:`ControllerStages`:
 
-Third-party controllers register through the entry-point group ``fuzzy_mujoco.controllers``
-(see README, "Writing a controller plugin"); built-ins register with :func:`register_controller`.
+  ``torque(params, state, t, sig, u, diag)``
+      an ``@stage`` (numba) function: u (p,) from the signals ``sig`` at the start of the step (layout:
+      :meth:`PlantInfo.signal_index`; x, e, ė, S, v, y_d, and the slots u_1..u_p that the sequential
+      synthesis of eq. 61 fills as it goes) and t (s). Writes its diagnostics into ``diag`` (flat, in the
+      order of ``diagnostics``). Read-only on the adaptive state: the same inputs give the same u.
+  ``advance(params, state, sig, dt)``
+      an ``@stage`` function: the one update of the adaptive state per controller update, by dt (s), with
+      what ``torque`` computed (``sig`` is still that step's).
+  ``params`` / ``state``
+      named tuples of arrays and numbers (never allocated per step; ``state`` arrays are updated in place,
+      so the object sees its final state after a run).
+  ``diagnostics``
+      ``((name, shape), ...)``, e.g. ``(("theta_norm", (p,)), ("zeta", ()))``; each becomes a recorded
+      series, and a non-finite value ends the run as diverged naming it.
+
+  The chain compiles ``torque`` and ``advance`` into the loop (one cached specialisation per controller);
+  the interpreted path runs the same source in CPython (:func:`fuzzy_mujoco.jit.interpreted`).
+- registration: ``@register_controller`` inside this package, or the entry-point group
+  ``fuzzy_mujoco.controllers`` in a third-party package's ``pyproject.toml``
+  (``[project.entry-points."fuzzy_mujoco.controllers"] my_pd = "my_pkg.module:MyPD"``).
+
+So a new controller is one new file plus its registration (``controllers/builtin.py`` for a built-in,
+an entry point for a plugin); see ``examples/custom_controller/``.
+
+A controller that does not override ``build()`` is *plain Python*: it implements ``torque(obs)`` (u from
+an :class:`Observation`, read-only), ``advance(dt)`` and ``diagnostics()`` (a dict of arrays/floats). It
+runs on the interpreted path, with a one-line notice. A built controller also offers these three methods
+(through its stages, interpreted), for tests and notebooks.
 """
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import Any, ClassVar, Mapping
@@ -22,8 +54,14 @@ from typing import Any, ClassVar, Mapping
 import numpy as np
 
 from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.jit import interpreted, stage
 
 ENTRY_POINT_GROUP = "fuzzy_mujoco.controllers"
+SIGNALS = ("x", "e", "e_dot", "S", "v", "yd", "u")
+"""Blocks of the signal vector, in order: x has the state's size, every other block p entries."""
+
+ControllerStages = namedtuple("ControllerStages", "torque advance params state diagnostics")
+"""What :meth:`Controller.build` returns (see the module docstring)."""
 
 
 @dataclass(frozen=True)
@@ -38,19 +76,28 @@ class PlantInfo:
         Relative degrees (r_1, ..., r_p) of eq. 1.
     state_names
         Names of the entries of x (e.g. ``q1, qd1, q2, qd2`` for the arm).
-    dt
-        Physics step (s).
     """
 
     p: int
     degrees: tuple[int, ...]
     state_names: tuple[str, ...]
-    dt: float
+
+    def signal_index(self, block: str, i: int) -> int:
+        """Index in the signal vector ``sig`` of entry i (0-based) of a block of :data:`SIGNALS`."""
+        if block not in SIGNALS:
+            raise ValueError(f"unknown signal block {block!r}; expected one of {', '.join(SIGNALS)}")
+        nx = len(self.state_names)
+        return i if block == "x" else nx + (SIGNALS.index(block) - 1) * self.p + i
+
+    @property
+    def n_signals(self) -> int:
+        """Length of the signal vector."""
+        return len(self.state_names) + 6 * self.p
 
 
 @dataclass
 class Observation:
-    """The signals of one physics step, at its start (time t).
+    """The signals of one physics step, at its start (time t), for plain-Python controllers.
 
     Attributes
     ----------
@@ -74,18 +121,29 @@ class Observation:
     yd: np.ndarray
 
 
-class Controller:
-    """Base class of controller plugins (a thin shell; the maths lives in pure functions).
+@stage
+def no_advance(params, state, sig, dt):
+    """The ``advance`` stage of a controller without adaptive state."""
 
-    Subclasses set ``name`` and ``DEFAULTS`` (their config keys with default values, which the
-    config loader uses to validate and fill ``controller.*``), and optionally ``CONSTRAINTS``
-    (dotted key below ``controller`` → ``"positive"``, ``"nonnegative"`` or a tuple of
-    allowed values).
-    """
+
+def _flatten(diagnostics: tuple[tuple[str, tuple[int, ...]], ...], diag: np.ndarray) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    k = 0
+    for name, shape in diagnostics:
+        n = int(np.prod(shape, dtype=int))
+        out[name] = diag[k: k + n].reshape(shape).copy() if shape else float(diag[k])
+        k += n
+    return out
+
+
+class Controller:
+    """Base class of controllers (see the module docstring for the interface)."""
 
     name: ClassVar[str] = ""
     DEFAULTS: ClassVar[dict[str, Any]] = {}
     CONSTRAINTS: ClassVar[dict[str, Any]] = {}
+    RECOMMENDED_TIMESTEP: ClassVar[dict[str, float | None]] = {}
+    MAX_STABLE_TIMESTEP: ClassVar[dict[str, float | None]] = {}
 
     def __init__(self, cfg: Mapping[str, Any], info: PlantInfo):
         self.cfg = cfg
@@ -96,18 +154,51 @@ class Controller:
         """Fill values that depend on the plant (e.g. fuzzy inputs); return the resolved dict."""
         return cfg
 
-    def reset(self) -> None:
-        """Return every adaptive state to its initial value."""
+    def build(self) -> ControllerStages | None:
+        """The compiled stages; None (this default) makes the controller plain Python."""
+        return None
 
-    def torque(self, obs: Observation) -> np.ndarray:  # pragma: no cover - interface
-        raise NotImplementedError
+    # ---- the plain-Python interface; for a built controller, its stages run interpreted ----
+
+    def _stages(self) -> ControllerStages:
+        st = getattr(self, "_built", None)
+        if st is None:
+            st = self._built = self.build()
+            n = sum(int(np.prod(s, dtype=int)) for _, s in st.diagnostics)
+            self._diag = np.zeros(n)
+            self._sig = np.full(self.info.n_signals, np.nan)
+        return st
+
+    def torque(self, obs: Observation) -> np.ndarray:
+        """u for this observation (read-only)."""
+        st = self._stages()
+        info, sig = self.info, self._sig
+        for block in SIGNALS[:-1]:
+            vals = np.asarray(getattr(obs, block), float)
+            for i, v in enumerate(vals):
+                sig[info.signal_index(block, i)] = v
+        u = np.zeros(info.p)
+        interpreted(st.torque)(st.params, st.state, float(obs.t), sig, u, self._diag)
+        return u
 
     def advance(self, dt: float) -> None:
-        """Advance the adaptive state by one physics step of length dt (s)."""
+        """Advance the adaptive state by one controller update of length dt (s)."""
+        if is_plain_python(self):
+            return
+        st = self._stages()
+        interpreted(st.advance)(st.params, st.state, self._sig, float(dt))
 
     def diagnostics(self) -> Mapping[str, np.ndarray | float]:
-        """Read-only signals, e.g. ``{"theta_norm": (p,) array}``."""
-        return {}
+        """Read-only signals as of the last ``torque`` call, e.g. ``{"theta_norm": (p,) array}``."""
+        if is_plain_python(self):
+            return {}
+        st = self._stages()
+        return _flatten(st.diagnostics, self._diag)
+
+
+def is_plain_python(ctrl: Controller) -> bool:
+    """Whether ``ctrl`` has no compiled stages (it did not override :meth:`Controller.build`)."""
+    return type(ctrl).build is Controller.build
 
 
 _REGISTRY: dict[str, type[Controller]] = {}

@@ -1,11 +1,19 @@
-"""Controller 1, the direct fuzzy adaptive controller (eq. 39) with the PI law (eq. 42)."""
+"""Controller 1, the direct fuzzy adaptive controller (eq. 39) with the PI law."""
 
 from __future__ import annotations
 
-import numpy as np
+from fuzzy_mujoco.controllers.controller import PlantInfo, register_controller
+from fuzzy_mujoco.controllers.fuzzy_terms import FuzzyPIController, fuzzy_diagnostics, fuzzy_term, resolve_fuzzy, robust_terms
+from fuzzy_mujoco.jit import stage
 
-from fuzzy_mujoco.controllers.controller import Observation, PlantInfo, register_controller
-from fuzzy_mujoco.controllers.fuzzy_terms import FuzzyPIController, resolve_fuzzy
+
+@stage
+def direct_torque(cp, cs, t, sig, u, diag):
+    """u_i = θ_iᵀψ_i(x̄) + k1i S_i + k0i Sign(S_i)  (eq. 39)."""
+    robust_terms(cp, cs, sig)
+    for i in range(u.shape[0]):
+        u[i] = fuzzy_term(i, cp, cs, sig) + cs.rob[i]
+    fuzzy_diagnostics(cp, cs, diag)
 
 
 @register_controller
@@ -18,11 +26,8 @@ class DirectController(FuzzyPIController):
     """
 
     name = "direct"
+    TORQUE = direct_torque
 
     @classmethod
     def resolve(cls, cfg, info: PlantInfo):
         return resolve_fuzzy(cfg, [list(info.state_names) for _ in range(info.p)], info)
-
-    def torque(self, obs: Observation) -> np.ndarray:
-        fuzzy = np.array([self._fuzzy_step(i, obs) for i in range(self.info.p)])
-        return fuzzy + self._robust_terms(obs.S)

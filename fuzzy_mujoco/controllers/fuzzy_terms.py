@@ -3,22 +3,29 @@
 Each output i owns one fuzzy system θ_iᵀψ_i(z_i) (eq. 34 / 62). Its inputs z_i are named
 signals: a state name (``q1``, ``qd1``, ... for the arm; ``x1``..``xr`` for any plant),
 ``e1``, ``ed1`` (ė1), ``S1``, ``v1``, ``yd1`` and, for the indirect schemes, ``u2``..``up``
-(eq. 61). The PI state of eq. 42 is the integral I_i; θ_i is derived (Remark 3).
+(eq. 61). The PI state is the integral I_i; θ_i is derived (Remark 3, :mod:`fuzzy_mujoco.paper.adaptation_law`).
+
+The stages shared by controllers 1-3 live here: the robust terms (eq. 39), one fuzzy system's output, the
+diagnostics and the update of the adaptive state (the PI law, Remark 9(b)'s k0).
 """
 
 from __future__ import annotations
 
+import math
 import re
 from typing import Any, Sequence
 
 import numpy as np
 
-from fuzzy_mujoco.paper.adaptation_law import PIGains, pi_integrand, pi_theta
+from collections import namedtuple
+
+from fuzzy_mujoco.controllers.controller import Controller, ControllerStages, PlantInfo
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.paper.fuzzy_basis import FuzzyBasis, InputUniverse
+from fuzzy_mujoco.jit import helper, stage
+from fuzzy_mujoco.paper.adaptation_law import ST_Q, ST_QMAX, ST_SCALE, ST_SIZE, PIParams, PIState, exact_q, pi_advance, pi_eval
+from fuzzy_mujoco.paper.fuzzy_basis import MEMBERSHIP_KINDS, FuzzyBasis, InputUniverse, active_rules
+from fuzzy_mujoco.paper.robust_terms import ROBUST_KINDS, robust_value
 from fuzzy_mujoco.paper.section5 import N_SETS, STATE_UNIVERSE, U_UNIVERSE
-from fuzzy_mujoco.paper.robust_terms import ROBUST_KINDS, robust_function
-from fuzzy_mujoco.controllers.controller import Controller, Observation, PlantInfo
 
 _OBS_SIGNALS = {"e": "e", "ed": "e_dot", "S": "S", "v": "v", "yd": "yd"}
 _NAME = re.compile(r"^(e|ed|S|v|yd|u|x)([1-9][0-9]*)$")
@@ -142,16 +149,87 @@ def build_basis(names: Sequence[str], universes: dict[str, dict[str, Any]]) -> F
     return FuzzyBasis(us)
 
 
-class FuzzyPIController(Controller):
-    """Shared shell of controllers 1-3: p fuzzy systems adapted by the PI law of eq. 42.
+FuzzyParams = namedtuple(
+    "FuzzyParams",
+    "pi fz_in centres k1 gamma2 k0_adaptive robust robust_k robust_eps s_off u_off D nussbaum u_sign rate_sign",
+)
+"""Constants of controllers 1-3 (fields a controller does not use hold neutral values)."""
+FuzzyState = namedtuple("FuzzyState", "pi k0 zeta thn B rob gain")
+"""Adaptive state and scratch: PI state, k0 (p,), ζ as [ζ, ζ used, N(ζ), ζ̇], ‖θ_i‖, brackets B_i,
+robust terms, per-output gains of eq. 63 / 67."""
 
-    Subclasses implement :meth:`torque` using :meth:`_fuzzy_step`, which evaluates
-    θ_iᵀψ_i(z_i) and stores the step's İ_i for :meth:`advance`.
+
+@helper
+def robust_terms(cp, cs, sig):
+    """K1 S + K0 Sign(S) of eq. 39 (or a Remark 9(a) replacement of Sign), per output, into ``cs.rob``."""
+    for i in range(cs.rob.shape[0]):
+        S = sig[cp.s_off + i]
+        cs.rob[i] = cp.k1[i] * S + cs.k0[i] * robust_value(cp.robust, S, cp.robust_k, cp.robust_eps)
+
+
+@helper
+def fuzzy_term(i, cp, cs, sig):
+    """θ_iᵀψ_i(z_i) (eq. 22 with the PI law's θ_i); stores ‖θ_i‖ in ``cs.thn``."""
+    cs.pi.cnt_a[i] = active_rules(i, sig, cp.pi.fz_sys, cp.fz_in, cp.centres, cs.pi.idx, cs.pi.val)
+    out, cs.thn[i] = pi_eval(i, sig[cp.s_off + i], cp.pi, cs.pi)
+    return out
+
+
+@helper
+def bracket(i, cp, cs, sig):
+    """B_i = θ_iᵀψ_i(z̄_i) + k1i S_i + k0i Sign(S_i), the bracket of eq. 63 / 67."""
+    return fuzzy_term(i, cp, cs, sig) + cs.rob[i]
+
+
+@helper
+def skip_output(i, cp, cs):
+    """Output i was not evaluated this step (a u_j of z̄_i is non-finite): ‖θ_i‖ is unknown."""
+    cs.thn[i] = math.nan
+
+
+@helper
+def fuzzy_diagnostics(cp, cs, diag):
+    """diag = [‖θ_i‖ (p) | k0 (p) if it adapts | ζ, N(ζ), ζ̇ for controller 3]."""
+    p = cs.thn.shape[0]
+    for i in range(p):
+        diag[i] = cs.thn[i]
+    k = p
+    if cp.k0_adaptive:
+        for i in range(p):
+            diag[p + i] = cs.k0[i]
+        k = 2 * p
+    if cp.nussbaum >= 0:
+        diag[k] = cs.zeta[1]
+        diag[k + 1] = cs.zeta[2]
+        diag[k + 2] = cs.zeta[3]
+
+
+@stage
+def fuzzy_advance(cp, cs, sig, dt):
+    """One update: each I_i by the PI law, k0 by Remark 9(b) (k̇0i = γ2i |S_i|), ζ by eq. 69 (Euler)."""
+    p = cs.thn.shape[0]
+    for i in range(p):
+        pi_advance(i, dt, cp.pi, cs.pi)
+    if cp.k0_adaptive:
+        for i in range(p):
+            cs.k0[i] = cs.k0[i] + dt * cp.gamma2[i] * abs(sig[cp.s_off + i])
+    if cp.nussbaum >= 0:
+        cs.zeta[0] = cs.zeta[0] + dt * cs.zeta[3]
+
+
+class FuzzyPIController(Controller):
+    """Shared shell of controllers 1-3: p fuzzy systems adapted by the PI law.
+
+    Subclasses set ``TORQUE`` (their torque stage) and, for controllers 2-3, ``allow_u``; the adaptive state
+    (``integrals``, ``k0``, ``zeta``) lives in numpy arrays that the chain updates in place.
     """
 
     DEFAULTS = FUZZY_DEFAULTS
     CONSTRAINTS = FUZZY_CONSTRAINTS
+    RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
+    MAX_STABLE_TIMESTEP = {"arm": 5e-3, "academic": 1e-2}
     allow_u: bool = False  # whether z_i may contain u_{i+1}..u_p (eq. 61)
+    TORQUE: Any = None
 
     def __init__(self, cfg, info):
         super().__init__(cfg, info)
@@ -163,52 +241,85 @@ class FuzzyPIController(Controller):
             for i, z in enumerate(fz["inputs"])
         ]
         a = cfg["adaptation"]
-        self.gains = [PIGains(a["gamma0"][i], a["gamma1"][i], a["sigma"][i]) for i in range(p)]
-        self.k1 = np.asarray(cfg["k1"], float)
+        self.gains = np.array([(a["gamma0"][i], a["gamma1"][i], a["sigma"][i]) for i in range(p)], float)
         self.k0_init = np.asarray(cfg["k0"], float)
-        self.k0_adaptive = bool(cfg["k0_adaptive"]["enabled"])
-        self.gamma2 = np.asarray(cfg["k0_adaptive"]["gamma2"], float)
-        r = cfg["robust"]
-        self.robust = robust_function(r["type"], r["k"], r["eps"])
         self.theta0 = float(a["theta0"])
+        self.params = self._params(cfg, info)
+        self.state = self._state(info)
         self.reset()
 
+    def _nussbaum(self) -> tuple[int, float, float]:
+        """(function code, sign of u, sign of ζ̇) for controller 3; (-1, 0, 0) otherwise."""
+        return -1, 0.0, 0.0
+
+    def _params(self, cfg, info) -> FuzzyParams:
+        rows, cents, sys_rows, off = [], [], [], 0
+        for i, b in enumerate(self.bases):
+            sys_rows.append((len(rows), b.n_inputs, off, b.n_rules))
+            for (src, j), u in zip(self.sources[i], b.universes):
+                rows.append((info.signal_index(src, j), u.n_sets, MEMBERSHIP_KINDS.index(u.kind)))
+                cents.append(u.centres)
+            off += b.n_rules
+        centres = np.zeros((len(rows), max(r[1] for r in rows)))
+        for j, c in enumerate(cents):
+            centres[j, : len(c)] = c
+        r = cfg["robust"]
+        code, u_sign, rate_sign = self._nussbaum()
+        return FuzzyParams(
+            PIParams(np.array(sys_rows, np.int64).reshape(-1, 4), self.gains), np.array(rows, np.int64).reshape(-1, 3),
+            centres, np.asarray(cfg["k1"], float), np.asarray(cfg["k0_adaptive"]["gamma2"], float),
+            bool(cfg["k0_adaptive"]["enabled"]), ROBUST_KINDS.index(r["type"]), float(r["k"]), float(r["eps"]),
+            info.signal_index("S", 0), info.signal_index("u", 0),
+            np.asarray(cfg.get("D", np.ones(info.p)), float), code, u_sign, rate_sign,
+        )
+
+    def _state(self, info) -> FuzzyState:
+        p = info.p
+        width = max(math.prod(2 if u.kind == "triangular" else u.n_sets for u in b.universes) for b in self.bases)
+        n = sum(b.n_rules for b in self.bases)
+        pi = PIState(np.zeros(n), np.zeros((p, ST_SIZE)), np.zeros(p, np.int64), np.zeros((p, width), np.int64),
+                     np.zeros((p, width)), np.zeros((p, width)), np.zeros((p, width)), np.zeros(p, np.int64))
+        return FuzzyState(pi, np.zeros(p), np.zeros(4), np.zeros(p), np.zeros(p), np.zeros(p), np.zeros(p))
+
     def reset(self) -> None:
-        # θ(0) = θ0 with S(0)-independent start: I(0) = θ0 makes θ(0) = θ0 when S(0)ψ is 0.
+        """θ(0) = θ0 (I(0) = θ0 gives θ(0) = θ0 when S(0)ψ is 0), k0 and ζ at their initial values."""
         self.integrals = [np.full(b.n_rules, self.theta0) for b in self.bases]
-        self.k0 = self.k0_init.copy()
-        self._dI = [np.zeros(b.n_rules) for b in self.bases]
-        self._absS = np.zeros(self.info.p)
-        self._theta_norm = np.array([np.linalg.norm(I) for I in self.integrals])
+        self.state.k0[:] = self.k0_init
+        self.state.zeta[:] = 0.0
+        self.state.thn[:] = [np.linalg.norm(I) for I in self.integrals]
 
-    def _z(self, i: int, obs: Observation, u: np.ndarray | None) -> np.ndarray:
-        out = np.empty(len(self.sources[i]))
-        for k, (src, j) in enumerate(self.sources[i]):
-            out[k] = u[j] if src == "u" else getattr(obs, src)[j]
-        return out
+    @property
+    def integrals(self) -> list[np.ndarray]:
+        """I_i of every fuzzy system (copies: I = s·J)."""
+        pi, fz_sys = self.state.pi, self.params.pi.fz_sys
+        return [pi.st[i, ST_SCALE] * pi.J[o: o + n] for i, (_, _, o, n) in enumerate(fz_sys)]
 
-    def _fuzzy_step(self, i: int, obs: Observation, u: np.ndarray | None = None) -> float:
-        """θ_iᵀψ_i(z_i) for this step; records İ_i (eq. 42) and ‖θ_i‖ for advance/diagnostics."""
-        S = float(obs.S[i])
-        psi = self.bases[i].psi(self._z(i, obs, u))
-        theta = pi_theta(self.integrals[i], S, psi, self.gains[i])
-        self._dI[i] = pi_integrand(theta, S, psi, self.gains[i])
-        self._absS[i] = abs(S)
-        self._theta_norm[i] = float(np.sqrt(theta @ theta))
-        return float(theta @ psi)
+    @integrals.setter
+    def integrals(self, values: list[np.ndarray]) -> None:
+        pi, fz_sys = self.state.pi, self.params.pi.fz_sys
+        for i, (_, _, o, n) in enumerate(fz_sys):
+            pi.J[o: o + n] = np.asarray(values[i], float).reshape(n)
+            pi.st[i, ST_SCALE] = 1.0
+            # Q = ‖J_i‖² by the loop's own sum (np.dot on a large J would wake OpenBLAS's spinning threads)
+            pi.st[i, ST_Q] = pi.st[i, ST_QMAX] = exact_q(i, pi.J, fz_sys)
+            pi.cnt_q[i] = 0
 
-    def _robust_terms(self, S: np.ndarray) -> np.ndarray:
-        """K1 S + K0 Sign(S) (or a Remark 9(a) replacement), per output."""
-        return self.k1 * S + self.k0 * np.array([self.robust(float(s)) for s in S])
+    @property
+    def k0(self) -> np.ndarray:
+        return self.state.k0.copy()
 
-    def advance(self, dt: float) -> None:
-        for i in range(self.info.p):
-            self.integrals[i] = self.integrals[i] + dt * self._dI[i]
-        if self.k0_adaptive:
-            self.k0 = self.k0 + dt * self.gamma2 * self._absS  # Remark 9(b)
+    @k0.setter
+    def k0(self, value) -> None:
+        self.state.k0[:] = value
 
-    def diagnostics(self):
-        out = {"theta_norm": self._theta_norm.copy()}
-        if self.k0_adaptive:
-            out["k0"] = self.k0.copy()
-        return out
+    def _diagnostics(self) -> tuple[tuple[str, tuple[int, ...]], ...]:
+        p = self.info.p
+        out: list[tuple[str, tuple[int, ...]]] = [("theta_norm", (p,))]
+        if self.params.k0_adaptive:
+            out.append(("k0", (p,)))
+        if self.params.nussbaum >= 0:
+            out += [("zeta", ()), ("N", ()), ("zeta_dot", ())]
+        return tuple(out)
+
+    def build(self) -> ControllerStages:
+        return ControllerStages(type(self).TORQUE, fuzzy_advance, self.params, self.state, self._diagnostics())

@@ -4,21 +4,23 @@ Lemma 2 (eq. 57) writes G = Gs·D·T; the upper-triangular T makes α_i of eq. 6
 u_{i+1}..u_p only (eq. 61), so the controls are computed in the order u_p, u_{p-1}, ..., u_1
 ("algebraic loop free sequential synthesis"), each fuzzy system z̄_i fed the final u_j, j > i.
 
-The pieces shared with controller 3 (eq. 67) live here as pure functions: the default inputs
-z̄_i (:func:`default_zbar`) and the sequential synthesis (:func:`sequential_synthesis`).
+The pieces shared with controller 3 (eq. 67) live here: the default inputs z̄_i (:func:`default_zbar`)
+and the sequential synthesis (:func:`sequential_synthesis`, a compiled helper of the torque stages).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Sequence
+from typing import Any, Sequence
 
-import numpy as np
-
-from fuzzy_mujoco.paper import section5 as paper
+from fuzzy_mujoco.controllers.controller import PlantInfo, register_controller
+from fuzzy_mujoco.controllers.fuzzy_terms import (
+    FUZZY_CONSTRAINTS, FUZZY_DEFAULTS, FuzzyPIController, Vec, bracket, fuzzy_diagnostics, resolve_fuzzy,
+    robust_terms, skip_output,
+)
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.controllers.controller import Observation, PlantInfo, register_controller
-from fuzzy_mujoco.controllers.fuzzy_terms import FUZZY_CONSTRAINTS, FUZZY_DEFAULTS, FuzzyPIController, Vec, resolve_fuzzy
+from fuzzy_mujoco.jit import helper, stage
+from fuzzy_mujoco.paper import section5 as paper
 
 ZBAR_MODES = ("paper", "x", "x_E")
 """Default fuzzy inputs z̄_i when ``controller.fuzzy.inputs`` is null (see :func:`default_zbar`)."""
@@ -60,53 +62,38 @@ def default_zbar(info: PlantInfo, mode: str) -> list[list[str]]:
     raise ConfigError(f"expected one of {', '.join(ZBAR_MODES)}, got {mode!r}", key="controller.zbar")
 
 
-def sequential_synthesis(
-    p: int,
-    term: Callable[[int, np.ndarray], float],
-    gains: Sequence[float],
-    on_skip: Callable[[int], None] | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """The algebraic-loop-free order of eq. 61: u_p first, then u_{p-1}, ..., u_1.
+@helper
+def sequential_synthesis(term, skip, cp, cs, sig, u, B, gain):
+    """The algebraic-loop-free order of eq. 61: u_p first, then u_{p-1}, ..., u_1; u_i = gain_i·B_i.
 
-    Parameters
-    ----------
-    p
-        Number of inputs.
-    term
-        ``term(i, u) -> B_i``, the bracket of eq. 63 / 67 for output i (0-based). ``u`` holds the final
-        u_{i+1}..u_p (0-based entries i+1..p-1); entries 0..i are nan and must not be read.
-    gains
-        Per-output factor c_i with u_i = c_i·B_i: d_ii for eq. 63, ±N(ζ) for eq. 67 / 70.
-    on_skip
-        Called with i when ``term`` is skipped (see below), e.g. to mark output i's step as unevaluated.
-
-    Returns
-    -------
-    u : np.ndarray
-        (p,) the controls.
-    B : np.ndarray
-        (p,) the brackets B_i. If one of u_{i+1}..u_p is non-finite, ``term(i, ·)`` is not called and
-        B_i = u_i = nan, so a diverging run yields a non-finite u instead of an exception.
+    ``term(i, cp, cs, sig)`` is B_i, the bracket of eq. 63 / 67 for output i (0-based); it may read the
+    final u_{i+1}..u_p from the u slots of ``sig`` (z̄_i of eq. 61), which this function fills as it goes.
+    ``gain`` is d_ii for eq. 63 and ±N(ζ) for eq. 67 / 70. If one of u_{i+1}..u_p is non-finite, ``term`` is
+    not called for i: ``skip(i, cp, cs)`` is, and B_i = u_i = nan, so a diverging run yields a non-finite u
+    instead of an exception.
     """
-    u = np.full(p, np.nan)
-    B = np.full(p, np.nan)
+    p = u.shape[0]
+    u_off = cp.u_off
+    later_ok = True
     for i in range(p - 1, -1, -1):
-        if all(math.isfinite(v) for v in u[i + 1:]):
-            B[i] = term(i, u)
-            u[i] = gains[i] * B[i]
-        elif on_skip is not None:
-            on_skip(i)
-    return u, B
+        if later_ok:
+            B[i] = term(i, cp, cs, sig)
+            u[i] = gain[i] * B[i]
+        else:
+            B[i] = math.nan
+            u[i] = math.nan
+            skip(i, cp, cs)
+        sig[u_off + i] = u[i]
+        if not math.isfinite(u[i]):
+            later_ok = False
 
 
-def mark_unevaluated(ctrl: FuzzyPIController, i: int) -> None:
-    """Fuzzy system i was skipped this step (a u_j of z̄_i is non-finite): its İ_i and ‖θ_i‖ become nan.
-
-    Keeps the step's scratch honest: :meth:`FuzzyPIController.advance` would otherwise reuse the
-    previous step's İ_i. The runner stops at the non-finite u before calling ``advance``.
-    """
-    ctrl._dI[i] = np.full_like(ctrl._dI[i], np.nan)
-    ctrl._theta_norm[i] = np.nan
+@stage
+def indirect_torque(cp, cs, t, sig, u, diag):
+    """u = D[θᵀψ(z̄) + K1 S + K0 Sign(S)]  (eq. 63), synthesised u_p first (eq. 61)."""
+    robust_terms(cp, cs, sig)
+    sequential_synthesis(bracket, skip_output, cp, cs, sig, u, cs.B, cp.D)
+    fuzzy_diagnostics(cp, cs, diag)
 
 
 def check_signs(D: Sequence[float]) -> list[float]:
@@ -159,19 +146,9 @@ class IndirectController(FuzzyPIController):
     }
     CONSTRAINTS = {**FUZZY_CONSTRAINTS, "zbar": ZBAR_MODES}
 
-    def __init__(self, cfg, info):
-        self.D = np.asarray(check_signs(cfg["D"]), float)
-        super().__init__(cfg, info)
+    TORQUE = indirect_torque
 
     @classmethod
     def resolve(cls, cfg, info: PlantInfo):
         cfg["D"] = check_signs(cfg["D"])
         return resolve_fuzzy(cfg, default_zbar(info, cfg["zbar"]), info, allow_u=True)
-
-    def torque(self, obs: Observation) -> np.ndarray:
-        robust = self._robust_terms(obs.S)
-        u, _ = sequential_synthesis(
-            self.info.p, lambda i, u: self._fuzzy_step(i, obs, u) + robust[i], self.D,
-            lambda i: mark_unevaluated(self, i),
-        )
-        return u

@@ -15,7 +15,7 @@ choice     u               ζ̇                N(ζ) estimates
 Choice 1 is eq. 67 with eq. 69; choice 3 is eq. 70. N is one scalar for all outputs, so the plant must
 have D = I or D = -I (Assumption 3(a), Remark 7). The controls are synthesised u_p first (eq. 61), each
 z̄_i fed the final u_j = N(ζ)·(±B_j), j > i. ζ is adaptive state: ``torque`` computes ζ̇ from the
-step's S and B, ``advance`` moves ζ by explicit Euler, once per physics step.
+step's S and B, ``advance`` moves ζ by explicit Euler, once per controller update.
 
 Sampling: N(ζ) multiplies the whole bracket, including the PI law's proportional part γ1 S ψ, so the
 loop gain is large. On Example 1 (defaults, N3, ζ(0) = 0) the run diverges at the project default
@@ -24,21 +24,43 @@ dt = 1e-3 (t ≈ 2.3 s) and at 5e-4 (t ≈ 6 s); 2e-4 holds over the paper's 20 
 
 from __future__ import annotations
 
-import numpy as np
-
+from fuzzy_mujoco.controllers.controller import PlantInfo, register_controller
+from fuzzy_mujoco.controllers.fuzzy_terms import (
+    FUZZY_CONSTRAINTS, FuzzyPIController, bracket, fuzzy_diagnostics, resolve_fuzzy, robust_terms, skip_output,
+)
+from fuzzy_mujoco.controllers.indirect import ZBAR_MODES, default_zbar, gain_defaults, sequential_synthesis
+from fuzzy_mujoco.jit import helper, stage
 from fuzzy_mujoco.paper import section5 as paper
-from fuzzy_mujoco.paper.nussbaum_functions import NUSSBAUM_FUNCTIONS, nussbaum
-from fuzzy_mujoco.controllers.controller import Observation, PlantInfo, register_controller
-from fuzzy_mujoco.controllers.fuzzy_terms import FUZZY_CONSTRAINTS, FuzzyPIController, resolve_fuzzy
-from fuzzy_mujoco.controllers.indirect import ZBAR_MODES, default_zbar, gain_defaults, mark_unevaluated, sequential_synthesis
+from fuzzy_mujoco.paper.nussbaum_functions import NUSSBAUM_CODES, NUSSBAUM_FUNCTIONS, nussbaum, nussbaum_value
 
 TABLE_1: dict[int, tuple[float, float]] = {1: (-1.0, 1.0), 2: (-1.0, -1.0), 3: (1.0, 1.0), 4: (1.0, -1.0)}
 """Table 1: choice → (sign of u relative to N(ζ)·B, sign of ζ̇ relative to Sᵀ B)."""
 
 
-def zeta_rate(S: np.ndarray, B: np.ndarray, rate_sign: float) -> float:
+@helper
+def zeta_rate(cp, sig, B):
     """ζ̇ = rate_sign·Σ_i S_i B_i: eq. 69 (rate_sign = +1) and its Table 1 variants."""
-    return rate_sign * float(np.dot(S, B))
+    sb = 0.0
+    for i in range(B.shape[0]):
+        sb += sig[cp.s_off + i] * B[i]
+    return cp.rate_sign * sb
+
+
+@stage
+def nussbaum_torque(cp, cs, t, sig, u, diag):
+    """u_i = N(ζ)·(±B_i) (eq. 67 / 70, Table 1), u_p first (eq. 61); ζ̇ for the update (eq. 69).
+
+    A non-finite N (N3 beyond |ζ| ≈ 26.64) gives a non-finite u, which the chain reports as divergence.
+    """
+    N = nussbaum_value(cp.nussbaum, cs.zeta[0])
+    for i in range(u.shape[0]):
+        cs.gain[i] = N * cp.u_sign
+    robust_terms(cp, cs, sig)
+    sequential_synthesis(bracket, skip_output, cp, cs, sig, u, cs.B, cs.gain)
+    cs.zeta[1] = cs.zeta[0]
+    cs.zeta[2] = N
+    cs.zeta[3] = zeta_rate(cp, sig, cs.B)
+    fuzzy_diagnostics(cp, cs, diag)
 
 
 @register_controller
@@ -69,12 +91,13 @@ class NussbaumController(FuzzyPIController):
         "nussbaum.function": tuple(NUSSBAUM_FUNCTIONS),
     }
 
-    def __init__(self, cfg, info):
-        nb = cfg["nussbaum"]
-        self.N_fn = nussbaum(nb["function"])
-        self.u_sign, self.rate_sign = TABLE_1[nb["choice"]]
-        self.zeta0 = float(nb["zeta0"])
-        super().__init__(cfg, info)  # calls reset()
+    RECOMMENDED_TIMESTEP = {"arm": 2e-4, "academic": 5e-4}
+    MAX_STABLE_TIMESTEP = {"arm": 3e-4, "academic": 2e-3}
+    TORQUE = nussbaum_torque
+
+    def _nussbaum(self) -> tuple[int, float, float]:
+        nb = self.cfg["nussbaum"]
+        return (NUSSBAUM_CODES[nb["function"]], *TABLE_1[nb["choice"]])
 
     @classmethod
     def resolve(cls, cfg, info: PlantInfo):
@@ -83,32 +106,14 @@ class NussbaumController(FuzzyPIController):
 
     def reset(self) -> None:
         super().reset()
-        self.zeta = self.zeta0
-        self._zeta_used = self.zeta0
-        self._N = self.N_fn(self.zeta0)
-        self._zeta_dot = 0.0
+        z0 = float(self.cfg["nussbaum"]["zeta0"])
+        self.state.zeta[:] = (z0, z0, nussbaum(self.cfg["nussbaum"]["function"])(z0), 0.0)
 
-    def torque(self, obs: Observation) -> np.ndarray:
-        p = self.info.p
-        # u_i = (±N(ζ))·B_i, eq. 67 / 70. A non-finite N (N3 beyond |ζ| ≈ 26.64) gives a non-finite u,
-        # which the runner reports as divergence; nothing raises.
-        N = self.N_fn(self.zeta)
-        robust = self._robust_terms(obs.S)
-        u, B = sequential_synthesis(
-            p, lambda i, u: self._fuzzy_step(i, obs, u) + robust[i], [N * self.u_sign] * p,
-            lambda i: mark_unevaluated(self, i),
-        )
-        self._zeta_used, self._N = self.zeta, N
-        self._zeta_dot = zeta_rate(obs.S, B, self.rate_sign)
-        return u
+    @property
+    def zeta(self) -> float:
+        """ζ, the Nussbaum argument (adaptive state)."""
+        return float(self.state.zeta[0])
 
-    def advance(self, dt: float) -> None:
-        super().advance(dt)
-        self.zeta = self.zeta + dt * self._zeta_dot  # explicit Euler, once per physics step
-
-    def diagnostics(self):
-        out = super().diagnostics()
-        out["zeta"] = float(self._zeta_used)
-        out["N"] = float(self._N)
-        out["zeta_dot"] = float(self._zeta_dot)
-        return out
+    @zeta.setter
+    def zeta(self, value: float) -> None:
+        self.state.zeta[0] = value

@@ -1,17 +1,28 @@
-"""A minimal example plugin: a PD law on the tracking error, u = Kp e + Kd ė.
+"""A fixed-gain baseline: the PD law on the tracking error, u = Kp e + Kd ė.
 
-It is the template for third-party controllers: subclass :class:`Controller`, give it a
-``name`` and ``DEFAULTS``, implement ``torque`` (read-only) and, if it has state, ``advance``.
-Register it with ``@register_controller`` in your own package or through the entry-point
-group ``fuzzy_mujoco.controllers`` in your ``pyproject.toml``.
+It is also the smallest controller on the plugin interface of :mod:`fuzzy_mujoco.controllers.controller`
+(a torque stage, no adaptive state); ``examples/custom_controller/`` is the same shape as a third-party
+package.
 """
 
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 
-from fuzzy_mujoco.controllers.controller import Controller, Observation, register_controller
+from fuzzy_mujoco.controllers.controller import Controller, ControllerStages, no_advance, register_controller
 from fuzzy_mujoco.controllers.fuzzy_terms import Vec
+from fuzzy_mujoco.jit import stage
+
+PDParams = namedtuple("PDParams", "kp kd e_off ed_off")
+
+
+@stage
+def pd_torque(cp, cs, t, sig, u, diag):
+    """u_i = kp_i e_i + kd_i ė_i."""
+    for i in range(u.shape[0]):
+        u[i] = cp.kp[i] * sig[cp.e_off + i] + cp.kd[i] * sig[cp.ed_off + i]
 
 
 @register_controller
@@ -21,11 +32,11 @@ class PDController(Controller):
     name = "pd"
     DEFAULTS = {"lambda": Vec(2.0), "kp": Vec(100.0), "kd": Vec(20.0)}
     CONSTRAINTS = {"lambda": "positive", "kp": "nonnegative", "kd": "nonnegative"}
+    RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
+    MAX_STABLE_TIMESTEP = {"arm": None, "academic": None}
 
-    def __init__(self, cfg, info):
-        super().__init__(cfg, info)
-        self.kp = np.asarray(cfg["kp"], float)
-        self.kd = np.asarray(cfg["kd"], float)
-
-    def torque(self, obs: Observation) -> np.ndarray:
-        return self.kp * obs.e + self.kd * obs.e_dot
+    def build(self) -> ControllerStages:
+        info = self.info
+        params = PDParams(np.asarray(self.cfg["kp"], float), np.asarray(self.cfg["kd"], float),
+                          info.signal_index("e", 0), info.signal_index("e_dot", 0))
+        return ControllerStages(pd_torque, no_advance, params, np.zeros(1), ())

@@ -22,14 +22,13 @@ from __future__ import annotations
 
 import math
 import numbers
-from bisect import bisect_right
 from dataclasses import dataclass
-from functools import reduce
 from typing import Sequence
 
 import numpy as np
 
 from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.jit import helper, interpreted
 
 MEMBERSHIP_KINDS = ("triangular", "gaussian")
 
@@ -57,17 +56,116 @@ def _check_x(x: float) -> float:
     return x
 
 
-def _active(x: float, centres: Sequence[float]) -> tuple[int, float]:
-    """(k, w) for a finite x and a strictly increasing list of centres (see :func:`triangular_active`)."""
-    n = len(centres)
-    x = min(max(x, centres[0]), centres[-1])  # the shoulders: constant beyond the edge centres
-    k = min(max(bisect_right(centres, x) - 1, 0), n - 2)
-    c0, c1 = centres[k], centres[k + 1]
+# ---- the per-step core (compiled; the numpy API below runs the same functions interpreted) ----------
+# A packed rule base (what the controllers' torque stages read):
+#   fz_in[j] = (source index in the signal vector, number of sets n_j, kind code)  one row per input
+#   centres[j, :n_j]                                                             its set centres
+#   fz_sys[i] = (first input row, number of inputs, first rule in the flat θ/I vector, number of rules)
+IN_SRC, IN_NSETS, IN_KIND = range(3)
+SYS_IN_OFF, SYS_N_IN, SYS_RULE_OFF, SYS_N_RULES = range(4)
+KIND_TRIANGULAR, KIND_GAUSSIAN = range(2)
+
+
+@helper
+def triangular_pair(x, centres, j, n):
+    """(k, w) of the two active triangular sets of input j (see :func:`triangular_active`)."""
+    x = min(max(x, centres[j, 0]), centres[j, n - 1])  # the shoulders: constant beyond the edge centres
+    # k = bisect_right(centres, x) - 1 clipped to [0, n-2], i.e. #{1 <= m <= n-2: c_m <= x}
+    if n <= 16:
+        k = 0
+        for m in range(1, n - 1):
+            k += centres[j, m] <= x  # no branch: the count is data-independent work
+    else:
+        a, b = 0, n
+        while a < b:
+            mid = (a + b) // 2
+            if x < centres[j, mid]:
+                b = mid
+            else:
+                a = mid + 1
+        k = min(max(a - 1, 0), n - 2)
+    c0 = centres[j, k]
+    c1 = centres[j, k + 1]
     # c0 <= x <= c1, so 0 <= w <= 1 exactly in IEEE arithmetic; w = 1 exactly at x == c0.
     return k, (c1 - x) / (c1 - c0)
 
 
-def _triangular_vector(x: float, centres: Sequence[float]) -> np.ndarray:
+@helper
+def gaussian_weight(x, centres, j, n, a):
+    """Unnormalised membership of x in gaussian set a of input j, x clipped to the universe."""
+    sigma = (centres[j, 1] - centres[j, 0]) * _FWHM_TO_SIGMA
+    x = min(max(x, centres[j, 0]), centres[j, n - 1])
+    r = (x - centres[j, a]) / sigma
+    return math.exp(-0.5 * (r * r))
+
+
+@helper
+def gaussian_total(x, centres, j, n):
+    """Σ_a of :func:`gaussian_weight` (>= 0.5 after the clip: the normalisation of eq. 23 never is 0/0)."""
+    tot = 0.0
+    for a in range(n):
+        tot += gaussian_weight(x, centres, j, n, a)
+    return tot
+
+
+@helper
+def active_rules(i, sig, fz_sys, fz_in, centres, idx, val):
+    """Rules of system i that can be non-zero at z_i, with their ψ (eq. 22-23); returns how many.
+
+    ψ = kron(μ̄_1, ..., μ̄_n) (first input slowest, see the module docstring): a triangular input
+    contributes its two active sets, a gaussian one all its n_j sets normalised to sum 1. Writes the
+    rule indices into ``idx[i, :cnt]`` and ψ into ``val[i, :cnt]``, in increasing rule order.
+    """
+    in_off = fz_sys[i, SYS_IN_OFF]
+    n_in = fz_sys[i, SYS_N_IN]
+    cnt = 1
+    idx[i, 0] = 0
+    val[i, 0] = 1.0
+    for jj in range(n_in):
+        j = in_off + jj
+        n = fz_in[j, IN_NSETS]
+        x = sig[fz_in[j, IN_SRC]]
+        if fz_in[j, IN_KIND] == KIND_TRIANGULAR:
+            k, w = triangular_pair(x, centres, j, n)
+            for q in range(cnt - 1, -1, -1):  # in place, back to front: entry q feeds 2q and 2q+1
+                base = idx[i, q] * n + k
+                v = val[i, q]
+                idx[i, 2 * q] = base
+                idx[i, 2 * q + 1] = base + 1
+                val[i, 2 * q] = v * w
+                val[i, 2 * q + 1] = v * (1.0 - w)
+            cnt *= 2
+        else:
+            tot = gaussian_total(x, centres, j, n)
+            for q in range(cnt - 1, -1, -1):  # entry q feeds q·n .. q·n + n - 1
+                base = idx[i, q] * n
+                v = val[i, q]
+                for a in range(n - 1, -1, -1):
+                    idx[i, q * n + a] = base + a
+                    val[i, q * n + a] = v * (gaussian_weight(x, centres, j, n, a) / tot)
+            cnt *= n
+    return cnt
+
+
+def _pack_one(centres: Sequence[np.ndarray], kinds: Sequence[str]) -> tuple[np.ndarray, ...]:
+    """A packed rule base of one system whose inputs are sig[0..n-1] (for the numpy API)."""
+    n_max = max(len(c) for c in centres)
+    cen = np.zeros((len(centres), n_max))
+    for j, c in enumerate(centres):
+        cen[j, : len(c)] = c
+    fz_in = np.array([(j, len(c), MEMBERSHIP_KINDS.index(k)) for j, (c, k) in enumerate(zip(centres, kinds))],
+                     np.int64).reshape(-1, 3)
+    fz_sys = np.array([[0, len(centres), 0, math.prod(len(c) for c in centres)]], np.int64)
+    return fz_sys, fz_in, cen
+
+
+def _active(x: float, centres: np.ndarray) -> tuple[int, float]:
+    """(k, w) for a finite x and strictly increasing centres, by the compiled core run interpreted."""
+    k, w = interpreted(triangular_pair)(float(x), np.asarray(centres, float)[None, :], 0, len(centres))
+    return int(k), float(w)
+
+
+def _triangular_vector(x: float, centres: np.ndarray) -> np.ndarray:
     k, w = _active(x, centres)
     mu = np.zeros(len(centres))
     mu[k] = w
@@ -76,9 +174,8 @@ def _triangular_vector(x: float, centres: Sequence[float]) -> np.ndarray:
 
 
 def _gaussian_vector(x: float, centres: np.ndarray) -> np.ndarray:
-    sigma = (centres[1] - centres[0]) * _FWHM_TO_SIGMA
-    x = min(max(x, centres[0]), centres[-1])
-    return np.exp(-0.5 * ((x - centres) / sigma) ** 2)
+    c2, f = np.asarray(centres, float)[None, :], interpreted(gaussian_weight)
+    return np.array([f(float(x), c2, 0, len(centres), a) for a in range(len(centres))])
 
 
 def triangular_active(x: float, lo: float, hi: float, n: int) -> tuple[int, float]:
@@ -110,7 +207,7 @@ def triangular_active(x: float, lo: float, hi: float, n: int) -> tuple[int, floa
         If x is not finite or the universe is invalid.
     """
     centres = _check_universe(lo, hi, n)
-    return _active(_check_x(x), centres.tolist())
+    return _active(_check_x(x), centres)
 
 
 def triangular_memberships(x: float, lo: float, hi: float, n: int) -> np.ndarray:
@@ -141,7 +238,7 @@ def triangular_memberships(x: float, lo: float, hi: float, n: int) -> np.ndarray
         If x is not finite or the universe is invalid.
     """
     centres = _check_universe(lo, hi, n)
-    return _triangular_vector(_check_x(x), centres.tolist())
+    return _triangular_vector(_check_x(x), centres)
 
 
 def gaussian_memberships(x: float, lo: float, hi: float, n: int) -> np.ndarray:
@@ -242,7 +339,7 @@ class FuzzyBasis:
             u.validate(f"universes[{j}]")
         self.universes = universes
         self._centres = [u.centres for u in universes]
-        self._centre_lists = [c.tolist() for c in self._centres]
+        self._packed = _pack_one(self._centres, [u.kind for u in universes])
         self._n_sets = tuple(u.n_sets for u in universes)
         self._triangular = all(u.kind == "triangular" for u in universes)
 
@@ -285,16 +382,18 @@ class FuzzyBasis:
         ValueError
             If z has the wrong shape or a non-finite entry (the message names the index).
         """
-        values = self._inputs(z)
-        mus = []
-        for j, x in enumerate(values):
-            if self.universes[j].kind == "triangular":
-                mus.append(_triangular_vector(x, self._centre_lists[j]))  # already sums to 1
-            else:
-                mu = _gaussian_vector(x, self._centres[j])
-                mus.append(mu / mu.sum())  # Σ >= 0.5 after clipping: no 0/0
-        # kron of 1-D vectors, first input slowest; the outer product is the same and cheaper than np.kron
-        return reduce(lambda a, b: np.multiply.outer(a, b).ravel(), mus)
+        idx, vals = self._expand(self._inputs(z))
+        out = np.zeros(self.n_rules)
+        out[idx] = vals
+        return out
+
+    def _expand(self, values: list[float]) -> tuple[np.ndarray, np.ndarray]:
+        """The compiled core :func:`active_rules`, run interpreted on z."""
+        fz_sys, fz_in, cen = self._packed
+        width = math.prod(2 if u.kind == "triangular" else u.n_sets for u in self.universes)
+        idx, val = np.zeros((1, width), np.int64), np.zeros((1, width))
+        cnt = interpreted(active_rules)(0, np.asarray(values, float), fz_sys, fz_in, cen, idx, val)
+        return idx[0, :cnt].copy(), val[0, :cnt].copy()
 
     def rule_centres(self) -> np.ndarray:
         """Centres of the sets each rule uses, shape (n_rules, n_inputs), in the order of :meth:`psi`."""
@@ -325,11 +424,4 @@ class FuzzyBasis:
             j = next(j for j, u in enumerate(self.universes) if u.kind != "triangular")
             raise ValueError(f"active_rules needs an all-triangular basis; input {j} is "
                              f"{self.universes[j].kind}, use psi instead")
-        values = self._inputs(z)
-        idx = np.zeros(1, dtype=np.int64)
-        vals = np.ones(1)
-        for x, centres, n in zip(values, self._centre_lists, self._n_sets):
-            k, w = _active(x, centres)
-            idx = (idx[:, None] * n + np.array([k, k + 1])[None, :]).ravel()
-            vals = (vals[:, None] * np.array([w, 1.0 - w])[None, :]).ravel()
-        return idx, vals
+        return self._expand(self._inputs(z))

@@ -23,54 +23,58 @@ from typing import Any, Mapping
 import mujoco
 import numpy as np
 
-from fuzzy_mujoco.paper import section5 as paper
+from collections import namedtuple
+
 from fuzzy_mujoco.errors import AssetError, ConfigError
+from fuzzy_mujoco.io.resources import asset_path
+from fuzzy_mujoco.jit import helper, interpreted, stage
+from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.plants.arm import _INTEGRATORS, _check_control_direction, check_sim
 from fuzzy_mujoco.plants.plant import Plant, register_plant
-from fuzzy_mujoco.io.resources import asset_path
 
 ASSET_NAME = "academic_mimo.xml"
 JOINT_NAMES = ("y1", "y2")
 
 
-def academic_F(x: np.ndarray) -> np.ndarray:
-    """Drift ``F(x)`` of eq. (79), from eq. (78).
+@helper
+def F_eq79(x):
+    """Drift F(x) of eq. (79) (from eq. 78): (x21 - 0.3 sin(x11 x12) + x12², x22² + x11 + x12²)."""
+    x11, x12, x21, x22 = x[0], x[1], x[2], x[3]
+    return x21 - 0.3 * math.sin(x11 * x12) + x12 * x12, x22 * x22 + x11 + x12 * x12
 
-    Parameters
-    ----------
-    x : array of shape (4,)
-        State ``[x11, x12, x21, x22]``.
 
-    Returns
-    -------
-    np.ndarray of shape (2,)
-        ``[x21 - 0.3 sin(x11 x12) + x12², x22² + x11 + x12²]``.
+@helper
+def G_eq79(x):
+    """Control gain G(x) of eq. (79), row-major: ((3 + cos x11, 1 + x21²), (-1, 1 + x21²)).
+
+    Not symmetric; leading principal minors 3 + cos x11 >= 2 and (1 + x21²)(4 + cos x11) >= 3, so D = I
+    in eq. (57).
     """
-    x11, x12, x21, x22 = (float(v) for v in np.asarray(x, dtype=float).reshape(4))
-    return np.array([
-        x21 - 0.3 * math.sin(x11 * x12) + x12**2,
-        x22**2 + x11 + x12**2,
-    ])
+    b = 1.0 + x[2] * x[2]
+    return 3.0 + math.cos(x[0]), b, -1.0, b
+
+
+AcademicForceParams = namedtuple("AcademicForceParams", "control_direction")
+
+
+@stage
+def academic_forces(pp, x, u, d, ctrl, qfrc):
+    """qfrc_applied = F(x) + c·G(x)u + d (eq. 79), x at the start of the step, held over it."""
+    F0, F1 = F_eq79(x)
+    g00, g01, g10, g11 = G_eq79(x)
+    c = pp.control_direction
+    qfrc[0] = F0 + c * (g00 * u[0] + g01 * u[1]) + d[0]
+    qfrc[1] = F1 + c * (g10 * u[0] + g11 * u[1]) + d[1]
+
+
+def academic_F(x: np.ndarray) -> np.ndarray:
+    """F(x) of eq. (79) for a state [x11, x12, x21, x22], shape (2,) (:func:`F_eq79`)."""
+    return np.array(interpreted(F_eq79)(np.asarray(x, dtype=float).reshape(4)))
 
 
 def academic_G(x: np.ndarray) -> np.ndarray:
-    """Control gain ``G(x)`` of eq. (79), from eq. (78) (control direction +1).
-
-    Parameters
-    ----------
-    x : array of shape (4,)
-        State ``[x11, x12, x21, x22]``; only ``x11`` and ``x21`` enter.
-
-    Returns
-    -------
-    np.ndarray of shape (2, 2)
-        ``[[3 + cos x11, 1 + x21²], [-1, 1 + x21²]]``: not symmetric, leading principal minors
-        ``3 + cos x11 >= 2`` and ``(1 + x21²)(4 + cos x11) >= 3``, so D = I in eq. (57).
-    """
-    x = np.asarray(x, dtype=float).reshape(4)
-    x11, x21 = float(x[0]), float(x[2])
-    b = 1.0 + x21**2
-    return np.array([[3.0 + math.cos(x11), b], [-1.0, b]])
+    """G(x) of eq. (79), shape (2, 2), control direction +1 (:func:`G_eq79`)."""
+    return np.array(interpreted(G_eq79)(np.asarray(x, dtype=float).reshape(4))).reshape(2, 2)
 
 
 def build_academic_model(timestep: float = 1e-3, integrator: str = "Euler") -> mujoco.MjModel:
@@ -135,6 +139,10 @@ class AcademicPlant(Plant):
 
     name = "academic"
     STATE_NAMES = ("x11", "x12", "x21", "x22")
+    STATE_LAYOUT = (("qpos", 0), ("qvel", 0), ("qpos", 1), ("qvel", 1))
+    OUTPUT_NAMES = ("y1", "y2")
+    OUTPUT_UNITS = ("units", "units")
+    INPUT_UNITS = ("units", "units")
     PARAM_DEFAULTS: dict[str, Any] = {}
     PARAM_CONSTRAINTS: dict[str, Any] = {}
     X0_DEFAULT = paper.EX2_X0
@@ -145,7 +153,6 @@ class AcademicPlant(Plant):
         self.control_direction = _check_control_direction(control_direction)
         self.model = build_academic_model(timestep, integrator)
         self.data = mujoco.MjData(self.model)
-        self._x = np.empty(4)
 
     @classmethod
     def validate_params(cls, params: Mapping[str, Any]) -> None:
@@ -156,33 +163,8 @@ class AcademicPlant(Plant):
                 "the academic plant has no parameters; remove plant.params", key=f"plant.params.{first}"
             )
 
-    def reset(self, x0: np.ndarray) -> None:
-        """Set ``x = x0 = [x11, x12, x21, x22]`` and clear the applied forces."""
-        x0 = np.asarray(x0, dtype=float).reshape(4)
-        d = self.data
-        mujoco.mj_resetData(self.model, d)
-        d.qpos[:] = (x0[0], x0[2])
-        d.qvel[:] = (x0[1], x0[3])
-        mujoco.mj_forward(self.model, d)
-
-    def state(self) -> np.ndarray:
-        """A copy of ``x = [x11, x12, x21, x22]`` read from ``qpos``/``qvel``."""
-        d, x = self.data, self._x
-        x[0], x[2] = d.qpos
-        x[1], x[3] = d.qvel
-        return x.copy()
-
-    def apply(self, u: np.ndarray, dist: np.ndarray) -> None:
-        """Write ``qfrc_applied = F(x) + control_direction · G(x) u + d`` for the next step.
-
-        ``x`` is read from the CURRENT ``qpos``/``qvel``, so call this after the state of the step has
-        been read and before ``mj_step``: the right-hand side of eq. (79) is then held constant over
-        the step (zero-order hold), and with unit masses ``qacc = qfrc_applied``.
-        """
-        x = self.state()
-        u = np.asarray(u, dtype=float).reshape(2)
-        dist = np.asarray(dist, dtype=float).reshape(2)
-        self.data.qfrc_applied[:] = academic_F(x) + self.control_direction * (academic_G(x) @ u) + dist
+    def forces(self):
+        return academic_forces, AcademicForceParams(float(self.control_direction))
 
     def gain_matrix(self, x: np.ndarray) -> np.ndarray:
         """``control_direction · G(x)`` of eq. (79) (diagnostics only)."""

@@ -1,6 +1,6 @@
-"""The plant: the horizontal two-link arm of Boulkroune et al. (2009), Section 5.1.
+"""The plant: the horizontal two-link arm of Boulkroune et al. (2009), Section 5.1 (``plant.type: arm``).
 
-Closed forms of eq. (76)-(77) and the MuJoCo model that simulates them. The closed forms are what the
+Closed forms of eq. (76)-(77), the MuJoCo model that simulates them, and the plant plugin. The closed forms are what the
 tests hold MuJoCo to; the controllers never see them (the paper's controllers are model-free).
 
 State convention: ``x = [q1, qd1, q2, qd2]`` (rad, rad/s), torques ``u = [u1, u2]`` (N m).
@@ -10,14 +10,18 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections import namedtuple
 from dataclasses import dataclass, fields
+from typing import Any, Mapping
 
 import mujoco
 import numpy as np
-from typing import Any
 
 from fuzzy_mujoco.errors import AssetError, ConfigError
 from fuzzy_mujoco.io.resources import asset_path
+from fuzzy_mujoco.jit import stage
+from fuzzy_mujoco.paper import section5 as paper
+from fuzzy_mujoco.plants.plant import Plant, register_plant
 
 ASSET_NAME = "two_link_arm.xml"
 
@@ -278,3 +282,47 @@ def build_arm_model(
         return spec.compile()
     except Exception as exc:
         raise AssetError(f"{ASSET_NAME}: does not compile: {' '.join(str(exc).split())}") from None
+
+
+# ---- the plant plugin --------------------------------------------------------------------------------
+
+ArmForceParams = namedtuple("ArmForceParams", "p")
+
+
+@stage
+def arm_forces(pp, x, u, d, ctrl, qfrc):
+    """u drives the two motors (``ctrl``; gear = control direction); d adds to the joint torques
+    through ``qfrc_applied`` (Section 5.1), unaffected by the gear."""
+    for i in range(pp.p):
+        ctrl[i] = u[i]
+        qfrc[i] = d[i]
+
+
+@register_plant
+class ArmPlant(Plant):
+    """The horizontal two-link arm of eq. 76 (``plant.type: arm``)."""
+
+    name = "arm"
+    STATE_NAMES = ("q1", "qd1", "q2", "qd2")
+    STATE_LAYOUT = (("qpos", 0), ("qvel", 0), ("qpos", 1), ("qvel", 1))
+    OUTPUT_NAMES = ("q1", "q2")
+    OUTPUT_UNITS = ("rad", "rad")
+    INPUT_UNITS = ("N·m", "N·m")
+    PARAM_DEFAULTS = {f.name: float(f.default) for f in fields(ArmParams)}
+    X0_DEFAULT = paper.EX1_X0
+
+    def __init__(self, params: Mapping[str, Any], control_direction: int, timestep: float, integrator: str):
+        self.params = ArmParams(**params)
+        self.control_direction = control_direction
+        self.model = build_arm_model(self.params, control_direction, timestep, integrator)
+        self.data = mujoco.MjData(self.model)
+
+    @classmethod
+    def validate_params(cls, params):
+        ArmParams(**params).validate()
+
+    def forces(self):
+        return arm_forces, ArmForceParams(self.P)
+
+    def gain_matrix(self, x):
+        return self.control_direction * arm_F_G(np.asarray(x, float), self.params)[1]

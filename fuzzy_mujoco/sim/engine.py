@@ -1,20 +1,242 @@
-"""One entry point for running a resolved config, whichever engine runs it.
+"""One entry point for running a resolved config: :func:`run`, over the single signal chain.
 
-``sim.engine: auto`` (the default) uses the compiled path (:mod:`fuzzy_mujoco.sim.compiled`) when it
-supports the config and the readable numpy reference (:func:`fuzzy_mujoco.sim.runner.simulate`)
-otherwise (plugins, gaussian sets, custom plants); ``reference`` and ``compiled`` force one
-(``compiled`` on an unsupported config is a ConfigError naming the reason).
+``sim.engine``: ``compiled`` runs the chain compiled by numba; ``interpreted`` runs the same source in
+CPython (for debugging, and for plain-Python controller plugins); ``auto`` (the default) is compiled
+unless the controller is plain Python. ``reference`` is a deprecated alias of ``interpreted``.
+
+The loop returns to Python after every ``chunk`` steps and hands the rows to the sinks: the in-memory
+:class:`Recorder` (which assembles the full series) first, then each sink's ``write(buf, lo, hi)``, where
+``buf[key][lo:hi]`` are the new rows of the recorder's series. The stop flag (SIGINT/SIGTERM) is looked at
+between chunks (a signal handler cannot run inside compiled code); a flag already set when a chunk starts
+stops the run after one step.
 """
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+import time
+from typing import Any, Callable, Mapping
 
-from fuzzy_mujoco.sim.runner import RunResult
+import numpy as np
+
+from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.io.metrics import compute_metrics
+from fuzzy_mujoco.io.result import RunResult
+from fuzzy_mujoco.io.sign_report import gain_sign_report
+from fuzzy_mujoco.sim import chain as C
+from fuzzy_mujoco.sim.assemble import Assembled, assemble
+from fuzzy_mujoco.sim.experiment import Experiment
+
+ENGINES = ("auto", "compiled", "interpreted", "reference")
+COMPILE_SECONDS = 30
+"""About how long numba takes to compile one controller's chain into an empty cache on this project's
+2-core machines (``scripts/bench.py`` measures it)."""
 
 
-def run(cfg: Mapping[str, Any], **kwargs: Any) -> RunResult:
-    """Run ``cfg`` (same keyword arguments as :func:`fuzzy_mujoco.sim.runner.simulate`)."""
-    from fuzzy_mujoco.sim.compiled import run as _run
+class StopFlag:
+    """Set by a signal handler (SIGINT/SIGTERM) to end a run as interrupted."""
 
-    return _run(cfg, **kwargs)
+    def __init__(self) -> None:
+        self.set = False
+        self.reason = ""
+
+    def __call__(self, reason: str = "interrupted") -> None:
+        self.set = True
+        self.reason = reason
+
+
+def huge_u_message(t: float) -> str:
+    return f"u exceeded {C.U_MAX:g} at t = {t:.6g} s"
+
+
+class Recorder:
+    """The default sink: the full series in memory, filled chunk by chunk."""
+
+    def __init__(self, n_steps: int, asm: Assembled):
+        self.rows = 0
+        b = asm.buffers
+        self.buf: dict[str, np.ndarray] = {
+            k: np.empty((n_steps,) + v.shape[1:]) for k, v in zip(b._fields, b) if k not in ("u_cmd", "diag")}
+        if asm.params.actuator.use_limit:
+            self.buf["u_cmd"] = np.empty((n_steps, b.u.shape[1]))
+        self._diag = asm.diagnostics
+        for name, shape in asm.diagnostics:
+            self.buf[name] = np.full((n_steps,) + tuple(shape), np.nan)
+
+    def write(self, chunk: C.Buffers, lo: int, hi: int) -> None:
+        n = hi - lo
+        for key in self.buf:
+            if key not in chunk._fields:
+                continue
+            self.buf[key][lo:hi] = getattr(chunk, key)[:n]
+        k = 0
+        for name, shape in self._diag:
+            w = int(np.prod(shape, dtype=int))
+            self.buf[name][lo:hi] = chunk.diag[:n, k: k + w].reshape((n,) + tuple(shape))
+            k += w
+
+
+def plant_metrics(exp: Experiment, series: Mapping[str, np.ndarray]) -> dict[str, Any]:
+    """The plant's true sign structure along the run (Lemma 2, Assumption 2): ``true_D``,
+    ``D_constant``, ``min_abs_leading_minor``, ``G_definite``; from decimated recorded states."""
+    if len(series["x"]) == 0:
+        return {}
+    rep = gain_sign_report(exp.plant.gain_matrix, series["x"])
+    return {"true_D": rep["true_D"], "D_constant": rep["D_constant"],
+            "min_abs_leading_minor": rep["min_abs_leading_minor"], "G_definite": rep["definite"]}
+
+
+def _choose(cfg: Mapping[str, Any], exp: Experiment, engine: str | None,
+            notice: Callable[[str], None] | None) -> bool:
+    """Whether to run compiled."""
+    from fuzzy_mujoco.controllers.controller import is_plain_python
+
+    if engine is None:
+        engine = cfg.get("sim", {}).get("engine", "auto")
+    if engine not in ENGINES:
+        raise ConfigError(f"expected one of {', '.join(ENGINES)}, got {engine!r}", key="sim.engine")
+    plain = is_plain_python(exp.controller)
+    name = cfg["controller"]["type"]
+    if engine == "compiled" and plain:
+        raise ConfigError(f"the compiled engine does not support this run: controller {name!r} is plain Python "
+                          "(no build()); use sim.engine: auto or interpreted", key="sim.engine")
+    if engine == "reference" and notice is not None:
+        notice("sim.engine: reference is deprecated; it is now called interpreted")
+    if plain and notice is not None:
+        notice(f"controller {name!r} is plain Python (no build()): running the interpreted chain, "
+               "about 100x slower than a compiled controller")
+    return engine in ("auto", "compiled") and not plain
+
+
+def _cold(asm: Assembled, args: tuple) -> bool:
+    """Whether calling the compiled loop with ``args`` will compile (nothing in memory or on disk)."""
+    disp = C.run_chain
+    try:
+        sig = tuple(disp.typeof_pyval(a) for a in args)
+        if sig in disp.overloads:
+            return False
+        cache = disp._cache
+        key = cache._index_key(sig, disp.targetctx.codegen())
+        return key not in cache._cache_file._load_index()
+    except Exception:  # noqa: BLE001 - numba internals: without them no notice, the run is the same
+        return False
+
+
+def _message(rc: int, info: int, k: int, asm: Assembled, exp: Experiment, dt: float, bound: float,
+             t_rows: np.ndarray) -> str:
+    t_now = float(exp.plant.data.time)
+    if rc == C.RC_HUGE_U:
+        return huge_u_message(t_now)
+    if rc == C.RC_BAD_OUTPUT:
+        bad = "u"
+        if info >= 0:
+            j = 0
+            for name, shape in asm.diagnostics:
+                j += int(np.prod(shape, dtype=int))
+                if info < j:
+                    bad = name
+                    break
+        return f"{bad} became non-finite at t = {t_now:.6g} s"
+    if rc == C.RC_MJ_WARNING:
+        return f"MuJoCo rejected u or q̈ as too large at t = {float(t_rows[k - 1]) + dt:.6g} s"
+    if rc == C.RC_BAD_STATE:
+        return f"state x became non-finite at t = {t_now:.6g} s"
+    xn = exp.plant.state()
+    return f"state {exp.info.state_names[info]} = {xn[info]:.6g} left the bound {bound:g} at t = {t_now:.6g} s"
+
+
+def run(
+    cfg: Mapping[str, Any],
+    *,
+    experiment: Experiment | None = None,
+    sinks: tuple[Any, ...] = (),
+    stop: StopFlag | None = None,
+    progress: Callable[[float], None] | None = None,
+    chunk: int = 2000,
+    notice: Callable[[str], None] | None = None,
+    engine: str | None = None,
+) -> RunResult:
+    """Run one experiment from a resolved config through the signal chain.
+
+    Parameters
+    ----------
+    cfg
+        A resolved config (:func:`fuzzy_mujoco.config.loader.load_config`).
+    experiment
+        Prebuilt objects (plant, controller); built from ``cfg`` if omitted.
+    sinks
+        Objects with ``write(buf, lo, hi)`` and ``close()``, fed every ``chunk`` steps (e.g. rerun).
+    stop
+        Looked at between chunks; when set the run ends as ``interrupted``.
+    progress
+        Called with the completed fraction every ``chunk`` steps.
+    notice
+        Called with one line before a cold numba compile, for a plain-Python controller, and for the
+        deprecated engine name.
+    engine
+        Overrides ``sim.engine``.
+
+    Returns
+    -------
+    RunResult
+        ``extra["engine"]`` is ``compiled`` or ``interpreted``; ``extra["timing"]`` the phases (s).
+    """
+    clock = time.perf_counter
+    t_start = clock()
+    exp = experiment or Experiment.from_config(cfg)
+    compiled = _choose(cfg, exp, engine, notice)
+    dt = float(cfg["sim"]["timestep"])
+    n_steps = int(round(cfg["sim"]["duration"] / dt))
+    chunk = max(1, int(chunk))
+    asm = assemble(exp, compiled=compiled, chunk=min(chunk, max(1, n_steps)))
+    chunk = len(asm.buffers.t)
+    loop = C.run_chain if compiled else C.interpreted_loop()
+    args = (asm.chain, asm.params, asm.state, asm.scratch, asm.buffers)
+    if compiled and notice is not None and _cold(asm, args + (0, 0)):
+        notice(f"compiling the simulation kernels (once, ~{COMPILE_SECONDS} s)...")
+    rec = Recorder(n_steps, asm)
+    bound = float(cfg["sim"]["divergence_bound"])
+    status, message = "completed", ""
+    k = 0
+    t_kernel = t_sinks = 0.0
+    t0 = clock()
+    t_setup = t0 - t_start
+    with np.errstate(all="ignore"):  # the interpreted path: non-finite values are detected and reported
+        while k < n_steps:
+            hi = min(n_steps, k + chunk)
+            if stop is not None and stop.set:
+                hi = k + 1
+            tk = clock()
+            rows, rc, info = loop(*args, k, hi)
+            t_kernel += clock() - tk
+            lo, k = k, int(rows)
+            ts = clock()
+            if k > lo:
+                rec.write(asm.buffers, lo, k)
+                rec.rows = k
+                for s in sinks:
+                    s.write(rec.buf, lo, k)
+            t_sinks += clock() - ts
+            if rc != C.RC_OK:
+                status, message = "diverged", _message(int(rc), int(info), k, asm, exp, dt, bound, rec.buf["t"])
+                break
+            if stop is not None and stop.set:
+                status, message = "interrupted", f"{stop.reason} at t = {exp.plant.data.time:.6g} s"
+                break
+            if progress is not None:
+                progress(k / n_steps)
+    wall = clock() - t0
+    tm = clock()
+    series = {key: v if len(v) == rec.rows else v[: rec.rows].copy() for key, v in rec.buf.items()}
+    if rec.rows == 0:  # diagnostics exist from the first recorded row on
+        for name, _ in asm.diagnostics:
+            series.pop(name, None)
+    limit = cfg["sim"].get("torque_limit")
+    metrics = compute_metrics(series, dt, status=status, t_end=rec.rows * dt, message=message,
+                              torque_limit=None if limit is None else np.asarray(limit, float))
+    metrics.update(plant_metrics(exp, series))
+    metrics["n_steps"] = rec.rows
+    metrics["wall_time_s"] = wall
+    timing = {"setup_s": t_setup, "kernel_s": t_kernel, "sinks_and_progress_s": t_sinks,
+              "series_and_metrics_s": clock() - tm, "steps": rec.rows}
+    return RunResult(status, message, series, metrics, wall,
+                     extra={"engine": "compiled" if compiled else "interpreted", "timing": timing})

@@ -1,4 +1,5 @@
-"""From a resolved config to the objects a run needs: plant, controller, reference, disturbance."""
+"""From a resolved config to the objects a run needs: the plant, the controller and Python views of the
+reference, tracker and disturbance stages (for tests, plots and the rerun scene)."""
 
 from __future__ import annotations
 
@@ -9,9 +10,10 @@ import numpy as np
 
 from fuzzy_mujoco.config.loader import plant_info
 from fuzzy_mujoco.controllers import Controller, Observation, PlantInfo, get_controller_class
+from fuzzy_mujoco.jit import interpreted
+from fuzzy_mujoco.paper.filtered_error import track, tracker_params
 from fuzzy_mujoco.plants.plant import Plant, build_plant
 from fuzzy_mujoco.sim.references import Disturbance, SinusoidReference
-from fuzzy_mujoco.paper.filtered_error import derivative_coefficients, filter_coefficients
 
 
 def build_reference(cfg: Mapping[str, Any]) -> SinusoidReference:
@@ -25,7 +27,7 @@ def build_disturbance(cfg: Mapping[str, Any]) -> Disturbance:
 
 
 class Tracker:
-    """Builds the per-step :class:`Observation` (e, ė, E, S, v, y_d) from t and x (eq. 3-27).
+    """The per-step :class:`Observation` (e, ė, E, S, v, y_d) from t and x, by the chain's :func:`track`.
 
     Parameters
     ----------
@@ -41,25 +43,22 @@ class Tracker:
         self.info = info
         self.reference = reference
         self.rmax = max(info.degrees)
-        self.C = [filter_coefficients(float(lam[i]), r) for i, r in enumerate(info.degrees)]
-        self.Cr = [derivative_coefficients(float(lam[i]), r) for i, r in enumerate(info.degrees)]
-        self.offsets = np.cumsum((0,) + info.degrees)[:-1]
+        self.params = tracker_params(np.asarray(lam, float), info.degrees, len(info.state_names))
+        self.offsets = self.params.xoff
 
     def observe(self, t: float, x: np.ndarray) -> Observation:
-        p = self.info.p
+        info, tp = self.info, self.params
+        x = np.asarray(x, float)
         yd = self.reference.derivatives(t, self.rmax)
+        sig = np.zeros(info.n_signals)
+        interpreted(track)(tp, x, yd, sig)
         E = np.empty_like(x)
-        e, e_dot, S, v = np.empty(p), np.zeros(p), np.empty(p), np.empty(p)
-        for i, r in enumerate(self.info.degrees):
-            k = self.offsets[i]
-            Ei = yd[:r, i] - x[k : k + r]
-            E[k : k + r] = Ei
-            e[i] = Ei[0]
-            if r > 1:
-                e_dot[i] = Ei[1]
-            S[i] = self.C[i] @ Ei  # eq. 7
-            v[i] = self.Cr[i] @ Ei + yd[r, i]  # eq. 27
-        return Observation(t=t, x=x, e=e, e_dot=e_dot, E=E, S=S, v=v, yd=yd[0].copy())
+        for i, r in enumerate(info.degrees):
+            k = int(tp.xoff[i])
+            E[k: k + r] = yd[:r, i] - x[k: k + r]
+        blk = {b: sig[info.signal_index(b, 0): info.signal_index(b, 0) + info.p].copy()
+               for b in ("e", "e_dot", "S", "v", "yd")}
+        return Observation(t=t, x=x, E=E, **blk)
 
 
 @dataclass

@@ -1,0 +1,159 @@
+"""Assembling one run's chain: its stage functions, their parameters, the scratch and the chunk buffers.
+
+:func:`assemble` turns an :class:`~fuzzy_mujoco.sim.experiment.Experiment` into the arguments of
+:func:`fuzzy_mujoco.sim.chain.run_chain`, compiled or interpreted. A plain-Python controller (one without
+``build()``) gets Python stages that call its ``torque(obs)`` / ``advance(dt)`` / ``diagnostics()``; they
+run only interpreted.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import os
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from fuzzy_mujoco.controllers.controller import ControllerStages, Observation, is_plain_python
+from fuzzy_mujoco.jit import interpreted
+from fuzzy_mujoco.paper.filtered_error import tracker_params
+from fuzzy_mujoco.sim import chain as C
+from fuzzy_mujoco.sim.references import disturbance, disturbance_params, reference_params, sinusoid_reference
+
+_MJ_STEP: int | None = None
+_TIME_OFFSET: int | None = None
+
+
+def mj_step_address() -> int:
+    """Address of the C function ``mj_step`` of the loaded MuJoCo library."""
+    global _MJ_STEP
+    if _MJ_STEP is None:
+        here = os.path.dirname(mujoco.__file__)
+        libs = sorted(glob.glob(os.path.join(here, "libmujoco.so*"))) + sorted(glob.glob(os.path.join(here, "libmujoco*.dylib")))
+        if not libs:
+            raise OSError(f"no libmujoco.so* beside {mujoco.__file__}")
+        _MJ_STEP = ctypes.cast(ctypes.CDLL(libs[0]).mj_step, ctypes.c_void_p).value
+    return int(_MJ_STEP)  # type: ignore[arg-type]
+
+
+def time_view(data: mujoco.MjData) -> np.ndarray:
+    """A (1,) float64 array aliasing ``data.time`` in the C struct.
+
+    The bindings expose ``time`` as a plain property, but the loop must read it each step (MuJoCo resets
+    it to 0 when it auto-resets an unstable simulation). Its offset in ``mjData`` is found once by writing
+    two marker values through the property and locating them.
+    """
+    global _TIME_OFFSET
+    base = data._address
+    saved = data.time
+    try:
+        if _TIME_OFFSET is None:
+            marks = (1.2345678912345679e-77, -9.876543210987654e-99)
+            data.time = marks[0]
+            for off in range(0, 1 << 22, 8):  # stops at the field, which lies inside the struct
+                if ctypes.c_double.from_address(base + off).value == marks[0]:
+                    data.time = marks[1]
+                    if ctypes.c_double.from_address(base + off).value == marks[1]:
+                        _TIME_OFFSET = off
+                        break
+                    data.time = marks[0]
+            if _TIME_OFFSET is None:
+                raise OSError("mjData.time not found in the struct")
+        view = np.ctypeslib.as_array((ctypes.c_double * 1).from_address(base + _TIME_OFFSET))
+        data.time = 0.5
+        ok = view[0] == 0.5
+    finally:
+        data.time = saved
+    if not ok:
+        raise OSError("mjData.time is not where it was found before")
+    return view
+
+
+def python_controller_stages(exp: Any, yd: np.ndarray) -> ControllerStages:
+    """Stages around a plain-Python controller object (interpreted path only)."""
+    ctrl, info = exp.controller, exp.info
+    template = {k: np.asarray(v, float) for k, v in dict(ctrl.diagnostics()).items()}
+    diagnostics = tuple((k, v.shape) for k, v in template.items())
+    nx, p = len(info.state_names), info.p
+    offsets = exp.tracker.offsets
+
+    def torque(cp, cs, t, sig, u, diag):
+        x = sig[:nx].copy()
+        E = np.empty(nx)
+        for i, r in enumerate(info.degrees):
+            E[offsets[i]: offsets[i] + r] = yd[:r, i] - x[offsets[i]: offsets[i] + r]
+        blocks = [sig[nx + b * p: nx + (b + 1) * p].copy() for b in range(5)]
+        obs = Observation(t, x, blocks[0], blocks[1], E, blocks[2], blocks[3], blocks[4])
+        u[:] = np.asarray(ctrl.torque(obs), float).reshape(p)
+        k = 0
+        for name, val in dict(ctrl.diagnostics()).items():
+            v = np.asarray(val, float).ravel()
+            diag[k: k + v.size] = v
+            k += v.size
+
+    def advance(cp, cs, sig, dt):
+        ctrl.advance(dt)
+
+    return ControllerStages(torque, advance, None, None, diagnostics)
+
+
+@dataclass
+class Assembled:
+    """The arguments of :func:`~fuzzy_mujoco.sim.chain.run_chain` and what the engine needs to read them."""
+
+    chain: C.Chain
+    params: C.ChainParams
+    state: Any
+    scratch: C.Scratch
+    buffers: C.Buffers
+    diagnostics: tuple[tuple[str, tuple[int, ...]], ...]
+    compiled: bool
+    plain_python: bool
+
+
+def _controller_stages(exp: Any, yd: np.ndarray) -> tuple[ControllerStages, bool]:
+    if is_plain_python(exp.controller):
+        return python_controller_stages(exp, yd), True
+    st = exp.controller.build()
+    if not isinstance(st, ControllerStages):
+        raise TypeError(f"{type(exp.controller).__name__}.build() must return a ControllerStages")
+    return st, False
+
+
+def assemble(exp: Any, *, compiled: bool, chunk: int) -> Assembled:
+    """The chain of one run (compiled stages, or their interpreted twins when ``compiled`` is false)."""
+    cfg, info, plant = exp.cfg, exp.info, exp.plant
+    sim = cfg["sim"]
+    p, nx = info.p, len(info.state_names)
+    rmax = max(info.degrees)
+    yd = np.zeros((rmax + 1, p))
+    cst, plain = _controller_stages(exp, yd)
+    n_diag = sum(int(np.prod(s, dtype=int)) for _, s in cst.diagnostics)
+    forces, plant_params = plant.forces()
+    step = C.mj_step_compiled if compiled else C.mj_step_python
+    stages = [sinusoid_reference, C.ideal_sensor, cst.torque, cst.advance, C.clip_actuator, disturbance, forces]
+    if not compiled:
+        stages = [interpreted(s) for s in stages]
+    chain = C.Chain(*stages, step)
+    m, d = plant.model, plant.data
+    xsrc, xidx = plant.layout()
+    limit = sim.get("torque_limit")
+    loop = C.LoopParams(
+        mj_step_address(), m._address, d._address, d.qpos, d.qvel, d.ctrl, d.qfrc_applied, time_view(d),
+        d.warning.number, int(mujoco.mjtWarning.mjWARN_BADCTRL), int(mujoco.mjtWarning.mjWARN_BADQACC),
+        xsrc, xidx, float(sim["timestep"]), float(sim["divergence_bound"]), 1,
+    )
+    act = C.ActuatorParams(limit is not None, np.asarray(limit if limit is not None else np.zeros(p), float).reshape(p))
+    params = C.ChainParams(
+        reference_params(cfg, rmax), C.SensorParams(nx),
+        tracker_params(np.asarray(cfg["controller"]["lambda"], float), info.degrees, nx),
+        cst.params, act, disturbance_params(cfg), plant_params, loop,
+    )
+    scratch = C.Scratch(np.zeros(nx), np.zeros(nx), np.zeros(nx), yd, np.full(info.n_signals, np.nan),
+                        np.zeros(p), np.zeros(p), np.zeros(p), np.zeros(n_diag))
+    buffers = C.Buffers(np.zeros(chunk), np.zeros((chunk, nx)), *(np.zeros((chunk, p)) for _ in range(8)),
+                        np.zeros((chunk if limit is not None else 1, p)), np.zeros((chunk, n_diag)))
+    return Assembled(chain, params, cst.state, scratch, buffers, cst.diagnostics, compiled, plain)
