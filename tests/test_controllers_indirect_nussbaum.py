@@ -16,7 +16,7 @@ from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.sim.experiment import Experiment
 from fuzzy_mujoco.paper.nussbaum_functions import N3
 from fuzzy_mujoco.plants.plant import build_plant
-from fuzzy_mujoco.sim.runner import simulate
+from fuzzy_mujoco.sim.engine import run as simulate
 from fuzzy_mujoco.io.sign_report import gain_sign_report, sample_rows
 
 X_TEST = np.array([0.3, -0.4, 0.1, 0.7])

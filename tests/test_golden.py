@@ -55,3 +55,17 @@ def test_metrics_match_the_golden_fixtures(golden_run):
             assert _close(got, want), (name, key, got, want)
         else:
             assert got == want, (name, key, got, want)
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_interpreted_prefix_is_the_compiled_series(name, request):
+    """The interpreted chain (the same source run by CPython) gives the compiled series bit for bit, over
+    the first 0.3 s of each experiment (and so the golden prefix too)."""
+    cfg = load_config(config_path(f"paper/{name}.yaml"), ["sim.duration=0.3"])
+    a, b = run(cfg, engine="compiled"), run(cfg, engine="interpreted")
+    assert (a.extra["engine"], b.extra["engine"]) == ("compiled", "interpreted")
+    gold = np.load(GOLDEN / f"{name}.npz")
+    for key in gold.files:
+        assert np.array_equal(a.series[key], b.series[key]), (name, key)
+        n = len(a.series[key][::DECIMATE])
+        assert _close(b.series[key][::DECIMATE], gold[key][:n]), (name, key)

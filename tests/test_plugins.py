@@ -13,7 +13,7 @@ import pytest
 from fuzzy_mujoco.config.loader import load_config
 from fuzzy_mujoco.controllers import available_controllers, get_controller_class
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.sim.runner import simulate
+from fuzzy_mujoco.sim.engine import run as simulate
 
 PLUGIN = textwrap.dedent(
     '''

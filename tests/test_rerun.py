@@ -12,7 +12,7 @@ from fuzzy_mujoco.cli.main import main  # noqa: E402
 from fuzzy_mujoco.config.loader import load_config  # noqa: E402
 from fuzzy_mujoco.sim.experiment import Experiment  # noqa: E402
 from fuzzy_mujoco.viz.rerun_log import FRAME_RATE, PLANT_RATE, STREAMS, RerunSink  # noqa: E402
-from fuzzy_mujoco.sim.runner import simulate  # noqa: E402
+from fuzzy_mujoco.sim.engine import run as simulate  # noqa: E402
 
 CORE = {"/errors/e": "e", "/errors/e_dot": "e_dot", "/control/u": "u", "/adaptation/theta_norm": "theta_norm"}
 NUSSBAUM = {"/nussbaum/zeta": "zeta", "/nussbaum/N": "N"}

@@ -72,7 +72,7 @@ def test_square_wave_amplitude_period_and_mean():
 
 
 def test_tracker_builds_observation_from_state():
-    info = PlantInfo(p=2, degrees=(2, 2), state_names=("q1", "qd1", "q2", "qd2"), dt=1e-3)
+    info = PlantInfo(p=2, degrees=(2, 2), state_names=("q1", "qd1", "q2", "qd2"))
     ref = SinusoidReference(np.ones(2), np.ones(2), np.zeros(2), np.zeros(2))
     tr = Tracker(info, np.array([2.0, 3.0]), ref)
     t, x = 0.4, np.array([0.1, -0.2, 0.3, 0.5])
