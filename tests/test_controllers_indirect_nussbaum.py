@@ -78,19 +78,34 @@ def test_zbar_modes_for_p_3():
 
 
 def test_sequential_synthesis_order_for_p_4():
-    seen = []
+    """Eq. 61's order, by the chain's own helper run interpreted with a spying bracket."""
+    from collections import namedtuple
 
-    def term(i, u):
-        seen.append((i, u.copy()))
+    from fuzzy_mujoco.jit import interpreted
+
+    seen, skipped = [], []
+    P = namedtuple("P", "u_off")
+    sig = np.full(4 + 4, np.nan)  # u slots at 4..7
+
+    def term(i, cp, cs, sig):
+        seen.append((i, sig[cp.u_off:].copy()))
         return float(i + 1)
 
-    u, B = sequential_synthesis(4, term, [2.0, -1.0, 3.0, 0.5])
-    assert [i for i, _ in seen] == [3, 2, 1, 0]
-    for i, ui in seen:  # u_1..u_i unknown (nan), u_{i+1}..u_p final
+    u, B = np.zeros(4), np.zeros(4)
+    interpreted(sequential_synthesis)(term, lambda i, cp, cs: skipped.append(i), P(4), None, sig, u, B,
+                                      np.array([2.0, -1.0, 3.0, 0.5]))
+    assert [i for i, _ in seen] == [3, 2, 1, 0] and skipped == []
+    for i, ui in seen:  # u_1..u_i not yet written (nan), u_{i+1}..u_p final
         assert np.all(np.isnan(ui[: i + 1]))
         np.testing.assert_array_equal(ui[i + 1:], u[i + 1:])
     np.testing.assert_array_equal(B, [1.0, 2.0, 3.0, 4.0])
     np.testing.assert_array_equal(u, [2.0, -2.0, 9.0, 2.0])
+    np.testing.assert_array_equal(sig[4:], u)
+    # a non-finite u_j stops the synthesis below j: those brackets are skipped, never evaluated
+    seen.clear()
+    interpreted(sequential_synthesis)(term, lambda i, cp, cs: skipped.append(i), P(4), None, sig, u, B,
+                                      np.array([2.0, -1.0, np.inf, 0.5]))
+    assert [i for i, _ in seen] == [3, 2] and skipped == [1, 0] and np.all(np.isnan(u[:2]))
 
 
 @pytest.mark.parametrize("D", [[1, 1], [1, -1], [-1, -1]])
@@ -99,18 +114,12 @@ def test_controller2_torque_is_eq63_by_hand(D):
     ctrl = exp.controller
     _randomise_integrals(ctrl)
     obs = _observation(exp)
-    # spy on the bases: the order of the fuzzy evaluations and what each one sees
-    calls = []
-    for i, b in enumerate(ctrl.bases):
-        orig = b.psi
-        b.psi = (lambda z, i=i, orig=orig: (calls.append((i, np.array(z))), orig(z))[1])
     u = ctrl.torque(obs)
     hand_cfg = dict(cfg["controller"], _I=ctrl.integrals)
+    # the hand version feeds z̄_2 = x and z̄_1 = [x, final u_2] (eq. 61); the order is tested above
     u_hand, _ = _hand_eq63(hand_cfg, obs, np.asarray(D, float))
     np.testing.assert_allclose(u, u_hand, rtol=1e-13, atol=1e-13)
-    assert [i for i, _ in calls] == [1, 0]  # u_2 first (z̄_2 has no u), then u_1
-    assert len(calls[0][1]) == 4  # z̄_2 = x
-    np.testing.assert_array_equal(calls[1][1], np.concatenate([obs.x, [u[1]]]))  # z̄_1 = [x, final u_2]
+    assert [len(z) for z in cfg["controller"]["fuzzy"]["inputs"]] == [5, 4]
     # read-only: the same observation gives the same u
     np.testing.assert_array_equal(ctrl.torque(obs), u)
 

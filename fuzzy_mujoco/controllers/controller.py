@@ -198,7 +198,8 @@ class Controller:
 
 def is_plain_python(ctrl: Controller) -> bool:
     """Whether ``ctrl`` has no compiled stages (it did not override :meth:`Controller.build`)."""
-    return type(ctrl).build is Controller.build
+    build = getattr(type(ctrl), "build", None)
+    return build is None or build is Controller.build
 
 
 _REGISTRY: dict[str, type[Controller]] = {}

@@ -217,6 +217,18 @@ def fuzzy_advance(cp, cs, sig, dt):
         cs.zeta[0] = cs.zeta[0] + dt * cs.zeta[3]
 
 
+class _Integrals(list):
+    """The list :attr:`FuzzyPIController.integrals` returns: ``ctrl.integrals[i] = I`` writes I_i back."""
+
+    def __init__(self, owner: "FuzzyPIController", values: list[np.ndarray]):
+        super().__init__(values)
+        self._owner = owner
+
+    def __setitem__(self, i, value):  # type: ignore[override]
+        super().__setitem__(i, value)
+        self._owner._set_integral(i, value)
+
+
 class FuzzyPIController(Controller):
     """Shared shell of controllers 1-3: p fuzzy systems adapted by the PI law.
 
@@ -290,19 +302,23 @@ class FuzzyPIController(Controller):
 
     @property
     def integrals(self) -> list[np.ndarray]:
-        """I_i of every fuzzy system (copies: I = s·J)."""
+        """I_i of every fuzzy system (values I = s·J; assigning an entry or the list writes them back)."""
         pi, fz_sys = self.state.pi, self.params.pi.fz_sys
-        return [pi.st[i, ST_SCALE] * pi.J[o: o + n] for i, (_, _, o, n) in enumerate(fz_sys)]
+        return _Integrals(self, [pi.st[i, ST_SCALE] * pi.J[o: o + n] for i, (_, _, o, n) in enumerate(fz_sys)])
 
     @integrals.setter
     def integrals(self, values: list[np.ndarray]) -> None:
+        for i in range(len(self.params.pi.fz_sys)):
+            self._set_integral(i, values[i])
+
+    def _set_integral(self, i: int, value: np.ndarray) -> None:
         pi, fz_sys = self.state.pi, self.params.pi.fz_sys
-        for i, (_, _, o, n) in enumerate(fz_sys):
-            pi.J[o: o + n] = np.asarray(values[i], float).reshape(n)
-            pi.st[i, ST_SCALE] = 1.0
-            # Q = ‖J_i‖² by the loop's own sum (np.dot on a large J would wake OpenBLAS's spinning threads)
-            pi.st[i, ST_Q] = pi.st[i, ST_QMAX] = exact_q(i, pi.J, fz_sys)
-            pi.cnt_q[i] = 0
+        o, n = int(fz_sys[i, 2]), int(fz_sys[i, 3])
+        pi.J[o: o + n] = np.asarray(value, float).reshape(n)
+        pi.st[i, ST_SCALE] = 1.0
+        # Q = ‖J_i‖² by the loop's own sum (np.dot on a large J would wake OpenBLAS's spinning threads)
+        pi.st[i, ST_Q] = pi.st[i, ST_QMAX] = exact_q(i, pi.J, fz_sys)
+        pi.cnt_q[i] = 0
 
     @property
     def k0(self) -> np.ndarray:
