@@ -1,0 +1,1 @@
+"""An example fuzzy-mujoco controller plugin (see ``pid.py``)."""
