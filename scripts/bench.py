@@ -4,21 +4,25 @@ Measured in one process, per physics step, median of ``--repeats`` runs after a 
 
 1. the floor: a bare Python loop of ``mujoco.mj_step`` on the same compiled model (and the same loop
    compiled, calling MuJoCo's C ``mj_step`` from numba);
-2. the full closed loop of each controller on both plants, in-memory recording, rerun off;
+2. the full closed loop (the compiled signal chain) of each controller on both plants, in-memory
+   recording, rerun off;
 3. the same with rerun saving to a file (``RerunSink("save")``);
 4. controller 3 on the arm as the rule base grows (3, 5, 7 triangular sets per input: 243 + 81,
-   3125 + 625, 16807 + 2401 rules).
+   3125 + 625, 16807 + 2401 rules);
+5. the example third-party plugin (``examples/custom_controller``, a PID law), installed with pip into a
+   temporary directory when it is not importable, compiled like the built-ins.
 
 Each repeat measures the floor and the case back to back and ``ratio_to_floor`` is the median of the
 per-repeat ratios, which cancels most of the drift of a shared machine. The closed-loop figure is the
-runner's own loop time (``RunResult.wall_time``); ``run_us`` adds building the recorder, packing the
-arrays and the metrics (once per run). The reference numpy loop is timed once on a short run for scale.
-The first-call cost (numba compiling the kernels into an empty cache) and the cached cost are measured
-in fresh subprocesses.
+chain's own loop time (``RunResult.wall_time``: the chunks and the recorder's copies); ``run_us`` adds
+building the experiment's arrays and the metrics (once per run). The interpreted path (the same chain run
+by CPython) is timed once on a short run for scale. The first run (numba compiling the chain into an
+empty cache) and a cached run of ``python -m fuzzy_mujoco run --quiet`` on the defaults are timed in
+fresh subprocesses.
 
 Usage::
 
-    python scripts/bench.py [--steps 50000] [--repeats 7] [--json bench.json]
+    python scripts/bench.py [--steps 50000] [--repeats 7] [--json [bench.json]]   (--json alone: stdout)
 """
 
 from __future__ import annotations
@@ -43,20 +47,34 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from fuzzy_mujoco.config.loader import load_config  # noqa: E402
+from fuzzy_mujoco.sim import engine  # noqa: E402
+from fuzzy_mujoco.sim.assemble import mj_step_address  # noqa: E402
 from fuzzy_mujoco.sim.experiment import Experiment  # noqa: E402
-from fuzzy_mujoco.sim import compiled as engine  # noqa: E402
-from fuzzy_mujoco.sim.runner import simulate  # noqa: E402
 
 DT = 1e-4  # s: the issue's 0.1 ms step (controller 3 on the arm diverges at 1 ms)
 CONTROLLERS = ("direct", "indirect", "nussbaum")
 PLANTS = ("arm", "academic")
 
 
-def _cfg(plant: str, controller: str, steps: int, n_sets: int = 3):
-    return load_config(None, [
-        f"plant.type={plant}", f"controller.type={controller}", f"sim.timestep={DT}",
-        f"sim.duration={steps * DT}", f"controller.fuzzy.universe.n_sets={n_sets}",
-    ])
+def _cfg(plant: str, controller: str, steps: int, n_sets: int | None = 3):
+    sets = [f"controller.fuzzy.universe.n_sets={n_sets}"] if n_sets else []
+    return load_config(None, [f"plant.type={plant}", f"controller.type={controller}", f"sim.timestep={DT}",
+                              f"sim.duration={steps * DT}", *sets])
+
+
+def _example_plugin(tmp: str) -> None:
+    """Make the example plugin importable (pip install --target tmp when it is not installed)."""
+    import importlib
+
+    try:
+        import fm_example_pid  # noqa: F401
+        return
+    except ImportError:
+        pass
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", tmp,
+                    str(ROOT / "examples" / "custom_controller")], check=True)
+    sys.path.insert(0, tmp)
+    importlib.invalidate_caches()
 
 
 def _fresh(cfg) -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -75,12 +93,12 @@ def _python_floor(cfg, steps: int) -> float:
 
 
 def _compiled_floor(cfg, steps: int) -> float:
-    from fuzzy_mujoco.sim import kernels
+    from fuzzy_mujoco.sim.chain import mj_step_loop
 
     model, data = _fresh(cfg)
-    fn = engine.mj_step_address()
+    fn = mj_step_address()
     t = time.perf_counter()
-    kernels.mj_step_loop(fn, model._address, data._address, steps)
+    mj_step_loop(fn, model._address, data._address, steps)
     return (time.perf_counter() - t) / steps * 1e6
 
 
@@ -122,43 +140,30 @@ def measure(cfg, steps: int, repeats: int, rerun_dir: str | None = None) -> dict
         "per_run_ms": statistics.median(w - lo for w, lo in zip(whole, loop)) * steps * 1e-3,
         "floor_us_per_step": statistics.median(floor),
         "status": status,
-        "rules": [int(b.n_rules) for b in Experiment.from_config(cfg).controller.bases],
+        "rules": [int(b.n_rules) for b in getattr(Experiment.from_config(cfg).controller, "bases", [])],
     }
 
 
-def reference_cost(cfg, steps: int = 2000) -> float:
+def interpreted_cost(cfg, steps: int = 1000) -> float:
+    """µs/step of the same chain run by CPython (``sim.engine: interpreted``), on a short run."""
     cfg = dict(cfg)
     cfg["sim"] = dict(cfg["sim"], duration=steps * DT)
-    res = simulate(cfg)
+    res = engine.run(cfg, engine="interpreted")
     return res.wall_time / max(1, res.metrics["n_steps"]) * 1e6
 
 
-_PROBE = r"""
-import sys, time
-t0 = time.perf_counter()
-sys.path.insert(0, {root!r})
-from fuzzy_mujoco.config.loader import load_config
-from fuzzy_mujoco.sim import compiled as engine
-cfg = load_config(None, ["controller.type=nussbaum", "sim.timestep=1e-4", "sim.duration=0.01"])
-t1 = time.perf_counter()
-engine.run(cfg, engine="compiled")
-t2 = time.perf_counter()
-engine.run(cfg, engine="compiled")
-t3 = time.perf_counter()
-print(t1 - t0, t2 - t1, t3 - t2)
-"""
-
-
 def compile_times() -> dict:
-    """First compiled run in a fresh process with an empty numba cache, then with the cache filled."""
+    """Wall time of ``python -m fuzzy_mujoco run --quiet --out DIR`` on the defaults: first with an empty
+    numba cache (it compiles the chain), then twice from the cache."""
     out = {}
-    with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        for label in ("fresh_cache", "cached"):
-            txt = subprocess.run([sys.executable, "-c", _PROBE.format(root=str(ROOT))], env=env, check=True,
-                                 capture_output=True, text=True).stdout.split()
-            imp, first, second = (float(v) for v in txt[-3:])
-            out[label] = {"import_s": imp, "first_run_s": first, "second_run_s": second}
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, NUMBA_CACHE_DIR=os.path.join(tmp, "cache"),
+                   PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+        for label in ("fresh_cache", "cached", "cached_again"):
+            t = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "fuzzy_mujoco", "run", "--quiet", "--out",
+                            os.path.join(tmp, label)], env=env, check=True, capture_output=True)
+            out[label] = {"wall_s": time.perf_counter() - t}
     return out
 
 
@@ -166,7 +171,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--steps", type=int, default=50000, help="physics steps per timed run (default 50000)")
     ap.add_argument("--repeats", type=int, default=7, help="timed runs per case, >= 5 (default 7)")
-    ap.add_argument("--json", help="write the figures to this JSON file")
+    ap.add_argument("--json", nargs="?", const="-", help="write the figures as JSON to this file (- or no value: stdout)")
     ap.add_argument("--no-compile-probe", action="store_true", help="skip the fresh-cache subprocesses")
     args = ap.parse_args(argv)
     steps, reps = args.steps, max(5, args.repeats)
@@ -183,11 +188,16 @@ def main(argv=None) -> int:
             for ctrl in CONTROLLERS:
                 cfg = _cfg(plant, ctrl, steps)
                 r = measure(cfg, steps, reps)
-                r["reference_us_per_step"] = reference_cost(cfg)
+                r["interpreted_us_per_step"] = interpreted_cost(cfg, 300 if ctrl == "nussbaum" else 1000)
                 cases[f"{plant}/{ctrl}"] = r
                 cases[f"{plant}/{ctrl}+rerun"] = measure(cfg, steps, reps, rerun_dir=tmp)
         for n in (3, 5, 7):
             cases[f"arm/nussbaum/{n}sets"] = measure(_cfg("arm", "nussbaum", steps, n), steps, reps)
+        _example_plugin(tmp)
+        cfg = _cfg("arm", "example_pid", steps, None)
+        r = measure(cfg, steps, reps)
+        r["interpreted_us_per_step"] = interpreted_cost(cfg)
+        cases["arm/example_pid (plugin)"] = r
     base = cases["arm/nussbaum/3sets"]["ratio_to_floor"]
     for n in (3, 5, 7):  # through the floor ratios, which cancel the machine's drift between the cases
         c = cases[f"arm/nussbaum/{n}sets"]
@@ -199,10 +209,10 @@ def main(argv=None) -> int:
         print(f"  {plant:9s} python {f['python_us_per_step']:.2f}   compiled {f['compiled_us_per_step']:.2f}")
     print()
     print(f"{'case':24s} {'rules':>11s} {'µs/step':>8s} {'×floor':>7s} {'run µs':>7s} {'+ms/run':>8s} "
-          f"{'ref µs':>7s}  status")
+          f"{'interp µs':>9s}  status")
     for name, c in cases.items():
         rules = "+".join(map(str, c["rules"]))
-        ref = f"{c['reference_us_per_step']:7.0f}" if "reference_us_per_step" in c else " " * 7
+        ref = f"{c['interpreted_us_per_step']:9.0f}" if "interpreted_us_per_step" in c else " " * 9
         extra = f"  ({c['ratio_to_3sets']:.2f}× 3 sets)" if "ratio_to_3sets" in c else ""
         print(f"{name:24s} {rules:>11s} {c['us_per_step']:8.2f} {c['ratio_to_floor']:7.2f} "
               f"{c['run_us_per_step']:7.2f} {c['per_run_ms']:8.1f} {ref}  {c['status']}{extra}")
@@ -211,12 +221,14 @@ def main(argv=None) -> int:
     if compile_info:
         print()
         for label, v in compile_info.items():
-            print(f"{label:12s} import {v['import_s']:.2f} s, first compiled run {v['first_run_s']:.2f} s, "
-                  f"second {v['second_run_s']:.3f} s")
+            print(f"python -m fuzzy_mujoco run --quiet (defaults), {label:12s}: {v['wall_s']:.2f} s wall")
     if args.json:
-        Path(args.json).write_text(json.dumps(
-            {"dt": DT, "steps": steps, "repeats": reps, "floor": floors, "cases": cases, "compile": compile_info},
-            indent=2))
+        text = json.dumps({"dt": DT, "steps": steps, "repeats": reps, "floor": floors, "cases": cases,
+                           "compile": compile_info}, indent=2)
+        if args.json == "-":
+            print(text)
+        else:
+            Path(args.json).write_text(text)
     return 0
 
 

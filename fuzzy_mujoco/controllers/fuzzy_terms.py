@@ -21,7 +21,7 @@ from collections import namedtuple
 
 from fuzzy_mujoco.controllers.controller import Controller, ControllerStages, PlantInfo
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.jit import helper, stage
+from fuzzy_mujoco.jit import helper, interpreted, stage
 from fuzzy_mujoco.paper.adaptation_law import ST_Q, ST_QMAX, ST_SCALE, ST_SIZE, PIParams, PIState, exact_q, pi_advance, pi_eval
 from fuzzy_mujoco.paper.fuzzy_basis import MEMBERSHIP_KINDS, FuzzyBasis, InputUniverse, active_rules
 from fuzzy_mujoco.paper.robust_terms import ROBUST_KINDS, robust_value
@@ -316,8 +316,8 @@ class FuzzyPIController(Controller):
         o, n = int(fz_sys[i, 2]), int(fz_sys[i, 3])
         pi.J[o: o + n] = np.asarray(value, float).reshape(n)
         pi.st[i, ST_SCALE] = 1.0
-        # Q = ‖J_i‖² by the loop's own sum (np.dot on a large J would wake OpenBLAS's spinning threads)
-        pi.st[i, ST_Q] = pi.st[i, ST_QMAX] = exact_q(i, pi.J, fz_sys)
+        # Q = ‖J_i‖² by the loop's own sum, interpreted (no compiled code to load before the run starts)
+        pi.st[i, ST_Q] = pi.st[i, ST_QMAX] = interpreted(exact_q)(i, pi.J, fz_sys)
         pi.cnt_q[i] = 0
 
     @property

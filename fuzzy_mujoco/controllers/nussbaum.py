@@ -29,7 +29,7 @@ from fuzzy_mujoco.controllers.fuzzy_terms import (
     FUZZY_CONSTRAINTS, FuzzyPIController, bracket, fuzzy_diagnostics, resolve_fuzzy, robust_terms, skip_output,
 )
 from fuzzy_mujoco.controllers.indirect import ZBAR_MODES, default_zbar, gain_defaults, sequential_synthesis
-from fuzzy_mujoco.jit import helper, stage
+from fuzzy_mujoco.jit import helper, interpreted, stage
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.paper.nussbaum_functions import NUSSBAUM_CODES, NUSSBAUM_FUNCTIONS, nussbaum, nussbaum_value
 
@@ -107,7 +107,7 @@ class NussbaumController(FuzzyPIController):
     def reset(self) -> None:
         super().reset()
         z0 = float(self.cfg["nussbaum"]["zeta0"])
-        self.state.zeta[:] = (z0, z0, nussbaum(self.cfg["nussbaum"]["function"])(z0), 0.0)
+        self.state.zeta[:] = (z0, z0, interpreted(nussbaum(self.cfg["nussbaum"]["function"]))(z0), 0.0)
 
     @property
     def zeta(self) -> float:

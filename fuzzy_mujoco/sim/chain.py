@@ -23,10 +23,14 @@ chunk and returns to Python after each chunk.
 from __future__ import annotations
 
 import ctypes
+import hashlib
 import math
+import types as pytypes
 from collections import namedtuple
 
-from fuzzy_mujoco.jit import call_void_pp, helper, kernel, stage
+from numba.core.dispatcher import Dispatcher
+
+from fuzzy_mujoco.jit import call_void_pp, helper, kernel, stabilise, stage
 from fuzzy_mujoco.paper.filtered_error import track
 
 U_MAX = 1.0e9
@@ -191,6 +195,31 @@ def mj_step_loop(fn, m_addr, d_addr, n):
     """The compiled floor: ``n`` calls of ``mj_step`` and nothing else."""
     for _ in range(n):
         call_void_pp(fn, m_addr, d_addr)
+
+
+_LOOPS: dict[str, object] = {}
+
+
+def compiled_loop(chain: Chain):
+    """The compiled :func:`run_chain` for this set of stages, with its own disk cache.
+
+    numba keeps one cache index per function, and it unpickles the whole index (every specialisation's
+    stage types, so every plugin module they name) to look one up. A loop per stage set, named after a
+    hash of the stages' cache keys, keeps an uninstalled plugin's entry from breaking every other run, and
+    a changed stage from ever finding stale code.
+    """
+    for f in chain:
+        if isinstance(f, Dispatcher):
+            stabilise(f)
+    key = "|".join(str(getattr(f, "_uuid", f)) for f in chain)
+    loop = _LOOPS.get(key)
+    if loop is None:
+        f = run_chain.py_func
+        g = pytypes.FunctionType(f.__code__, f.__globals__, f.__name__, f.__defaults__, f.__closure__)
+        g.__qualname__ = "run_chain_" + hashlib.sha256(key.encode()).hexdigest()[:16]
+        g.__doc__ = f.__doc__
+        loop = _LOOPS[key] = kernel(g)
+    return loop
 
 
 def interpreted_loop():

@@ -107,9 +107,8 @@ def _choose(cfg: Mapping[str, Any], exp: Experiment, engine: str | None,
     return engine in ("auto", "compiled") and not plain
 
 
-def _cold(asm: Assembled, args: tuple) -> bool:
-    """Whether calling the compiled loop with ``args`` will compile (nothing in memory or on disk)."""
-    disp = C.run_chain
+def _cold(disp: Any, args: tuple) -> bool:
+    """Whether calling the compiled loop ``disp`` with ``args`` will compile (nothing in memory or on disk)."""
     try:
         sig = tuple(disp.typeof_pyval(a) for a in args)
         if sig in disp.overloads:
@@ -189,9 +188,9 @@ def run(
     chunk = max(1, int(chunk))
     asm = assemble(exp, compiled=compiled, chunk=min(chunk, max(1, n_steps)))
     chunk = len(asm.buffers.t)
-    loop = C.run_chain if compiled else C.interpreted_loop()
+    loop = C.compiled_loop(asm.chain) if compiled else C.interpreted_loop()
     args = (asm.chain, asm.params, asm.state, asm.scratch, asm.buffers)
-    if compiled and notice is not None and _cold(asm, args + (0, 0)):
+    if compiled and notice is not None and _cold(loop, args + (0, 0)):
         notice(f"compiling the simulation kernels (once, ~{COMPILE_SECONDS} s)...")
     rec = Recorder(n_steps, asm)
     bound = float(cfg["sim"]["divergence_bound"])
