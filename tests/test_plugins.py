@@ -78,10 +78,14 @@ def test_pd_example_plugin_runs_and_tracks():
 def test_third_party_controller_found_by_entry_point(plugin_path):
     assert "saturated_pd" in available_controllers()
     cfg = load_config(overrides=["controller.type=saturated_pd", "controller.limit=5", "sim.duration=0.5"])
-    res = simulate(cfg)
-    assert res.status == "completed"
+    notes = []
+    res = simulate(cfg, notice=notes.append)
+    assert res.status == "completed" and res.extra["engine"] == "interpreted"
+    assert len(notes) == 1 and "'saturated_pd' is plain Python" in notes[0] and "\n" not in notes[0]
     assert np.max(np.abs(res.series["u"])) <= 5.0
     assert res.series["steps"][-1] == 499.0  # diagnostics are recorded, advance ran once per step
+    with pytest.raises(ConfigError, match="sim.engine"):  # a plain-Python plugin cannot run compiled
+        simulate(cfg, engine="compiled")
     with pytest.raises(ConfigError, match="controller.limit"):
         load_config(overrides=["controller.type=saturated_pd", "controller.limit=-1"])
 
@@ -101,3 +105,31 @@ def test_third_party_controller_from_the_cli(plugin_path, tmp_path):
 def test_unknown_controller_lists_the_known_ones():
     with pytest.raises(ConfigError, match=r"unknown controller 'nope'; expected one of .*direct"):
         get_controller_class("nope")
+
+
+PLANT_PLUGIN = textwrap.dedent(
+    '''
+    from fuzzy_mujoco.plants.academic import AcademicPlant
+
+    class Mirrored(AcademicPlant):
+        """The academic plant under another name, found through the plants' entry-point group."""
+        name = "mirrored_academic"
+    '''
+)
+
+
+def test_third_party_plant_found_by_entry_point(tmp_path, monkeypatch):
+    (tmp_path / "thirdparty_plant.py").write_text(PLANT_PLUGIN)
+    dist = tmp_path / "thirdparty_plant-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: thirdparty-plant\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text("[fuzzy_mujoco.plants]\nmirrored_academic = thirdparty_plant:Mirrored\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    from fuzzy_mujoco.plants import plant as base
+
+    monkeypatch.delitem(base._PLANTS, "mirrored_academic", raising=False)
+    assert "mirrored_academic" in base.available_plants()
+    a = simulate(load_config(overrides=["plant.type=mirrored_academic", "sim.duration=0.3"]))
+    b = simulate(load_config(overrides=["plant.type=academic", "sim.duration=0.3"]))
+    assert a.extra["engine"] == "compiled" and np.array_equal(a.series["x"], b.series["x"])
+    monkeypatch.delitem(base._PLANTS, "mirrored_academic")

@@ -25,6 +25,7 @@ from fuzzy_mujoco.jit import helper, interpreted, stage
 from fuzzy_mujoco.paper.adaptation_law import ST_Q, ST_QMAX, ST_SCALE, ST_SIZE, PIParams, PIState, exact_q, pi_advance, pi_eval
 from fuzzy_mujoco.paper.fuzzy_basis import MEMBERSHIP_KINDS, FuzzyBasis, InputUniverse, active_rules
 from fuzzy_mujoco.paper.robust_terms import ROBUST_KINDS, robust_value
+from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.paper.section5 import N_SETS, STATE_UNIVERSE, U_UNIVERSE
 
 _OBS_SIGNALS = {"e": "e", "ed": "e_dot", "S": "S", "v": "v", "yd": "yd"}
@@ -36,12 +37,13 @@ class Vec(float):
 
 
 FUZZY_DEFAULTS: dict[str, Any] = {
-    "lambda": Vec(2.0),  # λ_i of eq. 5
-    "k1": Vec(0.2),  # k1i of eq. 39
-    "k0": Vec(0.2),  # k0i of eq. 39
+    "lambda": Vec(paper.EX1_C1_LAMBDA),  # λ_i of eq. 5
+    "k1": Vec(paper.EX1_C1_K1),  # k1i of eq. 39
+    "k0": Vec(paper.EX1_C1_K0),  # k0i of eq. 39
     "robust": {"type": "sign", "k": 10.0, "eps": 0.01},  # Remark 9(a)
     "k0_adaptive": {"enabled": False, "gamma2": Vec(1.0)},  # Remark 9(b): k̇0i = γ2i |S_i|
-    "adaptation": {"gamma0": Vec(500.0), "gamma1": Vec(500.0), "sigma": Vec(0.005), "theta0": 0.0},
+    "adaptation": {"gamma0": Vec(paper.EX1_C1_GAMMA0), "gamma1": Vec(paper.EX1_C1_GAMMA1),
+                   "sigma": Vec(paper.EX1_C1_SIGMA), "theta0": 0.0},
     "fuzzy": {
         "inputs": None,  # None: the controller's default (Section 5.1)
         "universe": {"lo": STATE_UNIVERSE[0], "hi": STATE_UNIVERSE[1], "n_sets": N_SETS, "kind": "triangular"},

@@ -1,6 +1,6 @@
-"""The adaptation PI law of eq. 42 in Remark 3's algebraic-loop-free form, on the active rules only.
+"""The adaptation PI law (eq. 42) in Remark 3's algebraic-loop-free form, on the active rules only.
 
-Eq. 42 defines θ_i implicitly: θ_i = ∫₀ᵗ [-σ_i γ0i |S_i| θ_i + γ0i S_i ψ_i] dτ - γ1i δ_i with
+The law defines θ_i implicitly: θ_i = ∫₀ᵗ [-σ_i γ0i |S_i| θ_i + γ0i S_i ψ_i] dτ - γ1i δ_i with
 δ_i = σ_i |S_i| θ_i - S_i ψ_i. Solving for θ_i (Remark 3) gives
 
     θ_i = (I_i + γ1i S_i ψ_i) / c_i,   c_i = 1 + γ1i σ_i |S_i|,   İ_i = -σ_i γ0i |S_i| θ_i + γ0i S_i ψ_i,
@@ -55,13 +55,13 @@ SCALE_LIMIT = 1e100
 
 @helper
 def theta_remark3(integral, gS, psi, c):
-    """θ_i of Remark 3 (eq. 42 solved): (I_i + γ1i S_i ψ_i) / c_i, with gS = γ1i S_i."""
+    """θ_i of Remark 3 (the PI law solved for θ_i): (I_i + γ1i S_i ψ_i) / c_i, with gS = γ1i S_i."""
     return (integral + gS * psi) / c
 
 
 @helper
 def integrand_eq42(theta, S, psi, gamma0, sgS):
-    """İ_i of eq. 42: γ0i (S_i ψ_i - σ_i |S_i| θ_i), with sgS = σ_i |S_i| (the e-modification)."""
+    """İ_i, eq. 42: γ0i (S_i ψ_i - σ_i |S_i| θ_i), with sgS = σ_i |S_i| (the e-modification)."""
     return gamma0 * (S * psi - sgS * theta)
 
 
@@ -113,7 +113,7 @@ def pi_eval(i, S, pp, ps):
 
 @helper
 def pi_advance(i, dt, pp, ps):
-    """One explicit Euler step of eq. 42 for system i: s ← s·f for all rules, active entries exactly."""
+    """One explicit Euler step of the PI law for system i: s ← s·f for all rules, active entries exactly."""
     J, st, cnt_q, idx, val, tha, iaa = ps.J, ps.st, ps.cnt_q, ps.idx, ps.val, ps.tha, ps.iaa
     fz_sys = pp.fz_sys
     cnt = ps.cnt_a[i]
@@ -158,7 +158,7 @@ def pi_advance(i, dt, pp, ps):
 
 @dataclass(frozen=True)
 class PIGains:
-    """Design constants of eq. 42 for one fuzzy system: γ0i, γ1i, σ_i > 0 (σ_i ≥ 0 allowed)."""
+    """Design constants of the PI law for one fuzzy system: γ0i, γ1i, σ_i > 0 (σ_i ≥ 0 allowed)."""
 
     gamma0: float
     gamma1: float

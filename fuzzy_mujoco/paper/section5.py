@@ -23,7 +23,7 @@ YD_FREQUENCY = 1.0  # rad/s
 DISTURBANCE_AMPLITUDE = 1.0
 DISTURBANCE_PERIOD = 2.0 * math.pi  # s
 
-# Section 5.1(a), controller 1 (eq. 39 with the PI law eq. 42).
+# Section 5.1(a), controller 1 (eq. 39 with the PI law).
 EX1_C1_GAMMA0 = 500.0  # γ01 = γ02
 EX1_C1_GAMMA1 = 500.0  # γ11 = γ12
 EX1_C1_SIGMA = 0.005  # σ1 = σ2 (printed "0, 005")
@@ -53,13 +53,8 @@ STATE_UNIVERSE = (-2.0, 2.0)
 U_UNIVERSE = (-25.0, 25.0)
 N_SETS = 3
 
-# Section 5.2: only γ0 and γ1 survive in the printed text (the other lists are garbled).
-EX2_C1_GAMMA0 = 200.0
-EX2_C1_GAMMA1 = 200.0
-EX2_C2_GAMMA0 = 200.0
-EX2_C2_GAMMA1 = 200.0
-EX2_C3_GAMMA0 = 100.0
-EX2_C3_GAMMA1 = 100.0
+# Section 5.2 prints only γ0 and γ1 legibly (the other lists are garbled): 200 for controllers 1 and 2,
+# 100 for controller 3; they live in configs/paper/ex2_controller*.yaml, their only users.
 
 # Section 5: simulated horizon of Figs. 2-7.
 DURATION = 20.0  # s

@@ -170,7 +170,7 @@ def run_chain(chain, prm, cstate, scr, buf, lo, hi):
         chain.reference(prm.reference, t, scr.yd)
         chain.sensor(prm.sensor, scr.x, scr.xs)
         track(prm.tracker, scr.xs, scr.yd, scr.sig)
-        if k % every == 0:
+        if every == 1 or k % every == 0:
             chain.torque(prm.controller, cstate, t, scr.sig, scr.u, scr.diag)
             bad = check_outputs(scr.u, scr.diag, use_limit)
             if bad == -2:
@@ -182,7 +182,7 @@ def run_chain(chain, prm, cstate, scr, buf, lo, hi):
         chain.forces(prm.plant, scr.x, scr.ua, scr.d, lp.ctrl, lp.qfrc)
         record(prm.tracker, scr, buf, k - lo, t, use_limit)
         chain.step(lp.fn, lp.m_addr, lp.d_addr)
-        if (k + 1) % every == 0:
+        if every == 1 or (k + 1) % every == 0:
             chain.advance(prm.controller, cstate, scr.sig, lp.dt * every)
         rc, info = check_state(lp, scr.xn, lp.bound)
         if rc != RC_OK:

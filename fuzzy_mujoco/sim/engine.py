@@ -27,7 +27,7 @@ from fuzzy_mujoco.sim.assemble import Assembled, assemble
 from fuzzy_mujoco.sim.experiment import Experiment
 
 ENGINES = ("auto", "compiled", "interpreted", "reference")
-COMPILE_SECONDS = 30
+COMPILE_SECONDS = 15
 """About how long numba takes to compile one controller's chain into an empty cache on this project's
 2-core machines (``scripts/bench.py`` measures it)."""
 
