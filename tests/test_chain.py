@@ -18,7 +18,19 @@ from fuzzy_mujoco.config.loader import load_config
 from fuzzy_mujoco.controllers.direct import DirectController
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import interpreted
-from fuzzy_mujoco.paper.adaptation_law import ST_Q, ST_QMAX, ST_SCALE, ST_SIZE, PIGains, PIParams, PIState, pi_advance, pi_eval, pi_integrand, pi_theta
+from fuzzy_mujoco.paper.adaptation_law import (
+    ST_Q,
+    ST_QMAX,
+    ST_SCALE,
+    ST_SIZE,
+    PIGains,
+    PIParams,
+    PIState,
+    pi_advance,
+    pi_eval,
+    pi_integrand,
+    pi_theta,
+)
 from fuzzy_mujoco.paper.fuzzy_basis import FuzzyBasis, InputUniverse, active_rules
 from fuzzy_mujoco.sim.engine import StopFlag, run
 from fuzzy_mujoco.sim.experiment import Experiment

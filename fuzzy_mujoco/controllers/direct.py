@@ -3,7 +3,13 @@
 from __future__ import annotations
 
 from fuzzy_mujoco.controllers.controller import PlantInfo, register_controller
-from fuzzy_mujoco.controllers.fuzzy_terms import FuzzyPIController, fuzzy_diagnostics, fuzzy_term, resolve_fuzzy, robust_terms
+from fuzzy_mujoco.controllers.fuzzy_terms import (
+    FuzzyPIController,
+    fuzzy_diagnostics,
+    fuzzy_term,
+    resolve_fuzzy,
+    robust_terms,
+)
 from fuzzy_mujoco.jit import stage
 
 

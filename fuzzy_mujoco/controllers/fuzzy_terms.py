@@ -13,19 +13,33 @@ from __future__ import annotations
 
 import math
 import re
+from collections import namedtuple
 from typing import Any, Sequence
 
 import numpy as np
 
-from collections import namedtuple
-
 from fuzzy_mujoco.controllers.controller import Controller, ControllerStages, PlantInfo
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import helper, interpreted, stage
-from fuzzy_mujoco.paper.adaptation_law import ST_Q, ST_QMAX, ST_SCALE, ST_SIZE, PIParams, PIState, exact_q, pi_advance, pi_eval
-from fuzzy_mujoco.paper.fuzzy_basis import MEMBERSHIP_KINDS, FuzzyBasis, InputUniverse, active_rules
-from fuzzy_mujoco.paper.robust_terms import ROBUST_KINDS, robust_value
 from fuzzy_mujoco.paper import section5 as paper
+from fuzzy_mujoco.paper.adaptation_law import (
+    ST_Q,
+    ST_QMAX,
+    ST_SCALE,
+    ST_SIZE,
+    PIParams,
+    PIState,
+    exact_q,
+    pi_advance,
+    pi_eval,
+)
+from fuzzy_mujoco.paper.fuzzy_basis import (
+    MEMBERSHIP_KINDS,
+    FuzzyBasis,
+    InputUniverse,
+    active_rules,
+)
+from fuzzy_mujoco.paper.robust_terms import ROBUST_KINDS, robust_value
 from fuzzy_mujoco.paper.section5 import N_SETS, STATE_UNIVERSE, U_UNIVERSE
 
 _OBS_SIGNALS = {"e": "e", "ed": "e_dot", "S": "S", "v": "v", "yd": "yd"}

@@ -15,8 +15,15 @@ from typing import Any, Sequence
 
 from fuzzy_mujoco.controllers.controller import PlantInfo, register_controller
 from fuzzy_mujoco.controllers.fuzzy_terms import (
-    FUZZY_CONSTRAINTS, FUZZY_DEFAULTS, FuzzyPIController, Vec, bracket, fuzzy_diagnostics, resolve_fuzzy,
-    robust_terms, skip_output,
+    FUZZY_CONSTRAINTS,
+    FUZZY_DEFAULTS,
+    FuzzyPIController,
+    Vec,
+    bracket,
+    fuzzy_diagnostics,
+    resolve_fuzzy,
+    robust_terms,
+    skip_output,
 )
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import helper, stage

@@ -26,12 +26,28 @@ from __future__ import annotations
 
 from fuzzy_mujoco.controllers.controller import PlantInfo, register_controller
 from fuzzy_mujoco.controllers.fuzzy_terms import (
-    FUZZY_CONSTRAINTS, FuzzyPIController, bracket, fuzzy_diagnostics, resolve_fuzzy, robust_terms, skip_output,
+    FUZZY_CONSTRAINTS,
+    FuzzyPIController,
+    bracket,
+    fuzzy_diagnostics,
+    resolve_fuzzy,
+    robust_terms,
+    skip_output,
 )
-from fuzzy_mujoco.controllers.indirect import ZBAR_MODES, default_zbar, gain_defaults, sequential_synthesis
+from fuzzy_mujoco.controllers.indirect import (
+    ZBAR_MODES,
+    default_zbar,
+    gain_defaults,
+    sequential_synthesis,
+)
 from fuzzy_mujoco.jit import helper, interpreted, stage
 from fuzzy_mujoco.paper import section5 as paper
-from fuzzy_mujoco.paper.nussbaum_functions import NUSSBAUM_CODES, NUSSBAUM_FUNCTIONS, nussbaum, nussbaum_value
+from fuzzy_mujoco.paper.nussbaum_functions import (
+    NUSSBAUM_CODES,
+    NUSSBAUM_FUNCTIONS,
+    nussbaum,
+    nussbaum_value,
+)
 
 TABLE_1: dict[int, tuple[float, float]] = {1: (-1.0, 1.0), 2: (-1.0, -1.0), 3: (1.0, 1.0), 4: (1.0, -1.0)}
 """Table 1: choice → (sign of u relative to N(ζ)·B, sign of ζ̇ relative to Sᵀ B)."""

@@ -11,7 +11,12 @@ from collections import namedtuple
 
 import numpy as np
 
-from fuzzy_mujoco.controllers.controller import Controller, ControllerStages, no_advance, register_controller
+from fuzzy_mujoco.controllers.controller import (
+    Controller,
+    ControllerStages,
+    no_advance,
+    register_controller,
+)
 from fuzzy_mujoco.controllers.fuzzy_terms import Vec
 from fuzzy_mujoco.jit import stage
 

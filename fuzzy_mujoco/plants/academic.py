@@ -18,12 +18,11 @@ State convention: ``x = [x11, x12, x21, x22]`` = ``[qpos[0], qvel[0], qpos[1], q
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from typing import Any, Mapping
 
 import mujoco
 import numpy as np
-
-from collections import namedtuple
 
 from fuzzy_mujoco.errors import AssetError, ConfigError
 from fuzzy_mujoco.io.resources import asset_path

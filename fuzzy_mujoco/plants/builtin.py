@@ -1,4 +1,6 @@
 """Importing this module registers the built-in plants."""
 
-from fuzzy_mujoco.plants import academic  # noqa: F401
-from fuzzy_mujoco.plants import arm  # noqa: F401
+from fuzzy_mujoco.plants import (
+    academic,  # noqa: F401
+    arm,  # noqa: F401
+)

@@ -17,11 +17,20 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from fuzzy_mujoco.controllers.controller import ControllerStages, Observation, is_plain_python
+from fuzzy_mujoco.controllers.controller import (
+    ControllerStages,
+    Observation,
+    is_plain_python,
+)
 from fuzzy_mujoco.jit import interpreted
 from fuzzy_mujoco.paper.filtered_error import tracker_params
 from fuzzy_mujoco.sim import chain as C
-from fuzzy_mujoco.sim.references import disturbance, disturbance_params, reference_params, sinusoid_reference
+from fuzzy_mujoco.sim.references import (
+    disturbance,
+    disturbance_params,
+    reference_params,
+    sinusoid_reference,
+)
 
 _MJ_STEP: int | None = None
 _TIME_OFFSET: int | None = None

@@ -9,7 +9,12 @@ from typing import Any, Mapping
 import numpy as np
 
 from fuzzy_mujoco.config.loader import plant_info
-from fuzzy_mujoco.controllers import Controller, Observation, PlantInfo, get_controller_class
+from fuzzy_mujoco.controllers import (
+    Controller,
+    Observation,
+    PlantInfo,
+    get_controller_class,
+)
 from fuzzy_mujoco.jit import interpreted
 from fuzzy_mujoco.paper.filtered_error import track, tracker_params
 from fuzzy_mujoco.plants.plant import Plant, build_plant
