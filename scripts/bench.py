@@ -83,13 +83,14 @@ def _fresh(cfg) -> tuple[mujoco.MjModel, mujoco.MjData]:
     return plant.model, plant.data
 
 
-def _python_floor(cfg, steps: int) -> float:
+def _python_floor(cfg, steps: int, cpu: bool = False) -> float:
     model, data = _fresh(cfg)
     step = mujoco.mj_step
-    t = time.perf_counter()
+    clock = time.thread_time if cpu else time.perf_counter
+    t = clock()
     for _ in range(steps):
         step(model, data)
-    return (time.perf_counter() - t) / steps * 1e6
+    return (clock() - t) / steps * 1e6
 
 
 def _compiled_floor(cfg, steps: int) -> float:
@@ -102,8 +103,8 @@ def _compiled_floor(cfg, steps: int) -> float:
     return (time.perf_counter() - t) / steps * 1e6
 
 
-def _closed_loop(cfg, rerun_dir: str | None) -> tuple[float, float, str]:
-    """(loop µs/step, whole-run µs/step, status) of one compiled run; the experiment is prebuilt."""
+def _closed_loop(cfg, rerun_dir: str | None) -> tuple[float, float, str, float]:
+    """(loop µs/step, whole-run µs/step, status, loop CPU µs/step) of one compiled run (prebuilt experiment)."""
     exp = Experiment.from_config(cfg)
     sinks = ()
     if rerun_dir is not None:
@@ -118,24 +119,27 @@ def _closed_loop(cfg, rerun_dir: str | None) -> tuple[float, float, str]:
         s.close()  # the flush to disk belongs to the cost of saving
     whole = time.perf_counter() - t
     n = max(1, res.metrics["n_steps"])
-    return res.wall_time / n * 1e6, whole / n * 1e6, res.status
+    return res.wall_time / n * 1e6, whole / n * 1e6, res.status, res.extra["timing"]["kernel_cpu_s"] / n * 1e6
 
 
 def measure(cfg, steps: int, repeats: int, rerun_dir: str | None = None) -> dict:
     _closed_loop(cfg, rerun_dir)  # warm-up (loads the kernels, touches the buffers)
     _python_floor(cfg, min(steps, 5000))
-    loop, whole, floor, ratio = [], [], [], []
+    loop, whole, floor, ratio, cpu_ratio = [], [], [], [], []
     status = ""
     for _ in range(repeats):
         f = _python_floor(cfg, steps)
-        lo, wh, status = _closed_loop(cfg, rerun_dir)
+        fc = _python_floor(cfg, steps, cpu=True)
+        lo, wh, status, cpu = _closed_loop(cfg, rerun_dir)
         loop.append(lo)
         whole.append(wh)
         floor.append(f)
         ratio.append(lo / f)
+        cpu_ratio.append(cpu / fc)
     return {
         "us_per_step": statistics.median(loop),
         "ratio_to_floor": statistics.median(ratio),
+        "cpu_ratio_to_floor": statistics.median(cpu_ratio),
         "run_us_per_step": statistics.median(whole),
         "per_run_ms": statistics.median(w - lo for w, lo in zip(whole, loop)) * steps * 1e-3,
         "floor_us_per_step": statistics.median(floor),
@@ -208,15 +212,16 @@ def main(argv=None) -> int:
     for plant, f in floors.items():
         print(f"  {plant:9s} python {f['python_us_per_step']:.2f}   compiled {f['compiled_us_per_step']:.2f}")
     print()
-    print(f"{'case':24s} {'rules':>11s} {'µs/step':>8s} {'×floor':>7s} {'run µs':>7s} {'+ms/run':>8s} "
+    print(f"{'case':24s} {'rules':>11s} {'µs/step':>8s} {'×floor':>7s} {'cpu×fl':>7s} {'run µs':>7s} {'+ms/run':>8s} "
           f"{'interp µs':>9s}  status")
     for name, c in cases.items():
         rules = "+".join(map(str, c["rules"]))
         ref = f"{c['interpreted_us_per_step']:9.0f}" if "interpreted_us_per_step" in c else " " * 9
         extra = f"  ({c['ratio_to_3sets']:.2f}× 3 sets)" if "ratio_to_3sets" in c else ""
-        print(f"{name:24s} {rules:>11s} {c['us_per_step']:8.2f} {c['ratio_to_floor']:7.2f} "
+        print(f"{name:24s} {rules:>11s} {c['us_per_step']:8.2f} {c['ratio_to_floor']:7.2f} {c['cpu_ratio_to_floor']:7.2f} "
               f"{c['run_us_per_step']:7.2f} {c['per_run_ms']:8.1f} {ref}  {c['status']}{extra}")
-    print("µs/step: the loop (RunResult.wall_time); run µs: the whole engine.run call (+ sink close), whose "
+    print("µs/step: the loop (RunResult.wall_time); ×floor: wall, cpu×fl: thread CPU time of the loop over that of "
+          "the floor (robust to a loaded machine); run µs: the whole engine.run call (+ sink close), whose "
           "fixed part per run is +ms/run (recorder, packing, metrics, the plant's sign report).")
     if compile_info:
         print()

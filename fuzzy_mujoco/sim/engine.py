@@ -120,6 +120,18 @@ def _cold(disp: Any, args: tuple) -> bool:
         return False
 
 
+def _entry_point(disp: Any, args: tuple) -> Callable[..., Any]:
+    """The compiled function behind ``disp`` for these arguments: calling it skips numba's typing of the
+    ~70 arrays in the named tuples (about 100 µs a call, i.e. 0.05 µs a step at 2000-step chunks)."""
+    try:
+        if len(disp.overloads) == 1:
+            return next(iter(disp.overloads.values())).entry_point
+        sig = tuple(disp.typeof_pyval(a) for a in args)
+        return disp.overloads[sig].entry_point
+    except Exception:  # noqa: BLE001 - numba internals: the dispatcher itself works the same, only slower
+        return disp
+
+
 def _message(rc: int, info: int, k: int, asm: Assembled, exp: Experiment, dt: float, bound: float,
              t_rows: np.ndarray) -> str:
     t_now = float(exp.plant.data.time)
@@ -188,7 +200,7 @@ def run(
     chunk = max(1, int(chunk))
     asm = assemble(exp, compiled=compiled, chunk=min(chunk, max(1, n_steps)))
     chunk = len(asm.buffers.t)
-    loop = C.compiled_loop(asm.chain) if compiled else C.interpreted_loop()
+    loop = disp = C.compiled_loop(asm.chain) if compiled else C.interpreted_loop()
     args = (asm.chain, asm.params, asm.state, asm.scratch, asm.buffers)
     if compiled and notice is not None and _cold(loop, args + (0, 0)):
         notice(f"compiling the simulation kernels (once, ~{COMPILE_SECONDS} s)...")
@@ -196,7 +208,7 @@ def run(
     bound = float(cfg["sim"]["divergence_bound"])
     status, message = "completed", ""
     k = 0
-    t_kernel = t_sinks = 0.0
+    t_kernel = t_sinks = cpu_kernel = 0.0
     t0 = clock()
     t_setup = t0 - t_start
     with np.errstate(all="ignore"):  # the interpreted path: non-finite values are detected and reported
@@ -204,9 +216,12 @@ def run(
             hi = min(n_steps, k + chunk)
             if stop is not None and stop.set:
                 hi = k + 1
-            tk = clock()
+            tk, ck = clock(), time.thread_time()
             rows, rc, info = loop(*args, k, hi)
+            if compiled and loop is disp:
+                loop = _entry_point(disp, args + (k, hi))
             t_kernel += clock() - tk
+            cpu_kernel += time.thread_time() - ck
             lo, k = k, int(rows)
             ts = clock()
             if k > lo:
@@ -235,7 +250,7 @@ def run(
     metrics.update(plant_metrics(exp, series))
     metrics["n_steps"] = rec.rows
     metrics["wall_time_s"] = wall
-    timing = {"setup_s": t_setup, "kernel_s": t_kernel, "sinks_and_progress_s": t_sinks,
+    timing = {"setup_s": t_setup, "kernel_s": t_kernel, "kernel_cpu_s": cpu_kernel, "sinks_and_progress_s": t_sinks,
               "series_and_metrics_s": clock() - tm, "steps": rec.rows}
     return RunResult(status, message, series, metrics, wall,
                      extra={"engine": "compiled" if compiled else "interpreted", "timing": timing})
