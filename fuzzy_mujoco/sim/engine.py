@@ -208,7 +208,7 @@ def run(
     bound = float(cfg["sim"]["divergence_bound"])
     status, message = "completed", ""
     k = 0
-    t_kernel = t_sinks = cpu_kernel = 0.0
+    t_kernel = t_sinks = cpu_kernel = t_first = 0.0
     t0 = clock()
     t_setup = t0 - t_start
     with np.errstate(all="ignore"):  # the interpreted path: non-finite values are detected and reported
@@ -218,8 +218,9 @@ def run(
                 hi = k + 1
             tk, ck = clock(), time.thread_time()
             rows, rc, info = loop(*args, k, hi)
-            if compiled and loop is disp:
+            if compiled and loop is disp:  # the first call loads (or compiles) the machine code
                 loop = _entry_point(disp, args + (k, hi))
+                t_first = clock() - tk
             t_kernel += clock() - tk
             cpu_kernel += time.thread_time() - ck
             lo, k = k, int(rows)
@@ -239,7 +240,16 @@ def run(
             if progress is not None:
                 progress(k / n_steps)
     wall = clock() - t0
-    tm = clock()
+    timing = {"setup_s": t_setup, "first_call_s": t_first, "kernel_s": t_kernel, "kernel_cpu_s": cpu_kernel,
+              "sinks_and_progress_s": t_sinks}
+    return _result(cfg, exp, asm, rec, status, message, wall, timing, compiled)
+
+
+def _result(cfg: Mapping[str, Any], exp: Experiment, asm: Assembled, rec: Recorder, status: str, message: str,
+            wall: float, timing: dict[str, Any], compiled: bool) -> RunResult:
+    """The RunResult: the recorded series, the metrics (and the plant's sign report), the timing."""
+    tm = time.perf_counter()
+    dt = float(cfg["sim"]["timestep"])
     series = {key: v if len(v) == rec.rows else v[: rec.rows].copy() for key, v in rec.buf.items()}
     if rec.rows == 0:  # diagnostics exist from the first recorded row on
         for name, _ in asm.diagnostics:
@@ -250,7 +260,6 @@ def run(
     metrics.update(plant_metrics(exp, series))
     metrics["n_steps"] = rec.rows
     metrics["wall_time_s"] = wall
-    timing = {"setup_s": t_setup, "kernel_s": t_kernel, "kernel_cpu_s": cpu_kernel, "sinks_and_progress_s": t_sinks,
-              "series_and_metrics_s": clock() - tm, "steps": rec.rows}
+    timing.update(series_and_metrics_s=time.perf_counter() - tm, steps=rec.rows)
     return RunResult(status, message, series, metrics, wall,
                      extra={"engine": "compiled" if compiled else "interpreted", "timing": timing})
