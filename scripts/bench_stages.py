@@ -30,8 +30,8 @@ try:
     from fuzzy_mujoco.jit import call_void_pp
     from fuzzy_mujoco.sim.assemble import mj_step_address
 except ImportError:  # before the chain is merged
-    from fuzzy_mujoco.sim.compiled import mj_step_address
-    from fuzzy_mujoco.sim.kernels import _call_void_pp as call_void_pp
+    from fuzzy_mujoco.sim.assemble import mj_step_address
+    from fuzzy_mujoco.jit import call_void_pp
 
 
 @njit(cache=True)

@@ -35,11 +35,11 @@ from fuzzy_mujoco.sim.trajectories import reference_eval
 try:
     from fuzzy_mujoco.jit import call_void_pp
 except ImportError:  # before the chain is merged
-    from fuzzy_mujoco.sim.kernels import _call_void_pp as call_void_pp
+    from fuzzy_mujoco.jit import call_void_pp
 try:
     from fuzzy_mujoco.sim.assemble import mj_step_address, time_view
 except ImportError:  # before the chain is merged
-    from fuzzy_mujoco.sim.compiled import mj_step_address, time_view
+    from fuzzy_mujoco.sim.assemble import mj_step_address, time_view
 
 DT, N, EVERY = 1e-3, 3000, 2
 

@@ -149,7 +149,7 @@ def _signals_to(stop: Any, enabled: bool) -> Iterator[None]:
 
 def _make_stop() -> Any:
     try:
-        from fuzzy_mujoco.sim.runner import StopFlag
+        from fuzzy_mujoco.sim.engine import StopFlag
     except ImportError:  # pragma: no cover - the engine keeps StopFlag today
         return None
     return StopFlag()
@@ -255,7 +255,7 @@ def run(
         Called with one-line notices (config warnings, a cold numba compile, MuJoCo warnings, a viewer
         fallback). None: config warnings stay Python warnings.
     stop
-        A :class:`fuzzy_mujoco.sim.runner.StopFlag`; when set, the run ends as ``interrupted``.
+        A :class:`fuzzy_mujoco.sim.engine.StopFlag`; when set, the run ends as ``interrupted``.
     catch_signals
         Turn SIGINT/SIGTERM into ``stop`` while the run steps (main thread only).
 

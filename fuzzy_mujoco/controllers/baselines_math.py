@@ -54,19 +54,14 @@ from collections.abc import Sequence
 
 import mujoco
 import numpy as np
-from numba import njit
 from numba.extending import overload
 
 from fuzzy_mujoco.plants.arm import ArmParams, arm_coefficients
 from fuzzy_mujoco.sim.trajectories import reference_eval
 
-try:  # the signal chain's decorators and C call (fuzzy_mujoco/jit.py) once it is merged
-    from fuzzy_mujoco.jit import call_void_pp as _call_void_pp
-    from fuzzy_mujoco.jit import helper as _jit
-    from fuzzy_mujoco.jit import stage as _stage
-except ImportError:  # pragma: no cover - transitional: today's kernels.py
-    from fuzzy_mujoco.sim.kernels import _call_void_pp
-    _jit = _stage = njit(cache=True, nogil=True, error_model="numpy")
+from fuzzy_mujoco.jit import call_void_pp as _call_void_pp
+from fuzzy_mujoco.jit import helper as _jit
+from fuzzy_mujoco.jit import stage as _stage
 _MJ_INVERSE: int | None = None
 _CFUNCS: dict[int, object] = {}
 

@@ -41,15 +41,11 @@ from collections import namedtuple
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from fuzzy_mujoco.errors import ConfigError
 
-try:  # the signal chain's decorators (fuzzy_mujoco/jit.py) once it is merged; plain njit before
-    from fuzzy_mujoco.jit import helper as _jit
-    from fuzzy_mujoco.jit import stage as _stage
-except ImportError:  # pragma: no cover - transitional
-    _jit = _stage = njit(cache=True, nogil=True, error_model="numpy")
+from fuzzy_mujoco.jit import helper as _jit
+from fuzzy_mujoco.jit import stage as _stage
 
 ActuatorParams = namedtuple("ActuatorParams", "period delay alpha lag limit fifo head u_a use_limit")
 ActuatorParams.__doc__ = """Parameters and state of :func:`actuate` (state arrays written in place).

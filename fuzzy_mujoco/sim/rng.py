@@ -24,12 +24,8 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
 
-try:  # the signal chain's helper decorator (fuzzy_mujoco/jit.py) once it is merged; plain njit before
-    from fuzzy_mujoco.jit import helper as _jit
-except ImportError:  # pragma: no cover - transitional
-    _jit = njit(cache=True, nogil=True, error_model="numpy")
+from fuzzy_mujoco.jit import helper as _jit
 
 MASK32 = 0xFFFFFFFF
 STREAM_BLOCK = 1 << 16

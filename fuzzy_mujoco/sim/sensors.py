@@ -30,15 +30,11 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.sim.rng import STREAM_SENSOR, normal_key, stream_key
 
-try:  # the signal chain's decorator (fuzzy_mujoco/jit.py) once it is merged; plain njit before
-    from fuzzy_mujoco.jit import stage as _stage
-except ImportError:  # pragma: no cover - transitional
-    _stage = njit(cache=True, nogil=True, error_model="numpy")
+from fuzzy_mujoco.jit import stage as _stage
 
 VELOCITY_MODES = ("measured", "difference")
 

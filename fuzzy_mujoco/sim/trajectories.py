@@ -27,13 +27,9 @@ import math
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
 
-try:  # the signal chain's decorators (fuzzy_mujoco/jit.py) once it is merged; plain njit before
-    from fuzzy_mujoco.jit import helper as _jit
-    from fuzzy_mujoco.jit import stage as _stage
-except ImportError:  # pragma: no cover - transitional
-    _jit = _stage = njit(cache=True, nogil=True, error_model="numpy")
+from fuzzy_mujoco.jit import helper as _jit
+from fuzzy_mujoco.jit import stage as _stage
 
 REF_MULTISINE, REF_STEP, REF_SPLINE, REF_HERMITE = range(4)
 REFERENCE_TYPES = ("sinusoid", "multisine", "step", "file")
