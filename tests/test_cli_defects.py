@@ -182,7 +182,7 @@ def test_a_diverging_academic_run_drops_no_mujoco_log(tmp_path, engine):
     assert m["status"] == "diverged" and any("Nan, Inf or huge value" in w for w in m["mujoco_warnings"])
     assert "fuzzy-mujoco: MuJoCo: Nan, Inf or huge value" in proc.stderr
     # the academic plant's own units, not the arm's rad
-    assert " rad" not in proc.stdout and "N·m" not in proc.stdout and "units" in proc.stdout
+    assert " rad" not in proc.stdout and "N·m" not in proc.stdout and "a.u." in proc.stdout
 
 
 # Also: --set without '=', config warnings, help texts ----------------------------------------------------

@@ -152,7 +152,8 @@ def test_a_remote_url_from_a_config_file_is_refused(tmp_path, no_sockets, capsys
     cfg.write_text(f"output:\n  rerun: connect\n  rerun_url: {REMOTE}\n")
     assert main(["validate", str(cfg)]) == 2
     err = capsys.readouterr().err
-    assert "names another machine; a config file cannot send data off this machine by itself" in err
+    assert "is not this machine, and a config file may not send data off it by itself" in err
+    assert "--rerun connect URL" in err  # the message says how to do it on purpose
     assert main(["run", str(cfg), "--quiet", "--out", str(tmp_path / "o")]) == 2
     assert not (tmp_path / "o").exists()
 

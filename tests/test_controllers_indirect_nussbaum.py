@@ -221,7 +221,7 @@ def test_zeta_advances_exactly_once_per_step(choice):
     assert res.status == "completed"
     s, dt = res.series, cfg["sim"]["timestep"]
     n = len(s["t"])
-    assert n == 500 and s["zeta"][0] == 0.0
+    assert n == round(0.5 / dt) and s["zeta"][0] == 0.0
     # ζ_{k+1} = ζ_k + dt·ζ̇_k exactly, and the final state took exactly n Euler steps
     np.testing.assert_array_equal(s["zeta"][1:], s["zeta"][:-1] + dt * s["zeta_dot"][:-1])
     assert exp.controller.zeta == s["zeta"][-1] + dt * s["zeta_dot"][-1]

@@ -92,7 +92,7 @@ def test_the_academic_plant_never_says_rad():
 
 
 def test_units_come_from_the_plant_class_when_it_declares_them(monkeypatch):
-    from fuzzy_mujoco.plants.plant import ArmPlant
+    from fuzzy_mujoco.plants.arm import ArmPlant
 
     monkeypatch.setattr(ArmPlant, "OUTPUT_UNITS", ("deg", "mm"), raising=False)
     monkeypatch.setattr(ArmPlant, "INPUT_UNITS", "kN", raising=False)

@@ -60,8 +60,9 @@ def run(tmp_path, name: str, *sets: str) -> tuple:
 
 @pytest.fixture(scope="module")
 def nussbaum_run(tmp_path_factory):
-    """Controller 3 on Example 1 for 1 s, every step streamed."""
-    return run(tmp_path_factory.mktemp("rr"), "c3", "controller.type=nussbaum", "sim.duration=1.0")
+    """Controller 3 on Example 1 for 1 s at 1 ms (not its recommended 0.2 ms), every step streamed."""
+    return run(tmp_path_factory.mktemp("rr"), "c3", "controller.type=nussbaum", "sim.duration=1.0",
+               "sim.timestep=0.001")
 
 
 def test_every_core_stream_has_every_row_and_the_same_values(nussbaum_run):

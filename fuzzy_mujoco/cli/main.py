@@ -147,7 +147,7 @@ def _units(plant_type: str) -> tuple[str, str]:
         cls = get_plant_class(plant_type)
     except Exception:  # a plugin plant that cannot be looked up: generic units
         cls = None
-    fallback = ("rad", "N·m") if plant_type == "arm" else ("units", "units")
+    fallback = ("rad", "N·m") if plant_type == "arm" else ("a.u.", "a.u.")
     out = []
     for attr, default in zip(("OUTPUT_UNITS", "INPUT_UNITS"), fallback, strict=True):
         value = getattr(cls, attr, None)

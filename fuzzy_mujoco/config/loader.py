@@ -105,9 +105,10 @@ def _owner_hint(path: str, ctrl_type: str, plant_type: str) -> str:
             return (f"; it belongs to controller.type {' or '.join(owners)}, this config has controller.type "
                     f"{ctrl_type} (set controller.type: {owners[0]})")
     if path.startswith("plant.params."):
-        from fuzzy_mujoco.plants.plant import _PLANTS
+        from fuzzy_mujoco.plants.plant import available_plants, get_plant_class
 
-        owners = [n for n, c in sorted(_PLANTS.items()) if n != plant_type and path[13:].split(".")[0] in c.PARAM_DEFAULTS]
+        param = path[len("plant.params."):].split(".")[0]
+        owners = [n for n in available_plants() if n != plant_type and param in get_plant_class(n).PARAM_DEFAULTS]
         if owners:
             return f"; it belongs to plant.type {' or '.join(owners)}, this config has plant.type {plant_type}"
     return ""
@@ -124,11 +125,12 @@ def _plugins(raw: Mapping[str, Any]) -> tuple[Any, Any]:
         raise ConfigError(f"expected a mapping, got {short_repr(ctrl_raw)}", key="controller")
     plant_type = plant_raw.get("type", "arm")
     if isinstance(plant_type, str):
-        from fuzzy_mujoco.plants.plant import _PLANTS
+        from fuzzy_mujoco.plants.plant import available_plants
 
-        if plant_type not in _PLANTS:
-            raise ConfigError(f"unknown plant {plant_type!r}{suggest(plant_type, sorted(_PLANTS))}; expected one of "
-                              f"{', '.join(sorted(_PLANTS))}"[:300], key="plant.type")
+        known = available_plants()  # built-ins and installed entry points
+        if plant_type not in known:
+            raise ConfigError(f"unknown plant {plant_type!r}{suggest(plant_type, known)}; expected one of "
+                              f"{', '.join(known)}"[:300], key="plant.type")
     plant_cls = get_plant_class(plant_type)
     ctrl_type = ctrl_raw.get("type", "direct")
     if not isinstance(ctrl_type, str):

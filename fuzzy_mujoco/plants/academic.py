@@ -140,8 +140,8 @@ class AcademicPlant(Plant):
     STATE_NAMES = ("x11", "x12", "x21", "x22")
     STATE_LAYOUT = (("qpos", 0), ("qvel", 0), ("qpos", 1), ("qvel", 1))
     OUTPUT_NAMES = ("y1", "y2")
-    OUTPUT_UNITS = ("units", "units")
-    INPUT_UNITS = ("units", "units")
+    OUTPUT_UNITS = ("a.u.", "a.u.")  # arbitrary units: eq. 78 is dimensionless
+    INPUT_UNITS = ("a.u.", "a.u.")
     PARAM_DEFAULTS: dict[str, Any] = {}
     PARAM_CONSTRAINTS: dict[str, Any] = {}
     X0_DEFAULT = paper.EX2_X0

@@ -242,7 +242,8 @@ def status_text(metrics: Mapping[str, Any] | None, t_last: float | None, n_rows:
         return ", ".join(x for x in ("status unknown (no readable metrics.json)", rows) if x)
     status = str(metrics.get("status", "status unknown"))
     tracking = metrics.get("tracking")
-    if tracking is False or (isinstance(tracking, str) and tracking.startswith("not")):
+    not_tracking = tracking is False or (isinstance(tracking, str) and tracking.startswith("not"))
+    if not_tracking and status == "completed":  # a diverged or interrupted run says so already
         status += ", not tracking"
     message = " ".join(str(metrics.get("message") or "").split())[:100]
     t_end = metrics.get("t_end")
