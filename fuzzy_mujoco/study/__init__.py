@@ -1,0 +1,30 @@
+"""Studies: sweeps and Monte-Carlo over configs (:func:`sweep`), their tables (:func:`load_sweep`) and
+side-by-side comparison of runs and sweeps (:func:`compare`)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def sweep(spec: Any = None, **kwargs: Any) -> Any:
+    """Run a sweep and return its table (see :func:`fuzzy_mujoco.study.driver.sweep`)."""
+    from fuzzy_mujoco.study.driver import sweep as _sweep
+
+    return _sweep(spec, **kwargs)
+
+
+def load_sweep(folder: Any) -> Any:
+    """A sweep folder's table as a pandas DataFrame (see :func:`fuzzy_mujoco.study.results.load_sweep`)."""
+    from fuzzy_mujoco.study.results import load_sweep as _load
+
+    return _load(folder)
+
+
+def compare(paths: Any, **kwargs: Any) -> Any:
+    """Overlay figures and a summary table of runs or sweeps (see :func:`fuzzy_mujoco.study.compare.compare`)."""
+    from fuzzy_mujoco.study.compare import compare as _compare
+
+    return _compare(paths, **kwargs)
+
+
+__all__ = ["sweep", "load_sweep", "compare"]

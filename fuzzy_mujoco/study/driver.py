@@ -1,0 +1,239 @@
+"""Running a sweep: check every run, make the folder, run the missing runs, keep the table, summarise.
+
+:func:`run_sweep` is what ``fuzzy-mujoco sweep`` calls; :func:`sweep` is the Python entry point that
+returns the table. Order of work: the spec and every run's config are checked first (a bad one raises
+a one-line :class:`ConfigError` naming the run and the key, and nothing is written); then the folder
+gets ``sweep.yaml`` and ``results.csv`` grows as runs finish; SIGINT/SIGTERM stop the sweep with every
+finished row kept (``--resume DIR`` runs only what is missing); at the end the table is rewritten in
+run order and a summary lists the best and worst runs by ``rank_by``.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
+from fuzzy_mujoco.io.safe_write import atomic_write_bytes
+from fuzzy_mujoco.study import backends
+from fuzzy_mujoco.study.expand import Plan
+from fuzzy_mujoco.study.results import SPEC_NAME, ResultsTable, load_sweep, read_table
+from fuzzy_mujoco.study.spec import Spec, check_spec, read_spec, set_spec_key
+from fuzzy_mujoco.study.worker import Context, Runner
+
+BACKENDS = ("local", "ray")
+
+
+@dataclass
+class Outcome:
+    """How a sweep ended: its folder, counts per status, and whether it was stopped."""
+
+    folder: Path
+    n_runs: int
+    counts: dict[str, int] = field(default_factory=dict)
+    interrupted: bool = False
+    ran: int = 0
+    wall_time: float = 0.0
+    best: list[dict[str, Any]] = field(default_factory=list)
+    worst: list[dict[str, Any]] = field(default_factory=list)
+    rank_by: str = ""
+    swept: list[str] = field(default_factory=list)
+
+    @property
+    def missing(self) -> int:
+        return self.n_runs - sum(self.counts.values())
+
+    @property
+    def exit_code(self) -> int:
+        """0 every run completed; 3 some diverged or failed; 4 stopped before the end."""
+        if self.interrupted or self.missing:
+            return 4
+        return 0 if self.counts.get("completed", 0) == self.n_runs else 3
+
+
+def load_spec(spec: str | Path | Mapping[str, Any], sets: tuple[str, ...] | list[str] = ()) -> Spec:
+    """A checked :class:`Spec` from a YAML path or a mapping, with ``--set`` overrides.
+
+    ``--set`` keys under ``grid.``, ``samples.``, ``seed``, ``per_run_folders`` or ``rank_by`` change the
+    spec; any other key is appended to the spec's ``overrides`` (it changes the base config of every run).
+    """
+    if isinstance(spec, Mapping):
+        raw, source, folder = dict(spec), "<spec>", Path.cwd()
+    else:
+        raw, source, folder = read_spec(spec), str(spec), Path(spec).resolve().parent
+    extra = []
+    for text in sets:
+        if not set_spec_key(raw, text):
+            extra.append(text)
+    if extra:
+        raw["overrides"] = list(raw.get("overrides") or []) + extra
+    return check_spec(raw, source=source, folder=folder)
+
+
+def _stored_spec(folder: Path) -> Spec:
+    path = folder / SPEC_NAME
+    if not path.is_file():
+        raise FuzzyMujocoError(f"--resume {folder}: no {SPEC_NAME}; not a sweep folder")
+    return check_spec(read_spec(path), source=str(path), folder=folder)
+
+
+def _spec_text(spec: Spec) -> str:
+    return yaml.safe_dump(spec.to_mapping(), sort_keys=False, default_flow_style=None)
+
+
+def _prepare(spec: Any, sets: Any, out: Any, resume: Any) -> tuple[Spec, Plan, Path, bool]:
+    """Check the spec and every run; create (or reopen) the folder. Nothing is written if a check fails."""
+    if resume is not None:
+        folder = Path(resume)
+        stored = _stored_spec(folder)
+        plan = Plan(stored)
+        if spec is not None:
+            given = load_spec(spec, sets)
+            Plan(given)  # reads its bases, so the comparison sees the same trees
+            if _spec_text(given) != _spec_text(stored):
+                raise FuzzyMujocoError(f"--resume {folder}: {spec} (with --set) is not the spec this sweep was started "
+                                       f"with; resume without SPEC, or start a new sweep")
+        plan.validate()
+        return stored, plan, folder, True
+    if spec is None:
+        raise FuzzyMujocoError("a sweep needs SPEC.yaml (or --resume DIR)")
+    checked = load_spec(spec, sets)
+    plan = Plan(checked)
+    plan.validate()
+    from fuzzy_mujoco.io.run_folder import new_run_dir
+
+    name = Path(spec).stem if isinstance(spec, (str, Path)) else "sweep"
+    folder = new_run_dir(out, name=name, root="sweeps")
+    atomic_write_bytes(folder / SPEC_NAME, _spec_text(checked).encode("utf-8"))
+    return checked, plan, folder, False
+
+
+class Progress:
+    """One line on stderr: runs done of all, how many did not complete, and the time left."""
+
+    def __init__(self, total: int, done: int, enabled: bool):
+        self.total, self.start_done, self.enabled = total, done, enabled
+        self.t0 = time.perf_counter()
+        self.last = 0.0
+
+    def update(self, done: int, bad: int, force: bool = False) -> None:
+        now = time.perf_counter()
+        if not self.enabled or (not force and now - self.last < 0.2):
+            return
+        self.last = now
+        rate = (done - self.start_done) / max(now - self.t0, 1e-9)
+        eta = (self.total - done) / rate if rate > 0 else math.inf
+        n = int(30 * done / max(1, self.total))
+        eta_text = f"{eta:.0f} s" if math.isfinite(eta) else "?"
+        sys.stderr.write(f"\r[{'#' * n}{'.' * (30 - n)}] {done}/{self.total} runs, {bad} not completed, ETA {eta_text} ")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def _install_stop(stop: threading.Event) -> dict:
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {s: signal.signal(s, lambda signum, frame: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
+
+
+def _rank(rows: list[dict[str, str]], metric: str, k: int = 3) -> tuple[list[dict], list[dict]]:
+    """(best k, worst k) rows by ``metric`` (smaller is better); rows without a finite value are left out."""
+    scored = []
+    for r in rows:
+        try:
+            v = float(r.get(metric) or "nan")
+        except ValueError:
+            continue
+        if math.isfinite(v):
+            scored.append((v, int(r["run"]), r))
+    scored.sort(key=lambda s: (s[0], s[1]))
+    return [s[2] for s in scored[:k]], [s[2] for s in scored[::-1][:k]]
+
+
+def run_sweep(spec: str | Path | Mapping[str, Any] | None = None, *, sets: tuple[str, ...] | list[str] = (),
+              out: str | Path | None = None, workers: int | None = None, backend: str = "local",
+              ray_address: str | None = None, resume: str | Path | None = None, progress: bool = False,
+              runner: type[Runner] = Runner, local_mode: str | None = None) -> Outcome:
+    """Run a sweep (see the module docstring) and return its :class:`Outcome`.
+
+    Raises
+    ------
+    ConfigError, FuzzyMujocoError
+        A bad spec, a bad run (naming it and the key), a bad option; raised before anything is written.
+    """
+    if backend not in BACKENDS:
+        raise FuzzyMujocoError(f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise FuzzyMujocoError(f"--workers: expected an integer >= 1, got {workers!r}")
+    checked, plan, folder, _ = _prepare(spec, sets, out, resume)
+    workers = workers or backends.default_workers()
+    table = ResultsTable(folder, checked.swept_keys)
+    todo = [i for i in range(len(plan)) if i not in table.done]
+    context = Context(plan, str(folder), checked.per_run_folders)
+    stop = threading.Event()
+    old = _install_stop(stop)
+    bar = Progress(len(plan), len(table.done), progress)
+    bad = 0
+    t0 = time.perf_counter()
+    try:
+        work = backends.batches(todo, backends.batch_size(len(todo), workers))
+        if backend == "ray":
+            stream = backends.run_ray(context, runner, work, workers, stop, ray_address)
+        else:
+            mode = local_mode or backends.LOCAL_DEFAULT
+            if todo and workers > 1 and mode == "process":
+                backends.warm_up(context, runner, todo[0])
+            stream = backends.run_local(context, runner, work, workers, stop, mode)
+        ran = 0
+        for rows in stream:
+            for row in rows:
+                table.append(row)
+                ran += 1
+                bad += row["status"] != "completed"
+            bar.update(len(table.done), bad)
+        bar.update(len(table.done), bad, force=True)
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        bar.close()
+        table.finalise()
+    rows = table.rows()
+    counts: dict[str, int] = {}
+    for r in rows:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    best, worst = _rank(rows, checked.rank_by)
+    return Outcome(folder, len(plan), counts, stop.is_set(), ran, time.perf_counter() - t0, best, worst,
+                   checked.rank_by, checked.swept_keys)
+
+
+def sweep(spec: str | Path | Mapping[str, Any] | None = None, **kwargs: Any) -> Any:
+    """Run a sweep and return its table: a pandas DataFrame when pandas is installed, else a list of dicts.
+
+    Parameters
+    ----------
+    spec
+        A spec YAML path or mapping (see :mod:`fuzzy_mujoco.study.spec`); None with ``resume=DIR``.
+    **kwargs
+        As :func:`run_sweep`: ``sets``, ``out``, ``workers``, ``backend`` (``local`` | ``ray``),
+        ``ray_address``, ``resume``, ``progress``, ``runner``.
+    """
+    outcome = run_sweep(spec, **kwargs)
+    try:
+        return load_sweep(outcome.folder)
+    except FuzzyMujocoError:
+        return read_table(outcome.folder)
+
+
+__all__ = ["sweep", "run_sweep", "load_spec", "Outcome", "ConfigError"]

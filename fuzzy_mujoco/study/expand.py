@@ -1,0 +1,170 @@
+"""From a spec to its runs: run index → swept values → resolved config, lazily and deterministically.
+
+Runs are numbered ``run = point · n + sample`` with the grid points in Cartesian order (the last grid
+axis fastest, a zip block one axis) and the ``n`` samples innermost, so a grid of 6 points with
+``n: 10`` gives runs 0-59 and run 17 is sample 7 of point 1.
+
+Random draws (:meth:`Plan.values`): key ``k`` of sample ``s`` is drawn from
+``numpy.random.SeedSequence([seed, s, crc32(k)])``. It depends only on the seed, the sample index and
+the key: every grid point sees the same ``n`` samples (common random numbers, so a difference between
+two controllers is not sampling noise), adding a key or a grid value leaves the other draws alone, and
+no draw depends on workers, backend or order. The random streams inside a run start from
+``sim.seed`` = the first word of ``SeedSequence([seed, run])`` (:func:`run_seed`).
+Nothing is held per run: a run's values and config are recomputed from its index when needed.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import zlib
+from pathlib import Path
+from typing import Any, Iterator, Mapping
+
+import numpy as np
+
+from fuzzy_mujoco.config.loader import BASE_DEFAULTS, parse_override, read_yaml, resolve_config
+from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
+from fuzzy_mujoco.study.spec import Spec, parse_key
+
+
+def run_seed(seed: int, run: int) -> int:
+    """``sim.seed`` of run ``run``: the first 32-bit word of ``SeedSequence([seed, run])``."""
+    return int(np.random.SeedSequence([seed, run]).generate_state(1, dtype=np.uint32)[0])
+
+
+def draw(kind: str, args: list[Any], seed: int, sample: int, key: str) -> Any:
+    """One draw of ``kind`` (uniform, normal, loguniform, choice) for sample ``sample`` of key ``key``."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, sample, zlib.crc32(key.encode())]))
+    if kind == "uniform":
+        return float(rng.uniform(args[0], args[1]))
+    if kind == "normal":
+        return float(rng.normal(args[0], args[1]))
+    if kind == "loguniform":
+        return float(math.exp(rng.uniform(math.log(args[0]), math.log(args[1]))))
+    return copy.deepcopy(args[int(rng.integers(len(args)))])
+
+
+def config_tree(ref: Any, folder: Path, where: str, source: str) -> dict[str, Any]:
+    """The raw config mapping a ``base`` reference names: a mapping, a YAML path, or a packaged name."""
+    if isinstance(ref, dict):
+        return copy.deepcopy(ref)
+    if not isinstance(ref, str):
+        raise ConfigError(f"expected a config path, a packaged name or a mapping, got {ref!r}", key=where, source=source)
+    from fuzzy_mujoco.io.resources import config_path
+
+    for cand in (folder / ref, Path(ref)):
+        if cand.is_file():
+            return read_yaml(cand)
+    name = ref if ref.endswith((".yaml", ".yml")) else ref + ".yaml"
+    try:
+        return read_yaml(config_path(name))
+    except FuzzyMujocoError:
+        raise ConfigError(f"no config file or packaged config {ref!r} (packaged names look like "
+                          "paper/ex1_controller1)", key=where, source=source) from None
+
+
+def _set_path(tree: dict[str, Any], path: list[str | int], value: Any, resolved: Mapping[str, Any], key: str) -> None:
+    """Set ``path`` (dotted parts and list indices) in the raw tree; a list not in it is copied from ``resolved``."""
+    node: Any = tree
+    full: Any = resolved
+    for i, part in enumerate(path[:-1]):
+        full = full[part] if isinstance(full, (dict, list)) and _has(full, part) else None
+        nxt = path[i + 1]
+        if isinstance(part, int):
+            child = node[part]
+        else:
+            child = node.get(part)
+            if isinstance(nxt, int) and not isinstance(child, list):
+                child = copy.deepcopy(full) if isinstance(full, list) else child  # e.g. x0 from the plant's default
+                node[part] = child
+            elif child is None:
+                child = node[part] = {}
+        if isinstance(nxt, int) and not (isinstance(child, list) and nxt < len(child)):
+            raise ConfigError(f"index {nxt} is out of range of {child!r}", key=key)
+        if not isinstance(nxt, int) and not isinstance(child, dict):
+            raise ConfigError(f"cannot set a key below {child!r}", key=key)
+        node = child
+    node[path[-1]] = copy.deepcopy(value)
+
+
+def _has(node: Any, part: str | int) -> bool:
+    return part in node if isinstance(node, dict) else isinstance(part, int) and part < len(node)
+
+
+class Plan:
+    """The runs of a spec: their swept values and resolved configs, computed from the run index."""
+
+    def __init__(self, spec: Spec):
+        self.spec = spec
+        self._paths = {k: parse_key(k, k, spec.source) for k in spec.swept_keys if k != "base"}
+        self._bases: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {}
+        refs = next((a.values[a.keys.index("base")] for a in spec.axes if "base" in a.keys), [spec.base])
+        for ref in refs:
+            self._base(ref)
+        self._seed_known = "seed" in BASE_DEFAULTS["sim"]
+
+    def _base(self, ref: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+        """(raw tree with the spec's overrides, its resolution) of one base reference, cached."""
+        tag = repr(ref)
+        if tag not in self._bases:
+            where = "base"
+            if isinstance(ref, str) and ref in self.spec.bases:
+                raw = copy.deepcopy(self.spec.bases[ref])
+            else:
+                raw = config_tree(ref, self.spec.folder, where, self.spec.source) if ref is not None else {}
+            if isinstance(ref, str):
+                self.spec.bases.setdefault(ref, copy.deepcopy(raw))  # sweep.yaml keeps what was read
+            for text in self.spec.overrides:
+                parts, value = parse_override(text)
+                _set_path(raw, list(parts), value, {}, ".".join(parts))
+            label = f"{self.spec.source}: base {ref}" if isinstance(ref, str) else f"{self.spec.source}: base"
+            resolved = resolve_config(raw, source=label)
+            self._bases[tag] = (raw, resolved)
+        return self._bases[tag]
+
+    def __len__(self) -> int:
+        return self.spec.n_runs
+
+    def values(self, run: int) -> dict[str, Any]:
+        """The swept values of run ``run``: each grid key's value and each sampled key's draw."""
+        if not 0 <= run < len(self):
+            raise IndexError(run)
+        point, sample = divmod(run, self.spec.n)
+        out: dict[str, Any] = {}
+        for axis in reversed(self.spec.axes):  # last axis fastest
+            point, j = divmod(point, len(axis))
+            for k, vals in zip(axis.keys, axis.values):
+                out[k] = vals[j]
+        out = {k: out[k] for a in self.spec.axes for k in a.keys}  # back to spec order
+        for key, (kind, args) in self.spec.distributions.items():
+            out[key] = draw(kind, args, self.spec.seed, sample, key)
+        return out
+
+    def raw_config(self, run: int, values: Mapping[str, Any] | None = None) -> dict[str, Any]:
+        """The raw config tree of run ``run`` (base, overrides, swept values, ``sim.seed``)."""
+        values = self.values(run) if values is None else values
+        raw, resolved = self._base(values.get("base", self.spec.base))
+        raw = copy.deepcopy(raw)
+        for key, value in values.items():
+            if key != "base":
+                _set_path(raw, self._paths[key], value, resolved, key)
+        if self._seed_known and "sim.seed" not in values:
+            raw.setdefault("sim", {})["seed"] = run_seed(self.spec.seed, run)
+        return raw
+
+    def config(self, run: int) -> dict[str, Any]:
+        """The resolved config of run ``run``; ConfigError naming the run and the key if it is invalid."""
+        source = f"{self.spec.source}: run {run}"
+        try:
+            return resolve_config(self.raw_config(run), source=source)
+        except ConfigError as exc:
+            raise ConfigError(exc.message, key=exc.key, source=source) from None
+
+    def validate(self, runs: Iterator[int] | None = None) -> int:
+        """Resolve every run's config (or those of ``runs``); the first bad one raises. Returns the count."""
+        count = 0
+        for run in (range(len(self)) if runs is None else runs):
+            self.config(run)
+            count += 1
+        return count

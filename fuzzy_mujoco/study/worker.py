@@ -1,0 +1,188 @@
+"""One worker of a sweep: a :class:`Runner` turns run indices into result rows.
+
+A backend builds one :class:`Runner` per worker (process, thread or Ray actor-less task) and calls
+:meth:`Runner.run_batch`. Everything a run costs lives behind :meth:`Runner.execute`, so a cheaper
+runner (one that keeps the MuJoCo model and the compiled chain across runs of the same structure) can
+replace it without touching the backends: pass its class as ``runner=`` to :func:`fuzzy_mujoco.study.sweep`.
+
+A row is a mapping of column → CSV cell (text): ``run``, the swept keys, ``status``, ``t_end``, every
+scalar metric (per-output metrics as ``name.1``, ``name.2``), ``wall_time_s`` and ``message``.
+Cells are written with ``repr`` for floats, so a table read back holds the very same numbers.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+import traceback
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+from fuzzy_mujoco.errors import FuzzyMujocoError, one_line
+from fuzzy_mujoco.study.expand import Plan
+
+# The metrics of fuzzy_mujoco.io.metrics and the plant's sign report, in the order the table shows them;
+# any other metric follows in alphabetical order.
+METRIC_ORDER = ("rms_error", "rms_error_tail", "iae", "ise", "max_abs_error_tail", "max_abs_torque",
+                "control_energy", "theta_norm_max", "theta_norm_final", "zeta_final", "nussbaum_max_abs",
+                "k0_final", "saturated_fraction", "true_D", "D_constant", "min_abs_leading_minor",
+                "G_definite", "n_steps")
+LEAD, TRAIL = ("status", "t_end"), ("wall_time_s", "message")
+FINISHED = ("completed", "diverged", "failed")  # a row with one of these is final; resume skips its run
+
+
+def cell(value: Any) -> str:
+    """A CSV cell: floats by ``repr`` (exact), booleans ``true``/``false``, None empty, lists as JSON."""
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value) if math.isfinite(value) else ("nan" if math.isnan(value) else ("inf" if value > 0 else "-inf"))
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, (list, tuple, dict)):
+        return json.dumps(value, separators=(",", ":"))
+    return one_line(str(value))
+
+
+def metric_cells(metrics: Mapping[str, Any]) -> dict[str, str]:
+    """Every scalar metric as a cell; a list of numbers as ``name.1``, ``name.2``, ... (one per output)."""
+    out: dict[str, str] = {}
+    for name, value in metrics.items():
+        if name in ("status", "message", "t_end", "wall_time_s"):
+            continue
+        if isinstance(value, (list, tuple)):
+            if all(isinstance(v, (int, float)) for v in value):
+                out.update({f"{name}.{i + 1}": cell(float(v) if not isinstance(v, bool) else v)
+                            for i, v in enumerate(value)})
+        elif isinstance(value, (int, float, str, bool)) or value is None:
+            out[name] = cell(value)
+    return out
+
+
+def metric_sort_key(column: str) -> tuple[int, str, int]:
+    """Order of metric columns: :data:`METRIC_ORDER`, then alphabetical; outputs numerically."""
+    name, _, idx = column.rpartition(".")
+    if not (idx.isdigit() and name):
+        name, idx = column, "0"
+    rank = METRIC_ORDER.index(name) if name in METRIC_ORDER else len(METRIC_ORDER)
+    return rank, name, int(idx)
+
+
+def order_columns(columns: list[str] | set[str], swept: list[str]) -> list[str]:
+    """The table's column order: run, swept keys, status, t_end, metrics, wall_time_s, message."""
+    metrics = sorted((c for c in columns if c not in ("run", *swept, *LEAD, *TRAIL)), key=metric_sort_key)
+    return ["run", *swept, *LEAD, *metrics, *TRAIL]
+
+
+class EventStop:
+    """The ``stop`` a run checks (``.set``, ``.reason``), backed by a threading or multiprocessing Event."""
+
+    def __init__(self, event: Any, reason: str = "interrupted"):
+        self._event = event
+        self.reason = reason
+
+    @property
+    def set(self) -> bool:
+        return bool(self._event is not None and self._event.is_set())
+
+
+@dataclass
+class Context:
+    """What every worker of one sweep shares: its plan, its folder and whether runs get folders."""
+
+    plan: Plan
+    out_dir: str
+    per_run_folders: bool = False
+    token: str = field(default_factory=lambda: uuid.uuid4().hex)  # tells one sweep's workers from another's
+
+
+def run_folder_name(run: int) -> str:
+    """``runs/000017``: the folder of run 17 (six digits sort up to a million runs)."""
+    return f"runs/{run:06d}"
+
+
+class Runner:
+    """Runs one index at a time: resolve its config, run it, make its row (never raises for a run's fault).
+
+    Parameters
+    ----------
+    context
+        The sweep's shared :class:`Context`.
+    stop
+        Checked by the run (``stop.set``) every chunk of steps; when set, the run ends as interrupted and
+        :meth:`run` returns None (its row is not written; ``--resume`` runs it again).
+    """
+
+    def __init__(self, context: Context, stop: Any = None):
+        self.context = context
+        self.stop = stop
+
+    def execute(self, cfg: Mapping[str, Any]) -> Any:
+        """Run one resolved config; returns a :class:`fuzzy_mujoco.io.result.RunResult`. Override to swap."""
+        from fuzzy_mujoco.sim.engine import run
+
+        return run(cfg, stop=self.stop)
+
+    def run(self, index: int) -> dict[str, str] | None:
+        """The row of run ``index``, or None if the sweep was stopped while it ran."""
+        plan = self.context.plan
+        values = plan.values(index)
+        t0 = time.perf_counter()
+        cfg = result = None
+        try:
+            cfg = plan.config(index)
+            result = self.execute(cfg)
+            status, message, metrics = result.status, result.message, dict(result.metrics)
+        except FuzzyMujocoError as exc:
+            status, message, metrics = "failed", one_line(str(exc)), {}
+        except Exception as exc:  # noqa: BLE001 - a run's own fault stays in its row; the sweep goes on
+            where = traceback.extract_tb(exc.__traceback__)[-1]
+            status = "failed"
+            message = one_line(f"{type(exc).__name__}: {exc} ({Path(where.filename).name}:{where.lineno})")
+            metrics = {}
+        if status == "interrupted" or (self.stop is not None and self.stop.set and status != "completed"):
+            return None
+        wall = time.perf_counter() - t0
+        row = {"run": str(index), **{k: cell(v) for k, v in values.items()}, "status": status,
+               "t_end": cell(metrics.get("t_end", 0.0)), **metric_cells(metrics),
+               "wall_time_s": cell(wall), "message": one_line(message or "")}
+        if cfg is not None and result is not None and self._wants_folder(index):
+            self._write_folder(index, cfg, result)
+        return row
+
+    def _wants_folder(self, index: int) -> bool:
+        """A run folder when the spec says ``per_run_folders: true`` or the run's config asks for series."""
+        if self.context.per_run_folders:
+            return True
+        asked = (self.context.plan.raw_config(index).get("output") or {}).get("timeseries")
+        return asked not in (None, "off", False)  # the key arrives with the flat-memory chain
+
+    def _write_folder(self, index: int, cfg: Mapping[str, Any], result: Any) -> None:
+        from fuzzy_mujoco.config.loader import dump_config
+        from fuzzy_mujoco.io.run_folder import write_config, write_metrics, write_timeseries
+
+        folder = Path(self.context.out_dir) / run_folder_name(index)
+        folder.mkdir(parents=True, exist_ok=True)
+        write_config(folder, dump_config(cfg))
+        write_metrics(folder, result.metrics)
+        write_timeseries(folder, result.series)
+
+    def run_batch(self, indices: list[int]) -> list[dict[str, str]]:
+        """Rows of ``indices`` in order, stopping early (fewer rows) when the sweep is stopped."""
+        rows = []
+        for i in indices:
+            if self.stop is not None and self.stop.set:
+                break
+            row = self.run(i)
+            if row is None:
+                break
+            rows.append(row)
+        return rows
+
+
+RunnerFactory = Callable[[Context, Any], Runner]
