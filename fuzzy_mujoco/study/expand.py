@@ -27,6 +27,8 @@ from fuzzy_mujoco.config.loader import BASE_DEFAULTS, parse_override, read_yaml,
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
 from fuzzy_mujoco.study.spec import Spec, parse_key
 
+KEEP_RESOLVED = 5000  # resolved configs validate() keeps for the runs (≈10 kB each)
+
 
 def run_seed(seed: int, run: int) -> int:
     """``sim.seed`` of run ``run``: the first 32-bit word of ``SeedSequence([seed, run])``."""
@@ -103,6 +105,14 @@ class Plan:
         for ref in refs:
             self._base(ref)
         self._seed_known = "seed" in BASE_DEFAULTS["sim"]
+        self._cache: dict[int, dict[str, Any]] = {}
+
+    def __getstate__(self) -> dict[str, Any]:
+        # resolved configs kept by validate() stay in this process (and in forked workers); Ray and
+        # spawned workers resolve again from the index
+        state = dict(self.__dict__)
+        state["_cache"] = {}
+        return state
 
     def _base(self, ref: Any) -> tuple[dict[str, Any], dict[str, Any]]:
         """(raw tree with the spec's overrides, its resolution) of one base reference, cached."""
@@ -155,16 +165,33 @@ class Plan:
 
     def config(self, run: int) -> dict[str, Any]:
         """The resolved config of run ``run``; ConfigError naming the run and the key if it is invalid."""
+        cached = self._cache.pop(run, None)
+        if cached is not None:
+            return cached
         source = f"{self.spec.source}: run {run}"
         try:
             return resolve_config(self.raw_config(run), source=source)
         except ConfigError as exc:
             raise ConfigError(exc.message, key=exc.key, source=source) from None
 
-    def validate(self, runs: Iterator[int] | None = None) -> int:
-        """Resolve every run's config (or those of ``runs``); the first bad one raises. Returns the count."""
+    def validate(self, runs: Iterator[int] | None = None, keep: int = KEEP_RESOLVED) -> int:
+        """Resolve every run's config (or those of ``runs``); the first bad one raises. Returns the count.
+
+        The first ``keep`` resolved configs are kept for :meth:`config` (each is handed out once), so a
+        small sweep resolves each run once, not twice; a large one keeps memory flat.
+        """
         count = 0
         for run in (range(len(self)) if runs is None else runs):
-            self.config(run)
+            cfg = self.config(run)
+            if count < keep:
+                self._cache[run] = cfg
             count += 1
         return count
+
+    def asks_series(self, run: int) -> bool:
+        """Whether run ``run``'s config sets ``output.timeseries`` to something other than off."""
+        values = self.values(run)
+        if "output.timeseries" in values:
+            return values["output.timeseries"] not in (None, "off", False)
+        raw, _ = self._base(values.get("base", self.spec.base))
+        return (raw.get("output") or {}).get("timeseries") not in (None, "off", False)

@@ -159,8 +159,7 @@ class Runner:
         """A run folder when the spec says ``per_run_folders: true`` or the run's config asks for series."""
         if self.context.per_run_folders:
             return True
-        asked = (self.context.plan.raw_config(index).get("output") or {}).get("timeseries")
-        return asked not in (None, "off", False)  # the key arrives with the flat-memory chain
+        return self.context.plan.asks_series(index)  # output.timeseries arrives with the flat-memory chain
 
     def _write_folder(self, index: int, cfg: Mapping[str, Any], result: Any) -> None:
         from fuzzy_mujoco.config.loader import dump_config
