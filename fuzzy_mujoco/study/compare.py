@@ -109,9 +109,10 @@ def compare_runs(runs: list[dict[str, Any]], out: Path, by: str | None, rerun: s
     written = _table_files(out, "runs", columns, rows)
     with_series = [(n, r["series"]) for n, r in zip(names, runs) if r["series"]][:MAX_RUNS_OVERLAID]
     if with_series:
-        from fuzzy_mujoco.study.figures import overlay_figure
+        if have_matplotlib():
+            from fuzzy_mujoco.study.figures import overlay_figure
 
-        written += overlay_figure(with_series, out)
+            written += overlay_figure(with_series, out)
         if rerun == "save":
             written.append(save_rrd(with_series, out / "compare.rrd"))
     return written
@@ -183,10 +184,25 @@ def compare_sweep(folder: Path, out: Path, by: str | None, metric: str) -> list[
     stem = folder.name
     written = _table_files(out, f"{stem}_points", [*grid, "runs", "completed", *list(points[0])[len(grid) + 2:]]
                            if points else grid, points)
-    from fuzzy_mujoco.study.figures import sweep_figures
+    if have_matplotlib():
+        from fuzzy_mujoco.study.figures import sweep_figures
 
-    written += sweep_figures(table, grid, info["sampled"], metric, out, stem)
+        written += sweep_figures(table, grid, info["sampled"], metric, out, stem)
     return written
+
+
+def have_matplotlib() -> bool:
+    """Whether figures can be drawn; without matplotlib, compare writes its tables and says so once."""
+    import importlib.util
+    import sys
+
+    if importlib.util.find_spec("matplotlib") is not None:
+        return True
+    if not getattr(have_matplotlib, "warned", False):
+        print('fuzzy-mujoco compare: no figures without matplotlib (pip install "fuzzy-mujoco[plot]"); '
+              "tables only", file=sys.stderr)
+        have_matplotlib.warned = True  # type: ignore[attr-defined]
+    return False
 
 
 def compare(paths: list[str | Path], *, by: str | None = None, out: str | Path | None = None,
