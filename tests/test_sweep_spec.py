@@ -133,3 +133,13 @@ def test_set_changes_the_spec_or_the_base():
                                                          "sim.timestep=0.002"])
     assert spec.n_runs == 6 and spec.overrides == ["sim.timestep=0.002"]
     assert Plan(spec).config(5)["sim"]["timestep"] == 0.002
+
+
+def test_the_stored_spec_numbers_the_runs_as_the_original():
+    # sweep.yaml is what --resume reads: its axes must come back in the same order (zip first here)
+    spec = check_spec({"grid": {"zip": {"controller.k0": [0.1, 0.2], "controller.k1": [0.3, 0.4]},
+                                "sim.duration": [1.0, 2.0, 3.0]}, "samples": {"n": 2, "seed": 1}})
+    again = check_spec(spec.to_mapping())
+    a, b = Plan(spec), Plan(again)
+    assert [a.values(i) for i in range(len(a))] == [b.values(i) for i in range(len(b))]
+    assert a.values(2) == {"controller.k0": 0.1, "controller.k1": 0.3, "sim.duration": 2.0}

@@ -149,7 +149,7 @@ def _sweep_spec(folder: Path) -> dict[str, Any]:
     grid = spec.get("grid") or {}
     grid_keys = [k for k in grid if k != "zip"]
     for block in (grid.get("zip") or []):
-        grid_keys += list(block)
+        grid_keys.append(next(iter(block)))  # a zip block is one axis: its first key stands for it
     sampled = [k for k in (spec.get("samples") or {}) if k not in ("n", "seed")]
     return {"grid": grid_keys, "sampled": sampled, "n": (spec.get("samples") or {}).get("n", 1)}
 

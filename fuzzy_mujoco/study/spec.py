@@ -49,6 +49,7 @@ class Axis:
 
     keys: list[str]
     values: list[list[Any]]  # values[j] is the list of key j
+    zipped: bool = False  # from a zip block (even of one key)
 
     def __len__(self) -> int:
         return len(self.values[0])
@@ -86,15 +87,14 @@ class Spec:
 
     def to_mapping(self) -> dict[str, Any]:
         """The spec as plain YAML-able data (what ``sweep.yaml`` holds)."""
+        # The axes keep their order (it numbers the runs): the zip blocks sit where the first one was,
+        # which is where the spec's ``zip`` key was.
         grid: dict[str, Any] = {}
-        zips = []
         for a in self.axes:
-            if len(a.keys) == 1:
+            if len(a.keys) == 1 and not a.zipped:
                 grid[a.keys[0]] = a.values[0]
             else:
-                zips.append(dict(zip(a.keys, a.values)))
-        if zips:
-            grid["zip"] = zips
+                grid.setdefault("zip", []).append(dict(zip(a.keys, a.values)))
         samples: dict[str, Any] = {"n": self.n, "seed": self.seed}
         samples.update({k: {kind: args} for k, (kind, args) in self.distributions.items()})
         return {"description": self.description, "base": self.base, "overrides": list(self.overrides),
@@ -175,7 +175,7 @@ def _axes(grid: Any, source: str) -> list[Axis]:
                 if len({len(v) for v in lists}) != 1:
                     lens = ", ".join(f"{k}: {len(v)}" for k, v in zip(keys, lists))
                     raise ConfigError(f"zipped lists must have the same length, got {lens}", key=where, source=source)
-                axes.append(Axis(keys, lists))
+                axes.append(Axis(keys, lists, zipped=True))
             continue
         parse_key(key, f"grid.{key}", source)
         axes.append(Axis([key], [_list(value, f"grid.{key}", source)]))
