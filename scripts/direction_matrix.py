@@ -2,85 +2,42 @@
 """What the unknown-direction controller tolerates: controller 3 for every Nussbaum function and
 Table 1 choice, on both plants, for both signs of G; and controllers 1 and 2 on the flipped plants.
 
-    python scripts/direction_matrix.py [--out docs/direction_matrix.md] [--functions N1,N3] [--set KEY=VALUE ...]
+    python scripts/direction_matrix.py [--out docs/studies/direction_matrix.md] [--functions N1,N3] [--set KEY=VALUE ...]
+        [--workers N]
 
-"converged" means the run completed with every tail RMS error below ``TRACK_TOL``.
+Now two sweeps (fuzzy_mujoco/configs/studies/direction_matrix.yaml and direction_known_sign.yaml) and
+their tables (scripts/study_tables.py); "converged" means the run completed with every tail RMS error
+below ``study_tables.TRACK_TOL``.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
+from pathlib import Path
 
-from _tables import cell, emit
-from fuzzy_mujoco.config.loader import load_config
-from fuzzy_mujoco.sim.engine import run
-from fuzzy_mujoco.paper.nussbaum_functions import NUSSBAUM_FUNCTIONS
+from _tables import emit
+from study_tables import direction
 from fuzzy_mujoco.io.resources import config_path
-
-TRACK_TOL = 0.05  # rad: the tail RMS below which a run counts as tracking
-PLANTS = {"arm": "ex1", "academic": "ex2"}
-
-
-def verdict(m: dict) -> str:
-    if m["status"] != "completed":
-        return m["status"]
-    return "converged" if max(m["rms_error_tail"]) < TRACK_TOL else "not tracking"
-
-
-def one(plant: str, controller: int, direction: int, extra: list[str]) -> dict:
-    cfg = load_config(config_path(f"paper/{PLANTS[plant]}_controller{controller}.yaml"),
-                      [f"plant.control_direction={direction}", *extra])
-    m = run(cfg).metrics
-    return dict(verdict=verdict(m), tail=m.get("rms_error_tail"), umax=m.get("max_abs_torque"),
-                zeta=m.get("zeta_final"), t_end=m["t_end"], message=m.get("message", ""))
-
-
-def matrix(functions: list[str], overrides: list[str]) -> str:
-    lines = ["| plant | sign of G | N | choice | result | tail RMS e | peak \\|u\\| | ζ final | t_end (s) |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    results: dict[tuple, dict] = {}
-    for plant in PLANTS:
-        for direction in (1, -1):
-            for fn in functions:
-                for choice in (1, 2, 3, 4):
-                    r = one(plant, 3, direction, [f"controller.nussbaum.function={fn}",
-                                                   f"controller.nussbaum.choice={choice}", *overrides])
-                    results[plant, direction, fn, choice] = r
-                    lines.append(f"| {plant} | {direction:+d} | {fn} | {choice} | {r['verdict']} | {cell(r['tail'])} | "
-                                 f"{cell(r['umax'])} | {cell(r['zeta'])} | {r['t_end']:.3g} |")
-    summary = ["| N | " + " | ".join(f"{p}: choices that converge for both signs" for p in PLANTS)
-               + " | worst peak \\|u\\| among those |", "|---|" + "---|" * (len(PLANTS) + 1)]
-    for fn in functions:
-        cells, peaks = [], []
-        for plant in PLANTS:
-            ok = [c for c in (1, 2, 3, 4)
-                  if all(results[plant, d, fn, c]["verdict"] == "converged" for d in (1, -1))]
-            cells.append(", ".join(map(str, ok)) if ok else "none")
-            peaks += [max(results[plant, d, fn, c]["umax"]) for c in ok for d in (1, -1)]
-        summary.append(f"| {fn} | " + " | ".join(cells) + f" | {cell(max(peaks)) if peaks else '–'} |")
-    lines = ["Sign-agnostic in this discrete-time simulation (one Table 1 choice that converges whatever the",
-             "sign of G):", "", *summary, "", *lines]
-    lines += ["", "| plant | sign of G | controller | result | tail RMS e | peak \\|u\\| | t_end (s) |",
-              "|---|---|---|---|---|---|---|"]
-    for plant in PLANTS:
-        for controller in (1, 2):
-            for direction in (1, -1):
-                r = one(plant, controller, direction, overrides)
-                lines.append(f"| {plant} | {direction:+d} | {controller} | {r['verdict']} | {cell(r['tail'])} | "
-                             f"{cell(r['umax'])} | {r['t_end']:.3g} |")
-    return "\n".join(lines) + "\n"
+from fuzzy_mujoco.study.driver import run_sweep
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", help="also write the tables to this markdown file")
-    ap.add_argument("--functions", default=",".join(NUSSBAUM_FUNCTIONS),
-                    help="comma-separated Nussbaum functions (default: all)")
+    ap.add_argument("--functions", help="comma-separated Nussbaum functions (default: those of the spec)")
     ap.add_argument("--set", dest="sets", action="append", default=[])
+    ap.add_argument("--workers", type=int)
     args = ap.parse_args(argv)
-    text = matrix(args.functions.split(","), args.sets)
-    emit(text, args.out)
+    sets = list(args.sets)
+    if args.functions:
+        sets.append("grid.controller.nussbaum.function=[" + args.functions + "]")
+    with tempfile.TemporaryDirectory() as tmp:
+        run_sweep(config_path("studies/direction_matrix.yaml"), sets=sets, out=Path(tmp) / "c3", workers=args.workers)
+        run_sweep(config_path("studies/direction_known_sign.yaml"), sets=args.sets, out=Path(tmp) / "c12",
+                  workers=args.workers)
+        emit(direction(str(Path(tmp) / "c3"), str(Path(tmp) / "c12")), args.out)
     return 0
 
 

@@ -1,63 +1,41 @@
 #!/usr/bin/env python
 """The largest physics step at which each experiment of Section 5 converges.
 
-    python scripts/timestep_study.py [--experiments ex1_controller3,...] [--out docs/timesteps.md]
+    python scripts/timestep_study.py [--experiments ex1_controller3,...] [--out docs/studies/timestep.md] [--workers N]
 
-For each experiment, steps from the grid are tried from the smallest up; the answer is the largest
-step such that it and every smaller one converge (run completes over the config's duration with
-every tail RMS error below ``TRACK_TOL``). The discrete loop's stability depends on the step because
-the effective gain (γ1 for the PI law's proportional term, times |N(ζ)| for controller 3) is large.
+Now the sweep fuzzy_mujoco/configs/studies/timestep.yaml and its table (scripts/study_tables.py): for
+each experiment, the largest step of the grid such that it and every smaller one converge (run
+completes over the config's duration with every tail RMS error below ``study_tables.TRACK_TOL``).
+The discrete loop's stability depends on the step because the effective gain (γ1 for the PI law's
+proportional term, times |N(ζ)| for controller 3) is large.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
+from pathlib import Path
 
 from _tables import emit
-from fuzzy_mujoco.config.loader import load_config
-from fuzzy_mujoco.sim.engine import run
+from study_tables import timestep
 from fuzzy_mujoco.io.resources import config_path
-
-TRACK_TOL = 0.05  # rad
-GRID = (1e-4, 2e-4, 2.5e-4, 3e-4, 4e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2)
-EXPERIMENTS = ("ex1_controller1", "ex1_controller2", "ex1_controller3",
-               "ex2_controller1", "ex2_controller2", "ex2_controller3")
-
-
-def converges(name: str, dt: float, overrides: list[str]) -> tuple[bool, str]:
-    cfg = load_config(config_path(f"paper/{name}.yaml"), [f"sim.timestep={dt!r}", *overrides])
-    m = run(cfg).metrics
-    if m["status"] != "completed":
-        return False, f"{m['status']} at t = {m['t_end']:.3g} s"
-    tail = max(m["rms_error_tail"])
-    return tail < TRACK_TOL, f"tail RMS {tail:.2g}"
-
-
-def study(names, overrides) -> str:
-    lines = ["| experiment | largest converging dt (s) | first failing dt (s) | what failed |", "|---|---|---|---|"]
-    for name in names:
-        best, fail, why = None, None, ""
-        for dt in GRID:
-            ok, note = converges(name, dt, overrides)
-            if not ok:
-                fail, why = dt, note
-                break
-            best = dt
-        lines.append(f"| {name} | {best if best is not None else '< ' + str(GRID[0])} | "
-                     f"{fail if fail is not None else '> ' + str(GRID[-1])} | {why} |")
-        print(lines[-1], flush=True)
-    return "\n".join(lines) + "\n"
+from fuzzy_mujoco.study.driver import run_sweep
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--experiments", default=",".join(EXPERIMENTS))
+    ap.add_argument("--experiments", help="comma-separated paper configs (default: the six of the spec)")
     ap.add_argument("--out")
     ap.add_argument("--set", dest="sets", action="append", default=[])
+    ap.add_argument("--workers", type=int)
     args = ap.parse_args(argv)
-    text = study(args.experiments.split(","), args.sets)
-    emit(text, args.out, echo=False)  # rows were printed as they came
+    sets = list(args.sets)
+    if args.experiments:
+        sets.append("grid.base=[" + ", ".join(f"paper/{e}" for e in args.experiments.split(",")) + "]")
+    with tempfile.TemporaryDirectory() as tmp:
+        run_sweep(config_path("studies/timestep.yaml"), sets=sets, out=Path(tmp) / "s", workers=args.workers)
+        emit(timestep(str(Path(tmp) / "s")), args.out)
     return 0
 
 
