@@ -147,21 +147,22 @@ def save_rrd(runs: list[tuple[str, Mapping[str, np.ndarray]]], path: Path) -> Pa
 def _sweep_spec(folder: Path) -> dict[str, Any]:
     spec = yaml.safe_load((folder / SPEC_NAME).read_text()) if (folder / SPEC_NAME).is_file() else {}
     grid = spec.get("grid") or {}
-    grid_keys = [k for k in grid if k != "zip"]
-    for block in (grid.get("zip") or []):
-        grid_keys.append(next(iter(block)))  # a zip block is one axis: its first key stands for it
+    grid_keys = []
+    for k, v in grid.items():  # in the order of the axes; a zip block is one axis, named by its first key
+        grid_keys += [next(iter(b)) for b in v] if k == "zip" else [k]
     sampled = [k for k in (spec.get("samples") or {}) if k not in ("n", "seed")]
     return {"grid": grid_keys, "sampled": sampled, "n": (spec.get("samples") or {}).get("n", 1)}
 
 
 def point_rows(table: list[dict[str, Any]], grid: list[str], metric: str) -> list[dict[str, Any]]:
-    """Per grid point: runs, completed, and the mean / median / max of ``metric`` over its samples."""
+    """Per grid point: runs, completed, and the mean / median / max of ``metric`` over its completed runs."""
     groups: dict[tuple, list[dict[str, Any]]] = {}
     for r in table:
         groups.setdefault(tuple(r.get(k) for k in grid), []).append(r)
     out = []
     for key, rows in groups.items():
-        vals = [float(r[metric]) for r in rows if isinstance(r.get(metric), (int, float))]
+        vals = [float(r[metric]) for r in rows
+                if isinstance(r.get(metric), (int, float)) and r.get("status") == "completed"]
         done = sum(r.get("status") == "completed" for r in rows)
         out.append({**dict(zip(grid, key)), "runs": len(rows), "completed": done,
                     f"mean {metric}": statistics.fmean(vals) if vals else "",

@@ -78,7 +78,10 @@ def _ordered(values: list[Any]) -> list[Any]:
 
 
 def _metric(rows: list[dict[str, Any]], metric: str) -> np.ndarray:
-    return np.array([_num(r.get(metric)) if _num(r.get(metric)) is not None else np.nan for r in rows])
+    """The metric of each row; NaN where the run did not complete (a diverged run's figures cover only
+    the time it reached, so they are left out of means, bands and boxes)."""
+    return np.array([_num(r.get(metric)) if _num(r.get(metric)) is not None and r.get("status") == "completed"
+                     else np.nan for r in rows])
 
 
 def line_plot(table: list[dict[str, Any]], key: str, metric: str, path: Path) -> Path:
@@ -119,14 +122,21 @@ def heatmap(table: list[dict[str, Any]], keys: list[str], metric: str, path: Pat
             v = v[np.isfinite(v)]
             grid[i, j] = v.mean() if v.size else np.nan
     fig, ax = plt.subplots(figsize=(1.2 + 0.9 * len(xs), 1.0 + 0.6 * len(ys)))
-    im = ax.imshow(grid, aspect="auto", cmap="viridis")
+    finite = grid[np.isfinite(grid)]
+    norm = None
+    if finite.size and finite.min() > 0 and finite.max() / finite.min() > 100:
+        from matplotlib.colors import LogNorm
+
+        norm = LogNorm(finite.min(), finite.max())  # errors spanning decades: a log colour scale
+    im = ax.imshow(grid, aspect="auto", cmap="viridis", norm=norm)
     for (i, j), v in np.ndenumerate(grid):
-        ax.text(j, i, "–" if not np.isfinite(v) else f"{v:.3g}", ha="center", va="center", fontsize=7, color="w")
+        ax.text(j, i, "none completed" if not np.isfinite(v) else f"{v:.3g}", ha="center", va="center",
+                fontsize=6, color="w" if np.isfinite(v) else "k")
     ax.set_xticks(range(len(xs)), [str(x) for x in xs], fontsize=7)
     ax.set_yticks(range(len(ys)), [str(y) for y in ys], fontsize=7)
     ax.set_xlabel(keys[1])
     ax.set_ylabel(keys[0])
-    fig.colorbar(im, ax=ax, label=f"mean {metric}")
+    fig.colorbar(im, ax=ax, label=f"mean {metric} (completed runs)")
     return _save(fig, path)
 
 
