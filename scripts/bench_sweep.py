@@ -54,6 +54,18 @@ def bench(runs: int = 16, small: int = 1000, ray: bool = True) -> dict[str, floa
         tr, n = _time(_spec(runs * w, 20.0), w, backend="ray")
         out[f"ray, {w} workers (incl. start): runs/s"] = n / tr
         out[f"ray, {w} workers (incl. start): efficiency"] = (n / tr) / (w * out["1 worker: runs/s"])
+        import ray as _ray
+
+        from fuzzy_mujoco.study.backends import start_ray
+
+        start_ray(None, w)  # an instance that is already up, as on a cluster: the sweep reuses it
+        try:
+            _time(_spec(2 * w, 0.01), w, backend="ray")  # the workers import the package once
+            tr, n = _time(_spec(runs * w, 20.0), w, backend="ray")
+        finally:
+            _ray.shutdown()
+        out[f"ray, {w} workers (instance up): runs/s"] = n / tr
+        out[f"ray, {w} workers (instance up): efficiency"] = (n / tr) / (w * out["1 worker: runs/s"])
     for mode in ("process", "thread"):
         ts, n = _time(_spec(small, 0.1), w, mode=mode)
         out[f"{small} runs of 100 steps, {w} workers ({mode}): s"] = ts
