@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     fig = bench(args.runs, args.small, not args.no_ray)
     load = os.getloadavg()[0]
-    lines = [f"| figure | value |", "|---|---|"] + [f"| {k} | {v:.3g} |" for k, v in fig.items()]
+    lines = ["| figure | value |", "|---|---|"] + [f"| {k} | {v:.3g} |" for k, v in fig.items()]
     lines.append(f"\n(load average at the end: {load:.2f} on {os.cpu_count()} cores)")
     text = "\n".join(lines) + "\n"
     print(text)

@@ -42,8 +42,8 @@ def payload(folder: str) -> str:
     rows = read_table(folder)
     bases = list(dict.fromkeys(r["base"] for r in rows))
     head = "| controller | " + " | ".join(f"me ∈ [{lo:g}, {hi:g})" for lo, hi in ME_BINS) + " | all 50 |"
-    lines = ["Median of the worst output's tail RMS error (rad) per payload bin; runs that did not complete "
-             "are counted as `n diverged`.", "", head, "|---|" + "---|" * (len(ME_BINS) + 1)]
+    lines = [("Median of the worst output's tail RMS error (rad) per payload bin; runs that did not complete "
+              "are counted as `n diverged`."), "", head, "|---|" + "---|" * (len(ME_BINS) + 1)]
     for b in bases:
         cells = []
         for lo, hi in (*ME_BINS, (0.0, 99.0)):
@@ -53,8 +53,8 @@ def payload(folder: str) -> str:
             cell = f"{statistics.median(ok):.3g}" if ok else "–"
             cells.append(cell + (f" ({bad}/{len(sel)} diverged)" if bad else "") + ("" if sel else " (no run)"))
         lines.append(f"| {short(b)} | " + " | ".join(cells) + " |")
-    lines += ["", "| controller | completed | median tail RMS | max tail RMS | lightest me that diverged (kg) | "
-              "peak \\|u\\| median (N·m) |", "|---|---|---|---|---|---|"]
+    lines += ["", ("| controller | completed | median tail RMS | max tail RMS | lightest me that diverged (kg) | "
+                   "peak \\|u\\| median (N·m) |"), "|---|---|---|---|---|---|"]
     for b in bases:
         sel = [r for r in rows if r["base"] == b]
         ok = [r for r in sel if r["status"] == "completed"]
@@ -88,8 +88,8 @@ def direction(folder: str, known: str | None = None) -> str:
             ok = [c for c in (1, 2, 3, 4) if all(res.get((plant, d, fn, c)) == "converged" for d in (1, -1))]
             cells.append(", ".join(map(str, ok)) or "none")
         summary.append(f"| {fn} | " + " | ".join(cells) + " |")
-    out = ["Controller 3 (sign-agnostic in this discrete-time simulation when one Table 1 choice converges for "
-           "both signs of G):", "", *summary, "", *lines]
+    out = [("Controller 3 (sign-agnostic in this discrete-time simulation when one Table 1 choice converges for "
+            "both signs of G):"), "", *summary, "", *lines]
     if known:
         out += ["", "Controllers 1 and 2 (which assume the sign of G is known):", "",
                 "| experiment | sign of G | result | tail RMS e | t_end (s) | message |", "|---|---|---|---|---|---|"]
@@ -121,8 +121,8 @@ def timestep(folder: str) -> str:
 def gain(folder: str) -> str:
     rows = read_table(folder)
     sig = sorted({r["controller.adaptation.sigma"] for r in rows})
-    lines = ["Worst output's tail RMS error (rad) of controller 1 on Example 1; rows γ0 = γ1, columns σ, one "
-             "table per k0.", ""]
+    lines = [("Worst output's tail RMS error (rad) of controller 1 on Example 1; rows γ0 = γ1, columns σ, one "
+              "table per k0."), ""]
     for k0 in sorted({r["controller.k0"] for r in rows}):
         lines += [f"k0 = {k0:g}:", "", "| γ \\ σ | " + " | ".join(f"{s:g}" for s in sig) + " |",
                   "|---|" + "---|" * len(sig)]

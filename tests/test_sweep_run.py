@@ -47,7 +47,7 @@ def reference(tmp_path_factory):
 
 
 def test_the_table_has_one_row_per_run_with_the_documented_columns(reference):
-    out, outcome = reference
+    out, _ = reference
     rows = _rows(out)
     assert [int(r["run"]) for r in rows] == list(range(12))
     header = list(rows[0])
@@ -57,7 +57,7 @@ def test_the_table_has_one_row_per_run_with_the_documented_columns(reference):
     assert header[-2:] == ["wall_time_s", "message"]
     # each row is exactly the run of its config: the same metrics as fuzzy_mujoco.sim.engine.run
     for r in rows[:3] + rows[6:7]:
-        sets = [f"sim.duration=1.0", f"controller.adaptation.sigma={r['controller.adaptation.sigma']}",
+        sets = ["sim.duration=1.0", f"controller.adaptation.sigma={r['controller.adaptation.sigma']}",
                 f"sim.divergence_bound={r['sim.divergence_bound']}", f"plant.params.me={r['plant.params.me']}"]
         m = run(load_config(None, sets)).metrics
         assert r["status"] == m["status"] and float(r["t_end"]) == m["t_end"]

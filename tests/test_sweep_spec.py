@@ -105,7 +105,7 @@ def test_the_cli_reports_a_bad_run_in_one_line_with_exit_2(tmp_path):
     spec = tmp_path / "bad.yaml"
     spec.write_text("grid:\n  controller.adaptation.sigma: [0.005, 0.01, -2]\n")
     proc = subprocess.run([sys.executable, "-m", "fuzzy_mujoco.cli.study", "sweep", str(spec), "--out",
-                           str(tmp_path / "s")], capture_output=True, text=True, timeout=120)
+                           str(tmp_path / "s")], check=False, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.strip() == (f"fuzzy-mujoco: error: {spec}: run 2: controller.adaptation.sigma: expected a "
                                    "non-negative number, got [-2.0, -2.0]")

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Callable
+from collections.abc import Callable
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
 
@@ -56,8 +56,8 @@ def _summary(outcome, rank_by: str) -> list[str]:
     from fuzzy_mujoco.study.results import ResultsTable
 
     counts = ", ".join(f"{v} {k}" for k, v in sorted(outcome.counts.items())) or "no runs"
-    lines = [f"sweep {outcome.folder}: {sum(outcome.counts.values())}/{outcome.n_runs} runs ({counts}) "
-             f"in {outcome.wall_time:.3g} s"]
+    lines = [(f"sweep {outcome.folder}: {sum(outcome.counts.values())}/{outcome.n_runs} runs ({counts}) "
+              f"in {outcome.wall_time:.3g} s")]
     if outcome.missing:
         lines.append(f"stopped with {outcome.missing} runs left: fuzzy-mujoco sweep --resume {outcome.folder}")
     best, worst = outcome.best, outcome.worst

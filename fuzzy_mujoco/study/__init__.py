@@ -27,4 +27,4 @@ def compare(paths: Any, **kwargs: Any) -> Any:
     return _compare(paths, **kwargs)
 
 
-__all__ = ["sweep", "load_sweep", "compare"]
+__all__ = ["compare", "load_sweep", "sweep"]

@@ -20,7 +20,8 @@ import multiprocessing as mp
 import os
 import signal
 import threading
-from typing import Any, Iterator
+from collections.abc import Iterator
+from typing import Any
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
 from fuzzy_mujoco.study.worker import Context, EventStop, Runner
@@ -47,7 +48,7 @@ def warm_up(context: Context, runner_cls: type[Runner], first: int) -> None:
         cfg = copy.deepcopy(context.plan.config(first))
         cfg["sim"]["duration"] = 2 * cfg["sim"]["timestep"]
         runner_cls(context, None).execute(cfg)
-    except Exception:  # noqa: BLE001 - the run itself will report its problem in its row
+    except Exception:  # noqa: BLE001, S110 - the run itself will report its problem in its row
         pass
 
 
@@ -115,8 +116,8 @@ def run_local(context: Context, runner_cls: type[Runner], work: Iterator[list[in
     ctx = mp.get_context(method)
     event = ctx.Event()
     with cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_process_init,
-                                initargs=(context, runner_cls, event)) as pool:
-        yield from _drain(pool, lambda b: pool.submit(_process_batch, b), work, workers, stop, event)
+                                initargs=(context, runner_cls, event)) as procs:
+        yield from _drain(procs, lambda b: procs.submit(_process_batch, b), work, workers, stop, event)
 
 
 def default_workers() -> int:
@@ -186,7 +187,7 @@ def run_ray(context: Context, runner_cls: type[Runner], work: Iterator[list[int]
                 for ref in pending:
                     try:
                         yield ray.get(ref)
-                    except Exception:  # noqa: BLE001 - a cancelled batch: its runs stay missing
+                    except Exception:  # noqa: BLE001, S110 - a cancelled batch: its runs stay missing
                         pass
                 return
             done, pending = ray.wait(pending, num_returns=1, timeout=POLL_S)

@@ -16,8 +16,9 @@ import io
 import json
 import re
 import statistics
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import yaml
@@ -84,7 +85,7 @@ def _table_files(out: Path, stem: str, columns: list[str], rows: list[dict[str, 
 
 def _md(v: Any) -> str:
     """A Markdown cell: numbers to 4 significant digits (integers as they are), ``|`` escaped."""
-    if isinstance(v, bool) or isinstance(v, int):
+    if isinstance(v, (bool, int)):
         return str(v)
     if isinstance(v, float):
         return f"{v:.4g}"

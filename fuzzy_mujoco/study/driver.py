@@ -15,9 +15,10 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import yaml
 
@@ -236,4 +237,4 @@ def sweep(spec: str | Path | Mapping[str, Any] | None = None, **kwargs: Any) -> 
         return read_table(outcome.folder)
 
 
-__all__ = ["sweep", "run_sweep", "load_spec", "Outcome", "ConfigError"]
+__all__ = ["ConfigError", "Outcome", "load_spec", "run_sweep", "sweep"]

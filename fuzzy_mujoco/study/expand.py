@@ -18,12 +18,18 @@ from __future__ import annotations
 import copy
 import math
 import zlib
+from collections.abc import Iterator, Mapping
 from pathlib import Path
-from typing import Any, Iterator, Mapping
+from typing import Any
 
 import numpy as np
 
-from fuzzy_mujoco.config.loader import BASE_DEFAULTS, parse_override, read_yaml, resolve_config
+from fuzzy_mujoco.config.loader import (
+    BASE_DEFAULTS,
+    parse_override,
+    read_yaml,
+    resolve_config,
+)
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
 from fuzzy_mujoco.study.spec import Spec, parse_key
 
@@ -71,7 +77,7 @@ def _set_path(tree: dict[str, Any], path: list[str | int], value: Any, resolved:
     node: Any = tree
     full: Any = resolved
     for i, part in enumerate(path[:-1]):
-        full = full[part] if isinstance(full, (dict, list)) and _has(full, part) else None
+        full = full[part] if isinstance(full, (dict, list)) and _has(full, part) else None  # type: ignore[index]
         nxt = path[i + 1]
         if isinstance(part, int):
             child = node[part]

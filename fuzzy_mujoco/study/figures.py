@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import io
 import math
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -192,7 +193,7 @@ def sweep_figures(table: list[dict[str, Any]], grid: list[str], sampled: list[st
         written.append(heatmap(table, grid[:2], metric, out / f"{stem}_{safe}_heatmap.png"))
         for k in grid:
             written.append(line_plot(table, k, metric, out / f"{stem}_{safe}_vs_{k}.png"))
-    counts = {}
+    counts: dict[tuple, int] = {}
     for r in table:
         pt = tuple(r.get(k) for k in grid)
         counts[pt] = counts.get(pt, 0) + 1

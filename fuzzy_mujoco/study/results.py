@@ -14,8 +14,9 @@ from __future__ import annotations
 import csv
 import io
 import os
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
 from fuzzy_mujoco.io.safe_write import atomic_write_bytes
@@ -70,7 +71,7 @@ class ResultsTable:
                 self.done.add(int(r["run"]))
                 keep.append(r)
         self.header = order_columns(set(header), self.swept) if header else []
-        self._file = None
+        self._file: Any = None
         if header and (len(keep) != len(rows) or header != self.header):
             self._rewrite(keep)
 

@@ -26,9 +26,10 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 from fuzzy_mujoco.config.loader import parse_override, read_yaml
 from fuzzy_mujoco.errors import ConfigError
@@ -283,9 +284,9 @@ def check_spec(raw: Mapping[str, Any], source: str = "<spec>", folder: Path | No
 
 def set_spec_key(raw: dict[str, Any], text: str) -> bool:
     """Apply one ``--set`` meant for the spec (``grid.*``, ``samples.*``, ``seed``, ...); False if it is not."""
-    key, _, value = text.partition("=")
+    key, eq, _ = text.partition("=")
     head = key.split(".", 1)[0]
-    if head not in ("grid", "samples", "seed", "per_run_folders", "rank_by") or not _:
+    if head not in ("grid", "samples", "seed", "per_run_folders", "rank_by") or not eq:
         return False
     _, parsed = parse_override(text)
     if head in ("grid", "samples") and "." in key:

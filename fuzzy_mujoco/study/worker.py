@@ -17,9 +17,10 @@ import math
 import time
 import traceback
 import uuid
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
 
 from fuzzy_mujoco.errors import FuzzyMujocoError, one_line
 from fuzzy_mujoco.study.expand import Plan
@@ -163,7 +164,11 @@ class Runner:
 
     def _write_folder(self, index: int, cfg: Mapping[str, Any], result: Any) -> None:
         from fuzzy_mujoco.config.loader import dump_config
-        from fuzzy_mujoco.io.run_folder import write_config, write_metrics, write_timeseries
+        from fuzzy_mujoco.io.run_folder import (
+            write_config,
+            write_metrics,
+            write_timeseries,
+        )
 
         folder = Path(self.context.out_dir) / run_folder_name(index)
         folder.mkdir(parents=True, exist_ok=True)
