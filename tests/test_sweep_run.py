@@ -166,3 +166,18 @@ def test_resume_refuses_a_different_spec(reference, tmp_path):
 
     with pytest.raises(FuzzyMujocoError, match="is not the spec this sweep was started with"):
         run_sweep({**SPEC, "samples": {**SPEC["samples"], "n": 4}}, resume=reference[0], workers=1)
+
+
+def test_the_cli_summary_ranks_runs_and_exit_3_says_some_diverged(tmp_path, capsys):
+    from fuzzy_mujoco.cli.study import main
+
+    spec = tmp_path / "s.yaml"
+    spec.write_text(yaml.safe_dump({**SPEC, "overrides": ["sim.duration=0.3"]}))
+    code = main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "1", "--rank-by", "iae.2"])
+    out = capsys.readouterr().out.splitlines()
+    assert code == 3
+    assert out[0] == f"sweep {tmp_path / 'o'}: 12/12 runs (6 completed, 6 diverged) in " + out[0].split(" in ")[-1]
+    best = out[out.index("best by iae.2:") + 1: out.index("worst by iae.2:")]
+    done = [r for r in _rows(tmp_path / "o") if r["status"] == "completed"]  # a diverged run's iae is partial
+    rows = sorted(done, key=lambda r: (float(r["iae.2"]), int(r["run"])))
+    assert [ln.split(":")[0].strip() for ln in best] == [f"run {r['run']}" for r in rows[:3]]

@@ -150,9 +150,15 @@ def _install_stop(stop: threading.Event) -> dict:
 
 
 def _rank(rows: list[dict[str, str]], metric: str, k: int = 3) -> tuple[list[dict], list[dict]]:
-    """(best k, worst k) rows by ``metric`` (smaller is better); rows without a finite value are left out."""
+    """(best k, worst k) completed rows by ``metric`` (smaller is better).
+
+    Runs that did not complete are left out: their metrics cover only the time they reached, so a run
+    that diverged early would look best by an integral such as ``iae``.
+    """
     scored = []
     for r in rows:
+        if r.get("status") != "completed":
+            continue
         try:
             v = float(r.get(metric) or "nan")
         except ValueError:
