@@ -29,11 +29,17 @@ def _spec(n_runs: int, duration: float) -> dict:
             "samples": {"n": n_runs, "seed": 1, "plant.params.me": {"uniform": [1.5, 2.5]}}}
 
 
+CPU: dict[str, float] = {}  # CPU seconds (this process and its reaped children) of the last _time call
+
+
 def _time(spec: dict, workers: int, backend: str = "local", mode: str | None = None) -> tuple[float, int]:
     with tempfile.TemporaryDirectory() as tmp:
+        c0 = os.times()
         t0 = time.perf_counter()
         o = run_sweep(spec, out=Path(tmp) / "s", workers=workers, backend=backend, local_mode=mode)
         wall = time.perf_counter() - t0
+        c1 = os.times()
+    CPU["last"] = sum(getattr(c1, k) - getattr(c0, k) for k in ("user", "system", "children_user", "children_system"))
     if o.counts.get("completed") != o.n_runs:
         raise RuntimeError(f"bench sweep did not complete: {o.counts}")
     return wall, o.n_runs
@@ -46,10 +52,14 @@ def bench(runs: int = 16, small: int = 1000, ray: bool = True) -> dict[str, floa
     _time(_spec(2, 0.01), 1)  # loads the compiled kernels once, outside every timing
     t1, n = _time(_spec(runs, 20.0), 1)
     out["1 worker: runs/s"] = n / t1
+    out["1 worker: CPU s per run"] = cpu1 = CPU["last"] / n
     for mode in ("process", "thread"):
         tw, n = _time(_spec(runs * w, 20.0), w, mode=mode)
         out[f"{w} workers ({mode}): runs/s"] = n / tw
         out[f"{w} workers ({mode}): efficiency"] = (n / tw) / (w * out["1 worker: runs/s"])
+        # what the backend itself costs, whatever else runs on the machine: CPU per run against 1 worker's
+        out[f"{w} workers ({mode}): CPU s per run"] = CPU["last"] / n
+        out[f"{w} workers ({mode}): CPU efficiency"] = cpu1 / (CPU["last"] / n)
     if ray:
         tr, n = _time(_spec(runs * w, 20.0), w, backend="ray")
         out[f"ray, {w} workers (incl. start): runs/s"] = n / tr

@@ -87,7 +87,14 @@ def _drain(pool: cf.Executor, submit: Any, work: Iterator[list[int]], workers: i
         if stop.is_set() and remote_stop is not None:
             remote_stop.set()
         for fut in done:
-            yield fut.result()
+            try:
+                rows = fut.result()
+            except cf.process.BrokenProcessPool:
+                # a worker died (killed, out of memory, a crash in native code): stop cleanly; the rows
+                # finished so far are on disk and --resume runs the rest
+                raise FuzzyMujocoError("a worker process died while running its batch; the finished rows are kept, "
+                                       "resume with: fuzzy-mujoco sweep --resume DIR") from None
+            yield rows
 
 
 def run_local(context: Context, runner_cls: type[Runner], work: Iterator[list[int]], workers: int,
