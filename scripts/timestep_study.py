@@ -19,6 +19,7 @@ from pathlib import Path
 
 from _tables import emit
 from study_tables import timestep
+
 from fuzzy_mujoco.io.resources import config_path
 from fuzzy_mujoco.study.driver import run_sweep
 
