@@ -161,9 +161,10 @@ def start_ray(address: str | None, workers: int) -> bool:
     if address:
         ray.init(address=address, log_to_driver=False, configure_logging=False)
     else:
-        # a private instance for this sweep, on loopback only, without the dashboard
-        ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False, configure_logging=False,
-                 _node_ip_address="127.0.0.1")
+        # A private instance for this sweep, without the dashboard. Ray's own gRPC servers still listen on
+        # every interface (Ray 2.60 resolves 127.0.0.1 to the node's reachable address; seen with ss -ltnp),
+        # behind its token authentication: --backend ray is the command line's opt-in to those sockets.
+        ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False, configure_logging=False)
     return True
 
 
