@@ -8,8 +8,12 @@ flag, which the engine checks every chunk of steps: in-flight runs end within mi
 rows are dropped (``--resume`` runs them again) and the batches return what they finished.
 
 ``local`` uses processes (forked after the driver loaded the compiled kernels, so a worker starts in
-milliseconds) or threads (the numba kernel is ``nogil``, but building a run and its metrics hold the
-GIL); ``scripts/bench_sweep.py`` measures both and :data:`LOCAL_DEFAULT` is the faster here.
+milliseconds) or threads. The numba kernel is ``nogil``, but building a run, its sign report and its
+metrics hold the GIL: in a 20 s Example-1 run the kernel is about 38 ms of 58 ms, which caps threads at
+about 1.5× on 2 cores, and a 100-step run is almost all GIL-bound work. Processes have no such cap, so
+they are :data:`LOCAL_DEFAULT`. ``scripts/bench_sweep.py`` measures both: the CPU per run is the same
+within 5 % (the backend's own cost). On a loaded machine, where neither can scale, threads came out
+faster in wall time because they start nothing.
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from fuzzy_mujoco.errors import FuzzyMujocoError
 from fuzzy_mujoco.study.worker import Context, EventStop, Runner
 
 LOCAL_MODES = ("process", "thread")
-LOCAL_DEFAULT = "process"  # measured faster on this machine (scripts/bench_sweep.py; docs/_readme_sweep.md)
+LOCAL_DEFAULT = "process"  # no GIL cap (see the module docstring; scripts/bench_sweep.py measures both)
 POLL_S = 0.1  # how often the driver looks at its stop flag while waiting for batches
 
 
