@@ -135,7 +135,8 @@ LONG = {"base": "paper/ex1_controller1", "overrides": ["sim.duration=8.0"],
         "samples": {"n": 24, "seed": 9, "plant.params.me": {"uniform": [1.0, 4.0]}}}
 
 
-def test_sigint_keeps_finished_rows_and_resume_completes_the_same_table(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_keeps_finished_rows_and_resume_completes_the_same_table(tmp_path, sig):
     spec = tmp_path / "long.yaml"
     spec.write_text(yaml.safe_dump(LONG))
     out = tmp_path / "s"
@@ -146,7 +147,7 @@ def test_sigint_keeps_finished_rows_and_resume_completes_the_same_table(tmp_path
         if (out / "results.csv").is_file() and len((out / "results.csv").read_text().splitlines()) >= 4:
             break
         time.sleep(0.05)
-    os.kill(proc.pid, signal.SIGINT)
+    os.kill(proc.pid, sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 4, err
     partial = _rows(out)
@@ -181,3 +182,17 @@ def test_the_cli_summary_ranks_runs_and_exit_3_says_some_diverged(tmp_path, caps
     done = [r for r in _rows(tmp_path / "o") if r["status"] == "completed"]  # a diverged run's iae is partial
     rows = sorted(done, key=lambda r: (float(r["iae.2"]), int(r["run"])))
     assert [ln.split(":")[0].strip() for ln in best] == [f"run {r['run']}" for r in rows[:3]]
+
+
+def test_a_symlink_planted_as_the_table_is_refused(tmp_path):
+    from fuzzy_mujoco.errors import FuzzyMujocoError
+    from fuzzy_mujoco.study.results import ResultsTable
+
+    target = tmp_path / "victim.txt"
+    target.write_text("keep")
+    folder = tmp_path / "s"
+    folder.mkdir()
+    (folder / "results.csv").symlink_to(target)
+    with pytest.raises(FuzzyMujocoError, match="is a symlink; refusing"):
+        ResultsTable(folder, ["sim.duration"])  # what --resume DIR opens first
+    assert target.read_text() == "keep"

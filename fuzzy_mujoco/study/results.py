@@ -61,6 +61,8 @@ class ResultsTable:
         self.folder = Path(folder)
         self.path = self.folder / CSV_NAME
         self.swept = list(swept)
+        if self.path.is_symlink():
+            raise FuzzyMujocoError(f"{self.path}: is a symlink; refusing to read or write through it")
         header, rows = read_rows(self.path)
         # Only the indices of finished runs are held; rows live in the file and are re-read when it is
         # rewritten (a wider header, finalising), so memory does not grow with the rows' width.
