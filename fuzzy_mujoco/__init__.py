@@ -33,10 +33,12 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         run,
     )
     from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
+    from fuzzy_mujoco.study import compare, load_sweep, sweep
 
 _API = ("ConfigInfo", "ConfigLike", "OverridesLike", "RerunOptions", "RunResult", "UnsuitableEnvironment",
         "controllers", "list_configs", "load_config", "load_run", "plants", "run")
 _ERRORS = ("ConfigError", "FuzzyMujocoError")
+_STUDY = ("compare", "load_sweep", "sweep")
 
 __all__ = [
     "ConfigError",
@@ -48,12 +50,15 @@ __all__ = [
     "RunResult",
     "UnsuitableEnvironment",
     "__version__",
+    "compare",
     "controllers",
     "list_configs",
     "load_config",
     "load_run",
+    "load_sweep",
     "plants",
     "run",
+    "sweep",
 ]
 
 
@@ -97,6 +102,8 @@ def __getattr__(name: str) -> Any:
         value = getattr(importlib.import_module("fuzzy_mujoco.api"), name)
     elif name in _ERRORS:
         value = getattr(importlib.import_module("fuzzy_mujoco.errors"), name)
+    elif name in _STUDY:
+        value = getattr(importlib.import_module("fuzzy_mujoco.study"), name)
     else:
         raise AttributeError(f"module 'fuzzy_mujoco' has no attribute {name!r}")
     globals()[name] = value

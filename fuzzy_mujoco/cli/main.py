@@ -18,6 +18,8 @@ from typing import Any, NoReturn
 from fuzzy_mujoco import __version__
 from fuzzy_mujoco.cli.inspect import add_parsers as add_inspect_parsers
 from fuzzy_mujoco.cli.inspect import handlers as inspect_handlers
+from fuzzy_mujoco.cli.study import add_parsers as add_study_parsers
+from fuzzy_mujoco.cli.study import handlers as study_handlers
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_ENVIRONMENT = 0, 1, 2, 3, 4, 5
 EXIT_CODES = (EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_ENVIRONMENT)
@@ -76,6 +78,7 @@ def _parser() -> argparse.ArgumentParser:
     sub.add_parser("configs", help="list the packaged experiments (paper figure, plant, controller, timestep)")
     sub.add_parser("controllers", help="list the available controllers")
     add_inspect_parsers(sub)
+    add_study_parsers(sub)
     return ap
 
 
@@ -274,7 +277,7 @@ def cmd_controllers(args: argparse.Namespace) -> int:
 
 def _handlers() -> dict[str, Callable[[argparse.Namespace], int]]:
     return {"run": cmd_run, "validate": cmd_validate, "configs": cmd_configs, "controllers": cmd_controllers,
-            **inspect_handlers()}
+            **inspect_handlers(), **study_handlers()}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
