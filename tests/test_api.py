@@ -139,7 +139,10 @@ def test_plot_calls_plot_run_on_the_saved_folder(short_run, tmp_path, monkeypatc
 
 def test_catalog_lists_the_packaged_experiments_from_their_files():
     infos = fm.list_configs()
-    assert [c.name for c in infos] == [f"paper/ex{i}_controller{j}" for i in (1, 2) for j in (1, 2, 3)]
+    names = [c.name for c in infos]
+    assert names == sorted(names)
+    assert [n for n in names if n.startswith("paper/")] == [f"paper/ex{i}_controller{j}" for i in (1, 2) for j in (1, 2, 3)]
+    assert not [n for n in names if n.startswith("studies/")]  # sweep specs are not experiments
     for c in infos:
         data = yaml.safe_load(c.path.read_text())
         assert (c.plant, c.controller, c.timestep) == (data["plant"]["type"], data["controller"]["type"],

@@ -140,7 +140,7 @@ def test_a_signal_keeps_finished_rows_and_resume_completes_the_same_table(tmp_pa
     spec = tmp_path / "long.yaml"
     spec.write_text(yaml.safe_dump(LONG))
     out = tmp_path / "s"
-    proc = subprocess.Popen([sys.executable, "-m", "fuzzy_mujoco.cli.study", "sweep", str(spec), "--out", str(out),
+    proc = subprocess.Popen([sys.executable, "-m", "fuzzy_mujoco", "sweep", str(spec), "--out", str(out),
                              "--workers", "2", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
     while time.time() < deadline:  # wait until a few rows are in, then interrupt as a terminal would
@@ -170,7 +170,7 @@ def test_resume_refuses_a_different_spec(reference, tmp_path):
 
 
 def test_the_cli_summary_ranks_runs_and_exit_3_says_some_diverged(tmp_path, capsys):
-    from fuzzy_mujoco.cli.study import main
+    from fuzzy_mujoco.cli.main import main
 
     spec = tmp_path / "s.yaml"
     spec.write_text(yaml.safe_dump({**SPEC, "overrides": ["sim.duration=0.3"]}))

@@ -70,12 +70,7 @@ def test_sim_seed_of_each_run_comes_from_seed_and_run_index():
     assert run_seed(5, 7) == int(np.random.SeedSequence([5, 7]).generate_state(1, dtype=np.uint32)[0])
     assert len({run_seed(5, i) for i in range(1000)}) == 1000
     plan = Plan(check_spec({"samples": {"n": 3, "seed": 5}}))
-    from fuzzy_mujoco.config.loader import BASE_DEFAULTS
-
-    if "seed" in BASE_DEFAULTS["sim"]:  # the key arrives with the schema work; until then nothing is set
-        assert [plan.config(i)["sim"]["seed"] for i in range(3)] == [run_seed(5, i) for i in range(3)]
-    else:
-        assert "seed" not in plan.raw_config(0).get("sim", {})
+    assert [plan.config(i)["sim"]["seed"] for i in range(3)] == [run_seed(5, i) for i in range(3)]
 
 
 @pytest.mark.parametrize("raw, needle", [
@@ -104,7 +99,7 @@ def test_a_bad_spec_fails_at_once_with_one_line_naming_the_key(raw, needle, tmp_
 def test_the_cli_reports_a_bad_run_in_one_line_with_exit_2(tmp_path):
     spec = tmp_path / "bad.yaml"
     spec.write_text("grid:\n  controller.adaptation.sigma: [0.005, 0.01, -2]\n")
-    proc = subprocess.run([sys.executable, "-m", "fuzzy_mujoco.cli.study", "sweep", str(spec), "--out",
+    proc = subprocess.run([sys.executable, "-m", "fuzzy_mujoco", "sweep", str(spec), "--out",
                            str(tmp_path / "s")], check=False, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.strip() == (f"fuzzy-mujoco: error: {spec}: run 2: controller.adaptation.sigma: expected a "

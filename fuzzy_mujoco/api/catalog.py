@@ -81,7 +81,9 @@ def list_configs() -> list[ConfigInfo]:
     list of ConfigInfo
         Each with its name (``paper/ex1_controller1``, ...), figure, plant, controller and timestep.
     """
-    return [_describe(p) for p in sorted(CONFIGS_DIR.rglob("*.yaml")) if p.stat().st_size <= MAX_CATALOG_BYTES]
+    # configs/studies/ holds sweep specs (fuzzy-mujoco sweep), not experiments
+    return [_describe(p) for p in sorted(CONFIGS_DIR.rglob("*.yaml"))
+            if p.relative_to(CONFIGS_DIR).parts[0] != "studies" and p.stat().st_size <= MAX_CATALOG_BYTES]
 
 
 def config_source(name: str | Path) -> Path:

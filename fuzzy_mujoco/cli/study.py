@@ -16,8 +16,6 @@ import argparse
 import sys
 from collections.abc import Callable
 
-from fuzzy_mujoco.errors import FuzzyMujocoError
-
 
 def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``sweep`` and ``compare`` sub-commands to the ``fuzzy-mujoco`` parser."""
@@ -103,26 +101,3 @@ def cmd_compare(args: argparse.Namespace) -> int:
 def handlers() -> dict[str, Callable[[argparse.Namespace], int]]:
     """Sub-command name → handler, for the dispatch table of :func:`fuzzy_mujoco.cli.main.main`."""
     return {"sweep": cmd_sweep, "compare": cmd_compare}
-
-
-def main(argv: list[str] | None = None) -> int:
-    """A stand-alone entry (``python -m fuzzy_mujoco.cli.study sweep ...``) until the main CLI wires these in."""
-    from fuzzy_mujoco.cli.main import EXIT_BAD_INPUT, EXIT_INTERRUPTED, _Parser
-    from fuzzy_mujoco.errors import one_line
-
-    ap = _Parser(prog="fuzzy-mujoco")
-    sub = ap.add_subparsers(dest="command", parser_class=_Parser, required=True)
-    add_parsers(sub)
-    args = ap.parse_args(argv)
-    try:
-        return handlers()[args.command](args)
-    except FuzzyMujocoError as exc:
-        print(f"fuzzy-mujoco: error: {one_line(str(exc))}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("fuzzy-mujoco: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -40,11 +40,12 @@ def fmt(v: Any) -> str:
 def builtin_plugins() -> tuple[dict[str, Any], dict[str, Any]]:
     """The built-in plant and controller classes by name (installed third-party plugins left out)."""
     from fuzzy_mujoco.controllers import available_controllers, get_controller_class
-    from fuzzy_mujoco.plants.plant import _PLANTS
+    from fuzzy_mujoco.plants.plant import available_plants, get_plant_class
 
     ctrls = {n: get_controller_class(n) for n in available_controllers()}
     ctrls = {n: c for n, c in ctrls.items() if c.__module__.startswith("fuzzy_mujoco.")}
-    plants = {n: c for n, c in sorted(_PLANTS.items()) if c.__module__.startswith("fuzzy_mujoco.")}
+    plants = {n: get_plant_class(n) for n in available_plants()}
+    plants = {n: c for n, c in plants.items() if c.__module__.startswith("fuzzy_mujoco.")}
     return plants, ctrls
 
 

@@ -33,6 +33,10 @@ _INTEGRATORS: dict[str, mujoco.mjtIntegrator] = {
 }
 
 
+MIN_PHYSICAL = 1e-9
+"""Smallest mass (kg), length (m) or inertia (kg·m²) accepted for the arm."""
+
+
 @dataclass(frozen=True)
 class ArmParams:
     """Physical parameters of the arm of eq. (76); defaults are the values of Section 5.1.
@@ -90,9 +94,11 @@ class ArmParams:
             v = float(value)
             if not math.isfinite(v):
                 raise ConfigError(f"expected a finite number, got {value!r}", key=key)
-            if f.name != "delta_e_deg" and v <= 0.0:
+            # MuJoCo refuses a moving body lighter than its mjMINVAL (1e-15); 1e-9 keeps clear of it
+            if f.name != "delta_e_deg" and v < MIN_PHYSICAL:
                 raise ConfigError(
-                    f"expected a positive number, got {value!r}; masses, lengths and inertias must be > 0",
+                    f"expected a positive number of at least {MIN_PHYSICAL:g}, got {value!r}; masses, lengths "
+                    "and inertias must be > 0",
                     key=key,
                 )
         return self

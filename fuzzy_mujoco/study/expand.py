@@ -25,7 +25,6 @@ from typing import Any
 import numpy as np
 
 from fuzzy_mujoco.config.loader import (
-    BASE_DEFAULTS,
     parse_override,
     read_yaml,
     resolve_config,
@@ -110,7 +109,6 @@ class Plan:
         refs = next((a.values[a.keys.index("base")] for a in spec.axes if "base" in a.keys), [spec.base])
         for ref in refs:
             self._base(ref)
-        self._seed_known = "seed" in BASE_DEFAULTS["sim"]
         self._cache: dict[int, dict[str, Any]] = {}
 
     def __getstate__(self) -> dict[str, Any]:
@@ -165,7 +163,7 @@ class Plan:
         for key, value in values.items():
             if key != "base":
                 _set_path(raw, self._paths[key], value, resolved, key)
-        if self._seed_known and "sim.seed" not in values:
+        if "sim.seed" not in values:
             raw.setdefault("sim", {})["seed"] = run_seed(self.spec.seed, run)
         return raw
 
