@@ -11,7 +11,6 @@ folder behind.
 from __future__ import annotations
 
 import contextlib
-import inspect
 import signal
 import threading
 from collections.abc import Callable, Iterator, Mapping
@@ -20,7 +19,13 @@ from pathlib import Path
 from typing import Any
 
 from fuzzy_mujoco.api import viewer
-from fuzzy_mujoco.api.configs import ConfigLike, OverridesLike, load, override_keys, override_strings
+from fuzzy_mujoco.api.configs import (
+    ConfigLike,
+    OverridesLike,
+    load,
+    override_keys,
+    override_strings,
+)
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, one_line
 from fuzzy_mujoco.io.result import RunResult
 
@@ -111,14 +116,6 @@ def prepare(config: ConfigLike = None, overrides: OverridesLike = None, rerun: R
             mode = "save"
             cfg["output"]["rerun"] = "save"
     return Prepared(cfg, warnings, mode, url)
-
-
-def _accepts(fn: Callable[..., Any], name: str) -> bool:
-    try:
-        params = inspect.signature(fn).parameters
-    except (TypeError, ValueError):
-        return False
-    return name in params  # not **kwargs: today's dispatcher forwards them to engines without ``notice``
 
 
 def build_experiment(cfg: Mapping[str, Any]) -> Any:
@@ -215,12 +212,7 @@ def _close_sinks(sinks: list[Any], notice: Notice | None) -> list[str]:
 
 
 def _engine_kwargs(engine_run: Callable[..., Any], exp: Any, notice: Notice | None) -> dict[str, Any]:
-    kwargs: dict[str, Any] = {}
-    if exp is not None and _accepts(engine_run, "experiment"):
-        kwargs["experiment"] = exp
-    if notice is not None and _accepts(engine_run, "notice"):
-        kwargs["notice"] = notice
-    return kwargs
+    return {"experiment": exp, "notice": notice}
 
 
 def run(

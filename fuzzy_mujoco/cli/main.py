@@ -56,8 +56,9 @@ def _add_run_parser(sub: Any) -> None:
                      "run.rrd instead")
     run.add_argument("--bind", default="127.0.0.1", metavar="ADDR",
                      help="address a viewer started by --rerun spawn listens on (default: 127.0.0.1)")
-    run.add_argument("--engine", choices=("auto", "reference", "compiled"),
-                     help="compiled kernel or numpy reference (default: sim.engine of the config, auto)")
+    run.add_argument("--engine", choices=("auto", "compiled", "interpreted", "reference"),
+                     help="compiled chain, or the same source interpreted by CPython for debugging "
+                          "(reference: deprecated name of interpreted; default: sim.engine of the config, auto)")
     run.add_argument("--profile", action="store_true",
                      help="print where the run's time went (engine phases and a cProfile table)")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
