@@ -134,8 +134,12 @@ def count_nodes(tree: Any, limit: int = MAX_NODES) -> int:
 
 
 def read_spec(path: str | Path) -> dict[str, Any]:
-    """Read a spec file (bounded: :data:`MAX_SPEC_BYTES`, :data:`MAX_NODES`) with the config loader's reader."""
-    path = Path(path)
+    """Read a spec file (bounded: :data:`MAX_SPEC_BYTES`, :data:`MAX_NODES`) with the config loader's reader.
+
+    ``path`` is a file, or a packaged spec name such as ``studies/gain_sensitivity`` (with or without
+    ``.yaml``); a file that exists wins.
+    """
+    path = _packaged(Path(path))
     if path.is_file() and path.stat().st_size > MAX_SPEC_BYTES:
         raise ConfigError(f"file is larger than {MAX_SPEC_BYTES} bytes; a sweep spec is small", source=str(path))
     raw = read_yaml(path)
@@ -146,6 +150,15 @@ def read_spec(path: str | Path) -> dict[str, Any]:
         exc.args = (str(exc),)
         raise
     return raw
+
+
+def _packaged(path: Path) -> Path:
+    from fuzzy_mujoco.api.catalog import CONFIGS_DIR
+
+    if path.is_file() or path.is_absolute() or ".." in path.parts:
+        return path
+    candidate = CONFIGS_DIR / (path if path.suffix in (".yaml", ".yml") else path.with_suffix(".yaml"))
+    return candidate if candidate.is_file() else path
 
 
 def _list(value: Any, key: str, source: str) -> list[Any]:
