@@ -138,3 +138,14 @@ def test_the_stored_spec_numbers_the_runs_as_the_original():
     a, b = Plan(spec), Plan(again)
     assert [a.values(i) for i in range(len(a))] == [b.values(i) for i in range(len(b))]
     assert a.values(2) == {"controller.k0": 0.1, "controller.k1": 0.3, "sim.duration": 2.0}
+
+
+def test_a_packaged_spec_is_found_by_name_from_any_folder(tmp_path, monkeypatch):
+    from fuzzy_mujoco.api.catalog import CONFIGS_DIR
+    from fuzzy_mujoco.study.spec import read_spec
+
+    monkeypatch.chdir(tmp_path)
+    by_file = read_spec(CONFIGS_DIR / "studies" / "gain_sensitivity.yaml")
+    assert read_spec("studies/gain_sensitivity") == by_file == read_spec("studies/gain_sensitivity.yaml")
+    (tmp_path / "studies").mkdir()  # a folder of that name in the working folder does not shadow it
+    assert read_spec("studies/gain_sensitivity") == by_file
