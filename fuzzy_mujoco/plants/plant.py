@@ -105,14 +105,14 @@ def _plugins() -> dict[str, Any]:
 
 def available_plants() -> list[str]:
     """Names of built-in and installed third-party plants."""
-    from fuzzy_mujoco.plants import builtin  # noqa: F401  (registers the built-ins)
+    from fuzzy_mujoco.plants import builtin_plants  # noqa: F401  (registers the built-ins)
 
     return sorted(set(_PLANTS) | set(_plugins()))
 
 
 def get_plant_class(name: Any) -> type[Plant]:
     """The plant class registered as ``name``; ConfigError listing the valid names otherwise."""
-    from fuzzy_mujoco.plants import builtin  # noqa: F401
+    from fuzzy_mujoco.plants import builtin_plants  # noqa: F401
 
     if isinstance(name, str) and name not in _PLANTS:
         eps = _plugins()
