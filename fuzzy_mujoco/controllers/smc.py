@@ -1,0 +1,113 @@
+"""Sliding-mode control with a boundary layer (``controller.type: smc``), arm only.
+
+Slotine & Li, *Applied Nonlinear Control* (1991), §7.2 and §9.2. With S = ė + λe (the chain's S of
+eq. 7 for r = 2), q̇_r = ẏ_d + λe and q̈_r = ÿ_d + λė,
+
+    u = [M̂(q) q̈_r + Ĉ(q, q̇) q̇_r + K sat(S / Φ)] / gear,         K_i = bound_i + eta_i,
+
+with M̂, Ĉ of eq. 76 evaluated on the controller's own *nominal* parameters (``controller.nominal.*``,
+Section 5.1's by default; they may differ from the plant's) and sat = clip to [−1, 1]
+(:func:`fuzzy_mujoco.controllers.baselines_math.smc_stage`).
+
+The known bound it needs
+------------------------
+``controller.bound`` (N·m, per joint) is a bound on the uncertainty
+
+    Δ = (M − M̂) q̈_r + (C − Ĉ) q̇_r − d + τ_friction
+
+over the operating region (model error, disturbance, friction). With ``V = ½ SᵀMS`` and the skew
+symmetry of Ṁ − 2C, ``V̇ = Sᵀ(Δ − K sat(S/Φ))``: if ``bound_i ≥ sup|Δ_i|``, every S_i outside its layer
+decreases at a rate ≥ η_i/λ_max(M) and reaches the boundary layer |S_i| ≤ Φ_i in finite time; inside it
+stays (|S_i| ≲ Φ_i sup|Δ_i|/K_i), so ultimately |e_i| ≤ Φ_i/λ_i. For the Section 5 square disturbance
+with the exact nominal model, sup|Δ_i| = 1 N·m. A bound below the true uncertainty voids the guarantee.
+
+Diagnostics: ``s_over_phi`` (p,) = S_i/Φ_i, within [−1, 1] inside the layer.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+from typing import Any
+
+import numpy as np
+
+from fuzzy_mujoco.controllers.baselines_math import make_smc, smc_stage
+from fuzzy_mujoco.controllers.controller import (
+    Controller,
+    ControllerStages,
+    PlantInfo,
+    no_advance,
+    register_controller,
+)
+from fuzzy_mujoco.controllers.fuzzy_terms import Vec
+from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.jit import stage
+from fuzzy_mujoco.plants.arm import ArmParams, ArmPlant
+
+SMCChainParams = namedtuple("SMCChainParams", "law yd q qd pos vel s_off")
+SMCChainParams.__doc__ = """Parameters of :func:`smc_torque`: ``law`` (SMCParams), ``yd`` (3, 2) the chain's
+reference rows (a view, filled each step), scratch ``q``, ``qd`` (2,), indices ``pos``, ``vel`` (int64) of the
+joint angles and rates in the signal vector and ``s_off`` that of S_1."""
+
+NOMINAL_DEFAULTS = {f: float(getattr(ArmParams(), f)) for f in ArmParams.__dataclass_fields__}
+
+
+@stage
+def smc_torque(cp, cs, t, sig, u, diag):
+    """The sliding-mode command on the sensed state; diag = S/Φ per joint."""
+    for i in range(cp.q.shape[0]):
+        cp.q[i] = sig[cp.pos[i]]
+        cp.qd[i] = sig[cp.vel[i]]
+    smc_stage(cp.law, cp.q, cp.qd, cp.yd, u)
+    for i in range(cp.q.shape[0]):
+        diag[i] = sig[cp.s_off + i] / cp.law.phi[i]
+
+
+@register_controller
+class SMCController(Controller):
+    """Sliding mode with a boundary layer on a nominal eq. 76 model (see the module docstring).
+
+    Config keys (below ``controller.``), per joint unless said: ``lambda`` λ (1/s) of S = ė + λe;
+    ``bound`` the known bound on \\|Δ_i\\| (N·m); ``eta`` the reaching margin η (N·m), K = bound + eta;
+    ``phi`` the boundary-layer width Φ (rad/s); ``nominal.*`` the controller's arm parameters (as
+    ``plant.params``).
+    """
+
+    name = "smc"
+    DEFAULTS = {"lambda": Vec(5.0), "bound": Vec(2.0), "eta": Vec(1.0), "phi": Vec(0.05),
+                "nominal": dict(NOMINAL_DEFAULTS)}
+    CONSTRAINTS = {"lambda": "positive", "bound": "nonnegative", "eta": "positive", "phi": "positive",
+                   **{f"nominal.{k}": "positive" for k in NOMINAL_DEFAULTS if k != "delta_e_deg"}}
+    RECOMMENDED_TIMESTEP = {"arm": 1e-3}
+    MAX_STABLE_TIMESTEP = {"arm": None}
+
+    @classmethod
+    def resolve(cls, cfg: dict[str, Any], info: PlantInfo) -> dict[str, Any]:
+        if tuple(info.state_names) != ArmPlant.STATE_NAMES:
+            raise ConfigError("smc uses the arm's eq. 76 model; it supports plant.type arm only",
+                              key="controller.type")
+        try:
+            ArmParams(**cfg["nominal"]).validate()
+        except ConfigError as exc:  # the same checks as plant.params, named under controller.nominal
+            raise ConfigError(exc.message, key=str(exc.key).replace("plant.params.", "controller.nominal.")) from None
+        return cfg
+
+    def bind_run(self, plant: Any, yd: np.ndarray) -> None:
+        """Called by the run before :meth:`build`: the plant (for its gear only) and the reference rows."""
+        if not isinstance(plant, ArmPlant):
+            raise ConfigError(f"smc supports plant.type arm only, not {plant.name!r}", key="controller.type")
+        self._gear, self._yd = float(plant.control_direction), yd
+
+    def build(self) -> ControllerStages:
+        yd = getattr(self, "_yd", None)
+        if yd is None:
+            raise RuntimeError("smc needs the run's reference rows: build() is called by the run, after bind_run()")
+        c = self.cfg
+        k = np.asarray(c["bound"], float) + np.asarray(c["eta"], float)
+        law = make_smc(ArmParams(**c["nominal"]), c["lambda"], k, c["phi"], self._gear)
+        info = self.info
+        params = SMCChainParams(law, yd, np.zeros(2), np.zeros(2),
+                                np.array([info.signal_index("x", 0), info.signal_index("x", 2)], np.int64),
+                                np.array([info.signal_index("x", 1), info.signal_index("x", 3)], np.int64),
+                                info.signal_index("S", 0))
+        return ControllerStages(smc_torque, no_advance, params, np.zeros(1), (("s_over_phi", (2,)),))
