@@ -126,6 +126,9 @@ class Assembled:
 def _controller_stages(exp: Any, yd: np.ndarray) -> tuple[ControllerStages, bool]:
     if is_plain_python(exp.controller):
         return python_controller_stages(exp, yd), True
+    bind = getattr(exp.controller, "bind_run", None)
+    if callable(bind):  # a model-based controller (computed_torque): the true plant and the y_d rows
+        bind(exp.plant, yd)
     st = exp.controller.build()
     if not isinstance(st, ControllerStages):
         raise TypeError(f"{type(exp.controller).__name__}.build() must return a ControllerStages")
