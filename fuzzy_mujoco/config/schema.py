@@ -158,8 +158,23 @@ BUILTIN_DOCS: dict[str, dict[str, tuple[str, str]]] = {
         "lambda": ("λ_i of eq. 5, *per output*", "1/s"),
         "k1": ("k1i of eq. 39, *per output*", ""),
         "k0": ("k0i of eq. 39, *per output*", ""),
-        "kp": ("proportional gain, *per output*", "N·m/rad (arm)"),
-        "kd": ("derivative gain, *per output*", "N·m·s/rad (arm)"),
+        "kp": ("proportional gain, *per output*; for `computed_torque` the acceleration gain K_p (1/s²) of "
+               "ë + K_d ė + K_p e = 0", "N·m/rad (arm)"),
+        "kd": ("derivative gain, *per output*; for `computed_torque` the acceleration gain K_d (1/s) of "
+               "ë + K_d ė + K_p e = 0", "N·m·s/rad (arm)"),
+        "bound": (("the known bound on the uncertainty Δ_i = (M − M̂)q̈_r + (C − Ĉ)q̇_r − d + τ_friction (model "
+                   "error, disturbance, friction); S reaches its boundary layer when bound_i ≥ sup\\|Δ_i\\|, "
+                   "*per output*"), "N·m"),
+        "eta": ("reaching margin η_i; the switching gain is K_i = bound_i + eta_i, *per output*", "N·m"),
+        "phi": ("boundary-layer width Φ_i on S (sat(S/Φ)); ultimately \\|e_i\\| ≤ Φ_i/λ_i, *per output*",
+                "rad/s"),
+        **{f"nominal.{name}": (f"the controller's own model M̂, Ĉ (eq. 76): {doc}", unit) for name, (doc, unit) in (
+            ("m1", ("mass of link 1", "kg")), ("me", ("mass of link 2 with its load", "kg")),
+            ("l1", ("length of link 1", "m")), ("lc1", ("shoulder to link 1's centre of mass", "m")),
+            ("lce", ("elbow to link 2's centre of mass", "m")),
+            ("I1", ("inertia of link 1 about its centre of mass", "kg·m²")),
+            ("Ie", ("inertia of link 2 about its centre of mass", "kg·m²")),
+            ("delta_e_deg", ("angle of link 2's centre of mass from the link axis", "deg")))},
         "robust.type": ("`sign` (the paper's), or Remark 9(a)'s `tanh`, `sat`, `arctan`, `ratio` (S/(ε+\\|S\\|))", ""),
         "robust.k": ("slope k_ri of the smooth replacements", ""),
         "robust.eps": ("ε_ri of the smooth replacements", ""),

@@ -94,12 +94,6 @@ class ComputedTorqueController(Controller):
     name = "computed_torque"
     DEFAULTS = {"lambda": Vec(2.0), "kp": Vec(100.0), "kd": Vec(20.0)}
     CONSTRAINTS = {"lambda": "positive", "kp": "nonnegative", "kd": "nonnegative"}
-    DOCS = {
-        "lambda": "λ_i of S (eq. 7), *per output*; logged only, the law does not use it",
-        "kp": "K_p of the error dynamics ë + K_d ė + K_p e = 0 (computed torque), *per output*",
-        "kd": "K_d of the error dynamics ë + K_d ė + K_p e = 0 (computed torque), *per output*",
-    }
-    UNITS = {"lambda": "1/s", "kp": "1/s²", "kd": "1/s"}
     RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
     MAX_STABLE_TIMESTEP = {"arm": None, "academic": None}
 
