@@ -10,7 +10,9 @@ Measured in one process, per physics step, median of ``--repeats`` runs after a 
 4. controller 3 on the arm as the rule base grows (3, 5, 7 triangular sets per input: 243 + 81,
    3125 + 625, 16807 + 2401 rules);
 5. the example third-party plugin (``examples/custom_controller``, a PID law), installed with pip into a
-   temporary directory when it is not importable, compiled like the built-ins.
+   temporary directory when it is not importable, compiled like the built-ins;
+6. the baselines (issue 11): ``pd``, ``computed_torque`` (on both plants; it calls ``mj_inverse``, about
+   one more ``mj_step``, so expect about 2× the floor) and ``smc``.
 
 Each repeat measures the floor and the case back to back and ``ratio_to_floor`` is the median of the
 per-repeat ratios, which cancels most of the drift of a shared machine. The closed-loop figure is the
@@ -53,6 +55,7 @@ from fuzzy_mujoco.sim.experiment import Experiment  # noqa: E402
 
 DT = 1e-4  # s: the issue's 0.1 ms step (controller 3 on the arm diverges at 1 ms)
 CONTROLLERS = ("direct", "indirect", "nussbaum")
+BASELINES = (("arm", "pd"), ("arm", "computed_torque"), ("academic", "computed_torque"), ("arm", "smc"))
 PLANTS = ("arm", "academic")
 
 
@@ -202,6 +205,11 @@ def main(argv=None) -> int:
         r = measure(cfg, steps, reps)
         r["interpreted_us_per_step"] = interpreted_cost(cfg)
         cases["arm/example_pid (plugin)"] = r
+        for plant, ctrl in BASELINES:  # section 6: the baselines of issue 11
+            cfg = _cfg(plant, ctrl, steps, None)
+            r = measure(cfg, steps, reps)
+            r["interpreted_us_per_step"] = interpreted_cost(cfg)
+            cases[f"{plant}/{ctrl}"] = r
     base = cases["arm/nussbaum/3sets"]["ratio_to_floor"]
     for n in (3, 5, 7):  # through the floor ratios, which cancel the machine's drift between the cases
         c = cases[f"arm/nussbaum/{n}sets"]

@@ -175,6 +175,10 @@ def smc_stage(p, q, qd, ref, out):
 
 
 # ---- the chain's controller signature: torque(cp, cs, t, sig, u, diag) -------------------------------
+# A standalone form that recomputes y_d, ẏ_d, ÿ_d from the reference's parameters (tests/test_realism_loop.py).
+# The registered plugins (controllers/computed_torque.py, controllers/smc.py) read the chain's own reference
+# rows instead, handed to them by ``bind_run(plant, yd)``: no second evaluation of the reference per step,
+# and whatever reference stage the chain runs, the controller sees the same y_d as the recorded e.
 
 BaselineParams = namedtuple("BaselineParams", "law ref yd q qd pos vel")
 BaselineParams.__doc__ = """A baseline on the chain's torque interface: ``law`` (CTParams or SMCParams), the

@@ -95,7 +95,7 @@ class ComputedTorqueController(Controller):
     DEFAULTS = {"lambda": Vec(2.0), "kp": Vec(100.0), "kd": Vec(20.0)}
     CONSTRAINTS = {"lambda": "positive", "kp": "nonnegative", "kd": "nonnegative"}
     RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
-    MAX_STABLE_TIMESTEP = {"arm": None, "academic": None}
+    MAX_STABLE_TIMESTEP = {"arm": 5e-2, "academic": 5e-2}  # the largest step tried (60 s): all held
 
     @classmethod
     def resolve(cls, cfg: dict[str, Any], info: PlantInfo) -> dict[str, Any]:

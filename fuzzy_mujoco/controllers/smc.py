@@ -79,7 +79,7 @@ class SMCController(Controller):
     CONSTRAINTS = {"lambda": "positive", "bound": "nonnegative", "eta": "positive", "phi": "positive",
                    **{f"nominal.{k}": "positive" for k in NOMINAL_DEFAULTS if k != "delta_e_deg"}}
     RECOMMENDED_TIMESTEP = {"arm": 1e-3}
-    MAX_STABLE_TIMESTEP = {"arm": None}
+    MAX_STABLE_TIMESTEP = {"arm": 2e-2}  # 60 s: held at 2e-2 (joint 2 chatters above 5e-3)
 
     @classmethod
     def resolve(cls, cfg: dict[str, Any], info: PlantInfo) -> dict[str, Any]:
