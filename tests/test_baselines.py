@@ -14,6 +14,9 @@ import numpy as np
 import pytest
 
 import fuzzy_mujoco as fm
+from fuzzy_mujoco.controllers.computed_torque import ComputedTorqueController
+from fuzzy_mujoco.controllers.controller import PlantInfo
+from fuzzy_mujoco.controllers.smc import SMCController
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.plants.academic import academic_F, academic_G
 from fuzzy_mujoco.plants.arm import ArmParams, arm_bias, arm_mass_matrix
@@ -120,7 +123,8 @@ def test_smc_below_the_bound_leaves_the_layer():
     {"controller.type": "computed_torque", "controller.kp": [100.0, 50.0]},
     {"controller.type": "computed_torque", "plant.type": "academic"},
     {"controller.type": "smc", "controller.nominal.me": 1.5},
-], ids=["pd-arm", "pd-academic", "ct-arm", "ct-academic", "smc-arm"])
+    {"controller.type": "smc", "plant.type": "academic"},
+], ids=["pd-arm", "pd-academic", "ct-arm", "ct-academic", "smc-arm", "smc-academic"])
 def test_compiled_and_interpreted_are_bit_identical(overrides):
     base = {**overrides, "sim.duration": 0.25}
     a = fm.run(None, {**base, "sim.engine": "compiled"})
@@ -132,10 +136,26 @@ def test_compiled_and_interpreted_are_bit_identical(overrides):
         np.testing.assert_array_equal(a.series[key], b.series[key], err_msg=key)
 
 
-def test_model_based_baselines_refuse_plants_they_cannot_model():
+def test_smc_on_the_academic_plant_reaches_its_layer_and_inverts_eq79():
+    """Exact eq. 79 model: Δ = −d, sup|d| = 1 < bound = 2; u = (c G)⁻¹(ÿ_d + λė − F + K sat(S/Φ))."""
+    for c in (1, -1):
+        r = _run({**SMC, "plant.type": "academic", "plant.control_direction": c})
+        s, t = r.series, r.series["t"]
+        assert np.max(np.abs(s["S"][0])) > 0.05
+        assert np.max(np.abs(s["S"][t >= 2.0])) <= 0.05
+        for k in range(0, len(t), 4999):
+            x, (yd, ydd, yddd) = s["x"][k], _ref(t[k])
+            e, ed = yd - x[[0, 2]], ydd - x[[1, 3]]
+            rhs = yddd + 5.0 * ed - academic_F(x) + 3.0 * np.clip((ed + 5.0 * e) / 0.05, -1.0, 1.0)
+            np.testing.assert_allclose(s["u"][k], np.linalg.solve(c * academic_G(x), rhs), rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("cls", [ComputedTorqueController, SMCController])
+def test_model_based_baselines_refuse_plants_they_cannot_model(cls):
+    other = PlantInfo(2, (2, 2), ("a", "ad", "b", "bd"))
     with pytest.raises(ConfigError) as exc:
-        fm.run(None, {"controller.type": "smc", "plant.type": "academic"})
-    assert exc.value.key == "controller.type" and "arm only" in str(exc.value)
+        cls.resolve(dict(cls.DEFAULTS), other)
+    assert exc.value.key == "controller.type" and "arm and academic only" in str(exc.value)
 
 
 def test_smc_keys_are_in_the_schema_and_checked():
@@ -163,7 +183,8 @@ def test_cli_runs_each_baseline_compiled(tmp_path):
         assert metrics["engine"] == "compiled" and metrics["status"] == "completed"
         assert all(math.isfinite(v) for v in metrics["rms_error_tail"])
     proc = subprocess.run([sys.executable, "-m", "fuzzy_mujoco", "run", "--set", "controller.type=smc", "--set",
-                           "plant.type=academic", "--out", str(tmp_path / "refused")],
+                           "controller.phi=0", "--out", str(tmp_path / "refused")],
                           capture_output=True, text=True, env=env, timeout=300)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    assert "controller.phi" in proc.stderr
     assert not (tmp_path / "refused").exists()

@@ -163,12 +163,12 @@ BUILTIN_DOCS: dict[str, dict[str, tuple[str, str]]] = {
         "kd": ("derivative gain, *per output*; for `computed_torque` the acceleration gain K_d (1/s) of "
                "ë + K_d ė + K_p e = 0", "N·m·s/rad (arm)"),
         "bound": (("the known bound on the uncertainty Δ_i = (M − M̂)q̈_r + (C − Ĉ)q̇_r − d + τ_friction (model "
-                   "error, disturbance, friction); S reaches its boundary layer when bound_i ≥ sup\\|Δ_i\\|, "
-                   "*per output*"), "N·m"),
-        "eta": ("reaching margin η_i; the switching gain is K_i = bound_i + eta_i, *per output*", "N·m"),
+                   "error, disturbance, friction); S reaches its boundary layer when bound_i ≥ sup\\|Δ_i\\| "
+                   "(academic plant, exact eq. 79 model: Δ = −d), *per output*"), "N·m (arm)"),
+        "eta": ("reaching margin η_i; the switching gain is K_i = bound_i + eta_i, *per output*", "N·m (arm)"),
         "phi": ("boundary-layer width Φ_i on S (sat(S/Φ)); ultimately \\|e_i\\| ≤ Φ_i/λ_i, *per output*",
-                "rad/s"),
-        **{f"nominal.{name}": (f"the controller's own model M̂, Ĉ (eq. 76): {doc}", unit) for name, (doc, unit) in (
+                "rad/s (arm)"),
+        **{f"nominal.{name}": (f"the arm model M̂, Ĉ (eq. 76) of `smc`: {doc}", unit) for name, (doc, unit) in (
             ("m1", ("mass of link 1", "kg")), ("me", ("mass of link 2 with its load", "kg")),
             ("l1", ("length of link 1", "m")), ("lc1", ("shoulder to link 1's centre of mass", "m")),
             ("lce", ("elbow to link 2's centre of mass", "m")),

@@ -1,4 +1,4 @@
-"""Sliding-mode control with a boundary layer (``controller.type: smc``), arm only.
+"""Sliding-mode control with a boundary layer (``controller.type: smc``), on the arm and the academic plant.
 
 Slotine & Li, *Applied Nonlinear Control* (1991), §7.2 and §9.2. With S = ė + λe (the chain's S of
 eq. 7 for r = 2), q̇_r = ẏ_d + λe and q̈_r = ÿ_d + λė,
@@ -21,6 +21,13 @@ decreases at a rate ≥ η_i/λ_max(M) and reaches the boundary layer |S_i| ≤ 
 stays (|S_i| ≲ Φ_i sup|Δ_i|/K_i), so ultimately |e_i| ≤ Φ_i/λ_i. For the Section 5 square disturbance
 with the exact nominal model, sup|Δ_i| = 1 N·m. A bound below the true uncertainty voids the guarantee.
 
+Academic plant (eq. 79, ``ÿ = F(x) + c·G(x)u + d``): the same surface and layer with the plant's own F
+and G as the model (that plant has no parameters; ``nominal.*`` applies to the arm only),
+
+    u = (c·G(x))⁻¹ (ÿ_d + λė − F(x) + K sat(S/Φ)),
+
+so that Ṡ = −K sat(S/Φ) − d: Δ = −d, and ``bound`` is a bound on |d_i| (plant units).
+
 Diagnostics: ``s_over_phi`` (p,) = S_i/Φ_i, within [−1, 1] inside the layer.
 """
 
@@ -42,6 +49,7 @@ from fuzzy_mujoco.controllers.controller import (
 from fuzzy_mujoco.controllers.fuzzy_terms import Vec
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import stage
+from fuzzy_mujoco.plants.academic import AcademicPlant, F_eq79, G_eq79
 from fuzzy_mujoco.plants.arm import ArmParams, ArmPlant
 
 SMCChainParams = namedtuple("SMCChainParams", "law yd q qd pos vel s_off")
@@ -63,14 +71,31 @@ def smc_torque(cp, cs, t, sig, u, diag):
         diag[i] = sig[cp.s_off + i] / cp.law.phi[i]
 
 
+@stage
+def smc_academic_torque(cp, cs, t, sig, u, diag):
+    """u = (c G(x))⁻¹(ÿ_d + λė − F(x) + K sat(S/Φ)) for eq. 79; diag = S/Φ per output."""
+    f0, f1 = F_eq79(sig)  # the signal vector starts with the sensed x = [x11, x12, x21, x22]
+    g00, g01, g10, g11 = G_eq79(sig)
+    lp = cp.law
+    for i in range(2):
+        e = cp.yd[0, i] - sig[cp.pos[i]]
+        ed = cp.yd[1, i] - sig[cp.vel[i]]
+        cp.q[i] = cp.yd[2, i] + lp.lam[i] * ed + lp.k[i] * min(1.0, max(-1.0, (ed + lp.lam[i] * e) / lp.phi[i]))
+        diag[i] = sig[cp.s_off + i] / lp.phi[i]
+    r0, r1 = cp.q[0] - f0, cp.q[1] - f1
+    det = (g00 * g11 - g01 * g10) * lp.gear
+    u[0] = (g11 * r0 - g01 * r1) / det
+    u[1] = (g00 * r1 - g10 * r0) / det
+
+
 @register_controller
 class SMCController(Controller):
-    """Sliding mode with a boundary layer on a nominal eq. 76 model (see the module docstring).
+    """Sliding mode with a boundary layer on a nominal eq. 76 (arm) or the eq. 79 (academic) model.
 
     Config keys (below ``controller.``), per joint unless said: ``lambda`` λ (1/s) of S = ė + λe;
     ``bound`` the known bound on \\|Δ_i\\| (N·m); ``eta`` the reaching margin η (N·m), K = bound + eta;
     ``phi`` the boundary-layer width Φ (rad/s); ``nominal.*`` the controller's arm parameters (as
-    ``plant.params``).
+    ``plant.params``; the arm only). See the module docstring.
     """
 
     name = "smc"
@@ -78,13 +103,13 @@ class SMCController(Controller):
                 "nominal": dict(NOMINAL_DEFAULTS)}
     CONSTRAINTS = {"lambda": "positive", "bound": "nonnegative", "eta": "positive", "phi": "positive",
                    **{f"nominal.{k}": "positive" for k in NOMINAL_DEFAULTS if k != "delta_e_deg"}}
-    RECOMMENDED_TIMESTEP = {"arm": 1e-3}
-    MAX_STABLE_TIMESTEP = {"arm": 2e-2}  # 60 s: held at 2e-2 (joint 2 chatters above 5e-3)
+    RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
+    MAX_STABLE_TIMESTEP = {"arm": 2e-2, "academic": 5e-2}  # 60 s: arm held at 2e-2 (chatters above 5e-3)
 
     @classmethod
     def resolve(cls, cfg: dict[str, Any], info: PlantInfo) -> dict[str, Any]:
-        if tuple(info.state_names) != ArmPlant.STATE_NAMES:
-            raise ConfigError("smc uses the arm's eq. 76 model; it supports plant.type arm only",
+        if tuple(info.state_names) not in (ArmPlant.STATE_NAMES, AcademicPlant.STATE_NAMES):
+            raise ConfigError("smc needs a model of the plant; it supports plant.type arm and academic only",
                               key="controller.type")
         try:
             ArmParams(**cfg["nominal"]).validate()
@@ -94,9 +119,11 @@ class SMCController(Controller):
 
     def bind_run(self, plant: Any, yd: np.ndarray) -> None:
         """Called by the run before :meth:`build`: the plant (for its gear only) and the reference rows."""
-        if not isinstance(plant, ArmPlant):
-            raise ConfigError(f"smc supports plant.type arm only, not {plant.name!r}", key="controller.type")
+        if not isinstance(plant, (ArmPlant, AcademicPlant)):
+            raise ConfigError(f"smc supports plant.type arm and academic only, not {plant.name!r}",
+                              key="controller.type")
         self._gear, self._yd = float(plant.control_direction), yd
+        self._academic = isinstance(plant, AcademicPlant)
 
     def build(self) -> ControllerStages:
         yd = getattr(self, "_yd", None)
@@ -110,4 +137,5 @@ class SMCController(Controller):
                                 np.array([info.signal_index("x", 0), info.signal_index("x", 2)], np.int64),
                                 np.array([info.signal_index("x", 1), info.signal_index("x", 3)], np.int64),
                                 info.signal_index("S", 0))
-        return ControllerStages(smc_torque, no_advance, params, np.zeros(1), (("s_over_phi", (2,)),))
+        torque = smc_academic_torque if self._academic else smc_torque
+        return ControllerStages(torque, no_advance, params, np.zeros(1), (("s_over_phi", (2,)),))
