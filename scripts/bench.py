@@ -55,7 +55,8 @@ from fuzzy_mujoco.sim.experiment import Experiment  # noqa: E402
 
 DT = 1e-4  # s: the 0.1 ms step (controller 3 on the arm diverges at 1 ms)
 CONTROLLERS = ("direct", "indirect", "nussbaum")
-BASELINES = (("arm", "pd"), ("arm", "computed_torque"), ("academic", "computed_torque"), ("arm", "smc"))
+BASELINES = (("arm", "pd"), ("arm", "computed_torque"), ("academic", "computed_torque"), ("arm", "smc"),
+             ("academic", "smc"))
 PLANTS = ("arm", "academic")
 
 
