@@ -12,6 +12,10 @@ A controller is a :class:`Controller` subclass with
 - ``RECOMMENDED_TIMESTEP`` and ``MAX_STABLE_TIMESTEP``: per plant name, the step (s) to use and the largest
   step that held in the timestep study (``None``: unknown);
 - ``__init__(cfg, info)``, which builds the controller's constants and its adaptive state as numpy arrays;
+- optionally ``bind_run(plant, yd)``, called by the run just before ``build()`` with the simulated plant and
+  the chain's reference rows ``yd`` (r+1, p: y_d, ẏ_d, ÿ_d, filled each step before the controller runs);
+  for model-based baselines (``computed_torque``, ``smc``), never for the paper's controllers, which know
+  only the plant's shape;
 - ``build()``, returning :class:`ControllerStages`:
 
   ``torque(params, state, t, sig, u, diag)``
