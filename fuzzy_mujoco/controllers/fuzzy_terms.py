@@ -32,6 +32,7 @@ from fuzzy_mujoco.paper.adaptation_law import (
     exact_q,
     pi_advance,
     pi_eval,
+    pi_start_whole,
 )
 from fuzzy_mujoco.paper.fuzzy_basis import (
     MEMBERSHIP_KINDS,
@@ -54,13 +55,16 @@ FUZZY_DEFAULTS: dict[str, Any] = {
     "robust": {"type": "sign", "k": 10.0, "eps": 0.01},  # Remark 9(a)
     "k0_adaptive": {"enabled": False, "gamma2": Vec(1.0)},  # Remark 9(b): k̇0i = γ2i |S_i|
     "adaptation": {"gamma0": Vec(paper.EX1_C1_GAMMA0), "gamma1": Vec(paper.EX1_C1_GAMMA1),
-                   "sigma": Vec(paper.EX1_C1_SIGMA), "theta0": 0.0},
+                   "sigma": Vec(paper.EX1_C1_SIGMA), "theta0": 0.0, "theta0_mode": "integral"},
     "fuzzy": {
         "inputs": None,  # None: the controller's default (Section 5.1)
         "universe": {"lo": STATE_UNIVERSE[0], "hi": STATE_UNIVERSE[1], "n_sets": N_SETS, "kind": "triangular"},
         "universes": MapOf("universe"),  # per input name, overriding ``universe``
     },
 }
+
+THETA0_MODES = ("integral", "whole")
+"""Values of ``controller.adaptation.theta0_mode``: what "θ(0) = θ0" sets (see :func:`fuzzy_term`)."""
 
 FUZZY_CONSTRAINTS: dict[str, Any] = {
     "lambda": "positive",
@@ -73,9 +77,21 @@ FUZZY_CONSTRAINTS: dict[str, Any] = {
     "adaptation.gamma0": "nonnegative",
     "adaptation.gamma1": "nonnegative",
     "adaptation.sigma": "nonnegative",
+    "adaptation.theta0_mode": THETA0_MODES,
     "fuzzy.universe.n_sets": "int>=2",
     "fuzzy.universe.kind": ("triangular", "gaussian"),
 }
+
+
+FUZZY_DOCS: dict[str, str] = {
+    "adaptation.theta0": "initial value of every entry of θ: of its integral part (`theta0_mode: integral`) or "
+                         "of the whole θ (`whole`)",
+    "adaptation.theta0_mode": ("`integral`: I(0) = θ0, so θ(0) = θ0 + γ1 S(0)ψ(0) when S(0) ≠ 0 (Remark 3's "
+                               "form, the default); `whole`: θ(0) = θ0, i.e. I(0) = θ0(1 + γ1σ\\|S(0)\\|) − "
+                               "γ1 S(0)ψ(0)"),
+}
+"""One-line docs of the shared keys that the schema's built-in table does not carry."""
+FUZZY_UNITS: dict[str, str] = {}
 
 
 def signal_getter(name: str, info: PlantInfo, allow_u: Sequence[int] = ()) -> tuple[str, int]:
@@ -164,12 +180,13 @@ def build_basis(names: Sequence[str], universes: dict[str, dict[str, Any]]) -> F
 
 FuzzyParams = namedtuple(
     "FuzzyParams",
-    "pi fz_in centres k1 gamma2 k0_adaptive robust robust_k robust_eps s_off u_off D nussbaum u_sign rate_sign",
+    "pi fz_in centres k1 gamma2 k0_adaptive robust robust_k robust_eps s_off u_off D nussbaum u_sign rate_sign "
+    "zeta_mod dz_width leak zeta0 theta0 theta0_whole",
 )
 """Constants of controllers 1-3 (fields a controller does not use hold neutral values)."""
-FuzzyState = namedtuple("FuzzyState", "pi k0 zeta thn B rob gain")
+FuzzyState = namedtuple("FuzzyState", "pi k0 zeta thn B rob gain first")
 """Adaptive state and scratch: PI state, k0 (p,), ζ as [ζ, ζ used, N(ζ), ζ̇], ‖θ_i‖, brackets B_i,
-robust terms, per-output gains of eq. 63 / 67."""
+robust terms, per-output gains of eq. 63 / 67, ``first`` (1,): 1 until the first controller update."""
 
 
 @helper
@@ -182,8 +199,14 @@ def robust_terms(cp, cs, sig):
 
 @helper
 def fuzzy_term(i, cp, cs, sig):
-    """θ_iᵀψ_i(z_i) (eq. 22 with the PI law's θ_i); stores ‖θ_i‖ in ``cs.thn``."""
+    """θ_iᵀψ_i(z_i) (eq. 22 with the PI law's θ_i); stores ‖θ_i‖ in ``cs.thn``.
+
+    With ``theta0_mode: whole``, before the first update I_i(0) is set so that the whole θ_i(0) = θ0
+    (:func:`fuzzy_mujoco.paper.adaptation_law.pi_start_whole`; idempotent, so ``torque`` stays repeatable).
+    """
     cs.pi.cnt_a[i] = active_rules(i, sig, cp.pi.fz_sys, cp.fz_in, cp.centres, cs.pi.idx, cs.pi.val)
+    if cp.theta0_whole and cs.first[0] != 0:
+        pi_start_whole(i, sig[cp.s_off + i], cp.theta0, cp.pi, cs.pi)
     out, cs.thn[i] = pi_eval(i, sig[cp.s_off + i], cp.pi, cs.pi)
     return out
 
@@ -223,6 +246,7 @@ def fuzzy_advance(cp, cs, sig, dt):
     p = cs.thn.shape[0]
     for i in range(p):
         pi_advance(i, dt, cp.pi, cs.pi)
+    cs.first[0] = 0
     if cp.k0_adaptive:
         for i in range(p):
             cs.k0[i] = cs.k0[i] + dt * cp.gamma2[i] * abs(sig[cp.s_off + i])
@@ -251,6 +275,8 @@ class FuzzyPIController(Controller):
 
     DEFAULTS = FUZZY_DEFAULTS
     CONSTRAINTS = FUZZY_CONSTRAINTS
+    DOCS = FUZZY_DOCS
+    UNITS = FUZZY_UNITS
     RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
     MAX_STABLE_TIMESTEP = {"arm": 5e-3, "academic": 1e-2}
     allow_u: bool = False  # whether z_i may contain u_{i+1}..u_p (eq. 61)
@@ -269,6 +295,7 @@ class FuzzyPIController(Controller):
         self.gains = np.array([(a["gamma0"][i], a["gamma1"][i], a["sigma"][i]) for i in range(p)], float)
         self.k0_init = np.asarray(cfg["k0"], float)
         self.theta0 = float(a["theta0"])
+        self.theta0_whole = a["theta0_mode"] == "whole"
         self.params = self._params(cfg, info)
         self.state = self._state(info)
         self.reset()
@@ -276,6 +303,10 @@ class FuzzyPIController(Controller):
     def _nussbaum(self) -> tuple[int, float, float]:
         """(function code, sign of u, sign of ζ̇) for controller 3; (-1, 0, 0) otherwise."""
         return -1, 0.0, 0.0
+
+    def _zeta_law(self) -> tuple[int, float, float, float]:
+        """(modification code, δ, σ_ζ, ζ0) of controller 3's ζ̇; neutral values otherwise."""
+        return 0, 0.0, 0.0, 0.0
 
     def _params(self, cfg, info) -> FuzzyParams:
         rows, cents, sys_rows, off = [], [], [], 0
@@ -295,7 +326,8 @@ class FuzzyPIController(Controller):
             centres, np.asarray(cfg["k1"], float), np.asarray(cfg["k0_adaptive"]["gamma2"], float),
             bool(cfg["k0_adaptive"]["enabled"]), ROBUST_KINDS.index(r["type"]), float(r["k"]), float(r["eps"]),
             info.signal_index("S", 0), info.signal_index("u", 0),
-            np.asarray(cfg.get("D", np.ones(info.p)), float), code, u_sign, rate_sign,
+            np.asarray(cfg.get("D", np.ones(info.p)), float), code, u_sign, rate_sign, *self._zeta_law(),
+            self.theta0, self.theta0_whole,
         )
 
     def _state(self, info) -> FuzzyState:
@@ -304,11 +336,14 @@ class FuzzyPIController(Controller):
         n = sum(b.n_rules for b in self.bases)
         pi = PIState(np.zeros(n), np.zeros((p, ST_SIZE)), np.zeros(p, np.int64), np.zeros((p, width), np.int64),
                      np.zeros((p, width)), np.zeros((p, width)), np.zeros((p, width)), np.zeros(p, np.int64))
-        return FuzzyState(pi, np.zeros(p), np.zeros(4), np.zeros(p), np.zeros(p), np.zeros(p), np.zeros(p))
+        return FuzzyState(pi, np.zeros(p), np.zeros(4), np.zeros(p), np.zeros(p), np.zeros(p), np.zeros(p),
+                          np.ones(1, np.int64))
 
     def reset(self) -> None:
-        """θ(0) = θ0 (I(0) = θ0 gives θ(0) = θ0 when S(0)ψ is 0), k0 and ζ at their initial values."""
+        """I(0) = θ0 (θ(0) = θ0 when S(0)ψ is 0; with ``theta0_mode: whole`` the first update resets I so that
+        θ(0) = θ0 exactly), k0 and ζ at their initial values."""
         self.integrals = [np.full(b.n_rules, self.theta0) for b in self.bases]
+        self.state.first[0] = 1
         self.state.k0[:] = self.k0_init
         self.state.zeta[:] = 0.0
         self.state.thn[:] = [np.linalg.norm(I) for I in self.integrals]

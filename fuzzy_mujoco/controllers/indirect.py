@@ -127,7 +127,8 @@ def gain_defaults(gamma0: float, gamma1: float, sigma: float, lam: float, k1: fl
         "lambda": Vec(lam),
         "k1": Vec(k1),
         "k0": Vec(k0),
-        "adaptation": {"gamma0": Vec(gamma0), "gamma1": Vec(gamma1), "sigma": Vec(sigma), "theta0": 0.0},
+        "adaptation": {**FUZZY_DEFAULTS["adaptation"], "gamma0": Vec(gamma0), "gamma1": Vec(gamma1),
+                       "sigma": Vec(sigma)},
     }
 
 

@@ -27,6 +27,8 @@ from __future__ import annotations
 from fuzzy_mujoco.controllers.controller import PlantInfo, register_controller
 from fuzzy_mujoco.controllers.fuzzy_terms import (
     FUZZY_CONSTRAINTS,
+    FUZZY_DOCS,
+    FUZZY_UNITS,
     FuzzyPIController,
     bracket,
     fuzzy_diagnostics,
@@ -53,13 +55,36 @@ TABLE_1: dict[int, tuple[float, float]] = {1: (-1.0, 1.0), 2: (-1.0, -1.0), 3: (
 """Table 1: choice → (sign of u relative to N(ζ)·B, sign of ζ̇ relative to Sᵀ B)."""
 
 
+ZETA_MODIFICATIONS = ("none", "dead_zone", "leakage")
+"""Values of ``controller.nussbaum.modification``; the index of a name is its code ``cp.zeta_mod``."""
+ZMOD_NONE, ZMOD_DEAD_ZONE, ZMOD_LEAKAGE = range(3)
+
+
 @helper
-def zeta_rate(cp, sig, B):
-    """ζ̇ = rate_sign·Σ_i S_i B_i: eq. 69 (rate_sign = +1) and its Table 1 variants."""
+def zeta_rate(cp, sig, B, zeta):
+    """ζ̇ of eq. 69 (or a Table 1 variant), optionally robustified (``controller.nussbaum.modification``).
+
+    With B_i = θ_iᵀψ_i(z̄_i) + k1i S_i + k0i R(S_i) and r = ``cp.rate_sign`` = ±1 (Table 1):
+
+    - ``none`` (the paper):  ζ̇ = r·Σ_i S_i B_i                                   (eq. 69)
+    - ``dead_zone``:         ζ̇ = r·Σ_i S_Δ,i B_i,  S_Δ = S − δ·sat(S/δ)  (0 for |S| ≤ δ; δ = ``cp.dz_width``)
+    - ``leakage``:           ζ̇ = r·Σ_i S_i B_i − σ_ζ(ζ − ζ0)  (σ_ζ = ``cp.leak`` in 1/s, ζ0 = ``cp.zeta0``)
+
+    Inside the dead zone (every |S_i| ≤ δ) ζ̇ = 0 exactly, so ζ cannot creep while the loop tracks to
+    within δ; with S = 0 leakage gives ζ − ζ0 ∝ e^{−σ_ζ t}. Why and at what cost:
+    docs/controller3_long_horizon.md. ``none`` is the same arithmetic as before the option existed.
+    """
     sb = 0.0
+    w = cp.dz_width
     for i in range(B.shape[0]):
-        sb += sig[cp.s_off + i] * B[i]
-    return cp.rate_sign * sb
+        s = sig[cp.s_off + i]
+        if cp.zeta_mod == ZMOD_DEAD_ZONE:
+            s = s - w if s > w else (s + w if s < -w else 0.0)
+        sb += s * B[i]
+    rate = cp.rate_sign * sb
+    if cp.zeta_mod == ZMOD_LEAKAGE:
+        rate -= cp.leak * (zeta - cp.zeta0)
+    return rate
 
 
 @stage
@@ -75,7 +100,7 @@ def nussbaum_torque(cp, cs, t, sig, u, diag):
     sequential_synthesis(bracket, skip_output, cp, cs, sig, u, cs.B, cs.gain)
     cs.zeta[1] = cs.zeta[0]
     cs.zeta[2] = N
-    cs.zeta[3] = zeta_rate(cp, sig, cs.B)
+    cs.zeta[3] = zeta_rate(cp, sig, cs.B, cs.zeta[0])
     fuzzy_diagnostics(cp, cs, diag)
 
 
@@ -85,7 +110,9 @@ class NussbaumController(FuzzyPIController):
 
     Config keys beyond the shared fuzzy ones: ``zbar`` (as controller 2) and ``nussbaum``:
     ``choice`` (Table 1, 1-4), ``function`` (a name of :data:`fuzzy_mujoco.paper.nussbaum_functions.NUSSBAUM_FUNCTIONS`,
-    the paper's eq. 68 is ``N3``) and ``zeta0`` (ζ(0)). Defaults: Section 5.1(c).
+    the paper's eq. 68 is ``N3``), ``zeta0`` (ζ(0)) and the opt-in robust form of ζ̇ (:func:`zeta_rate`):
+    ``modification`` (none | dead_zone | leakage), ``dead_zone_width`` (δ, in S's units) and
+    ``leakage_rate`` (σ_ζ, 1/s). Defaults: Section 5.1(c), and ``none`` = eq. 69 exactly.
 
     Diagnostics: ``theta_norm``, ``zeta`` (the ζ used by the last ``torque``), ``N`` (N(ζ) there),
     ``zeta_dot`` (the ζ̇ the next ``advance`` applies) and ``k0`` when it adapts.
@@ -98,14 +125,29 @@ class NussbaumController(FuzzyPIController):
                         paper.EX1_C3_LAMBDA, paper.EX1_C3_K1, paper.EX1_C3_K0),
         "zbar": "paper",
         # ζ(0) = 0 is our choice: the paper prints no ζ(0) (Section 5.1(c) and Fig. 4(f) leave it out).
-        "nussbaum": {"choice": 1, "function": "N3", "zeta0": 0.0},
+        # modification: none = eq. 69 exactly; dead_zone / leakage are opt-in (docs/controller3_long_horizon.md).
+        "nussbaum": {"choice": 1, "function": "N3", "zeta0": 0.0,
+                     "modification": "none", "dead_zone_width": 0.01, "leakage_rate": 0.0},
     }
     CONSTRAINTS = {
         **FUZZY_CONSTRAINTS,
         "zbar": ZBAR_MODES,
         "nussbaum.choice": tuple(TABLE_1),
         "nussbaum.function": tuple(NUSSBAUM_FUNCTIONS),
+        "nussbaum.modification": ZETA_MODIFICATIONS,
+        "nussbaum.dead_zone_width": "nonnegative",
+        "nussbaum.leakage_rate": "nonnegative",
     }
+    DOCS = {
+        **FUZZY_DOCS,
+        "nussbaum.modification": ("ζ̇ of eq. 69: `none` (the paper's, exactly); opt-in fixes of ζ's long-run drift: "
+                                  "`dead_zone` (ζ̇ = r·Σ S_Δ,i B_i) or `leakage` (ζ̇ = r·Σ S_i B_i − σ_ζ(ζ − ζ0)); "
+                                  "docs/controller3_long_horizon.md"),
+        "nussbaum.dead_zone_width": "with `dead_zone`: δ; ζ̇ = 0 while every \\|S_i\\| ≤ δ",
+        "nussbaum.leakage_rate": "with `leakage`: σ_ζ, the rate at which ζ leaks back to `zeta0`",
+    }
+    UNITS = {**FUZZY_UNITS, "nussbaum.dead_zone_width": "S's units (rad/s for the arm)",
+             "nussbaum.leakage_rate": "1/s"}
 
     RECOMMENDED_TIMESTEP = {"arm": 2e-4, "academic": 5e-4}
     MAX_STABLE_TIMESTEP = {"arm": 3e-4, "academic": 2e-3}
@@ -114,6 +156,11 @@ class NussbaumController(FuzzyPIController):
     def _nussbaum(self) -> tuple[int, float, float]:
         nb = self.cfg["nussbaum"]
         return (NUSSBAUM_CODES[nb["function"]], *TABLE_1[nb["choice"]])
+
+    def _zeta_law(self) -> tuple[int, float, float, float]:
+        nb = self.cfg["nussbaum"]
+        return (ZETA_MODIFICATIONS.index(nb["modification"]), float(nb["dead_zone_width"]),
+                float(nb["leakage_rate"]), float(nb["zeta0"]))
 
     @classmethod
     def resolve(cls, cfg, info: PlantInfo):

@@ -112,6 +112,30 @@ def pi_eval(i, S, pp, ps):
 
 
 @helper
+def pi_start_whole(i, S, theta0, pp, ps):
+    """I_i(0) for θ_i(0) = θ0 on every rule (``theta0_mode: whole``): Remark 3 solved for the integral,
+
+        I_i = θ0·c_i − γ1i S_i ψ_i,   c_i = 1 + γ1i σ_i |S_i|,
+
+    which is θ0·c_i on the inactive rules (ψ_j = 0). Uses the active rules of this step (``ps.idx``,
+    ``ps.val``); rewrites all of system i's rules with s = 1 and the exact Q, so calling it twice with
+    the same S and ψ gives the same state.
+    """
+    g1, sg = pp.gains[i, 1], pp.gains[i, 2]
+    c = 1.0 + g1 * sg * abs(S)
+    off = pp.fz_sys[i, 2]
+    for r in range(off, off + pp.fz_sys[i, 3]):
+        ps.J[r] = theta0 * c
+    for q in range(ps.cnt_a[i]):
+        ps.J[off + ps.idx[i, q]] = theta0 * c - g1 * S * ps.val[i, q]
+    ps.st[i, ST_SCALE] = 1.0
+    qv = exact_q(i, ps.J, pp.fz_sys)
+    ps.st[i, ST_Q] = qv
+    ps.st[i, ST_QMAX] = qv
+    ps.cnt_q[i] = 0
+
+
+@helper
 def pi_advance(i, dt, pp, ps):
     """One explicit Euler step of the PI law for system i: s ← s·f for all rules, active entries exactly."""
     J, st, cnt_q, idx, val, tha, iaa = ps.J, ps.st, ps.cnt_q, ps.idx, ps.val, ps.tha, ps.iaa
