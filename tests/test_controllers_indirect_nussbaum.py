@@ -182,7 +182,8 @@ def test_controller3_defaults_are_section_5_1c():
     assert c["adaptation"]["gamma0"] == [200.0, 200.0] and c["adaptation"]["gamma1"] == [200.0, 200.0]
     assert c["adaptation"]["sigma"] == [0.1, 0.1] and c["lambda"] == [2.0, 2.0]
     assert c["k1"] == [0.1, 0.1] and c["k0"] == [0.1, 0.1]
-    assert c["nussbaum"] == {"choice": 1, "function": "N3", "zeta0": 0.0}
+    assert c["nussbaum"] == {"choice": 1, "function": "N3", "zeta0": 0.0,
+                             "modification": "none", "dead_zone_width": 0.01, "leakage_rate": 0.0}
     assert c["fuzzy"]["inputs"] == [["q1", "qd1", "q2", "qd2", "u2"], ["q1", "qd1", "q2", "qd2"]]
 
 

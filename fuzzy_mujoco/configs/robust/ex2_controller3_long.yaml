@@ -1,0 +1,55 @@
+# Example 2 (academic plant) with controller 3 over one hour: configs/paper/ex2_controller3.yaml (dt = 0.5 ms) with
+# the opt-in dead zone on S in the Nussbaum update (docs/controller3_long_horizon.md). The paper's
+# law diverges on this config at t ≈ 616 s; with the dead zone ζ stops creeping and the run completes.
+plant:
+  type: academic                # eq. 78-79, non-symmetric G(x), true D = I
+  control_direction: 1
+  x0: [0.5, 0.0, 0.5, 0.0]      # printed: x(0) = [0.5 0 0.5 0]
+sim:
+  duration: 3600.0              # chosen: one hour, beyond the paper law's divergence time
+  timestep: 0.0005              # chosen: converges up to 0.002 s (README "Timesteps")
+  integrator: Euler             # chosen
+reference:                      # printed: y_d1 = y_d2 = sin t
+  type: sinusoid
+  amplitude: 1.0
+  frequency: 1.0
+  phase: 0.0
+  offset: 0.0
+disturbance:                    # printed: d1, d2 square waves, amplitude ±1, period 2π s, added to ÿ (eq. 79)
+  # chosen: +1 over the first half period (phase: 0.5 starts with -1); effect: see docs/reproduction.md
+  type: square
+  amplitude: 1.0
+  period: 6.283185307179586
+controller:
+  type: nussbaum
+  # chosen: λ, k1, k0 as Example 1, controller 3; the paper prints them garbled (docs/paper_choices.md)
+  lambda: 2.0
+  k1: 0.1
+  k0: 0.1
+  # printed: K0 Sign(S); Remark 9(a)'s arctan option is scaled by 2/π (docs/paper_choices.md)
+  robust: {type: sign}
+  # unused while fuzzy.inputs is set; chosen there: Section 5.1's z̄_i, without the S that eq. 61
+  # puts in z̄_i; effect: see docs/reproduction.md
+  zbar: paper
+  nussbaum:
+    choice: 1                   # Table 1, choice 1 = eq. 67 with eq. 69
+    # printed: N(ζ) = cos(πζ/2) exp(ζ²), eq. 68 (N4, unused here, is extended to ζ < 0 with ln(1+|ζ|))
+    function: N3
+    zeta0: 0.0                  # chosen: the paper prints no ζ(0)
+    modification: dead_zone     # chosen: ζ̇ = Σ_i S_Δ,i B_i, S_Δ = S − δ·sat(S/δ) (not in the paper)
+    # chosen: δ in S's units; ζ freezes once every |S_i| ≤ δ, i.e. |e_i| ≲ δ/λ = 0.005 rad
+    dead_zone_width: 0.01
+  adaptation:
+    gamma0: 100.0               # printed: γ01 = γ02 = 100
+    gamma1: 100.0               # printed: γ11 = γ12 = 100
+    # chosen: as Example 1, controller 3; printed garbled, "σ1 = σ2 = 0, ..." (0 read literally);
+    # effect: see docs/reproduction.md
+    sigma: 0.1
+    theta0: 0.0                 # printed: θ1(0) = θ2(0) = 0 (exact here: S(0) = 0, see docs/reproduction.md)
+  fuzzy:
+    inputs: [[x11, x12, x21, x22, u2], [x11, x12, x21, x22]]   # printed: z̄1 = [x11, x12, x21, x22, u2], z̄2 = [x11, x12, x21, x22]
+    # printed: 3 triangular sets on [-2, 2]; chosen: the edge sets are flat shoulders outside it;
+    # effect: see docs/reproduction.md
+    universe: {lo: -2.0, hi: 2.0, n_sets: 3, kind: triangular}
+    universes:
+      u2: {lo: -25.0, hi: 25.0, n_sets: 3, kind: triangular}    # printed: u2 on [-25, 25]
