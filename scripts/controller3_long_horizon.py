@@ -5,6 +5,8 @@
     python scripts/controller3_long_horizon.py figure [--out docs/controller3_drift.png]
     python scripts/controller3_long_horizon.py widths [--out FILE.md]   # tracking cost of the dead-zone width δ
     python scripts/controller3_long_horizon.py long   [--out FILE.md] [--duration 3600]  # the configs/robust runs
+    python scripts/controller3_long_horizon.py matrix [--out FILE.md] [--duration 120] [--functions N1,N3]
+        # the direction matrix (configs/studies/direction_matrix.yaml), paper law vs dead zone, side by side
 
 Every run goes through ``fuzzy_mujoco.run`` (the compiled chain); see docs/controller3_long_horizon.md
 for what the numbers mean.
@@ -21,7 +23,6 @@ import argparse
 import sys
 
 import numpy as np
-
 from _tables import cell, emit
 
 import fuzzy_mujoco as fm
@@ -49,11 +50,11 @@ def summary(res) -> dict:
     moving = np.flatnonzero(s["zeta_dot"] != 0.0)
     th = s["theta_norm"]
     half = len(th) // 2
-    return dict(status=res.status, t_end=m["t_end"], zeta_final=float(z[-1]), zeta_max=float(np.max(np.abs(z))),
-                N_max=float(np.max(np.abs(N))), tail=m["rms_error_tail"], tail_max=m["max_abs_error_tail"],
-                u_max=m["max_abs_torque"], message=res.message,
-                t_last_move=float(s["t"][moving[-1]]) if len(moving) else 0.0,
-                theta_max_1st_half=list(np.max(th[:half], axis=0)), theta_max_2nd_half=list(np.max(th[half:], axis=0)))
+    return {"status": res.status, "t_end": m["t_end"], "zeta_final": float(z[-1]), "zeta_max": float(np.max(np.abs(z))),
+                "N_max": float(np.max(np.abs(N))), "tail": m["rms_error_tail"], "tail_max": m["max_abs_error_tail"],
+                "u_max": m["max_abs_torque"], "message": res.message,
+                "t_last_move": float(s["t"][moving[-1]]) if len(moving) else 0.0,
+                "theta_max_1st_half": list(np.max(th[:half], axis=0)), "theta_max_2nd_half": list(np.max(th[half:], axis=0))}
 
 
 def zeta_dot_parts(cfg, series, a: float, b: float, every: int = 20) -> dict:
@@ -80,8 +81,8 @@ def zeta_dot_parts(cfg, series, a: float, b: float, every: int = 20) -> dict:
             Si = S[k, i]
             g1S2[n] += g1 * Si * Si * float(psi @ psi) / (1.0 + g1 * sg * abs(Si))
     total = series["zeta_dot"][idx]
-    return dict(total=total.mean(), k1S2=k1S2.mean(), k0SR=k0SR.mean(), g1S2=g1S2.mean(),
-                SI=(total - k1S2 - k0SR - g1S2).mean())
+    return {"total": total.mean(), "k1S2": k1S2.mean(), "k0SR": k0SR.mean(), "g1S2": g1S2.mean(),
+                "SI": (total - k1S2 - k0SR - g1S2).mean()}
 
 
 def drift_table() -> str:
@@ -96,7 +97,7 @@ def drift_table() -> str:
                 s = res.series
                 t, z = s["t"], s["zeta"]
                 w = (t >= 10.0) & (t < 50.0)
-                P = zeta_dot_parts(cfg, s, 10.0, 50.0, every=max(1, int(round(4e-3 / dt))))
+                P = zeta_dot_parts(cfg, s, 10.0, 50.0, every=max(1, round(4e-3 / dt)))
                 rms_s = np.sqrt(np.mean(s["S"][w] ** 2, axis=0))
                 lines.append(f"| {ex} | {rob} | {dt:g} | {z[w][0]:.4f} | {z[w][-1]:.4f} | {P['total']:.3g} | "
                              f"{P['k1S2']:.2g} | {P['k0SR']:.2g} | {P['g1S2']:.2g} | {P['SI']:.2g} | {cell(list(rms_s))} |")
@@ -106,7 +107,7 @@ def drift_table() -> str:
 
 def _envelope(t: np.ndarray, y: np.ndarray, width: float) -> tuple[np.ndarray, np.ndarray]:
     """max of y over consecutive windows of ``width`` seconds (for plotting millions of steps)."""
-    k = max(1, int(round(width / (t[1] - t[0]))))
+    k = max(1, round(width / (t[1] - t[0])))
     n = len(y) // k
     if n == 0:
         return t[:1], y[:1]
@@ -195,13 +196,50 @@ def long_table(duration: float | None) -> str:
     return "\n".join(lines) + "\n"
 
 
+def matrix_table(duration: float, functions: str | None, set_: list[str] | None = None) -> str:
+    """The direction-matrix sweep under the paper's law and under ``set_`` (default: the dead zone), one row
+    per case: both verdicts, t_end and the modified law's tail RMS e ("converged": study_tables.verdict)."""
+    import tempfile
+    from pathlib import Path
+
+    from study_tables import tail, verdict
+
+    from fuzzy_mujoco.study.driver import run_sweep
+    from fuzzy_mujoco.study.results import read_table
+
+    sets = [f"sim.duration={duration}"] + ([f"grid.controller.nussbaum.function=[{functions}]"] if functions else [])
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, extra in (("paper", []), ("modified", set_ or DEAD_ZONE)):
+            run_sweep(config_path("studies/direction_matrix.yaml"), sets=[*sets, *extra], out=Path(tmp) / label)
+            out[label] = {(r["base"], r["plant.control_direction"], r["controller.nussbaum.function"],
+                           r["controller.nussbaum.choice"]): r for r in read_table(str(Path(tmp) / label))}
+    lines = [("| plant | sign of G | N | choice | paper law (eq. 69) | t_end (s) | modified | t_end (s) "
+              "| tail RMS e, modified (worst output) |"), "|---|---|---|---|---|---|---|---|---|"]
+    same = 0
+    for key, a in out["paper"].items():
+        b = out["modified"][key]
+        same += verdict(a) == verdict(b)
+        plant = "arm" if "ex1" in key[0] else "academic"
+        lines.append(f"| {plant} | {key[1]:+d} | {key[2]} | {key[3]} | {verdict(a)} | {a['t_end']:.4g} | "
+                     f"{verdict(b)} | {b['t_end']:.4g} | {tail(b):.3g} |")
+    lines.insert(0, f"Same verdict in {same} of {len(out['paper'])} cases ({duration:g} s; "
+                    f"modified: {' '.join(set_ or DEAD_ZONE)}).\n")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=("drift", "figure", "widths", "long"),
+    ap.add_argument("what", choices=("drift", "figure", "widths", "long", "matrix"),
                     help="drift: ζ̇ and its parts per step and robust term; figure: ζ, |N|, |e| over 100 s / 650 s; "
-                         "widths: the cost of δ and σ_ζ; long: the configs/robust one-hour runs")
+                         "widths: the cost of δ and σ_ζ; long: the configs/robust one-hour runs; matrix: the direction "
+                         "matrix, paper law vs a modification")
     ap.add_argument("--out", help="write the table (or, for figure, the PNG) here")
-    ap.add_argument("--duration", type=float, help="long: override sim.duration (default: the configs' 3600 s)")
+    ap.add_argument("--duration", type=float, help="long: override sim.duration (default: the configs' 3600 s); "
+                                                   "matrix: the horizon (default 120 s)")
+    ap.add_argument("--functions", help="matrix: comma-separated Nussbaum functions (default: all eight)")
+    ap.add_argument("--set", dest="sets", action="append", metavar="KEY=VALUE",
+                    help="matrix: the modification to compare (default: the dead zone, δ = 0.01)")
     args = ap.parse_args(argv)
     if args.what == "figure":
         figure(args.out or "docs/controller3_drift.png")
@@ -210,6 +248,8 @@ def main(argv=None) -> int:
         text = drift_table()
     elif args.what == "widths":
         text = widths_table({"ex1": 300.0, "ex2": 1000.0})
+    elif args.what == "matrix":
+        text = matrix_table(args.duration or 120.0, args.functions, args.sets)
     else:
         text = long_table(args.duration)
     emit(text, args.out, echo=False)

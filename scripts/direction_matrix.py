@@ -28,15 +28,18 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", help="also write the tables to this markdown file")
     ap.add_argument("--functions", help="comma-separated Nussbaum functions (default: those of the spec)")
-    ap.add_argument("--set", dest="sets", action="append", default=[])
-    ap.add_argument("--workers", type=int)
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                    help="override of every run's config (controller.nussbaum.* reaches controller 3 only)")
+    ap.add_argument("--workers", type=int, help="parallel runs (default: the sweep's)")
     args = ap.parse_args(argv)
     sets = list(args.sets)
     if args.functions:
         sets.append("grid.controller.nussbaum.function=[" + args.functions + "]")
     with tempfile.TemporaryDirectory() as tmp:
         run_sweep(config_path("studies/direction_matrix.yaml"), sets=sets, out=Path(tmp) / "c3", workers=args.workers)
-        run_sweep(config_path("studies/direction_known_sign.yaml"), sets=args.sets, out=Path(tmp) / "c12",
+        # controller.nussbaum.* (e.g. the long-horizon modification) exists for controller 3 only
+        known = [s for s in args.sets if not s.startswith("controller.nussbaum.")]
+        run_sweep(config_path("studies/direction_known_sign.yaml"), sets=known, out=Path(tmp) / "c12",
                   workers=args.workers)
         emit(direction(str(Path(tmp) / "c3"), str(Path(tmp) / "c12")), args.out)
     return 0

@@ -150,7 +150,7 @@ def test_theta0_mode_sets_theta_at_the_first_update(mode):
     assert np.all(S0 != 0.0)
     for i, basis in enumerate(ctrl.bases):
         psi = basis.psi(np.array([s[src][0, j] for src, j in ctrl.sources[i]]))
-        g0, g1, sg = ctrl.gains[i]
+        _, g1, sg = ctrl.gains[i]
         theta = np.full(basis.n_rules, th0) if mode == "whole" else (th0 + g1 * S0[i] * psi) / (1 + g1 * sg * abs(S0[i]))
         assert s["theta_norm"][0, i] == pytest.approx(np.linalg.norm(theta), rel=1e-12)
         u = float(theta @ psi) + c["k1"][i] * S0[i] + c["k0"][i] * np.sign(S0[i])
