@@ -218,7 +218,7 @@ def test_configs_lists_the_packaged_experiments():
     proc = _cli("configs", cwd="/")
     assert proc.returncode == 0
     lines = proc.stdout.splitlines()
-    assert len(lines) == 6
+    assert len([ln for ln in lines if ln.startswith("paper/")]) == 6  # and e.g. robust/*_long beside them
     assert lines[2].split() == ["paper/ex1_controller3", "Example", "1,", "Section", "5.1(c),", "Fig.", "4",
                                 "plant", "arm", "controller", "nussbaum", "dt", "=", "0.0002", "s"]
 
