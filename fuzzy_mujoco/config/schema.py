@@ -16,7 +16,7 @@ Kinds (inferred from the default when not given): ``number`` (a finite float), `
 ``string``, ``vec`` (*per output*: a number or one number per output, marked by :class:`Vec`), ``mapping``
 (free-form, checked by its consumer), ``any`` (checked by its consumer), ``map_of`` (NAME → a partial copy
 of a sibling section, marked by :class:`MapOf`), ``state`` (one number per state entry), ``stride``
-(``auto`` or an integer >= 1), ``url`` (a rerun URL). Rules: ``"positive"``, ``"nonnegative"``,
+(``auto`` or an integer >= 1), ``timeseries`` (``full``, ``every:K`` or ``off``), ``url`` (a rerun URL). Rules: ``"positive"``, ``"nonnegative"``,
 ``"int>=N"`` or a tuple of allowed values.
 """
 
@@ -149,6 +149,10 @@ BASE_KEYS: tuple[Key, ...] = (
     Key("output.rerun_every", "auto", "stream every k-th step to rerun; `auto`: at most 1 kHz of simulated time "
         "(the `.npz` keeps every step)", kind="stride", nullable=True),
     Key("output.progress", "auto", "progress bar: `auto` (on a terminal), `on`, `off`", rule=("auto", "on", "off")),
+    Key("output.timeseries", "full", "what `timeseries.npz` keeps: `full` (every step), `every:K` (every K-th step) "
+        "or `off` (no series); the metrics see every step either way. Sweeps: metrics only unless set",
+        kind="timeseries"),
+    Key("output.compress", False, "deflate `timeseries.npz` (zlib level 1; `numpy.load` reads it either way)"),
 )
 
 # One-line docs and units of the built-in plugins' keys, until their classes carry DOCS / UNITS.

@@ -122,6 +122,21 @@ def _stride(value: Any, key: Key, ctx: Context) -> str | int:
     return value
 
 
+def _timeseries(value: Any, key: Key, ctx: Context) -> str:
+    from fuzzy_mujoco.io.series_store import parse_stride
+
+    if value is False:  # YAML 1.1 reads a bare off as false
+        value = "off"
+    try:
+        if value is None:
+            raise ValueError(value)
+        k = parse_stride(value)
+    except ValueError:
+        raise ConfigError(f"expected full, off or every:K with an integer K >= 1, got {short_repr(value)}",
+                          key=key.path) from None
+    return "off" if k == 0 else ("full" if k == 1 and value != "every:1" else f"every:{k}")
+
+
 def url_host(url: str) -> str | None:
     """The host of a rerun URL (``rerun+http://127.0.0.1:9876/proxy`` → ``127.0.0.1``), or None."""
     try:
@@ -167,7 +182,7 @@ def _map_of(value: Any, key: Key, ctx: Context) -> dict[str, Any]:
 
 _KINDS: dict[str, Callable[[Any, Key, Context], Any]] = {
     "number": _number, "integer": _integer, "bool": _bool, "string": _string, "vec": _vec, "state": _state,
-    "stride": _stride, "url": _url, "mapping": _mapping, "any": _mapping, "map_of": _map_of,
+    "stride": _stride, "timeseries": _timeseries, "url": _url, "mapping": _mapping, "any": _mapping, "map_of": _map_of,
 }
 
 

@@ -74,32 +74,103 @@ def tracking_verdict(metrics: Mapping[str, Any], tolerance: float = TRACKING_TOL
 
 def _metrics(series: Mapping[str, np.ndarray], dt: float, status: str, t_end: float, message: str,
              torque_limit: np.ndarray | None) -> dict[str, Any]:
-    out: dict[str, Any] = {"status": status, "message": message, "t_end": float(t_end)}
-    t, e, u = series["t"], series["e"], series["u"]
-    n = len(t)
-    if n == 0:
+    acc = OnlineMetrics(dt, tail_from=(1.0 - TAIL_FRACTION) * t_end, torque_limit=torque_limit)
+    if len(series["t"]):
+        acc.update(series, 0)
+    return acc.result(status, t_end, message)
+
+
+class OnlineMetrics:
+    """The figures of :func:`compute_metrics`, accumulated chunk by chunk as a run goes (flat memory).
+
+    Parameters
+    ----------
+    dt
+        Physics step (s).
+    tail_from
+        The tail window starts here (s): rows with t ≥ ``tail_from``. A run knows it in advance, 75 % of
+        its planned duration; a run that stops early (diverged, interrupted) keeps the planned window, so
+        its tail is the part of that window it reached, or its last row if it never got there.
+    torque_limit
+        ``sim.torque_limit`` (per output), for ``saturated_fraction``.
+
+    Every sum is a per-chunk numpy sum added up across chunks, so the figures equal the whole-series
+    ones to rounding (about 1e-15 relative).
+    """
+
+    def __init__(self, dt: float, tail_from: float, torque_limit: np.ndarray | None = None):
+        self.dt, self.tail_from, self.limit = float(dt), float(tail_from), torque_limit
+        self.n = 0
+        self.n_tail = 0
+        self.sums: dict[str, np.ndarray] = {}
+        self.maxes: dict[str, np.ndarray] = {}
+        self.last: dict[str, np.ndarray] = {}
+
+    def _add(self, name: str, value: np.ndarray) -> None:
+        self.sums[name] = self.sums[name] + value if name in self.sums else value
+
+    def _max(self, name: str, value: np.ndarray) -> None:
+        self.maxes[name] = np.maximum(self.maxes[name], value) if name in self.maxes else value
+
+    def update(self, chunk: Mapping[str, np.ndarray], lo: int) -> None:
+        """Take the rows of ``chunk`` (step ``lo`` first): ``t``, ``e``, ``u``, the diagnostics, ``u_cmd``."""
+        t, e, u = chunk["t"], chunk["e"], chunk["u"]
+        n = len(t)
+        if n == 0:
+            return
+        with np.errstate(all="ignore"):  # a diverged run's huge values give inf, reported as such
+            e2 = e**2
+            self._add("e2", np.sum(e2, axis=0))
+            self._add("abs_e", np.sum(np.abs(e), axis=0))
+            self._add("u2", np.sum(u**2, axis=0))
+            au = np.abs(u)
+            self._max("abs_u", np.max(au, axis=0))
+            if lo + n > 1:
+                self._max("abs_u_after", np.max(au[1:] if lo == 0 else au, axis=0))
+            if t[-1] >= self.tail_from:
+                tail = t >= self.tail_from
+                self.n_tail += int(np.count_nonzero(tail))
+                self._add("e2_tail", np.sum(e2[tail], axis=0))
+                self._max("abs_e_tail", np.max(np.abs(e[tail]), axis=0))
+            if "theta_norm" in chunk:
+                self._max("theta_norm", np.max(chunk["theta_norm"], axis=0))
+            if "N" in chunk:
+                self._max("abs_N", np.max(np.abs(chunk["N"])))
+            if self.limit is not None and "u_cmd" in chunk:
+                self._add("saturated", np.sum(np.abs(chunk["u_cmd"]) > self.limit, axis=0))
+        for key in ("e", "theta_norm", "zeta", "k0"):
+            if key in chunk:
+                self.last[key] = np.array(chunk[key][-1], dtype=float)
+        self.n += n
+
+    def result(self, status: str, t_end: float, message: str = "") -> dict[str, Any]:
+        """The metrics (see :func:`compute_metrics`) of the rows taken so far."""
+        out: dict[str, Any] = {"status": status, "message": message, "t_end": float(t_end)}
+        n, dt, s, m = self.n, self.dt, self.sums, self.maxes
+        if n == 0:
+            return out
+        with np.errstate(all="ignore"):
+            out["rms_error"] = _per_output(np.sqrt(s["e2"] / n))
+            if self.n_tail:
+                out["rms_error_tail"] = _per_output(np.sqrt(s["e2_tail"] / self.n_tail))
+                out["max_abs_error_tail"] = _per_output(m["abs_e_tail"])
+            else:  # stopped before the tail window: its last row
+                out["rms_error_tail"] = _per_output(np.sqrt(self.last["e"] ** 2))
+                out["max_abs_error_tail"] = _per_output(np.abs(self.last["e"]))
+            out["iae"] = _per_output(s["abs_e"] * dt)
+            out["ise"] = _per_output(s["e2"] * dt)
+            out["max_abs_torque"] = _per_output(m["abs_u"])
+            # u(0) is set by S(0) ≠ 0 and θ's S-dependent part (issue 12: 68 N·m in Example 1, |u| ≤ 15 from t = 2 s)
+            out["max_abs_torque_after_first_step"] = _per_output(m["abs_u_after"]) if "abs_u_after" in m else None
+            out["control_energy"] = _per_output(s["u2"] * dt)
+            if "theta_norm" in m:
+                out["theta_norm_max"] = _per_output(m["theta_norm"])
+                out["theta_norm_final"] = _per_output(self.last["theta_norm"])
+            if "zeta" in self.last:
+                out["zeta_final"] = float(np.ravel(self.last["zeta"])[-1])
+                out["nussbaum_max_abs"] = float(m["abs_N"])
+            if "saturated" in s:
+                out["saturated_fraction"] = _per_output(s["saturated"] / n)
+            if "k0" in self.last:
+                out["k0_final"] = _per_output(self.last["k0"])
         return out
-    tail = t >= (1.0 - TAIL_FRACTION) * t_end
-    if not np.any(tail):
-        tail = np.zeros(n, bool)
-        tail[-1] = True
-    out["rms_error"] = _per_output(np.sqrt(np.mean(e**2, axis=0)))
-    out["rms_error_tail"] = _per_output(np.sqrt(np.mean(e[tail] ** 2, axis=0)))
-    out["iae"] = _per_output(np.sum(np.abs(e), axis=0) * dt)
-    out["ise"] = _per_output(np.sum(e**2, axis=0) * dt)
-    out["max_abs_error_tail"] = _per_output(np.max(np.abs(e[tail]), axis=0))
-    out["max_abs_torque"] = _per_output(np.max(np.abs(u), axis=0))
-    # u(0) is set by S(0) ≠ 0 and θ's S-dependent part (issue 12: 68 N·m in Example 1, |u| ≤ 15 from t = 2 s)
-    out["max_abs_torque_after_first_step"] = _per_output(np.max(np.abs(u[1:]), axis=0)) if n > 1 else None
-    out["control_energy"] = _per_output(np.sum(u**2, axis=0) * dt)
-    if "theta_norm" in series:
-        out["theta_norm_max"] = _per_output(np.max(series["theta_norm"], axis=0))
-        out["theta_norm_final"] = _per_output(series["theta_norm"][-1])
-    if "zeta" in series:
-        out["zeta_final"] = float(np.ravel(series["zeta"])[-1])
-        out["nussbaum_max_abs"] = float(np.max(np.abs(series["N"])))
-    if torque_limit is not None and "u_cmd" in series:
-        out["saturated_fraction"] = _per_output(np.mean(np.abs(series["u_cmd"]) > torque_limit, axis=0))
-    if "k0" in series:
-        out["k0_final"] = _per_output(series["k0"][-1])
-    return out

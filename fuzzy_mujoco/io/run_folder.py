@@ -11,7 +11,6 @@ is never reused.
 from __future__ import annotations
 
 import datetime as _dt
-import io
 import json
 import math
 import os
@@ -24,6 +23,7 @@ import numpy as np
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
 from fuzzy_mujoco.io.safe_write import atomic_write_bytes
+from fuzzy_mujoco.io.series_store import write_npz
 
 RUN_FILES = ("config.yaml", "metrics.json", "timeseries.npz")
 MAX_RUN_FILE_BYTES = 2 * 1024**3  # load_run refuses larger files outright (a 600 s run writes ~110 MB)
@@ -146,11 +146,11 @@ def write_metrics(run_dir: str | Path, metrics: Mapping[str, Any]) -> None:
     atomic_write_bytes(Path(run_dir) / "metrics.json", text.encode())
 
 
-def write_timeseries(run_dir: str | Path, series: Mapping[str, np.ndarray]) -> None:
-    """``timeseries.npz``: one row per physics step for every array (``t`` first)."""
-    bio = io.BytesIO()
-    np.savez(bio, **{k: np.asarray(v) for k, v in series.items()})  # type: ignore[arg-type]  # numpy stubs
-    atomic_write_bytes(Path(run_dir) / "timeseries.npz", bio.getvalue())
+def write_timeseries(run_dir: str | Path, series: Mapping[str, np.ndarray], compress: bool | None = None) -> None:
+    """``timeseries.npz``: the recorded rows of every series (``t`` first), streamed in blocks from a
+    run's spool files (:func:`fuzzy_mujoco.io.series_store.write_npz`); deflated when ``compress`` (None:
+    the run's ``output.compress``)."""
+    write_npz(Path(run_dir) / "timeseries.npz", series, compress)
 
 
 def save_run(path: str | Path, config: Mapping[str, Any], metrics: Mapping[str, Any],

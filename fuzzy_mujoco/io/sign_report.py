@@ -79,12 +79,38 @@ def gain_sign_report(
     if xs.ndim != 2:
         raise ValueError(f"xs has shape {xs.shape}; expected (n_steps, r) recorded states")
     rows = sample_rows(xs.shape[0], max_samples)
-    minors = np.array([leading_principal_minors(gain_matrix(xs[k])) for k in rows])
+    return report_from_samples(gain_matrix, xs[rows])
+
+
+def leading_minors_batch(G: np.ndarray) -> np.ndarray:
+    """Δ_k = det G[:k, :k], k = 1..p, of a stack of matrices: (n, p, p) → (n, p) (pivoted LU, as
+    :func:`fuzzy_mujoco.paper.decomposition.leading_principal_minors` for one matrix)."""
+    G = np.asarray(G, dtype=float)
+    if G.ndim != 3 or G.shape[1] != G.shape[2] or G.shape[1] == 0:
+        raise ValueError(f"G has shape {G.shape}; expected a stack of square (n, p, p) matrices")
+    if not np.all(np.isfinite(G)):
+        raise ValueError("G is not finite at a sampled state")
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        return np.stack([np.linalg.det(G[:, :k, :k]) for k in range(1, G.shape[1] + 1)], axis=1)
+
+
+def gains_at(gain_matrix: Callable[[np.ndarray], np.ndarray], xs: np.ndarray,
+             batch: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+    """G(x) at each row of xs, (n, p, p): by ``batch`` (a plant's ``gain_matrices``) when given."""
+    if batch is not None:
+        return np.asarray(batch(xs), dtype=float)
+    return np.array([gain_matrix(x) for x in xs], dtype=float)
+
+
+def report_from_samples(gain_matrix: Callable[[np.ndarray], np.ndarray], xs: np.ndarray,
+                        batch: Callable[[np.ndarray], np.ndarray] | None = None) -> dict[str, Any]:
+    """:func:`gain_sign_report` of already sampled states xs (n_samples, r), the first row first."""
+    minors = leading_minors_batch(gains_at(gain_matrix, xs, batch))
     signs = np.sign(minors)
     # D_kk = sign(Δ_k / Δ_(k-1)) = sign(Δ_k)·sign(Δ_(k-1)), Δ_0 = 1 (eq. 57); 0 where a minor is zero.
-    D_rows = signs * np.concatenate([np.ones((len(rows), 1)), signs[:, :-1]], axis=1)
+    D_rows = signs * np.concatenate([np.ones((len(xs), 1)), signs[:, :-1]], axis=1)
     try:
-        true_D = [float(d) for d in sign_pattern_D(gain_matrix(xs[rows[0]]))]
+        true_D = [float(d) for d in sign_pattern_D(gain_matrix(xs[0]))]
     except ValueError:  # a zero leading minor at the first row: Lemma 2 does not apply there
         true_D = None
     D_constant = bool(np.all(signs != 0.0) and np.all(signs == signs[0]))
@@ -93,5 +119,40 @@ def gain_sign_report(
         "D_constant": D_constant,
         "min_abs_leading_minor": float(np.min(np.abs(minors))),
         "definite": definiteness(D_rows),
-        "n_samples": int(len(rows)),
+        "n_samples": int(len(xs)),
     }
+
+
+class SignSampler:
+    """The states :func:`gain_sign_report` samples, taken chunk by chunk as a run goes (bounded memory).
+
+    The rows are those of ``sample_rows(n_planned, max_samples)``, so a completed run gets the very
+    report of its whole recorded series. A run that stops early keeps the planned rows it reached and
+    its last row.
+    """
+
+    def __init__(self, n_planned: int, n_state: int, max_samples: int = 500):
+        self.rows = sample_rows(max(1, int(n_planned)), max_samples)
+        self.xs = np.empty((len(self.rows), n_state))
+        self.taken = 0
+        self.last: np.ndarray | None = None
+        self.last_row = -1
+
+    def update(self, x: np.ndarray, lo: int) -> None:
+        """Take the sampled rows among rows lo.. of the chunk of states ``x`` (n, r)."""
+        n = len(x)
+        if n == 0:
+            return
+        a, b = np.searchsorted(self.rows, [lo, lo + n])
+        if b > a:
+            self.xs[a:b] = x[self.rows[a:b] - lo]
+            self.taken = int(b)
+        self.last = np.array(x[-1], dtype=float)
+        self.last_row = lo + n - 1
+
+    def samples(self) -> np.ndarray:
+        """The sampled states so far, (n_samples, r), with the last row reached when it was not planned."""
+        xs = self.xs[: self.taken]
+        if self.last is not None and (self.taken == 0 or self.rows[self.taken - 1] != self.last_row):
+            xs = np.vstack([xs, self.last[None, :]])
+        return xs

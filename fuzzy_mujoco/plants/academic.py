@@ -168,3 +168,11 @@ class AcademicPlant(Plant):
     def gain_matrix(self, x: np.ndarray) -> np.ndarray:
         """``control_direction · G(x)`` of eq. (79) (diagnostics only)."""
         return self.control_direction * academic_G(x)
+
+    def gain_matrices(self, xs: np.ndarray) -> np.ndarray:
+        """``control_direction · G(x)`` of eq. (79) at every row of xs (n, 4) at once, (n, 2, 2)."""
+        xs = np.asarray(xs, dtype=float)
+        b = 1.0 + xs[:, 2] ** 2
+        G = np.empty((len(xs), 2, 2))
+        G[:, 0, 0], G[:, 0, 1], G[:, 1, 0], G[:, 1, 1] = 3.0 + np.cos(xs[:, 0]), b, -1.0, b
+        return self.control_direction * G

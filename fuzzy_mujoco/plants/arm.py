@@ -332,3 +332,15 @@ class ArmPlant(Plant):
 
     def gain_matrix(self, x):
         return self.control_direction * arm_F_G(np.asarray(x, float), self.params)[1]
+
+    def gain_matrices(self, xs):
+        """G(x) at every row of xs (n, 4) at once, (n, 2, 2): eq. 77's M(q)^-1 as in :func:`arm_F_G`."""
+        a1, a2, a3, a4 = arm_coefficients(self.params)
+        q2 = np.asarray(xs, float)[:, 2]
+        c, s = np.cos(q2), np.sin(q2)
+        M = np.empty((len(q2), 2, 2))
+        M[:, 0, 0] = a1 + 2.0 * a3 * c + 2.0 * a4 * s
+        M[:, 0, 1] = M[:, 1, 0] = a2 + a3 * c + a4 * s
+        M[:, 1, 1] = a2
+        G = np.linalg.inv(M)
+        return self.control_direction * (0.5 * (G + np.swapaxes(G, 1, 2)))

@@ -4,9 +4,11 @@
 CPython (for debugging, and for plain-Python controller plugins); ``auto`` (the default) is compiled
 unless the controller is plain Python. ``reference`` is a deprecated alias of ``interpreted``.
 
-The loop returns to Python after every ``chunk`` steps and hands the rows to the sinks: the in-memory
-:class:`Recorder` (which assembles the full series) first, then each sink's ``write(buf, lo, hi)``, where
-``buf[key][lo:hi]`` are the new rows of the recorder's series. The stop flag (SIGINT/SIGTERM) is looked at
+The loop returns to Python after every ``chunk`` steps and hands the rows on: the :class:`Recorder`
+appends them to disk (``output.timeseries``: every step, every K-th or none), :class:`Online` takes the
+metrics and the sampled sign report from them, so a run's memory does not grow with its length (issue
+10). With sinks (rerun) the recorder keeps the full series in memory instead, and each sink's
+``write(buf, lo, hi)`` gets it, ``buf[key][lo:hi]`` being the new rows. The stop flag (SIGINT/SIGTERM) is looked at
 between chunks (a signal handler cannot run inside compiled code); a flag already set when a chunk starts
 stops the run after one step.
 """
@@ -14,14 +16,15 @@ stops the run after one step.
 from __future__ import annotations
 
 import time
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, MutableMapping
 
 import numpy as np
 
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.io.metrics import compute_metrics
+from fuzzy_mujoco.io.metrics import TAIL_FRACTION, OnlineMetrics, tracking_verdict
 from fuzzy_mujoco.io.result import RunResult
-from fuzzy_mujoco.io.sign_report import gain_sign_report
+from fuzzy_mujoco.io.series_store import SeriesSpool, parse_stride
+from fuzzy_mujoco.io.sign_report import SignSampler, report_from_samples
 from fuzzy_mujoco.sim import chain as C
 from fuzzy_mujoco.sim.assemble import Assembled, assemble
 from fuzzy_mujoco.sim.experiment import Experiment
@@ -48,41 +51,119 @@ def huge_u_message(t: float) -> str:
     return f"u exceeded {C.U_MAX:g} at t = {t:.6g} s"
 
 
+def chunk_views(chunk: C.Buffers, n: int, asm: Assembled) -> dict[str, np.ndarray]:
+    """The first ``n`` rows of a chunk as named series (views): t, x, e, ..., u_cmd, the diagnostics."""
+    out = {k: getattr(chunk, k)[:n] for k in chunk._fields if k not in ("u_cmd", "diag")}
+    if asm.params.actuator.use_limit:
+        out["u_cmd"] = chunk.u_cmd[:n]
+    j = 0
+    for name, shape in asm.diagnostics:
+        w = int(np.prod(shape, dtype=int))
+        out[name] = chunk.diag[:n, j: j + w].reshape((n,) + tuple(shape))
+        j += w
+    return out
+
+
 class Recorder:
-    """The default sink: the full series in memory, filled chunk by chunk."""
+    """Where the rows go, chunk by chunk: to disk (:class:`~fuzzy_mujoco.io.series_store.SeriesSpool`), or
+    into full-length arrays in memory when sinks read them back later (rerun coalesces chunks).
 
-    def __init__(self, n_steps: int, asm: Assembled):
+    Parameters
+    ----------
+    n_steps
+        Planned steps.
+    asm
+        The assembled chain (its buffers give the series' names and shapes).
+    stride
+        ``output.timeseries``: 1 every step, K every K-th, 0 none (the metrics see every step anyway).
+    in_memory
+        Keep every step in :attr:`buf` (the sinks' contract: ``buf[key][lo:hi]`` stay valid until close).
+    compress
+        ``output.compress`` for the ``.npz``.
+    """
+
+    def __init__(self, n_steps: int, asm: Assembled, stride: int = 1, in_memory: bool = False,
+                 compress: bool = False):
         self.rows = 0
-        b = asm.buffers
-        self.buf: dict[str, np.ndarray] = {
-            k: np.empty((n_steps,) + v.shape[1:]) for k, v in zip(b._fields, b) if k not in ("u_cmd", "diag")}
-        if asm.params.actuator.use_limit:
-            self.buf["u_cmd"] = np.empty((n_steps, b.u.shape[1]))
-        self._diag = asm.diagnostics
-        for name, shape in asm.diagnostics:
-            self.buf[name] = np.full((n_steps,) + tuple(shape), np.nan)
+        self.asm, self.stride, self.compress = asm, stride, compress
+        shapes = {k: v.shape[1:] for k, v in chunk_views(asm.buffers, 0, asm).items()}
+        self.buf: dict[str, np.ndarray] = {}
+        self.spool: SeriesSpool | None = None
+        if in_memory:
+            self.buf = {k: np.empty((n_steps,) + s) for k, s in shapes.items()}
+        elif stride > 0:
+            self.spool = SeriesSpool(shapes, stride, compress)
 
-    def write(self, chunk: C.Buffers, lo: int, hi: int) -> None:
-        n = hi - lo
-        for key in self.buf:
-            if key not in chunk._fields:
-                continue
-            self.buf[key][lo:hi] = getattr(chunk, key)[:n]
-        k = 0
-        for name, shape in self._diag:
-            w = int(np.prod(shape, dtype=int))
-            self.buf[name][lo:hi] = chunk.diag[:n, k: k + w].reshape((n,) + tuple(shape))
-            k += w
+    def write(self, chunk: C.Buffers, lo: int, hi: int) -> dict[str, np.ndarray]:
+        """Take rows lo..hi-1 (the chunk's first hi-lo rows); returns them as named views."""
+        views = chunk_views(chunk, hi - lo, self.asm)
+        if self.buf:
+            for key, v in views.items():
+                self.buf[key][lo:hi] = v
+        elif self.spool is not None:
+            self.spool.append(views, lo)
+        self.rows = hi
+        return views
+
+    def series(self) -> MutableMapping[str, np.ndarray]:
+        """The recorded series (every ``stride``-th step): a dict, or a DiskSeries read on demand."""
+        out: MutableMapping[str, np.ndarray]
+        if self.buf:
+            k = max(1, self.stride)
+            out = {} if self.stride == 0 else {key: v[: self.rows: k].copy() if (k > 1 or len(v) != self.rows)
+                                               else v for key, v in self.buf.items()}
+        elif self.spool is not None:
+            out = self.spool.finish()
+        else:
+            out = {}
+        if self.rows == 0:  # diagnostics exist from the first recorded row on
+            for name, _ in self.asm.diagnostics:
+                out.pop(name, None)
+        return out
+
+    def discard(self) -> None:
+        if self.spool is not None:
+            self.spool.discard()
 
 
-def plant_metrics(exp: Experiment, series: Mapping[str, np.ndarray]) -> dict[str, Any]:
-    """The plant's true sign structure along the run (Lemma 2, Assumption 2): ``true_D``,
-    ``D_constant``, ``min_abs_leading_minor``, ``G_definite``; from decimated recorded states."""
-    if len(series["x"]) == 0:
-        return {}
-    rep = gain_sign_report(exp.plant.gain_matrix, series["x"])
-    return {"true_D": rep["true_D"], "D_constant": rep["D_constant"],
-            "min_abs_leading_minor": rep["min_abs_leading_minor"], "G_definite": rep["definite"]}
+class Online:
+    """Figures taken as the run goes: the metrics (every step) and the plant's sign report (sampled)."""
+
+    def __init__(self, cfg: Mapping[str, Any], exp: Experiment, n_steps: int):
+        dt = float(cfg["sim"]["timestep"])
+        limit = cfg["sim"].get("torque_limit")
+        self.exp = exp
+        self.metrics = OnlineMetrics(dt, (1.0 - TAIL_FRACTION) * n_steps * dt,
+                                     None if limit is None else np.asarray(limit, float))
+        self.signs = SignSampler(n_steps, len(exp.info.state_names))
+        self.last_t = 0.0
+
+    def update(self, views: Mapping[str, np.ndarray], lo: int) -> None:
+        if len(views["t"]):
+            self.metrics.update(views, lo)
+            self.signs.update(views["x"], lo)
+            self.last_t = float(views["t"][-1])
+
+    def plant_metrics(self) -> dict[str, Any]:
+        """The plant's true sign structure along the run (Lemma 2, Assumption 2): ``true_D``,
+        ``D_constant``, ``min_abs_leading_minor``, ``G_definite``; from the sampled states."""
+        xs = self.signs.samples()
+        if len(xs) == 0:
+            return {}
+        plant = self.exp.plant
+        rep = report_from_samples(plant.gain_matrix, xs, getattr(plant, "gain_matrices", None))
+        return {"true_D": rep["true_D"], "D_constant": rep["D_constant"],
+                "min_abs_leading_minor": rep["min_abs_leading_minor"], "G_definite": rep["definite"]}
+
+
+def output_options(cfg: Mapping[str, Any]) -> tuple[int, bool]:
+    """(stride, compress) of ``output.timeseries`` / ``output.compress`` (full / uncompressed if unset)."""
+    out = cfg.get("output") or {}
+    try:
+        stride = parse_stride(out.get("timeseries", "full"))
+    except ValueError as exc:
+        raise ConfigError(str(exc), key="output.timeseries") from None
+    return stride, bool(out.get("compress", False))
 
 
 def _choose(cfg: Mapping[str, Any], exp: Experiment, engine: str | None,
@@ -132,8 +213,8 @@ def _entry_point(disp: Any, args: tuple) -> Callable[..., Any]:
         return disp
 
 
-def _message(rc: int, info: int, k: int, asm: Assembled, exp: Experiment, dt: float, bound: float,
-             t_rows: np.ndarray) -> str:
+def _message(rc: int, info: int, asm: Assembled, exp: Experiment, dt: float, bound: float,
+             last_t: float) -> str:
     t_now = float(exp.plant.data.time)
     if rc == C.RC_HUGE_U:
         return huge_u_message(t_now)
@@ -148,7 +229,7 @@ def _message(rc: int, info: int, k: int, asm: Assembled, exp: Experiment, dt: fl
                     break
         return f"{bad} became non-finite at t = {t_now:.6g} s"
     if rc == C.RC_MJ_WARNING:
-        return f"MuJoCo rejected u or q̈ as too large at t = {float(t_rows[k - 1]) + dt:.6g} s"
+        return f"MuJoCo rejected u or q̈ as too large at t = {last_t + dt:.6g} s"
     if rc == C.RC_BAD_STATE:
         return f"state x became non-finite at t = {t_now:.6g} s"
     xn = exp.plant.state()
@@ -204,60 +285,61 @@ def run(
     args = (asm.chain, asm.params, asm.state, asm.scratch, asm.buffers)
     if compiled and notice is not None and _cold(loop, args + (0, 0)):
         notice(f"compiling the simulation kernels (once, ~{COMPILE_SECONDS} s)...")
-    rec = Recorder(n_steps, asm)
+    stride, compress = output_options(cfg)
+    rec = Recorder(n_steps, asm, stride, in_memory=bool(sinks), compress=compress)
+    online = Online(cfg, exp, n_steps)
     bound = float(cfg["sim"]["divergence_bound"])
     status, message = "completed", ""
     k = 0
     t_kernel = t_sinks = cpu_kernel = t_first = 0.0
     t0 = clock()
     t_setup = t0 - t_start
-    with np.errstate(all="ignore"):  # the interpreted path: non-finite values are detected and reported
-        while k < n_steps:
-            hi = min(n_steps, k + chunk)
-            if stop is not None and stop.set:
-                hi = k + 1
-            tk, ck = clock(), time.thread_time()
-            rows, rc, info = loop(*args, k, hi)
-            if compiled and loop is disp:  # the first call loads (or compiles) the machine code
-                loop = _entry_point(disp, args + (k, hi))
-                t_first = clock() - tk
-            t_kernel += clock() - tk
-            cpu_kernel += time.thread_time() - ck
-            lo, k = k, int(rows)
-            ts = clock()
-            if k > lo:
-                rec.write(asm.buffers, lo, k)
-                rec.rows = k
-                for s in sinks:
-                    s.write(rec.buf, lo, k)
-            t_sinks += clock() - ts
-            if rc != C.RC_OK:
-                status, message = "diverged", _message(int(rc), int(info), k, asm, exp, dt, bound, rec.buf["t"])
-                break
-            if stop is not None and stop.set:
-                status, message = "interrupted", f"{stop.reason} at t = {exp.plant.data.time:.6g} s"
-                break
-            if progress is not None:
-                progress(k / n_steps)
+    try:
+        with np.errstate(all="ignore"):  # the interpreted path: non-finite values are detected and reported
+            while k < n_steps:
+                hi = min(n_steps, k + chunk)
+                if stop is not None and stop.set:
+                    hi = k + 1
+                tk, ck = clock(), time.thread_time()
+                rows, rc, info = loop(*args, k, hi)
+                if compiled and loop is disp:  # the first call loads (or compiles) the machine code
+                    loop = _entry_point(disp, args + (k, hi))
+                    t_first = clock() - tk
+                t_kernel += clock() - tk
+                cpu_kernel += time.thread_time() - ck
+                lo, k = k, int(rows)
+                ts = clock()
+                if k > lo:
+                    online.update(rec.write(asm.buffers, lo, k), lo)
+                    for s in sinks:
+                        s.write(rec.buf, lo, k)
+                t_sinks += clock() - ts
+                if rc != C.RC_OK:
+                    status, message = "diverged", _message(int(rc), int(info), asm, exp, dt, bound, online.last_t)
+                    break
+                if stop is not None and stop.set:
+                    status, message = "interrupted", f"{stop.reason} at t = {exp.plant.data.time:.6g} s"
+                    break
+                if progress is not None:
+                    progress(k / n_steps)
+    except BaseException:
+        rec.discard()
+        raise
     wall = clock() - t0
     timing = {"setup_s": t_setup, "first_call_s": t_first, "kernel_s": t_kernel, "kernel_cpu_s": cpu_kernel,
               "sinks_and_progress_s": t_sinks}
-    return _result(cfg, exp, asm, rec, status, message, wall, timing, compiled)
+    return _result(cfg, exp, asm, rec, online, status, message, wall, timing, compiled)
 
 
-def _result(cfg: Mapping[str, Any], exp: Experiment, asm: Assembled, rec: Recorder, status: str, message: str,
-            wall: float, timing: dict[str, Any], compiled: bool) -> RunResult:
+def _result(cfg: Mapping[str, Any], exp: Experiment, asm: Assembled, rec: Recorder, online: Online, status: str,
+            message: str, wall: float, timing: dict[str, Any], compiled: bool) -> RunResult:
     """The RunResult: the recorded series, the metrics (and the plant's sign report), the timing."""
     tm = time.perf_counter()
     dt = float(cfg["sim"]["timestep"])
-    series = {key: v if len(v) == rec.rows else v[: rec.rows].copy() for key, v in rec.buf.items()}
-    if rec.rows == 0:  # diagnostics exist from the first recorded row on
-        for name, _ in asm.diagnostics:
-            series.pop(name, None)
-    limit = cfg["sim"].get("torque_limit")
-    metrics = compute_metrics(series, dt, status=status, t_end=rec.rows * dt, message=message,
-                              torque_limit=None if limit is None else np.asarray(limit, float))
-    metrics.update(plant_metrics(exp, series))
+    series = rec.series()
+    metrics = online.metrics.result(status, rec.rows * dt, message)
+    metrics.update(tracking_verdict(metrics))
+    metrics.update(online.plant_metrics())
     metrics["n_steps"] = rec.rows
     metrics["wall_time_s"] = wall
     timing.update(series_and_metrics_s=time.perf_counter() - tm, steps=rec.rows)

@@ -1,0 +1,258 @@
+"""Recorded series on disk as a run goes: flat memory however long the run (issue 10).
+
+:class:`SeriesSpool` appends each chunk of rows (every step, or every K-th) to one anonymous file per
+series: a file created in the temporary folder and unlinked at once, so nothing is left behind even if
+the process dies, and its pages live in the kernel's page cache, not in the process (its RSS does not grow
+with the run). :meth:`SeriesSpool.finish` hands back a :class:`DiskSeries`, a read-only-looking mapping
+key → array that loads a series from its file only when asked for it (``result.series["e"]``).
+
+:func:`write_npz` writes a ``timeseries.npz`` from such a mapping by streaming each file into the zip
+member in blocks, so a 6000 s run's 1 GB of series is never in memory at once. The file is a standard
+``.npz`` (``numpy.load`` reads it), stored or, with ``output.compress: true``, deflated (zlib level 1:
+see ``docs/_readme_memory.md`` for why not HDF5 or a higher level).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import weakref
+import zipfile
+from collections.abc import Iterator, Mapping, MutableMapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fuzzy_mujoco.errors import FuzzyMujocoError
+
+BLOCK_BYTES = 8 * 1024 * 1024  # copy size when streaming a series into the .npz (bounded memory)
+COMPRESS_LEVEL = 1  # zlib level of output.compress: most of the size gain of level 6 at ~4x the speed
+
+
+def parse_stride(value: Any) -> int:
+    """The K of ``output.timeseries`` (``full``: 1, ``every:K``: K, ``off``: 0).
+
+    Raises
+    ------
+    ValueError
+        For anything else (the validator turns it into a one-line ConfigError).
+    """
+    if value in ("full", None):
+        return 1
+    if value in ("off", False):
+        return 0
+    if isinstance(value, str) and value.startswith("every:"):
+        k = value[6:].strip()
+        if k.isdigit() and 1 <= int(k) <= 10**9:
+            return int(k)
+    raise ValueError(f"expected full, off or every:K with an integer K >= 1, got {value!r}")
+
+
+def _close_fds(fds: list[int]) -> None:
+    for fd in fds:
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    fds.clear()
+
+
+class DiskSeries(MutableMapping):
+    """key → array of a recorded run, each read from its anonymous file on first access.
+
+    Parameters
+    ----------
+    fds, shapes
+        Per key: the open file and the array's row shape (float64, C order).
+    rows
+        Number of rows of every series.
+    compress
+        Whether :func:`write_npz` deflates this run's ``timeseries.npz`` (``output.compress``).
+    """
+
+    def __init__(self, fds: dict[str, int], shapes: dict[str, tuple[int, ...]], rows: int, compress: bool = False):
+        self._fds = dict(fds)
+        self._shapes = dict(shapes)
+        self._loaded: dict[str, np.ndarray] = {}
+        self.rows = int(rows)
+        self.compress = bool(compress)
+        self._finalizer = weakref.finalize(self, _close_fds, list(self._fds.values()))
+
+    def shape(self, key: str) -> tuple[int, ...]:
+        """The full shape of series ``key`` without reading it."""
+        if key in self._loaded:
+            return tuple(self._loaded[key].shape)
+        return (self.rows, *self._shapes[key])
+
+    def on_disk(self, key: str) -> int | None:
+        """The file descriptor holding series ``key`` (None once it was replaced in memory)."""
+        return self._fds.get(key) if key not in self._loaded else None
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        if key not in self._loaded:
+            if key not in self._fds:
+                raise KeyError(key)
+            shape = self.shape(key)
+            arr = np.empty(shape)
+            view = memoryview(arr.reshape(-1).view(np.uint8))
+            done = 0
+            while done < len(view):
+                n = os.preadv(self._fds[key], [view[done: done + BLOCK_BYTES]], done)
+                if n <= 0:
+                    raise FuzzyMujocoError(f"series {key}: its spool file ended early ({done} of {len(view)} bytes)")
+                done += n
+            self._loaded[key] = arr
+        return self._loaded[key]
+
+    def __setitem__(self, key: str, value: Any) -> None:
+        self._loaded[key] = np.asarray(value)
+        self._shapes.setdefault(key, tuple(np.shape(value)[1:]))
+
+    def __delitem__(self, key: str) -> None:
+        if key not in self._fds and key not in self._loaded:
+            raise KeyError(key)
+        self._loaded.pop(key, None)
+        self._shapes.pop(key, None)
+        fd = self._fds.pop(key, None)
+        if fd is not None:
+            os.close(fd)
+
+    def __iter__(self) -> Iterator[str]:
+        seen = list(self._fds)
+        return iter(seen + [k for k in self._loaded if k not in self._fds])
+
+    def __len__(self) -> int:
+        return len(set(self._fds) | set(self._loaded))
+
+    def close(self) -> None:
+        """Close the files (series already loaded stay usable)."""
+        self._finalizer()
+        self._fds.clear()
+
+    def __repr__(self) -> str:
+        return f"DiskSeries({', '.join(f'{k}{self.shape(k)}' for k in self)})"
+
+
+class SeriesSpool:
+    """Appends rows of named float64 series to anonymous files, keeping every ``stride``-th step.
+
+    Parameters
+    ----------
+    shapes
+        key → row shape, in the order the ``.npz`` lists them (``t`` first).
+    stride
+        Keep steps 0, K, 2K, ... (K = 1: every step).
+    compress
+        Carried to the :class:`DiskSeries` (``output.compress``).
+    folder
+        Where the files are made before they are unlinked (default: the temporary folder).
+    """
+
+    def __init__(self, shapes: Mapping[str, tuple[int, ...]], stride: int = 1, compress: bool = False,
+                 folder: str | Path | None = None):
+        if stride < 1:
+            raise ValueError(f"stride = {stride}; expected >= 1")
+        self.stride = int(stride)
+        self.compress = compress
+        self.shapes = {k: tuple(s) for k, s in shapes.items()}
+        self.rows = 0
+        self.fds: dict[str, int] = {}
+        try:
+            for key in self.shapes:
+                fd, path = tempfile.mkstemp(prefix="fm-series-", suffix=".f8", dir=folder)
+                self.fds[key] = fd
+                os.unlink(path)  # anonymous: removed with the last descriptor, whatever happens
+        except OSError as exc:
+            _close_fds(list(self.fds.values()))
+            raise FuzzyMujocoError(f"cannot create the series spool files: {exc.strerror or exc}") from None
+        self._finalizer = weakref.finalize(self, _close_fds, list(self.fds.values()))
+
+    def append(self, chunk: Mapping[str, np.ndarray], lo: int) -> None:
+        """Append the kept rows of a chunk whose first row is step ``lo`` (every array has the same rows)."""
+        first = (-lo) % self.stride
+        n = 0
+        for key, fd in self.fds.items():
+            block = chunk[key][first:: self.stride] if self.stride > 1 else chunk[key]
+            n = len(block)
+            data = np.ascontiguousarray(block, dtype=np.float64)
+            mv = memoryview(data.reshape(-1).view(np.uint8))
+            while len(mv):
+                w = os.write(fd, mv)
+                mv = mv[w:]
+        self.rows += n
+
+    def finish(self) -> DiskSeries:
+        """The series written so far; the files now belong to the returned mapping."""
+        self._finalizer.detach()
+        out = DiskSeries(self.fds, self.shapes, self.rows, self.compress)
+        self.fds = {}
+        return out
+
+    def discard(self) -> None:
+        self._finalizer()
+        self.fds = {}
+
+
+def _member_header(shape: tuple[int, ...]) -> dict[str, Any]:
+    return {"descr": np.lib.format.dtype_to_descr(np.dtype(np.float64)), "fortran_order": False, "shape": shape}
+
+
+def _write_members(zf: zipfile.ZipFile, series: Mapping[str, Any]) -> None:
+    for key in series:
+        fd = series.on_disk(key) if isinstance(series, DiskSeries) else None
+        with zf.open(f"{key}.npy", "w", force_zip64=True) as f:
+            if fd is None:
+                np.lib.format.write_array(f, np.asarray(series[key]), allow_pickle=False)
+                continue
+            shape = series.shape(key)
+            np.lib.format.write_array_header_2_0(f, _member_header(shape))
+            total, done = int(np.prod(shape, dtype=np.int64)) * 8, 0
+            while done < total:
+                block = os.pread(fd, min(BLOCK_BYTES, total - done), done)
+                if not block:
+                    raise FuzzyMujocoError(f"series {key}: its spool file ended early")
+                f.write(block)
+                done += len(block)
+
+
+def write_npz(path: str | Path, series: Mapping[str, Any], compress: bool | None = None) -> Path:
+    """Write ``series`` as a ``.npz`` at ``path`` through a temporary file and ``os.replace``.
+
+    Parameters
+    ----------
+    path
+        Destination (its folder must exist and not be a symlink; the file is replaced atomically).
+    series
+        key → array, or a :class:`DiskSeries` (streamed from its files in blocks of :data:`BLOCK_BYTES`).
+    compress
+        Deflate the members; None: the DiskSeries' own setting (stored for a plain mapping).
+
+    Raises
+    ------
+    FuzzyMujocoError
+        If the destination is a symlink or cannot be written (the temporary file is removed).
+    """
+    path = Path(path)
+    if path.is_symlink() or path.parent.is_symlink():
+        raise FuzzyMujocoError(f"{path}: is or lies in a symlink; refusing to write through it")
+    if compress is None:
+        compress = bool(getattr(series, "compress", False))
+    method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o644)
+        with os.fdopen(fd, "wb") as raw:
+            with zipfile.ZipFile(raw, "w", compression=method, allowZip64=True,
+                                 compresslevel=COMPRESS_LEVEL if compress else None) as zf:
+                _write_members(zf, series)
+            raw.flush()
+            os.fsync(raw.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise FuzzyMujocoError(f"{path}: cannot write: {exc.strerror or exc}") from None
+    return path
