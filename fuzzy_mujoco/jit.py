@@ -72,9 +72,10 @@ def _code_hash(fn: Callable[..., Any], seen: set[int] | None = None) -> str:
 def _stable(d: Dispatcher) -> Dispatcher:
     """Give ``d`` a uuid that is the same in every process for the same code (see the module docstring)."""
     try:
-        u = f"{d.py_func.__module__}.{d.py_func.__qualname__}:{_code_hash(d.py_func)}"
-        if getattr(d, "_Dispatcher__uuid", None) is None:
-            d._set_uuid(u)
+        # numba keeps it as _MemoMixin.__uuid; set once, so the hash is computed once per dispatcher, not
+        # at every run (compiled_loop stabilises every stage: ~1.5 ms a run)
+        if getattr(d, "_MemoMixin__uuid", None) is None and getattr(d, "_Dispatcher__uuid", None) is None:
+            d._set_uuid(f"{d.py_func.__module__}.{d.py_func.__qualname__}:{_code_hash(d.py_func)}")
     except Exception:  # noqa: BLE001 - a numba without these internals still works, only uncached
         pass
     return d

@@ -124,14 +124,16 @@ def _plugins(raw: Mapping[str, Any]) -> tuple[Any, Any]:
     if not isinstance(ctrl_raw, dict):
         raise ConfigError(f"expected a mapping, got {short_repr(ctrl_raw)}", key="controller")
     plant_type = plant_raw.get("type", "arm")
-    if isinstance(plant_type, str):
+    try:  # a registered plant needs no scan of the installed entry points (~5 ms, once per config)
+        plant_cls = get_plant_class(plant_type)
+    except ConfigError:
+        if not isinstance(plant_type, str):
+            raise
         from fuzzy_mujoco.plants.plant import available_plants
 
         known = available_plants()  # built-ins and installed entry points
-        if plant_type not in known:
-            raise ConfigError(f"unknown plant {plant_type!r}{suggest(plant_type, known)}; expected one of "
-                              f"{', '.join(known)}"[:300], key="plant.type")
-    plant_cls = get_plant_class(plant_type)
+        raise ConfigError(f"unknown plant {plant_type!r}{suggest(plant_type, known)}; expected one of "
+                          f"{', '.join(known)}"[:300], key="plant.type") from None
     ctrl_type = ctrl_raw.get("type", "direct")
     if not isinstance(ctrl_type, str):
         raise ConfigError(f"expected a controller name, got {short_repr(ctrl_type)}", key="controller.type")

@@ -26,7 +26,7 @@ import numpy as np
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
 
-BLOCK_BYTES = 8 * 1024 * 1024  # copy size when streaming a series into the .npz (bounded memory)
+BLOCK_BYTES = 1024 * 1024  # copy size when streaming a series into the .npz (bounded memory)
 COMPRESS_LEVEL = 1  # zlib level of output.compress: most of the size gain of level 6 at ~4x the speed
 
 

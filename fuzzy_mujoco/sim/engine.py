@@ -30,6 +30,10 @@ from fuzzy_mujoco.sim.assemble import Assembled, assemble
 from fuzzy_mujoco.sim.experiment import Experiment
 
 ENGINES = ("auto", "compiled", "interpreted", "reference")
+CHUNK = 8192
+"""Steps per call of the loop: the recorder, the online metrics and the sinks cost a few numpy calls per
+chunk (~0.2 ms), so a chunk of ~30 ms of simulation keeps them near 1 % of a run; its buffers are
+~2 MB whatever the run's length."""
 COMPILE_SECONDS = 15
 """About how long numba takes to compile one controller's chain into an empty cache on this project's
 2-core machines (``scripts/bench.py`` measures it)."""
@@ -243,7 +247,7 @@ def run(
     sinks: tuple[Any, ...] = (),
     stop: StopFlag | None = None,
     progress: Callable[[float], None] | None = None,
-    chunk: int = 2000,
+    chunk: int = CHUNK,
     notice: Callable[[str], None] | None = None,
     engine: str | None = None,
 ) -> RunResult:

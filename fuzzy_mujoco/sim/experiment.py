@@ -78,9 +78,10 @@ class Experiment:
     disturbance: Disturbance
 
     @classmethod
-    def from_config(cls, cfg: Mapping[str, Any]) -> "Experiment":
+    def from_config(cls, cfg: Mapping[str, Any], plant: Plant | None = None) -> "Experiment":
+        """Build every object of a run; ``plant``: a plant of the same structure to reuse (already reset)."""
         info = plant_info(cfg)
-        plant = build_plant(cfg)
+        plant = plant if plant is not None else build_plant(cfg)
         ctrl = get_controller_class(cfg["controller"]["type"])(cfg["controller"], info)
         tracker = Tracker(info, np.asarray(cfg["controller"]["lambda"], float), build_reference(cfg))
         return cls(cfg, info, plant, ctrl, tracker, build_disturbance(cfg))

@@ -17,6 +17,7 @@ import math
 import time
 import traceback
 import uuid
+from collections import OrderedDict
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -102,6 +103,16 @@ class Context:
     token: str = field(default_factory=lambda: uuid.uuid4().hex)  # tells one sweep's workers from another's
 
 
+PLANTS_KEPT = 4  # compiled MuJoCo models a worker keeps (one per plant structure; a few MB each at most)
+
+
+def plant_structure(cfg: Mapping[str, Any]) -> str:
+    """What a plant's compiled model depends on: its type, parameters, control direction, step, integrator."""
+    pc, sc = cfg["plant"], cfg["sim"]
+    return json.dumps([pc["type"], pc.get("params"), pc["control_direction"], sc["timestep"], sc["integrator"]],
+                      sort_keys=True, default=repr)
+
+
 def run_folder_name(run: int) -> str:
     """``runs/000017``: the folder of run 17 (six digits sort up to a million runs)."""
     return f"runs/{run:06d}"
@@ -122,12 +133,39 @@ class Runner:
     def __init__(self, context: Context, stop: Any = None):
         self.context = context
         self.stop = stop
+        self._plants: OrderedDict[str, Any] = OrderedDict()
 
     def execute(self, cfg: Mapping[str, Any]) -> Any:
-        """Run one resolved config; returns a :class:`fuzzy_mujoco.io.result.RunResult`. Override to swap."""
+        """Run one resolved config; returns a :class:`fuzzy_mujoco.io.result.RunResult`. Override to swap.
+
+        The MuJoCo model is built once per structure and reused (see :meth:`experiment`).
+        """
         from fuzzy_mujoco.sim.engine import run
 
-        return run(cfg, stop=self.stop)
+        return run(cfg, experiment=self.experiment(cfg), stop=self.stop)
+
+    def experiment(self, cfg: Mapping[str, Any]) -> Any:
+        """The run's experiment, with a plant kept from an earlier run of the same structure.
+
+        The structure is what the compiled model depends on (:func:`plant_structure`): a run that only
+        changes gains, x(0), the reference or the duration reuses the model and resets its ``MjData``
+        (``mj_resetData``, x(0), ``mj_forward``: the very state a new plant starts from); a change of a
+        physical parameter, the step or the integrator compiles a new model. At most
+        :data:`PLANTS_KEPT` models are kept per worker.
+        """
+        import numpy as np
+
+        from fuzzy_mujoco.sim.experiment import Experiment
+
+        key = plant_structure(cfg)
+        plant = self._plants.pop(key, None)
+        if plant is not None:
+            plant.reset(np.asarray(cfg["plant"]["x0"], float))
+        exp = Experiment.from_config(cfg, plant=plant)
+        self._plants[key] = exp.plant
+        while len(self._plants) > PLANTS_KEPT:
+            self._plants.popitem(last=False)
+        return exp
 
     def run(self, index: int) -> dict[str, str] | None:
         """The row of run ``index``, or None if the sweep was stopped while it ran."""
@@ -137,6 +175,9 @@ class Runner:
         cfg = result = None
         try:
             cfg = plan.config(index)
+            wants_folder = self._wants_folder(index)
+            if not wants_folder:  # metrics only: nothing to record (the metrics are taken online anyway)
+                cfg["output"]["timeseries"] = "off"
             result = self.execute(cfg)
             status, message, metrics = result.status, result.message, dict(result.metrics)
         except FuzzyMujocoError as exc:
@@ -152,7 +193,7 @@ class Runner:
         row = {"run": str(index), **{k: cell(v) for k, v in values.items()}, "status": status,
                "t_end": cell(metrics.get("t_end", 0.0)), **metric_cells(metrics),
                "wall_time_s": cell(wall), "message": one_line(message or "")}
-        if cfg is not None and result is not None and self._wants_folder(index):
+        if cfg is not None and result is not None and wants_folder:
             self._write_folder(index, cfg, result)
         return row
 
