@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import itertools
 import os
 import subprocess
 import sys
@@ -15,8 +16,17 @@ import pytest
 import fuzzy_mujoco as fm
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.io.metrics import TAIL_FRACTION, OnlineMetrics, compute_metrics
-from fuzzy_mujoco.io.series_store import DiskSeries, SeriesSpool, parse_stride, write_npz
-from fuzzy_mujoco.io.sign_report import SignSampler, gain_sign_report, report_from_samples
+from fuzzy_mujoco.io.series_store import (
+    DiskSeries,
+    SeriesSpool,
+    parse_stride,
+    write_npz,
+)
+from fuzzy_mujoco.io.sign_report import (
+    SignSampler,
+    gain_sign_report,
+    report_from_samples,
+)
 from fuzzy_mujoco.plants.plant import build_plant
 from fuzzy_mujoco.sim.engine import run
 from fuzzy_mujoco.study.driver import load_spec, run_sweep
@@ -45,7 +55,7 @@ def test_online_metrics_are_the_whole_series_metrics_whatever_the_chunks(ex3):
     whole = compute_metrics(series, dt, status="completed", t_end=n * dt, torque_limit=np.array([20.0, 20.0]))
     acc = OnlineMetrics(dt, (1 - TAIL_FRACTION) * n * dt, np.array([20.0, 20.0]))
     cuts = [0, 1, 7, 1000, 1001, 2500, 4999, n]  # a one-row chunk, the tail edge inside a chunk
-    for lo, hi in zip(cuts, cuts[1:]):
+    for lo, hi in itertools.pairwise(cuts):
         acc.update({k: v[lo:hi] for k, v in series.items()}, lo)
     online = acc.result("completed", n * dt)
     for key, want in whole.items():
@@ -129,7 +139,7 @@ def test_the_batched_gain_is_the_per_state_gain(plant):
 
 
 def test_every_k_keeps_every_kth_step_and_off_none_with_the_same_metrics(ex3):
-    cfg, res, series = ex3
+    _, res, series = ex3
     sets = ["sim.duration=1.0", "sim.torque_limit=20"]
     every = run(_cfg(EX3, *sets, "output.timeseries=every:7"))
     off = run(_cfg(EX3, *sets, "output.timeseries=off"))
@@ -154,7 +164,7 @@ def test_bad_timeseries_values_are_one_line_errors(value):
 
 
 def test_compressed_npz_is_read_by_numpy_and_load_run(tmp_path, ex3):
-    _, res, series = ex3
+    series = ex3[2]
     plain = fm.run(EX3, ["sim.duration=1.0", "sim.torque_limit=20"], out=tmp_path / "a")
     packed = fm.run(EX3, ["sim.duration=1.0", "sim.torque_limit=20", "output.compress=true"], out=tmp_path / "b")
     a, b = tmp_path / "a" / "timeseries.npz", tmp_path / "b" / "timeseries.npz"

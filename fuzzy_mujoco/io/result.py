@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import MutableMapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -25,8 +26,10 @@ class RunResult:
     message
         Why a run ended early (empty when it completed).
     series
-        One row per physics step: ``t`` (s), ``e``, ``e_dot``, ``S``, ``y``, ``yd``, ``u``, ``d``, ``x`` and
-        the controller's diagnostics (``theta_norm``, ``zeta``, ``N``, ...), each of shape (n_steps, width).
+        One row per recorded step (``output.timeseries``: every step, every K-th, or none): ``t`` (s), ``e``,
+        ``e_dot``, ``S``, ``y``, ``yd``, ``u``, ``d``, ``x`` and the controller's diagnostics (``theta_norm``,
+        ``zeta``, ``N``, ...), each of shape (n_rows, width). A run from the engine holds them on disk
+        (:class:`fuzzy_mujoco.io.series_store.DiskSeries`) and reads each from its file when first used.
     metrics
         The figures of :func:`fuzzy_mujoco.io.metrics.compute_metrics` plus ``tracking``, ``engine``, ...
     wall_time
@@ -41,7 +44,7 @@ class RunResult:
 
     status: str
     message: str
-    series: dict[str, np.ndarray]
+    series: MutableMapping[str, np.ndarray]
     metrics: dict[str, Any]
     wall_time: float = 0.0
     extra: dict[str, Any] = field(default_factory=dict)

@@ -95,7 +95,7 @@ class DiskSeries(MutableMapping):
                 raise KeyError(key)
             shape = self.shape(key)
             arr = np.empty(shape)
-            view = memoryview(arr.reshape(-1).view(np.uint8))
+            view = arr.reshape(-1).view(np.uint8).data
             done = 0
             while done < len(view):
                 n = os.preadv(self._fds[key], [view[done: done + BLOCK_BYTES]], done)
@@ -176,7 +176,7 @@ class SeriesSpool:
             block = chunk[key][first:: self.stride] if self.stride > 1 else chunk[key]
             n = len(block)
             data = np.ascontiguousarray(block, dtype=np.float64)
-            mv = memoryview(data.reshape(-1).view(np.uint8))
+            mv = data.reshape(-1).view(np.uint8).data
             while len(mv):
                 w = os.write(fd, mv)
                 mv = mv[w:]
@@ -202,7 +202,7 @@ def _write_members(zf: zipfile.ZipFile, series: Mapping[str, Any]) -> None:
     for key in series:
         fd = series.on_disk(key) if isinstance(series, DiskSeries) else None
         with zf.open(f"{key}.npy", "w", force_zip64=True) as f:
-            if fd is None:
+            if fd is None or not isinstance(series, DiskSeries):
                 np.lib.format.write_array(f, np.asarray(series[key]), allow_pickle=False)
                 continue
             shape = series.shape(key)
@@ -249,10 +249,12 @@ def write_npz(path: str | Path, series: Mapping[str, Any], compress: bool | None
             raw.flush()
             os.fsync(raw.fileno())
         os.replace(tmp, path)
-    except OSError as exc:
+    except BaseException as exc:  # an interrupt mid-write leaves no partial file either
         try:
             os.unlink(tmp)
         except OSError:
             pass
-        raise FuzzyMujocoError(f"{path}: cannot write: {exc.strerror or exc}") from None
+        if isinstance(exc, OSError):
+            raise FuzzyMujocoError(f"{path}: cannot write: {exc.strerror or exc}") from None
+        raise
     return path

@@ -12,7 +12,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from fuzzy_mujoco.paper.decomposition import leading_principal_minors, sign_pattern_D
+from fuzzy_mujoco.paper.decomposition import sign_pattern_D
 
 
 def sample_rows(n: int, max_samples: int) -> np.ndarray:
@@ -119,7 +119,7 @@ def report_from_samples(gain_matrix: Callable[[np.ndarray], np.ndarray], xs: np.
         "D_constant": D_constant,
         "min_abs_leading_minor": float(np.min(np.abs(minors))),
         "definite": definiteness(D_rows),
-        "n_samples": int(len(xs)),
+        "n_samples": len(xs),
     }
 
 
