@@ -234,8 +234,10 @@ def write_npz(path: str | Path, series: Mapping[str, Any], compress: bool | None
         If the destination is a symlink or cannot be written (the temporary file is removed).
     """
     path = Path(path)
-    if path.is_symlink() or path.parent.is_symlink():
-        raise FuzzyMujocoError(f"{path}: is or lies in a symlink; refusing to write through it")
+    if path.is_symlink():
+        raise FuzzyMujocoError(f"{path}: is a symlink; refusing to write through it (remove it first)")
+    if path.parent.is_symlink():
+        raise FuzzyMujocoError(f"{path.parent}: is a symlink; refusing to write into it")
     if compress is None:
         compress = bool(getattr(series, "compress", False))
     method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED

@@ -31,9 +31,11 @@ from fuzzy_mujoco.sim.experiment import Experiment
 
 ENGINES = ("auto", "compiled", "interpreted", "reference")
 CHUNK = 8192
-"""Steps per call of the loop: the recorder, the online metrics and the sinks cost a few numpy calls per
-chunk (~0.2 ms), so a chunk of ~30 ms of simulation keeps them near 1 % of a run; its buffers are
-~2 MB whatever the run's length."""
+"""Steps per call of the loop when nothing watches the run (no progress callback, no sinks): the
+recorder and the online metrics cost a few numpy calls per chunk (~0.2 ms), so a chunk of ~30 ms of
+simulation keeps them near 1 % of a run; its buffers are ~2 MB whatever the run's length."""
+CHUNK_WATCHED = 2000
+"""Steps per call with a progress callback or sinks: the bar and a live viewer update this often."""
 COMPILE_SECONDS = 15
 """About how long numba takes to compile one controller's chain into an empty cache on this project's
 2-core machines (``scripts/bench.py`` measures it)."""
@@ -247,7 +249,7 @@ def run(
     sinks: tuple[Any, ...] = (),
     stop: StopFlag | None = None,
     progress: Callable[[float], None] | None = None,
-    chunk: int = CHUNK,
+    chunk: int | None = None,
     notice: Callable[[str], None] | None = None,
     engine: str | None = None,
 ) -> RunResult:
@@ -282,6 +284,8 @@ def run(
     compiled = _choose(cfg, exp, engine, notice)
     dt = float(cfg["sim"]["timestep"])
     n_steps = int(round(cfg["sim"]["duration"] / dt))
+    if chunk is None:
+        chunk = CHUNK_WATCHED if (progress is not None or sinks) else CHUNK
     chunk = max(1, int(chunk))
     asm = assemble(exp, compiled=compiled, chunk=min(chunk, max(1, n_steps)))
     chunk = len(asm.buffers.t)
