@@ -23,6 +23,7 @@ fresh subprocesses.
 Usage::
 
     python scripts/bench.py [--steps 50000] [--repeats 7] [--json [bench.json]]   (--json alone: stdout)
+    python scripts/bench.py --memory [--long 6000] [--e2e-duration 300] [--no-sweep]   (issue 10's figures)
 """
 
 from __future__ import annotations
@@ -177,7 +178,17 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=7, help="timed runs per case, >= 5 (default 7)")
     ap.add_argument("--json", nargs="?", const="-", help="write the figures as JSON to this file (- or no value: stdout)")
     ap.add_argument("--no-compile-probe", action="store_true", help="skip the fresh-cache subprocesses")
+    ap.add_argument("--memory", nargs=argparse.REMAINDER, metavar="ARGS",
+                    help="instead: the flat-memory section (scripts/bench_memory.py: end-to-end ratio of a long "
+                         "run, fixed cost per run in a sweep, peak RSS 20 s vs 6000 s, sweep throughput); "
+                         "ARGS go to it, e.g. --memory --long 600 --no-sweep")
     args = ap.parse_args(argv)
+    if args.memory is not None:
+        sys.path.insert(0, str(ROOT / "scripts"))
+        import bench_memory
+
+        bench_memory.main(args.memory)
+        return 0
     steps, reps = args.steps, max(5, args.repeats)
     cases: dict[str, dict] = {}
     floors: dict[str, dict] = {}

@@ -68,7 +68,7 @@ def end_to_end(duration: float, repeats: int) -> dict:
     cfg = fm.load_config(BASE, [f"sim.duration={duration}"])
     out: dict = {"duration_s": duration}
     with tempfile.TemporaryDirectory() as tmp:
-        for ts in ("full", "off"):
+        for ts in ("full", "every:10", "off"):
             ov = [f"sim.duration={duration}", f"output.timeseries={ts}"]
             _whole(["sim.duration=0.1"], tmp)  # warm: kernels loaded
             ratios, cpu_ratios, per_step = [], [], []
@@ -153,7 +153,7 @@ def sweep_figures(small: int) -> dict:
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--long", type=float, default=6000.0, help="duration of the long RSS run (s)")
-    ap.add_argument("--e2e-duration", type=float, default=200.0, help="duration of the end-to-end run (s)")
+    ap.add_argument("--e2e-duration", type=float, default=300.0, help="duration of the end-to-end run (s)")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--small", type=int, default=1000, help="100-step runs of the small-runs sweep")
     ap.add_argument("--no-sweep", action="store_true", help="skip the sweep throughput figures")
@@ -165,9 +165,9 @@ def main(argv: list[str] | None = None) -> dict:
         fig["sweep"] = sweep_figures(args.small)
     e = fig["end_to_end"]
     print(f"end to end, {e['duration_s']:g} s Example-1 run with its folder, rerun off, × bare compiled mj_step:")
-    for ts in ("full", "off"):
+    for ts in ("full", "every:10", "off"):
         c = e[ts]
-        print(f"  output.timeseries={ts:4s}: {c['ratio_wall']:.2f}× wall, {c['ratio_cpu']:.2f}× CPU "
+        print(f"  output.timeseries={ts:8s}: {c['ratio_wall']:.2f}× wall, {c['ratio_cpu']:.2f}× CPU "
               f"({c['us_per_step']:.2f} µs/step, {c['steps']} steps)")
     print("fixed cost per run in a sweep worker (100-step runs; everything but the steps):")
     for label, c in fig["fixed_cost"].items():

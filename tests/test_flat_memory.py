@@ -280,3 +280,14 @@ def test_a_sweep_records_no_series_unless_asked(tmp_path):
     assert seen == [("off", 0)] and not (tmp_path / "t" / "runs").exists()
     rows = (tmp_path / "t" / "results.csv").read_text()
     assert "rms_error_tail.1" in rows  # the metrics are there without any series
+
+
+def test_the_step_limit_bounds_recorded_rows_not_the_run():
+    """A 1-hour controller-3 run at 0.2 ms (18 million steps) records too much in full, but runs with
+    its series decimated or off (its memory no longer grows with its length)."""
+    with pytest.raises(ConfigError, match=r"sim\.duration: .* steps; a run records every step"):
+        fm.load_config(EX3, ["sim.duration=3600"])
+    for ts in ("off", "every:2"):
+        assert fm.load_config(EX3, ["sim.duration=3600", f"output.timeseries={ts}"])["sim"]["duration"] == 3600
+    with pytest.raises(ConfigError, match=r"sim\.duration: .* steps; at most 1,000,000,000 are accepted"):
+        fm.load_config(EX3, ["sim.duration=1e6", "output.timeseries=off"])

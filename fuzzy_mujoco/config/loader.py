@@ -41,6 +41,7 @@ from fuzzy_mujoco.controllers import (
     get_controller_class,
 )
 from fuzzy_mujoco.errors import ConfigError, short_repr
+from fuzzy_mujoco.io.series_store import parse_stride
 
 RERUN_AUTO_PERIOD = schema.RERUN_AUTO_PERIOD
 __all__ = ["ConfigWarning", "config_warnings", "dump_config", "load_config", "parse_override", "plant_info",
@@ -142,6 +143,11 @@ def _plugins(raw: Mapping[str, Any]) -> tuple[Any, Any]:
     return plant_cls, get_controller_class(ctrl_type)
 
 
+MAX_RUN_STEPS = 1_000_000_000
+"""Physics steps of one run whatever it records (bounded work: about an hour at 3.5 µs a step). Memory
+does not grow with them (issue 10); what is recorded is bounded by ``schema.MAX_STEPS`` rows."""
+
+
 def _resolve_timestep(cfg: dict, plant_cls: Any, ctrl_cls: Any) -> None:
     """``sim.timestep: null`` → the controller's recommended step for the plant; at least one step per run."""
     sim = cfg["sim"]
@@ -152,10 +158,18 @@ def _resolve_timestep(cfg: dict, plant_cls: Any, ctrl_cls: Any) -> None:
         raise ConfigError(f"expected at least one physics step: {sim['duration']:g} s is shorter than sim.timestep = "
                           f"{sim['timestep']:g} s", key="sim.duration")
     steps = sim["duration"] / sim["timestep"]
-    if steps > schema.MAX_STEPS:
+    stride = parse_stride(cfg["output"].get("timeseries", "full"))
+    rows = steps / stride if stride else 0.0
+    what = "every step" if stride == 1 else f"one step in {stride}"
+    if rows > schema.MAX_STEPS:
         raise ConfigError(f"{sim['duration']:g} s at sim.timestep = {sim['timestep']:g} s is {steps:.3g} steps; a run "
-                          f"records every step, so at most {schema.MAX_STEPS:,} are accepted: shorten the run or "
-                          "lengthen the step", key="sim.duration")
+                          f"records {what} (output.timeseries), so at most {schema.MAX_STEPS:,} recorded rows are "
+                          "accepted: record fewer (output.timeseries: every:K or off), shorten the run or lengthen "
+                          "the step", key="sim.duration")
+    if steps > MAX_RUN_STEPS:
+        raise ConfigError(f"{sim['duration']:g} s at sim.timestep = {sim['timestep']:g} s is {steps:.3g} steps; at "
+                          f"most {MAX_RUN_STEPS:,} are accepted: shorten the run or lengthen the step",
+                          key="sim.duration")
 
 
 def resolve_config(raw: Mapping[str, Any], source: str = "<defaults>",
