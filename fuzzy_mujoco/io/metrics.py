@@ -7,6 +7,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from fuzzy_mujoco.jit import kernel
+
 TAIL_FRACTION = 0.25  # "the last 25% of the run"
 TRACKING_TOLERANCE = 0.05
 """Default ``metrics.tracking_tolerance``: a run tracks when every output's tail RMS error is at most this
@@ -80,6 +82,46 @@ def _metrics(series: Mapping[str, np.ndarray], dt: float, status: str, t_end: fl
     return acc.result(status, t_end, message)
 
 
+@kernel
+def chunk_moments(t, e, u, tail_from, skip_first, out):
+    """One pass over a chunk's rows: per output i, ``out[0] = Σe²``, ``out[1] = Σ|e|``, ``out[2] = Σu²``,
+    ``out[3] = max|u|``, ``out[4] = max|u|`` without row 0 when ``skip_first``, ``out[5] = Σe²`` and
+    ``out[6] = max|e|`` over the rows with t ≥ ``tail_from``; returns the number of those rows.
+
+    Compiled: the numpy equivalent is ~15 passes over the chunk (0.2 µs a step, ~7 % of a step of the
+    arm); this is one. e and u are finite here (the chain stops a run before recording a non-finite row).
+    """
+    n, p = e.shape
+    n_tail = 0
+    for i in range(p):
+        s2 = s1 = su = mu = mu1 = st = mt = 0.0
+        for r in range(n):
+            a = e[r, i]
+            b = u[r, i]
+            s2 += a * a
+            s1 += abs(a)
+            su += b * b
+            ab = abs(b)
+            if ab > mu:
+                mu = ab
+            if (r > 0 or not skip_first) and ab > mu1:
+                mu1 = ab
+            if t[r] >= tail_from:
+                st += a * a
+                if abs(a) > mt:
+                    mt = abs(a)
+                if i == 0:
+                    n_tail += 1
+        out[0, i] = s2
+        out[1, i] = s1
+        out[2, i] = su
+        out[3, i] = mu
+        out[4, i] = mu1
+        out[5, i] = st
+        out[6, i] = mt
+    return n_tail
+
+
 class OnlineMetrics:
     """The figures of :func:`compute_metrics`, accumulated chunk by chunk as a run goes (flat memory).
 
@@ -118,20 +160,20 @@ class OnlineMetrics:
         n = len(t)
         if n == 0:
             return
+        m = np.empty((7, e.shape[1]))
+        n_tail = chunk_moments(np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(e, dtype=float),
+                               np.ascontiguousarray(u, dtype=float), self.tail_from, lo == 0, m)
         with np.errstate(all="ignore"):  # a diverged run's huge values give inf, reported as such
-            e2 = e**2
-            self._add("e2", np.sum(e2, axis=0))
-            self._add("abs_e", np.sum(np.abs(e), axis=0))
-            self._add("u2", np.sum(u**2, axis=0))
-            au = np.abs(u)
-            self._max("abs_u", np.max(au, axis=0))
+            self._add("e2", m[0])
+            self._add("abs_e", m[1])
+            self._add("u2", m[2])
+            self._max("abs_u", m[3])
             if lo + n > 1:
-                self._max("abs_u_after", np.max(au[1:] if lo == 0 else au, axis=0))
-            if t[-1] >= self.tail_from:
-                tail = t >= self.tail_from
-                self.n_tail += int(np.count_nonzero(tail))
-                self._add("e2_tail", np.sum(e2[tail], axis=0))
-                self._max("abs_e_tail", np.max(np.abs(e[tail]), axis=0))
+                self._max("abs_u_after", m[4])
+            if n_tail:
+                self.n_tail += int(n_tail)
+                self._add("e2_tail", m[5])
+                self._max("abs_e_tail", m[6])
             if "theta_norm" in chunk:
                 self._max("theta_norm", np.max(chunk["theta_norm"], axis=0))
             if "N" in chunk:
