@@ -204,6 +204,19 @@ def test_the_spool_leaves_no_file_behind_and_reads_back(tmp_path):
     np.testing.assert_array_equal(ds["extra"], np.ones(4))
 
 
+@pytest.mark.skipif(not os.path.isdir("/proc/self/fd"), reason="Linux's /proc")
+def test_a_result_holds_one_file_descriptor_and_gives_it_back():
+    before = len(os.listdir("/proc/self/fd"))
+    results = [run(_cfg("paper/ex1_controller1", "sim.duration=0.05")) for _ in range(5)]
+    assert len(os.listdir("/proc/self/fd")) - before == 5
+    assert all(len(r.series) >= 11 for r in results)
+    del results
+    import gc
+
+    gc.collect()
+    assert len(os.listdir("/proc/self/fd")) == before
+
+
 _CHILD = """
 import sys, os, tempfile
 import fuzzy_mujoco as fm

@@ -1,9 +1,9 @@
 """Recorded series on disk as a run goes: flat memory however long the run (issue 10).
 
 :class:`SeriesSpool` appends each chunk of rows (every step, or every K-th) to one anonymous file per
-series: a file created in the temporary folder and unlinked at once, so nothing is left behind even if
-the process dies, and its pages live in the kernel's page cache, not in the process (its RSS does not grow
-with the run). :meth:`SeriesSpool.finish` hands back a :class:`DiskSeries`, a read-only-looking mapping
+run, one block per series: a file created in the temporary folder and unlinked at once, so nothing is
+left behind even if the process dies, and its pages live in the kernel's page cache, not in the process
+(its RSS does not grow with the run). :meth:`SeriesSpool.finish` hands back a :class:`DiskSeries`, a read-only-looking mapping
 key → array that loads a series from its file only when asked for it (``result.series["e"]``).
 
 :func:`write_npz` writes a ``timeseries.npz`` from such a mapping by streaming each file into the zip
@@ -49,35 +49,51 @@ def parse_stride(value: Any) -> int:
     raise ValueError(f"expected full, off or every:K with an integer K >= 1, got {value!r}")
 
 
-def _close_fds(fds: list[int]) -> None:
-    for fd in fds:
+def _close(fd: list[int]) -> None:
+    for f in fd:
         try:
-            os.close(fd)
+            os.close(f)
         except OSError:
             pass
-    fds.clear()
+    fd.clear()
+
+
+def _read_exact(fd: int, buf: memoryview, offset: int) -> None:
+    done = 0
+    while done < len(buf):
+        n = os.preadv(fd, [buf[done: done + BLOCK_BYTES]], offset + done)
+        if n <= 0:
+            raise FuzzyMujocoError(f"the series spool file ended early ({done} of {len(buf)} bytes)")
+        done += n
 
 
 class DiskSeries(MutableMapping):
-    """key → array of a recorded run, each read from its anonymous file on first access.
+    """key → array of a recorded run, read from the run's spool file on first access.
 
     Parameters
     ----------
-    fds, shapes
-        Per key: the open file and the array's row shape (float64, C order).
+    fd
+        The run's spool file (one per run, whatever the number of series: a process can hold many
+        results without running out of file descriptors).
+    segments
+        Per key: its (offset, bytes) blocks in the file, in row order (one per chunk).
+    shapes
+        Per key: the row shape (float64, C order).
     rows
         Number of rows of every series.
     compress
         Whether :func:`write_npz` deflates this run's ``timeseries.npz`` (``output.compress``).
     """
 
-    def __init__(self, fds: dict[str, int], shapes: dict[str, tuple[int, ...]], rows: int, compress: bool = False):
-        self._fds = dict(fds)
+    def __init__(self, fd: int | None, segments: dict[str, list[tuple[int, int]]], shapes: dict[str, tuple[int, ...]],
+                 rows: int, compress: bool = False):
+        self._fd = [fd] if fd is not None else []
+        self._segments = {k: list(v) for k, v in segments.items()}
         self._shapes = dict(shapes)
         self._loaded: dict[str, np.ndarray] = {}
         self.rows = int(rows)
         self.compress = bool(compress)
-        self._finalizer = weakref.finalize(self, _close_fds, list(self._fds.values()))
+        self._finalizer = weakref.finalize(self, _close, self._fd)
 
     def shape(self, key: str) -> tuple[int, ...]:
         """The full shape of series ``key`` without reading it."""
@@ -85,23 +101,32 @@ class DiskSeries(MutableMapping):
             return tuple(self._loaded[key].shape)
         return (self.rows, *self._shapes[key])
 
-    def on_disk(self, key: str) -> int | None:
-        """The file descriptor holding series ``key`` (None once it was replaced in memory)."""
-        return self._fds.get(key) if key not in self._loaded else None
+    def blocks(self, key: str) -> Iterator[bytes]:
+        """The raw float64 bytes of series ``key`` on disk, in pieces of at most :data:`BLOCK_BYTES`."""
+        fd = self._fd[0]
+        for off, size in self._segments[key]:
+            done = 0
+            while done < size:
+                block = os.pread(fd, min(BLOCK_BYTES, size - done), off + done)
+                if not block:
+                    raise FuzzyMujocoError(f"series {key}: the spool file ended early")
+                yield block
+                done += len(block)
+
+    def on_disk(self, key: str) -> bool:
+        """Whether series ``key`` is still only on disk (not loaded or replaced in memory)."""
+        return key in self._segments and key not in self._loaded and bool(self._fd)
 
     def __getitem__(self, key: str) -> np.ndarray:
         if key not in self._loaded:
-            if key not in self._fds:
+            if key not in self._segments or not self._fd:
                 raise KeyError(key)
-            shape = self.shape(key)
-            arr = np.empty(shape)
+            arr = np.empty(self.shape(key))
             view = arr.reshape(-1).view(np.uint8).data
-            done = 0
-            while done < len(view):
-                n = os.preadv(self._fds[key], [view[done: done + BLOCK_BYTES]], done)
-                if n <= 0:
-                    raise FuzzyMujocoError(f"series {key}: its spool file ended early ({done} of {len(view)} bytes)")
-                done += n
+            pos = 0
+            for off, size in self._segments[key]:
+                _read_exact(self._fd[0], view[pos: pos + size], off)
+                pos += size
             self._loaded[key] = arr
         return self._loaded[key]
 
@@ -110,32 +135,32 @@ class DiskSeries(MutableMapping):
         self._shapes.setdefault(key, tuple(np.shape(value)[1:]))
 
     def __delitem__(self, key: str) -> None:
-        if key not in self._fds and key not in self._loaded:
+        if key not in self._segments and key not in self._loaded:
             raise KeyError(key)
         self._loaded.pop(key, None)
         self._shapes.pop(key, None)
-        fd = self._fds.pop(key, None)
-        if fd is not None:
-            os.close(fd)
+        self._segments.pop(key, None)
 
     def __iter__(self) -> Iterator[str]:
-        seen = list(self._fds)
-        return iter(seen + [k for k in self._loaded if k not in self._fds])
+        return iter(list(self._segments) + [k for k in self._loaded if k not in self._segments])
 
     def __len__(self) -> int:
-        return len(set(self._fds) | set(self._loaded))
+        return len(set(self._segments) | set(self._loaded))
 
     def close(self) -> None:
-        """Close the files (series already loaded stay usable)."""
+        """Close the spool file (series already loaded stay usable; the others are gone)."""
         self._finalizer()
-        self._fds.clear()
+        for k in [k for k in self._segments if k not in self._loaded]:
+            del self._segments[k]
 
     def __repr__(self) -> str:
         return f"DiskSeries({', '.join(f'{k}{self.shape(k)}' for k in self)})"
 
 
 class SeriesSpool:
-    """Appends rows of named float64 series to anonymous files, keeping every ``stride``-th step.
+    """Appends rows of named float64 series to one anonymous file, keeping every ``stride``-th step.
+
+    Each chunk adds one block per series; :class:`DiskSeries` gathers a series' blocks back.
 
     Parameters
     ----------
@@ -146,7 +171,7 @@ class SeriesSpool:
     compress
         Carried to the :class:`DiskSeries` (``output.compress``).
     folder
-        Where the files are made before they are unlinked (default: the temporary folder).
+        Where the file is made before it is unlinked (default: the temporary folder).
     """
 
     def __init__(self, shapes: Mapping[str, tuple[int, ...]], stride: int = 1, compress: bool = False,
@@ -157,41 +182,46 @@ class SeriesSpool:
         self.compress = compress
         self.shapes = {k: tuple(s) for k, s in shapes.items()}
         self.rows = 0
-        self.fds: dict[str, int] = {}
+        self.offset = 0
+        self.segments: dict[str, list[tuple[int, int]]] = {k: [] for k in self.shapes}
         try:
-            for key in self.shapes:
-                fd, path = tempfile.mkstemp(prefix="fm-series-", suffix=".f8", dir=folder)
-                self.fds[key] = fd
-                os.unlink(path)  # anonymous: removed with the last descriptor, whatever happens
+            fd, path = tempfile.mkstemp(prefix="fm-series-", suffix=".f8", dir=folder)
         except OSError as exc:
-            _close_fds(list(self.fds.values()))
-            raise FuzzyMujocoError(f"cannot create the series spool files: {exc.strerror or exc}") from None
-        self._finalizer = weakref.finalize(self, _close_fds, list(self.fds.values()))
+            raise FuzzyMujocoError(f"cannot create the series spool file: {exc.strerror or exc}") from None
+        self._fd = [fd]
+        self._finalizer = weakref.finalize(self, _close, self._fd)
+        try:
+            os.unlink(path)  # anonymous: removed with its descriptor, whatever happens
+        except OSError:
+            self.discard()
+            raise
 
     def append(self, chunk: Mapping[str, np.ndarray], lo: int) -> None:
         """Append the kept rows of a chunk whose first row is step ``lo`` (every array has the same rows)."""
         first = (-lo) % self.stride
         n = 0
-        for key, fd in self.fds.items():
+        fd = self._fd[0]
+        for key in self.shapes:
             block = chunk[key][first:: self.stride] if self.stride > 1 else chunk[key]
             n = len(block)
-            data = np.ascontiguousarray(block, dtype=np.float64)
-            mv = data.reshape(-1).view(np.uint8).data
+            if n == 0:
+                continue
+            mv = np.ascontiguousarray(block, dtype=np.float64).reshape(-1).view(np.uint8).data
+            self.segments[key].append((self.offset, len(mv)))
+            self.offset += len(mv)
             while len(mv):
-                w = os.write(fd, mv)
-                mv = mv[w:]
+                mv = mv[os.write(fd, mv):]
         self.rows += n
 
     def finish(self) -> DiskSeries:
-        """The series written so far; the files now belong to the returned mapping."""
+        """The series written so far; the file now belongs to the returned mapping."""
         self._finalizer.detach()
-        out = DiskSeries(self.fds, self.shapes, self.rows, self.compress)
-        self.fds = {}
-        return out
+        fd = self._fd[0] if self._fd else None
+        self._fd = []
+        return DiskSeries(fd, self.segments, self.shapes, self.rows, self.compress)
 
     def discard(self) -> None:
         self._finalizer()
-        self.fds = {}
 
 
 def _member_header(shape: tuple[int, ...]) -> dict[str, Any]:
@@ -200,20 +230,13 @@ def _member_header(shape: tuple[int, ...]) -> dict[str, Any]:
 
 def _write_members(zf: zipfile.ZipFile, series: Mapping[str, Any]) -> None:
     for key in series:
-        fd = series.on_disk(key) if isinstance(series, DiskSeries) else None
         with zf.open(f"{key}.npy", "w", force_zip64=True) as f:
-            if fd is None or not isinstance(series, DiskSeries):
+            if not (isinstance(series, DiskSeries) and series.on_disk(key)):
                 np.lib.format.write_array(f, np.asarray(series[key]), allow_pickle=False)
                 continue
-            shape = series.shape(key)
-            np.lib.format.write_array_header_2_0(f, _member_header(shape))
-            total, done = int(np.prod(shape, dtype=np.int64)) * 8, 0
-            while done < total:
-                block = os.pread(fd, min(BLOCK_BYTES, total - done), done)
-                if not block:
-                    raise FuzzyMujocoError(f"series {key}: its spool file ended early")
+            np.lib.format.write_array_header_2_0(f, _member_header(series.shape(key)))
+            for block in series.blocks(key):
                 f.write(block)
-                done += len(block)
 
 
 def write_npz(path: str | Path, series: Mapping[str, Any], compress: bool | None = None) -> Path:
