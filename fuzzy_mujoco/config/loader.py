@@ -41,6 +41,7 @@ from fuzzy_mujoco.controllers import (
     get_controller_class,
 )
 from fuzzy_mujoco.errors import ConfigError, short_repr
+from fuzzy_mujoco.io.series_store import parse_stride
 
 RERUN_AUTO_PERIOD = schema.RERUN_AUTO_PERIOD
 __all__ = ["ConfigWarning", "config_warnings", "dump_config", "load_config", "parse_override", "plant_info",
@@ -124,20 +125,27 @@ def _plugins(raw: Mapping[str, Any]) -> tuple[Any, Any]:
     if not isinstance(ctrl_raw, dict):
         raise ConfigError(f"expected a mapping, got {short_repr(ctrl_raw)}", key="controller")
     plant_type = plant_raw.get("type", "arm")
-    if isinstance(plant_type, str):
+    try:  # a registered plant needs no scan of the installed entry points (~5 ms, once per config)
+        plant_cls = get_plant_class(plant_type)
+    except ConfigError:
+        if not isinstance(plant_type, str):
+            raise
         from fuzzy_mujoco.plants.plant import available_plants
 
         known = available_plants()  # built-ins and installed entry points
-        if plant_type not in known:
-            raise ConfigError(f"unknown plant {plant_type!r}{suggest(plant_type, known)}; expected one of "
-                              f"{', '.join(known)}"[:300], key="plant.type")
-    plant_cls = get_plant_class(plant_type)
+        raise ConfigError(f"unknown plant {plant_type!r}{suggest(plant_type, known)}; expected one of "
+                          f"{', '.join(known)}"[:300], key="plant.type") from None
     ctrl_type = ctrl_raw.get("type", "direct")
     if not isinstance(ctrl_type, str):
         raise ConfigError(f"expected a controller name, got {short_repr(ctrl_type)}", key="controller.type")
     if len(ctrl_type) > 100:
         raise ConfigError(f"unknown controller {short_repr(ctrl_type)}", key="controller.type")
     return plant_cls, get_controller_class(ctrl_type)
+
+
+MAX_RUN_STEPS = 1_000_000_000
+"""Physics steps of one run whatever it records (bounded work: about an hour at 3.5 µs a step). Memory
+does not grow with them (issue 10); what is recorded is bounded by ``schema.MAX_STEPS`` rows."""
 
 
 def _resolve_timestep(cfg: dict, plant_cls: Any, ctrl_cls: Any) -> None:
@@ -150,10 +158,18 @@ def _resolve_timestep(cfg: dict, plant_cls: Any, ctrl_cls: Any) -> None:
         raise ConfigError(f"expected at least one physics step: {sim['duration']:g} s is shorter than sim.timestep = "
                           f"{sim['timestep']:g} s", key="sim.duration")
     steps = sim["duration"] / sim["timestep"]
-    if steps > schema.MAX_STEPS:
+    stride = parse_stride(cfg["output"].get("timeseries", "full"))
+    rows = steps / stride if stride else 0.0
+    what = "every step" if stride == 1 else f"one step in {stride}"
+    if rows > schema.MAX_STEPS:
         raise ConfigError(f"{sim['duration']:g} s at sim.timestep = {sim['timestep']:g} s is {steps:.3g} steps; a run "
-                          f"records every step, so at most {schema.MAX_STEPS:,} are accepted: shorten the run or "
-                          "lengthen the step", key="sim.duration")
+                          f"records {what} (output.timeseries), so at most {schema.MAX_STEPS:,} recorded rows are "
+                          "accepted: record fewer (output.timeseries: every:K or off), shorten the run or lengthen "
+                          "the step", key="sim.duration")
+    if steps > MAX_RUN_STEPS:
+        raise ConfigError(f"{sim['duration']:g} s at sim.timestep = {sim['timestep']:g} s is {steps:.3g} steps; at "
+                          f"most {MAX_RUN_STEPS:,} are accepted: shorten the run or lengthen the step",
+                          key="sim.duration")
 
 
 def resolve_config(raw: Mapping[str, Any], source: str = "<defaults>",
