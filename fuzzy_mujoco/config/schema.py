@@ -147,7 +147,7 @@ BASE_KEYS: tuple[Key, ...] = (
     Key("output.rerun_url", None, "with `connect`: the viewer's URL; null: rerun's local default. A host other "
         "than loopback is accepted only from the command line", kind="url", nullable=True),
     Key("output.rerun_every", "auto", "stream every k-th step to rerun; `auto`: at most 1 kHz of simulated time "
-        "(the `.npz` keeps every step)", kind="stride", nullable=True),
+        "(the `.npz` follows `output.timeseries`)", kind="stride", nullable=True),
     Key("output.progress", "auto", "progress bar: `auto` (on a terminal), `on`, `off`", rule=("auto", "on", "off")),
     Key("output.timeseries", "full", "what `timeseries.npz` keeps: `full` (every step), `every:K` (every K-th step) "
         "or `off` (no series); the metrics see every step either way. Sweeps: metrics only unless set",

@@ -63,3 +63,7 @@ controller:
     universe: {lo: -2.0, hi: 2.0, n_sets: 3, kind: triangular}
     universes:
       u2: {lo: -25.0, hi: 25.0, n_sets: 3, kind: triangular}    # printed: u2 on [-25, 25]
+
+output:
+  # one hour records every 100th step (ex1: 180,000 rows, not 18 M); the metrics use every step
+  timeseries: every:100
