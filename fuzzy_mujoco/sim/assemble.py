@@ -25,11 +25,12 @@ from fuzzy_mujoco.controllers.controller import (
 from fuzzy_mujoco.jit import interpreted
 from fuzzy_mujoco.paper.filtered_error import tracker_params
 from fuzzy_mujoco.sim import chain as C
-from fuzzy_mujoco.sim.references import (
-    disturbance,
-    disturbance_params,
-    reference_params,
-    sinusoid_reference,
+from fuzzy_mujoco.sim.stage_config import (
+    actuator_stage,
+    disturbance_stage,
+    events_stage,
+    reference_stage,
+    sensor_stage,
 )
 
 _MJ_STEP: int | None = None
@@ -143,26 +144,36 @@ def assemble(exp: Any, *, compiled: bool, chunk: int) -> Assembled:
     n_diag = sum(int(np.prod(s, dtype=int)) for _, s in cst.diagnostics)
     forces, plant_params = plant.forces()
     step = C.mj_step_compiled if compiled else C.mj_step_python
-    stages = [sinusoid_reference, C.ideal_sensor, cst.torque, cst.advance, C.clip_actuator, disturbance, forces]
+    ref_fn, ref_p = reference_stage(cfg, rmax, p)
+    act_fn, act = actuator_stage(cfg, p)
+    every = int(act.period)
+    sen_fn, sen_p, sensed = sensor_stage(cfg, info.degrees, nx, every)
+    dist_fn, dist_p = disturbance_stage(cfg, p)
+    ev_fn, ev_p = events_stage(cfg, plant.model)
+    stages = [ev_fn, ref_fn, sen_fn, cst.torque, cst.advance, act_fn, dist_fn, forces]
     if not compiled:
         stages = [interpreted(s) for s in stages]
     chain = C.Chain(*stages, step)
     m, d = plant.model, plant.data
     xsrc, xidx = plant.layout()
     limit = sim.get("torque_limit")
+    sample = int(sensed or every > 1)
     loop = C.LoopParams(
         mj_step_address(), m._address, d._address, d.qpos, d.qvel, d.ctrl, d.qfrc_applied, time_view(d),
         d.warning.number, int(mujoco.mjtWarning.mjWARN_BADCTRL), int(mujoco.mjtWarning.mjWARN_BADQACC),
-        xsrc, xidx, float(sim["timestep"]), float(sim["divergence_bound"]), 1,
+        xsrc, xidx, float(sim["timestep"]), float(sim["divergence_bound"]), every, sample, limit is not None,
     )
-    act = C.ActuatorParams(limit is not None, np.asarray(limit if limit is not None else np.zeros(p), float).reshape(p))
     params = C.ChainParams(
-        reference_params(cfg, rmax), C.SensorParams(nx),
+        ev_p, ref_p, sen_p,
         tracker_params(np.asarray(cfg["controller"]["lambda"], float), info.degrees, nx),
-        cst.params, act, disturbance_params(cfg), plant_params, loop,
+        cst.params, act, dist_p, plant_params, loop,
     )
-    scratch = C.Scratch(np.zeros(nx), np.zeros(nx), np.zeros(nx), yd, np.full(info.n_signals, np.nan),
+    sig = np.full(info.n_signals, np.nan)
+    sigt = np.full(info.n_signals, np.nan) if sample else sig  # sample 0: the controller reads the true signals
+    scratch = C.Scratch(np.zeros(nx), np.zeros(nx), np.zeros(nx), yd, sig, sigt,
                         np.zeros(p), np.zeros(p), np.zeros(p), np.zeros(n_diag))
+    diagnostics = cst.diagnostics + ((("e_sensed", (p,)),) if sensed else ())
+    n_rec = n_diag + (p if sensed else 0)
     buffers = C.Buffers(np.zeros(chunk), np.zeros((chunk, nx)), *(np.zeros((chunk, p)) for _ in range(8)),
-                        np.zeros((chunk if limit is not None else 1, p)), np.zeros((chunk, n_diag)))
-    return Assembled(chain, params, cst.state, scratch, buffers, cst.diagnostics, compiled, plain)
+                        np.zeros((chunk if act.use_limit else 1, p)), np.zeros((chunk, n_rec)))
+    return Assembled(chain, params, cst.state, scratch, buffers, diagnostics, compiled, plain)

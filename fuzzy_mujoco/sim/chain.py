@@ -2,15 +2,21 @@
 
 :func:`run_chain` is the only caller of ``mj_step``. Per physics step k (time t_k = ``mjData.time``):
 
+0. the parameter changes scheduled for step k (``events``: ``events:`` of the config, written into the
+   compiled model; a no-op stage without events);
 1. x from ``qpos``/``qvel`` (the plant's ``STATE_LAYOUT``); y_d and its derivatives (``reference``);
-   the sensed state (``sensor``; identity today); e, ė, S (eq. 7), v (eq. 27) (:func:`track`);
-2. every ``every`` steps (1: each step) the controller's ``torque``: u and its diagnostics from the
-   signals at the start of the step; otherwise u is held;
+   e, ė, S (eq. 7), v (eq. 27) of the TRUE state (:func:`track`), which are recorded and scored;
+2. every ``every`` steps (1: each step; ``controller.period``) the controller samples: the sensed state
+   (``sensor``) and its e, ė, S, v (``sig``), then ``torque``: u and its diagnostics from those samples;
+   in between u and the samples are held (zero-order hold). Without sensor effects and with
+   ``every == 1`` the controller's signals are the true ones (``LoopParams.sample == 0``: one array, no
+   second :func:`track`, so the paper's runs cost what they did);
 3. the run stops as diverged if u or a diagnostic is not finite, or |u| > :data:`U_MAX` without a torque
    limit (nothing is written for step k);
 4. ``actuator`` (clip to ``sim.torque_limit``), ``disturbance`` d(t), the plant's ``forces`` (``ctrl``,
    ``qfrc_applied``, held over the step), the row is recorded, ``mj_step`` once, and after the last step
-   of a controller update its ``advance`` by the update's length;
+   of a controller update its ``advance`` by the update's length, from the signals it sampled (so the
+   adaptive state advances exactly once per update, by ``every · dt``);
 5. the run stops as diverged if MuJoCo flagged a huge ctrl or q̈ (it resets mjData), or the new state
    is not finite or leaves ``sim.divergence_bound``.
 
@@ -40,21 +46,44 @@ ctrl above its mjMAXVAL = 1e10, so the run could not go on meaningfully anyway (
 RC_OK, RC_BAD_OUTPUT, RC_HUGE_U, RC_BAD_STATE, RC_BOUND, RC_MJ_WARNING = range(6)
 """Return codes of :func:`run_chain`."""
 
-Chain = namedtuple("Chain", "reference sensor torque advance actuator disturbance forces step")
+Chain = namedtuple("Chain", "events reference sensor torque advance actuator disturbance forces step")
 """The stage functions of one run."""
-ChainParams = namedtuple("ChainParams", "reference sensor tracker controller actuator disturbance plant loop")
+ChainParams = namedtuple("ChainParams",
+                         "events reference sensor tracker controller actuator disturbance plant loop")
 """The parameters of each stage (named tuples)."""
-LoopParams = namedtuple("LoopParams",
-                        "fn m_addr d_addr qpos qvel ctrl qfrc tview warn w_ctrl w_qacc xsrc xidx dt bound every")
-"""MuJoCo's addresses and views, the state layout, dt (s), the divergence bound and the controller period
-(in steps)."""
-Scratch = namedtuple("Scratch", "x xs xn yd sig u ua d diag")
-"""Per-step vectors: true, sensed and next state, y_d derivatives, signals, commanded and applied u, d,
-diagnostics."""
+LoopParams = namedtuple("LoopParams", "fn m_addr d_addr qpos qvel ctrl qfrc tview warn w_ctrl w_qacc xsrc xidx "
+                                      "dt bound every sample limited")
+"""MuJoCo's addresses and views, the state layout, dt (s), the divergence bound, the controller period
+(in steps), ``sample`` (0: the controller reads the true signals, ``Scratch.sig`` is ``Scratch.sigt``;
+1: it samples the sensor every ``every`` steps) and ``limited`` (a torque limit is set: a huge command
+is clipped, not an error)."""
+Scratch = namedtuple("Scratch", "x xs xn yd sig sigt u ua d diag")
+"""Per-step vectors: true, sensed and next state, y_d derivatives, the controller's (sampled) and the
+true signals, commanded and applied u, d, diagnostics."""
 Buffers = namedtuple("Buffers", "t x e e_dot S v y yd u d u_cmd diag")
 """One chunk of recorded rows; names are the series keys (``u_cmd`` only with a torque limit)."""
 SensorParams = namedtuple("SensorParams", "nx")
 ActuatorParams = namedtuple("ActuatorParams", "use_limit limit")
+NoEvents = namedtuple("NoEvents", "n")
+EventParams = namedtuple("EventParams", "steps fields idx values cursor views")
+"""The schedule of :func:`fuzzy_mujoco.plants.unmodelled.event_arrays`, its cursor int64 (1,) and the
+model's views (:func:`fuzzy_mujoco.plants.unmodelled.event_views`)."""
+
+
+@stage
+def no_events(ep, k):
+    """No parameter changes (a config without ``events``)."""
+
+
+@stage
+def apply_events(ep, k):
+    """Write every scheduled change with step <= k not yet applied into the compiled model (no recompile:
+    MuJoCo recomputes inertia, passive forces and friction rows from these fields at every step)."""
+    c = ep.cursor[0]
+    while c < ep.steps.shape[0] and ep.steps[c] <= k:
+        ep.views[ep.fields[c]][ep.idx[c]] = ep.values[c]
+        c += 1
+    ep.cursor[0] = c
 
 
 @stage
@@ -113,9 +142,10 @@ def check_outputs(u, diag, use_limit):
 
 @helper
 def record(tp, scr, buf, r, t, use_limit):
-    """Row r of the chunk: t, x, e, ė, S, v, y, y_d, u (applied), d, u_cmd, diagnostics."""
+    """Row r of the chunk: t, x, e, ė, S, v (true), y, y_d, u (applied), d, u_cmd, diagnostics and, when
+    ``buf.diag`` has p more columns than the controller's diagnostics, the sensed e (``e_sensed``)."""
     nx, p = tp.nx, tp.p
-    sig = scr.sig
+    sig = scr.sigt
     buf.t[r] = t
     for j in range(nx):
         buf.x[r, j] = scr.x[j]
@@ -130,8 +160,12 @@ def record(tp, scr, buf, r, t, use_limit):
         buf.d[r, i] = scr.d[i]
         if use_limit:
             buf.u_cmd[r, i] = scr.u[i]
-    for j in range(scr.diag.shape[0]):
+    nd = scr.diag.shape[0]
+    for j in range(nd):
         buf.diag[r, j] = scr.diag[j]
+    if buf.diag.shape[1] > nd:
+        for i in range(p):
+            buf.diag[r, nd + i] = scr.sig[nx + i]
 
 
 @helper
@@ -165,14 +199,17 @@ def run_chain(chain, prm, cstate, scr, buf, lo, hi):
     use_limit = prm.actuator.use_limit
     every = lp.every
     for k in range(lo, hi):
+        chain.events(prm.events, k)
         t = lp.tview[0]
         read_state(lp, scr.x)
         chain.reference(prm.reference, t, scr.yd)
-        chain.sensor(prm.sensor, scr.x, scr.xs)
-        track(prm.tracker, scr.xs, scr.yd, scr.sig)
+        track(prm.tracker, scr.x, scr.yd, scr.sigt)
         if every == 1 or k % every == 0:
+            if lp.sample != 0:
+                chain.sensor(prm.sensor, scr.x, scr.xs)
+                track(prm.tracker, scr.xs, scr.yd, scr.sig)
             chain.torque(prm.controller, cstate, t, scr.sig, scr.u, scr.diag)
-            bad = check_outputs(scr.u, scr.diag, use_limit)
+            bad = check_outputs(scr.u, scr.diag, lp.limited)
             if bad == -2:
                 return k, RC_HUGE_U, 0
             if bad != -3:
