@@ -27,6 +27,12 @@ import yaml
 
 from fuzzy_mujoco.config import schema
 from fuzzy_mujoco.config.bounded_yaml import parse_yaml, read_yaml
+from fuzzy_mujoco.config.stage_checks import (
+    check_disturbance_list,
+    check_stages,
+    pop_disturbance_list,
+    resolve_reference_file,
+)
 from fuzzy_mujoco.config.schema import ENGINES, INTEGRATORS, RERUN_MODES, Vec  # noqa: F401  (re-exported)
 from fuzzy_mujoco.config.validator import (
     Context,
@@ -157,7 +163,7 @@ def _resolve_timestep(cfg: dict, plant_cls: Any, ctrl_cls: Any) -> None:
 
 
 def resolve_config(raw: Mapping[str, Any], source: str = "<defaults>",
-                   notices: list[str] | None = None) -> dict[str, Any]:
+                   notices: list[str] | None = None, base_dir: str | Path | None = None) -> dict[str, Any]:
     """Validate a raw config tree (file + overrides) and return the fully resolved config.
 
     Parameters
@@ -168,6 +174,8 @@ def resolve_config(raw: Mapping[str, Any], source: str = "<defaults>",
         What the values came from, named in errors (a file, ``--set``).
     notices
         Where deprecation notices go; None: :func:`warnings.warn` as :class:`ConfigWarning`.
+    base_dir
+        The folder a relative ``reference.file`` is read from (the config file's); None: the working one.
     """
     try:
         count_nodes(raw)  # bounded before any copy or walk of a shared or self-containing structure
@@ -178,9 +186,14 @@ def resolve_config(raw: Mapping[str, Any], source: str = "<defaults>",
         ctx.hint = lambda path: _owner_hint(path, ctrl_cls.name, plant_cls.name)
         keys["controller"]["type"] = dataclasses.replace(keys["controller"]["type"], default=ctrl_cls.name)
         keys["plant"]["type"] = dataclasses.replace(keys["plant"]["type"], default=plant_cls.name)
+        terms = pop_disturbance_list(raw)
         cfg = validate(raw, keys, ctx)
+        if terms is not None:
+            cfg["disturbance"] = check_disturbance_list(terms, keys, ctx)
         plant_cls.validate_params(cfg["plant"]["params"])
         _resolve_timestep(cfg, plant_cls, ctrl_cls)
+        resolve_reference_file(cfg, base_dir)
+        check_stages(cfg, tuple(plant_cls.DEGREES))
         cfg["controller"] = ctrl_cls.resolve(cfg["controller"], plant_info(cfg))
     except ConfigError as exc:
         if exc.source is None:
@@ -264,10 +277,12 @@ def load_config(path: str | Path | None = None, overrides: list[str] | tuple[str
         set_keys.add(".".join(parts))
     found: list[str] = []
     try:
-        cfg = resolve_config(raw, source=source, notices=found)
+        cfg = resolve_config(raw, source=source, notices=found,
+                             base_dir=Path(path).parent if path is not None else None)
         _check_remote_url(cfg, path, set_keys)
     except ConfigError as exc:
-        if exc.key and any(exc.key == k or exc.key.startswith(k + ".") or k.startswith(exc.key + ".") for k in set_keys):
+        if exc.key and any(exc.key == k or exc.key.startswith((k + ".", k + "[")) or k.startswith(exc.key + ".")
+                           for k in set_keys):
             exc.source = "--set"
             exc.args = (str(exc),)
         raise

@@ -114,6 +114,18 @@ def _state(value: Any, key: Key, ctx: Context) -> list[float]:
     return [float(v) for v in value]
 
 
+def _per_state(value: Any, key: Key, ctx: Context) -> float | list[float]:
+    """One finite number (for every state entry) or a list of one per state entry."""
+    value = [numeric_text(v) for v in value] if isinstance(value, list) else numeric_text(value)
+    if is_number(value) and math.isfinite(value):
+        return float(value)
+    n = ctx.n_state
+    if not (isinstance(value, list) and len(value) == n and all(is_number(v) and math.isfinite(v) for v in value)):
+        raise ConfigError(f"expected a number or a list of {n} finite numbers (one per state entry), got "
+                          f"{short_repr(value)}", key=key.path)
+    return [float(v) for v in value]
+
+
 def _stride(value: Any, key: Key, ctx: Context) -> str | int:
     if value is None or value == "auto":
         return "auto"
@@ -167,6 +179,7 @@ def _map_of(value: Any, key: Key, ctx: Context) -> dict[str, Any]:
 
 _KINDS: dict[str, Callable[[Any, Key, Context], Any]] = {
     "number": _number, "integer": _integer, "bool": _bool, "string": _string, "vec": _vec, "state": _state,
+    "per_state": _per_state,
     "stride": _stride, "url": _url, "mapping": _mapping, "any": _mapping, "map_of": _map_of,
 }
 

@@ -17,6 +17,7 @@ from typing import Any, Mapping
 import mujoco
 import numpy as np
 
+from fuzzy_mujoco.config.schema import Vec
 from fuzzy_mujoco.errors import AssetError, ConfigError
 from fuzzy_mujoco.io.resources import asset_path
 from fuzzy_mujoco.jit import stage
@@ -293,6 +294,14 @@ def build_arm_model(
 # ---- the plant plugin --------------------------------------------------------------------------------
 
 ArmForceParams = namedtuple("ArmForceParams", "p")
+UNMODELLED_PARAMS = ("damping", "frictionloss", "armature")
+"""``plant.params`` keys outside eq. 76, per joint; :mod:`fuzzy_mujoco.plants.unmodelled` writes them into
+the model (the nominal model has them 0)."""
+
+
+def rigid_params(params: Mapping[str, Any]) -> dict[str, Any]:
+    """The eq.-76 parameters of ``plant.params`` (without :data:`UNMODELLED_PARAMS`)."""
+    return {k: v for k, v in params.items() if k not in UNMODELLED_PARAMS}
 
 
 @stage
@@ -314,18 +323,20 @@ class ArmPlant(Plant):
     OUTPUT_NAMES = ("q1", "q2")
     OUTPUT_UNITS = ("rad", "rad")
     INPUT_UNITS = ("N·m", "N·m")
-    PARAM_DEFAULTS = {f.name: float(f.default) for f in fields(ArmParams)}
+    PARAM_DEFAULTS = {**{f.name: float(f.default) for f in fields(ArmParams)},
+                      **{k: Vec(0.0) for k in UNMODELLED_PARAMS}}
+    PARAM_CONSTRAINTS = {k: "nonnegative" for k in UNMODELLED_PARAMS}
     X0_DEFAULT = paper.EX1_X0
 
     def __init__(self, params: Mapping[str, Any], control_direction: int, timestep: float, integrator: str):
-        self.params = ArmParams(**params)
+        self.params = ArmParams(**rigid_params(params))
         self.control_direction = control_direction
         self.model = build_arm_model(self.params, control_direction, timestep, integrator)
         self.data = mujoco.MjData(self.model)
 
     @classmethod
     def validate_params(cls, params):
-        ArmParams(**params).validate()
+        ArmParams(**rigid_params(params)).validate()
 
     def forces(self):
         return arm_forces, ArmForceParams(self.P)

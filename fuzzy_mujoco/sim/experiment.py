@@ -18,17 +18,63 @@ from fuzzy_mujoco.controllers import (
 from fuzzy_mujoco.jit import interpreted
 from fuzzy_mujoco.paper.filtered_error import track, tracker_params
 from fuzzy_mujoco.plants.plant import Plant, build_plant
+from fuzzy_mujoco.plants.unmodelled import realise
 from fuzzy_mujoco.sim.references import Disturbance, SinusoidReference
+from fuzzy_mujoco.sim.stage_config import LEGACY_DISTURBANCES, disturbance_stage, reference_stage
 
 
-def build_reference(cfg: Mapping[str, Any]) -> SinusoidReference:
+@dataclass(frozen=True)
+class StageReference:
+    """y_d of any ``reference.type`` through the chain's own stage (a Python view for tests and plots)."""
+
+    fn: Any
+    params: Any
+
+    def derivatives(self, t: float, order: int) -> np.ndarray:
+        """y_d and its time derivatives up to ``order``, shape (order + 1, p)."""
+        out = np.zeros((order + 1, self.params.offset.shape[0]))
+        interpreted(self.fn)(self.params, float(t), out)
+        return out
+
+
+@dataclass(frozen=True)
+class StageDisturbance:
+    """d(t) of a list of terms or a new kind, through the chain's stage; ``t`` maps to step round(t/dt)
+    for the white terms' counter."""
+
+    params: Any
+    dt: float
+
+    def __call__(self, t: float) -> np.ndarray:
+        k = np.array([int(round(float(t) / self.dt))], np.int64)
+        out = np.zeros(self.params.amp.shape[1])
+        interpreted(self.fn)(self.params._replace(k=k), float(t), out)
+        return out
+
+    @property
+    def fn(self) -> Any:
+        from fuzzy_mujoco.sim.disturbances import disturbance_sum
+
+        return disturbance_sum
+
+
+def build_reference(cfg: Mapping[str, Any]) -> SinusoidReference | StageReference:
     r = cfg["reference"]
+    if r.get("type", "sinusoid") != "sinusoid":
+        p = len(r["offset"])
+        return StageReference(*reference_stage(cfg, 0, p))
     return SinusoidReference(*(np.asarray(r[k], float) for k in ("amplitude", "frequency", "phase", "offset")))
 
 
-def build_disturbance(cfg: Mapping[str, Any]) -> Disturbance:
+def build_disturbance(cfg: Mapping[str, Any]) -> Disturbance | StageDisturbance:
     d = cfg["disturbance"]
-    return Disturbance(d["type"], *(np.asarray(d[k], float) for k in ("amplitude", "period", "phase")))
+    if isinstance(d, Mapping) and d["type"] in LEGACY_DISTURBANCES:
+        return Disturbance(d["type"], *(np.asarray(d[k], float) for k in ("amplitude", "period", "phase")))
+    fn, params = disturbance_stage(cfg, len(cfg["reference"]["offset"]))
+    if not hasattr(params, "amp"):  # every term is `none`
+        p = len(cfg["reference"]["offset"])
+        return Disturbance("none", np.zeros(p), np.ones(p), np.zeros(p))
+    return StageDisturbance(params, float(cfg["sim"]["timestep"]))
 
 
 class Tracker:
@@ -44,7 +90,7 @@ class Tracker:
         The desired trajectory.
     """
 
-    def __init__(self, info: PlantInfo, lam: np.ndarray, reference: SinusoidReference):
+    def __init__(self, info: PlantInfo, lam: np.ndarray, reference: SinusoidReference | StageReference):
         self.info = info
         self.reference = reference
         self.rmax = max(info.degrees)
@@ -75,12 +121,13 @@ class Experiment:
     plant: Plant
     controller: Controller
     tracker: Tracker
-    disturbance: Disturbance
+    disturbance: Disturbance | StageDisturbance
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any]) -> "Experiment":
         info = plant_info(cfg)
         plant = build_plant(cfg)
+        realise(plant, cfg)  # damping, friction, armature, payload, events: the arm's model from its MjSpec
         ctrl = get_controller_class(cfg["controller"]["type"])(cfg["controller"], info)
         tracker = Tracker(info, np.asarray(cfg["controller"]["lambda"], float), build_reference(cfg))
         return cls(cfg, info, plant, ctrl, tracker, build_disturbance(cfg))
