@@ -27,13 +27,13 @@ import yaml
 
 from fuzzy_mujoco.config import schema
 from fuzzy_mujoco.config.bounded_yaml import parse_yaml, read_yaml
+from fuzzy_mujoco.config.schema import ENGINES, INTEGRATORS, RERUN_MODES, Vec  # noqa: F401  (re-exported)
 from fuzzy_mujoco.config.stage_checks import (
     check_disturbance_list,
     check_stages,
     pop_disturbance_list,
     resolve_reference_file,
 )
-from fuzzy_mujoco.config.schema import ENGINES, INTEGRATORS, RERUN_MODES, Vec  # noqa: F401  (re-exported)
 from fuzzy_mujoco.config.validator import (
     Context,
     count_nodes,

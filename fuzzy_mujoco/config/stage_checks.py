@@ -83,7 +83,11 @@ def _check_unmodelled(cfg: dict[str, Any]) -> None:
         which = "events" if cfg.get("events") else "plant.payload.mass"
         raise ConfigError(f"unmodelled dynamics and events are available for plant.type arm only, not "
                           f"{short_repr(cfg['plant']['type'])}", key=which)
-    from fuzzy_mujoco.plants.unmodelled import _offset, event_schedule, model_from_config
+    from fuzzy_mujoco.plants.unmodelled import (
+        _offset,
+        event_schedule,
+        model_from_config,
+    )
 
     _offset(cfg["plant"]["payload"]["offset"], "plant.payload.offset")
     model = model_from_config(cfg)

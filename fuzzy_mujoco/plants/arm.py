@@ -12,7 +12,7 @@ import math
 import numbers
 from collections import namedtuple
 from dataclasses import dataclass, fields
-from typing import Any, Mapping
+from typing import Any, ClassVar, Mapping
 
 import mujoco
 import numpy as np
@@ -323,9 +323,9 @@ class ArmPlant(Plant):
     OUTPUT_NAMES = ("q1", "q2")
     OUTPUT_UNITS = ("rad", "rad")
     INPUT_UNITS = ("N·m", "N·m")
-    PARAM_DEFAULTS = {**{f.name: float(f.default) for f in fields(ArmParams)},
+    PARAM_DEFAULTS: ClassVar[dict[str, Any]] = {**{f.name: float(f.default) for f in fields(ArmParams)},
                       **{k: Vec(0.0) for k in UNMODELLED_PARAMS}}
-    PARAM_CONSTRAINTS = {k: "nonnegative" for k in UNMODELLED_PARAMS}
+    PARAM_CONSTRAINTS: ClassVar[dict[str, Any]] = {k: "nonnegative" for k in UNMODELLED_PARAMS}
     X0_DEFAULT = paper.EX1_X0
 
     def __init__(self, params: Mapping[str, Any], control_direction: int, timestep: float, integrator: str):

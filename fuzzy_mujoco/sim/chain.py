@@ -88,7 +88,7 @@ def apply_events(ep, k):
 
 @stage
 def ideal_sensor(sp, x, xs):
-    """The controller sees the true state (issue 11 adds noise, quantisation)."""
+    """The controller sees the true state (no ``sensor.*`` effect; with one, :func:`fuzzy_mujoco.sim.sensors.sense`)."""
     for j in range(sp.nx):
         xs[j] = x[j]
 

@@ -20,7 +20,11 @@ from fuzzy_mujoco.paper.filtered_error import track, tracker_params
 from fuzzy_mujoco.plants.plant import Plant, build_plant
 from fuzzy_mujoco.plants.unmodelled import realise
 from fuzzy_mujoco.sim.references import Disturbance, SinusoidReference
-from fuzzy_mujoco.sim.stage_config import LEGACY_DISTURBANCES, disturbance_stage, reference_stage
+from fuzzy_mujoco.sim.stage_config import (
+    LEGACY_DISTURBANCES,
+    disturbance_stage,
+    reference_stage,
+)
 
 
 @dataclass(frozen=True)
@@ -46,7 +50,7 @@ class StageDisturbance:
     dt: float
 
     def __call__(self, t: float) -> np.ndarray:
-        k = np.array([int(round(float(t) / self.dt))], np.int64)
+        k = np.array([round(float(t) / self.dt)], np.int64)
         out = np.zeros(self.params.amp.shape[1])
         interpreted(self.fn)(self.params._replace(k=k), float(t), out)
         return out
@@ -70,7 +74,7 @@ def build_disturbance(cfg: Mapping[str, Any]) -> Disturbance | StageDisturbance:
     d = cfg["disturbance"]
     if isinstance(d, Mapping) and d["type"] in LEGACY_DISTURBANCES:
         return Disturbance(d["type"], *(np.asarray(d[k], float) for k in ("amplitude", "period", "phase")))
-    fn, params = disturbance_stage(cfg, len(cfg["reference"]["offset"]))
+    params = disturbance_stage(cfg, len(cfg["reference"]["offset"]))[1]
     if not hasattr(params, "amp"):  # every term is `none`
         p = len(cfg["reference"]["offset"])
         return Disturbance("none", np.zeros(p), np.ones(p), np.zeros(p))

@@ -32,7 +32,12 @@ from fuzzy_mujoco.sim import chain as C
 from fuzzy_mujoco.sim.actuators import actuate, make_actuator
 from fuzzy_mujoco.sim.disturbances import disturbance_sum, make_disturbance
 from fuzzy_mujoco.sim.reference_build import make_reference
-from fuzzy_mujoco.sim.references import disturbance, disturbance_params, reference_params, sinusoid_reference
+from fuzzy_mujoco.sim.references import (
+    disturbance,
+    disturbance_params,
+    reference_params,
+    sinusoid_reference,
+)
 from fuzzy_mujoco.sim.sensors import make_sensor, sense
 from fuzzy_mujoco.sim.trajectories import reference_eval
 
