@@ -10,7 +10,10 @@ Measured in one process, per physics step, median of ``--repeats`` runs after a 
 4. controller 3 on the arm as the rule base grows (3, 5, 7 triangular sets per input: 243 + 81,
    3125 + 625, 16807 + 2401 rules);
 5. the example third-party plugin (``examples/custom_controller``, a PID law), installed with pip into a
-   temporary directory when it is not importable, compiled like the built-ins.
+   temporary directory when it is not importable, compiled like the built-ins;
+6. the realism stages (issue 11), one row per stage switched on over controller 1 on the arm
+   (:data:`STAGES`), and all of them at once, each also as a ratio to the nominal row measured in the
+   same process (``ratio_to_nominal``). ``--stages`` measures only these rows and the nominal one.
 
 Each repeat measures the floor and the case back to back and ``ratio_to_floor`` is the median of the
 per-repeat ratios, which cancels most of the drift of a shared machine. The closed-loop figure is the
@@ -23,6 +26,7 @@ fresh subprocesses.
 Usage::
 
     python scripts/bench.py [--steps 50000] [--repeats 7] [--json [bench.json]]   (--json alone: stdout)
+    python scripts/bench.py --stages [--steps 50000] [--repeats 7]             (the realism rows only)
 """
 
 from __future__ import annotations
@@ -56,10 +60,42 @@ CONTROLLERS = ("direct", "indirect", "nussbaum")
 PLANTS = ("arm", "academic")
 
 
-def _cfg(plant: str, controller: str, steps: int, n_sets: int | None = 3):
+STAGES: dict[str, list[str]] = {
+    "sensor noise": ["sensor.noise.std=1e-3"],
+    "sensor 14-bit+difference": ["sensor.quantization=3.8349519697141e-4", "sensor.velocity=difference",
+                                 "sensor.velocity_cutoff=100"],
+    "controller.period 1 ms": ["controller.period=1e-3"],
+    "actuator.delay 2 ms": ["actuator.delay=2e-3"],
+    "actuator.time_constant": ["actuator.time_constant=5e-3"],
+    "frictionloss 0.5": ["plant.params.frictionloss=0.5"],
+    "damping+armature": ["plant.params.damping=0.1", "plant.params.armature=0.01"],
+    "payload 1 kg": ["plant.payload.mass=1.0"],
+    "event (payload)": ["events=[{t: 1.0, set: {plant.payload.mass: 1.0}}]"],
+    "reference multisine": ["reference.type=multisine",
+                            "reference.terms=[{amplitude: 1, frequency: 1}, {amplitude: 0.2, frequency: 3}]"],
+    "reference step": ["reference.type=step", "reference.steps=[{t: 1.0, value: 0.5}]"],
+    "disturbance list+white": ["disturbance=[{type: square}, {type: white, std: 0.1}]"],
+}
+"""Realism rows: overrides over controller 1 on the arm (the realism keys, issue 11)."""
+
+
+def _cfg(plant: str, controller: str, steps: int, n_sets: int | None = 3, extra: tuple[str, ...] = ()):
     sets = [f"controller.fuzzy.universe.n_sets={n_sets}"] if n_sets else []
     return load_config(None, [f"plant.type={plant}", f"controller.type={controller}", f"sim.timestep={DT}",
-                              f"sim.duration={steps * DT}", *sets])
+                              f"sim.duration={steps * DT}", *sets, *extra])
+
+
+def stage_cases(steps: int, reps: int) -> dict[str, dict]:
+    """The nominal arm/direct row, one row per realism stage on, and all stages on (ratios in one process)."""
+    cases = {"arm/direct (nominal)": measure(_cfg("arm", "direct", steps), steps, reps)}
+    rows = dict(STAGES)
+    rows["all stages on"] = [o for k, v in STAGES.items() if k != "reference step" for o in v]
+    for name, extra in rows.items():
+        cases[f"arm/direct+{name}"] = measure(_cfg("arm", "direct", steps, extra=tuple(extra)), steps, reps)
+    base = cases["arm/direct (nominal)"]["ratio_to_floor"]
+    for c in cases.values():  # through the floor ratios, which cancel the machine's drift between the cases
+        c["ratio_to_nominal"] = c["ratio_to_floor"] / base
+    return cases
 
 
 def _example_plugin(tmp: str) -> None:
@@ -177,8 +213,11 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=7, help="timed runs per case, >= 5 (default 7)")
     ap.add_argument("--json", nargs="?", const="-", help="write the figures as JSON to this file (- or no value: stdout)")
     ap.add_argument("--no-compile-probe", action="store_true", help="skip the fresh-cache subprocesses")
+    ap.add_argument("--stages", action="store_true", help="only the realism stage rows (and the nominal one)")
     args = ap.parse_args(argv)
     steps, reps = args.steps, max(5, args.repeats)
+    if args.stages:
+        return _print_stages(stage_cases(steps, reps), steps, reps, args.json)
     cases: dict[str, dict] = {}
     floors: dict[str, dict] = {}
     for plant in PLANTS:
@@ -202,6 +241,7 @@ def main(argv=None) -> int:
         r = measure(cfg, steps, reps)
         r["interpreted_us_per_step"] = interpreted_cost(cfg)
         cases["arm/example_pid (plugin)"] = r
+    cases.update(stage_cases(steps, reps))
     base = cases["arm/nussbaum/3sets"]["ratio_to_floor"]
     for n in (3, 5, 7):  # through the floor ratios, which cancel the machine's drift between the cases
         c = cases[f"arm/nussbaum/{n}sets"]
@@ -234,6 +274,21 @@ def main(argv=None) -> int:
             print(text)
         else:
             Path(args.json).write_text(text)
+    return 0
+
+
+def _print_stages(cases: dict[str, dict], steps: int, reps: int, json_to: str | None) -> int:
+    print(f"realism stages over controller 1 on the arm, dt = {DT:g} s, {steps} steps, median of {reps}:")
+    print(f"{'case':40s} {'µs/step':>8s} {'×floor':>7s} {'cpu×fl':>7s} {'×nominal':>9s}  status")
+    for name, c in cases.items():
+        print(f"{name:40s} {c['us_per_step']:8.2f} {c['ratio_to_floor']:7.2f} {c['cpu_ratio_to_floor']:7.2f} "
+              f"{c['ratio_to_nominal']:9.3f}  {c['status']}")
+    if json_to:
+        text = json.dumps({"dt": DT, "steps": steps, "repeats": reps, "cases": cases}, indent=2)
+        if json_to == "-":
+            print(text)
+        else:
+            Path(json_to).write_text(text)
     return 0
 
 
