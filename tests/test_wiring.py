@@ -255,3 +255,20 @@ def test_the_todays_disturbance_mapping_keeps_todays_stage():
                    compiled=False, chunk=10)
     assert asm.chain.disturbance.__name__ == "disturbance"
     assert C.Chain._fields[0] == "events"
+
+
+def test_a_paper_controller_under_a_period_updates_theta_once_per_period():
+    K = 4
+    s = _run([f"controller.period={K * 1e-3}", "sim.duration=0.1"]).series  # controller 1 (direct)
+    th, u = s["theta_norm"], s["u"]
+    for j in range(0, len(th), K):
+        assert np.all(th[j: j + K] == th[j]) and np.all(u[j: j + K] == u[j])
+    assert np.all(th[K::K] != th[:-K:K])  # and it does move at every update
+
+
+def test_a_white_term_is_the_same_stream_as_a_mapping_or_as_a_one_term_list():
+    one = _run(["disturbance.type=white", "disturbance.std=0.5", "controller.type=pd", "sim.seed=5"]).series["d"]
+    lst = _run(["disturbance=[{type: white, std: 0.5}]", "controller.type=pd", "sim.seed=5"]).series["d"]
+    np.testing.assert_array_equal(one, lst)
+    assert abs(one.std() - 0.5) < 0.1 and abs(one.mean()) < 0.1  # 600 draws of N(0, 0.5²)
+    assert np.all(one[:, 0] != one[:, 1])  # one stream per channel
