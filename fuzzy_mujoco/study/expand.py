@@ -133,7 +133,7 @@ class Plan:
                 parts, value = parse_override(text)
                 _set_path(raw, list(parts), value, {}, ".".join(parts))
             label = f"{self.spec.source}: base {ref}" if isinstance(ref, str) else f"{self.spec.source}: base"
-            resolved = resolve_config(raw, source=label)
+            resolved = resolve_config(raw, source=label, base_dir=self.spec.folder)
             self._bases[tag] = (raw, resolved)
         return self._bases[tag]
 
@@ -174,7 +174,7 @@ class Plan:
             return cached
         source = f"{self.spec.source}: run {run}"
         try:
-            return resolve_config(self.raw_config(run), source=source)
+            return resolve_config(self.raw_config(run), source=source, base_dir=self.spec.folder)
         except ConfigError as exc:
             raise ConfigError(exc.message, key=exc.key, source=source) from None
 
