@@ -21,7 +21,7 @@ from fuzzy_mujoco.errors import ConfigError, short_repr
 MAX_DISTURBANCE_TERMS = 64
 
 
-def pop_disturbance_list(raw: dict[str, Any]) -> list[Any] | None:
+def pop_disturbance_list(raw: Any) -> list[Any] | None:
     """Remove a list-form ``disturbance`` from ``raw`` (validated separately); None for the mapping form."""
     dist = raw.get("disturbance")
     if not isinstance(dist, list):

@@ -323,7 +323,7 @@ class ArmPlant(Plant):
     OUTPUT_NAMES = ("q1", "q2")
     OUTPUT_UNITS = ("rad", "rad")
     INPUT_UNITS = ("N·m", "N·m")
-    PARAM_DEFAULTS: ClassVar[dict[str, Any]] = {**{f.name: float(f.default) for f in fields(ArmParams)},
+    PARAM_DEFAULTS: ClassVar[dict[str, Any]] = {**{f.name: float(f.default) for f in fields(ArmParams)},  # type: ignore[arg-type]
                       **{k: Vec(0.0) for k in UNMODELLED_PARAMS}}
     PARAM_CONSTRAINTS: ClassVar[dict[str, Any]] = {k: "nonnegative" for k in UNMODELLED_PARAMS}
     X0_DEFAULT = paper.EX1_X0
