@@ -272,3 +272,18 @@ def test_a_white_term_is_the_same_stream_as_a_mapping_or_as_a_one_term_list():
     np.testing.assert_array_equal(one, lst)
     assert abs(one.std() - 0.5) < 0.1 and abs(one.mean()) < 0.1  # 600 draws of N(0, 0.5²)
     assert np.all(one[:, 0] != one[:, 1])  # one stream per channel
+
+
+def test_a_reference_file_is_read_from_the_config_files_folder(tmp_path, monkeypatch):
+    t = np.linspace(0.0, 0.5, 51)
+    rows = "\n".join(", ".join(repr(float(v)) for v in (a, np.sin(a), np.cos(a), np.cos(a), -np.sin(a),
+                                                       -np.sin(a), -np.cos(a))) for a in t)
+    (tmp_path / "yd.csv").write_text("t, yd1, yd2, yd1_dot, yd2_dot, yd1_ddot, yd2_ddot\n" + rows + "\n")
+    (tmp_path / "run.yaml").write_text("reference: {type: file, file: yd.csv}\nsim: {duration: 0.3}\n"
+                                       "controller: {type: pd}\n")
+    monkeypatch.chdir("/")  # not the config's folder
+    cfg = load_config(tmp_path / "run.yaml")
+    assert cfg["reference"]["file"] == str((tmp_path / "yd.csv").resolve())
+    s = run(cfg, engine="interpreted").series
+    # the quintic Hermite interpolant of (y, ẏ, ÿ) sampled every 10 ms: error O(h⁶)
+    np.testing.assert_allclose(s["yd"], np.c_[np.sin(s["t"]), np.cos(s["t"])], rtol=0, atol=1e-10)
