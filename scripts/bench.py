@@ -11,7 +11,9 @@ Measured in one process, per physics step, median of ``--repeats`` runs after a 
    3125 + 625, 16807 + 2401 rules);
 5. the example third-party plugin (``examples/custom_controller``, a PID law), installed with pip into a
    temporary directory when it is not importable, compiled like the built-ins;
-6. the realism stages (issue 11), one row per stage switched on over controller 1 on the arm
+6. the baselines (issue 11): ``pd``, ``computed_torque`` (on both plants; it calls ``mj_inverse``, about
+   one more ``mj_step``, so expect about 2× the floor) and ``smc``.
+7. the realism stages (issue 11), one row per stage switched on over controller 1 on the arm
    (:data:`STAGES`), and all of them at once, each also as a ratio to the nominal row measured in the
    same process (``ratio_to_nominal``). ``--stages`` measures only these rows and the nominal one.
 
@@ -27,6 +29,7 @@ Usage::
 
     python scripts/bench.py [--steps 50000] [--repeats 7] [--json [bench.json]]   (--json alone: stdout)
     python scripts/bench.py --stages [--steps 50000] [--repeats 7]             (the realism rows only)
+    python scripts/bench.py --memory [--long 6000] [--e2e-duration 300] [--no-sweep]   (issue 10's figures)
 """
 
 from __future__ import annotations
@@ -57,6 +60,8 @@ from fuzzy_mujoco.sim.experiment import Experiment  # noqa: E402
 
 DT = 1e-4  # s: the issue's 0.1 ms step (controller 3 on the arm diverges at 1 ms)
 CONTROLLERS = ("direct", "indirect", "nussbaum")
+BASELINES = (("arm", "pd"), ("arm", "computed_torque"), ("academic", "computed_torque"), ("arm", "smc"),
+             ("academic", "smc"))
 PLANTS = ("arm", "academic")
 
 
@@ -213,8 +218,18 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=7, help="timed runs per case, >= 5 (default 7)")
     ap.add_argument("--json", nargs="?", const="-", help="write the figures as JSON to this file (- or no value: stdout)")
     ap.add_argument("--no-compile-probe", action="store_true", help="skip the fresh-cache subprocesses")
+    ap.add_argument("--memory", nargs=argparse.REMAINDER, metavar="ARGS",
+                    help="instead: the flat-memory section (scripts/bench_memory.py: end-to-end ratio of a long "
+                         "run, fixed cost per run in a sweep, peak RSS 20 s vs 6000 s, sweep throughput); "
+                         "ARGS go to it, e.g. --memory --long 600 --no-sweep")
     ap.add_argument("--stages", action="store_true", help="only the realism stage rows (and the nominal one)")
     args = ap.parse_args(argv)
+    if args.memory is not None:
+        sys.path.insert(0, str(ROOT / "scripts"))
+        import bench_memory
+
+        bench_memory.main(args.memory)
+        return 0
     steps, reps = args.steps, max(5, args.repeats)
     if args.stages:
         return _print_stages(stage_cases(steps, reps), steps, reps, args.json)
@@ -241,6 +256,11 @@ def main(argv=None) -> int:
         r = measure(cfg, steps, reps)
         r["interpreted_us_per_step"] = interpreted_cost(cfg)
         cases["arm/example_pid (plugin)"] = r
+        for plant, ctrl in BASELINES:  # section 6: the baselines of issue 11
+            cfg = _cfg(plant, ctrl, steps, None)
+            r = measure(cfg, steps, reps)
+            r["interpreted_us_per_step"] = interpreted_cost(cfg)
+            cases[f"{plant}/{ctrl}"] = r
     cases.update(stage_cases(steps, reps))
     base = cases["arm/nussbaum/3sets"]["ratio_to_floor"]
     for n in (3, 5, 7):  # through the floor ratios, which cancel the machine's drift between the cases

@@ -16,8 +16,8 @@ Kinds (inferred from the default when not given): ``number`` (a finite float), `
 ``string``, ``vec`` (*per output*: a number or one number per output, marked by :class:`Vec`), ``mapping``
 (free-form, checked by its consumer), ``any`` (checked by its consumer), ``map_of`` (NAME → a partial copy
 of a sibling section, marked by :class:`MapOf`), ``state`` (one number per state entry), ``per_state``
-(a number broadcast to every state entry, or one per entry), ``stride``
-(``auto`` or an integer >= 1), ``url`` (a rerun URL). Rules: ``"positive"``, ``"nonnegative"``,
+(a number broadcast to every state entry, or one per entry), ``stride`` (``auto`` or an integer >= 1),
+``timeseries`` (``full``, ``every:K`` or ``off``), ``url`` (a rerun URL). Rules: ``"positive"``, ``"nonnegative"``,
 ``"int>=N"`` or a tuple of allowed values.
 """
 
@@ -203,8 +203,12 @@ BASE_KEYS: tuple[Key, ...] = (
     Key("output.rerun_url", None, "with `connect`: the viewer's URL; null: rerun's local default. A host other "
         "than loopback is accepted only from the command line", kind="url", nullable=True),
     Key("output.rerun_every", "auto", "stream every k-th step to rerun; `auto`: at most 1 kHz of simulated time "
-        "(the `.npz` keeps every step)", kind="stride", nullable=True),
+        "(the `.npz` follows `output.timeseries`)", kind="stride", nullable=True),
     Key("output.progress", "auto", "progress bar: `auto` (on a terminal), `on`, `off`", rule=("auto", "on", "off")),
+    Key("output.timeseries", "full", "what `timeseries.npz` keeps: `full` (every step), `every:K` (every K-th step) "
+        "or `off` (no series); the metrics see every step either way. Sweeps: metrics only unless set",
+        kind="timeseries"),
+    Key("output.compress", False, "deflate `timeseries.npz` (zlib level 1; `numpy.load` reads it either way)"),
 )
 
 # One-line docs and units of the built-in plugins' keys, until their classes carry DOCS / UNITS.
@@ -214,8 +218,23 @@ BUILTIN_DOCS: dict[str, dict[str, tuple[str, str]]] = {
         "lambda": ("λ_i of eq. 5, *per output*", "1/s"),
         "k1": ("k1i of eq. 39, *per output*", ""),
         "k0": ("k0i of eq. 39, *per output*", ""),
-        "kp": ("proportional gain, *per output*", "N·m/rad (arm)"),
-        "kd": ("derivative gain, *per output*", "N·m·s/rad (arm)"),
+        "kp": ("proportional gain, *per output*; for `computed_torque` the acceleration gain K_p (1/s²) of "
+               "ë + K_d ė + K_p e = 0", "N·m/rad (arm)"),
+        "kd": ("derivative gain, *per output*; for `computed_torque` the acceleration gain K_d (1/s) of "
+               "ë + K_d ė + K_p e = 0", "N·m·s/rad (arm)"),
+        "bound": (("the known bound on the uncertainty Δ_i = (M − M̂)q̈_r + (C − Ĉ)q̇_r − d + τ_friction (model "
+                   "error, disturbance, friction); S reaches its boundary layer when bound_i ≥ sup\\|Δ_i\\| "
+                   "(academic plant, exact eq. 79 model: Δ = −d), *per output*"), "N·m (arm)"),
+        "eta": ("reaching margin η_i; the switching gain is K_i = bound_i + eta_i, *per output*", "N·m (arm)"),
+        "phi": ("boundary-layer width Φ_i on S (sat(S/Φ)); ultimately \\|e_i\\| ≤ Φ_i/λ_i, *per output*",
+                "rad/s (arm)"),
+        **{f"nominal.{name}": (f"the arm model M̂, Ĉ (eq. 76) of `smc`: {doc}", unit) for name, (doc, unit) in (
+            ("m1", ("mass of link 1", "kg")), ("me", ("mass of link 2 with its load", "kg")),
+            ("l1", ("length of link 1", "m")), ("lc1", ("shoulder to link 1's centre of mass", "m")),
+            ("lce", ("elbow to link 2's centre of mass", "m")),
+            ("I1", ("inertia of link 1 about its centre of mass", "kg·m²")),
+            ("Ie", ("inertia of link 2 about its centre of mass", "kg·m²")),
+            ("delta_e_deg", ("angle of link 2's centre of mass from the link axis", "deg")))},
         "robust.type": ("`sign` (the paper's), or Remark 9(a)'s `tanh`, `sat`, `arctan`, `ratio` (S/(ε+\\|S\\|))", ""),
         "robust.k": ("slope k_ri of the smooth replacements", ""),
         "robust.eps": ("ε_ri of the smooth replacements", ""),

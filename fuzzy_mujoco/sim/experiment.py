@@ -128,10 +128,12 @@ class Experiment:
     disturbance: Disturbance | StageDisturbance
 
     @classmethod
-    def from_config(cls, cfg: Mapping[str, Any]) -> "Experiment":
+    def from_config(cls, cfg: Mapping[str, Any], plant: Plant | None = None) -> "Experiment":
+        """Build every object of a run; ``plant``: a plant of the same structure to reuse (already reset)."""
         info = plant_info(cfg)
-        plant = build_plant(cfg)
-        realise(plant, cfg)  # damping, friction, armature, payload, events: the arm's model from its MjSpec
+        if plant is None or cfg.get("events"):  # events change the model they run on: never reuse one
+            plant = build_plant(cfg)
+            realise(plant, cfg)  # damping, friction, armature, payload: the arm's model from its MjSpec
         ctrl = get_controller_class(cfg["controller"]["type"])(cfg["controller"], info)
         tracker = Tracker(info, np.asarray(cfg["controller"]["lambda"], float), build_reference(cfg))
         return cls(cfg, info, plant, ctrl, tracker, build_disturbance(cfg))
