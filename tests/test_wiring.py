@@ -287,3 +287,16 @@ def test_a_reference_file_is_read_from_the_config_files_folder(tmp_path, monkeyp
     s = run(cfg, engine="interpreted").series
     # the quintic Hermite interpolant of (y, ẏ, ÿ) sampled every 10 ms: error O(h⁶)
     np.testing.assert_allclose(s["yd"], np.c_[np.sin(s["t"]), np.cos(s["t"])], rtol=0, atol=1e-10)
+
+
+def test_a_sweep_worker_never_reuses_a_model_that_events_changed():
+    from fuzzy_mujoco.study.worker import Runner, plant_structure
+
+    runner = Runner(context=None)
+    ev = load_config(overrides=["sim.duration=0.1", "events=[{t: 0.05, set: {plant.payload.mass: 1.0}}]"])
+    first = runner.experiment(ev).plant
+    assert runner.experiment(ev).plant is not first  # the first run's events may have changed that model
+    plain = load_config(overrides=["sim.duration=0.1"])
+    assert runner.experiment(plain).plant is runner.experiment(plain).plant  # reuse still works without them
+    heavy = load_config(overrides=["sim.duration=0.1", "plant.payload.mass=1.0"])
+    assert plant_structure(heavy) != plant_structure(plain)
