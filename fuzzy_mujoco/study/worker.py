@@ -107,10 +107,11 @@ PLANTS_KEPT = 4  # compiled MuJoCo models a worker keeps (one per plant structur
 
 
 def plant_structure(cfg: Mapping[str, Any]) -> str:
-    """What a plant's compiled model depends on: its type, parameters, control direction, step, integrator."""
+    """What a plant's compiled model depends on: its type, parameters (with the joint terms), payload, control
+    direction, step, integrator, and events (a config with events never reuses a model: they change it)."""
     pc, sc = cfg["plant"], cfg["sim"]
-    return json.dumps([pc["type"], pc.get("params"), pc["control_direction"], sc["timestep"], sc["integrator"]],
-                      sort_keys=True, default=repr)
+    return json.dumps([pc["type"], pc.get("params"), pc.get("payload"), pc["control_direction"], sc["timestep"],
+                       sc["integrator"], cfg.get("events")], sort_keys=True, default=repr)
 
 
 def run_folder_name(run: int) -> str:
