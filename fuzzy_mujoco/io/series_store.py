@@ -9,7 +9,7 @@ key → array that loads a series from its file only when asked for it (``result
 :func:`write_npz` writes a ``timeseries.npz`` from such a mapping by streaming each file into the zip
 member in blocks, so a 6000 s run's 1 GB of series is never in memory at once. The file is a standard
 ``.npz`` (``numpy.load`` reads it), stored or, with ``output.compress: true``, deflated (zlib level 1:
-see ``docs/_readme_memory.md`` for why not HDF5 or a higher level).
+see ``docs/long_runs.md`` for why not HDF5 or a higher level).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Build the reference stage's :class:`~fuzzy_mujoco.sim.trajectories.RefParams` from the config.
 
-Keys (see docs/_schema_realism.md): ``reference.type`` and, per type,
+Keys (see docs/realism.md and the README key table): ``reference.type`` and, per type,
 
 - ``sinusoid``: ``amplitude``, ``frequency`` (rad/s), ``phase`` (rad), ``offset`` (one number or one per
   output each);

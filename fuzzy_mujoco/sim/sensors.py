@@ -128,7 +128,7 @@ def make_sensor(cfg: Mapping[str, Any] | None, degrees: Sequence[int], dt: float
     Parameters
     ----------
     cfg : mapping or None
-        ``{noise: {std, seed}, quantization, velocity, velocity_cutoff}`` (see docs/_schema_realism.md).
+        ``{noise: {std, seed}, quantization, velocity, velocity_cutoff}`` (see docs/realism.md and the README key table).
     degrees : sequence of int
         Relative degree r_i of each output; x has sum(r_i) entries.
     dt : float
