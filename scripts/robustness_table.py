@@ -134,7 +134,7 @@ def main() -> None:
     folder = Path(args.sweep)
     spec = yaml.safe_load((folder / "sweep.yaml").read_text())
     n = int(spec["samples"]["n"])
-    rows = read_table(folder / "results.csv")
+    rows = read_table(folder)
     cs = cells(rows, n)
     Path(args.out).write_text(markdown(cs, n, str(folder)) + f"\n![robustness heat map]({Path(args.figure).name})\n")
     figure(cs, n, Path(args.figure))
