@@ -8,6 +8,7 @@ the other test files; here the shared-scale PI law is also held to the dense law
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 
@@ -93,6 +94,15 @@ def test_seven_sets_per_input_compiled_equals_interpreted():
     _assert_identical(a, b)
 
 
+# REGRESSION FIXTURES: the messages below were copied from the output of the run (numbers are the
+# values at the step that diverged); they pin where each run ends, not a value derived from the paper.
+# What each value must satisfy, independently of the copy, is checked by
+# test_divergence_messages_agree_with_the_record below:
+# - "left the bound": the named state is beyond the bound, every recorded state is within it, and
+#   t = n_steps·dt (the first step whose result left it; nothing after it is recorded);
+# - k1 = 1e4: explicit Euler of a stiff loop (k1·dt = 10 ≫ 2), so |qd2| grows by a factor > 10 per step;
+# - ζ0 = 27 > ZETA_MAX_N3 ≈ 26.64: e^{ζ0²} overflows, N3(ζ0) = ±inf at t = 0;
+# - ζ0 = 4.5: |N3(4.5)| = e^{20.25}/√2 ≈ 4.4e8, so u passes 1e9 at t = 0 (the same step).
 @pytest.mark.parametrize("overrides, message", [
     (["controller.k1=1e4"], "state qd2 = -1.41227e+06 left the bound 1e+06 at t = 0.004 s"),
     (["plant.control_direction=-1", "sim.divergence_bound=50"], "left the bound 50 at t = 0.215 s"),
@@ -105,6 +115,33 @@ def test_divergence_ends_both_paths_at_the_same_step(overrides, message):
     a, b = _both(overrides + ["sim.duration=1"], chunk=100)
     assert a.status == "diverged" and message in a.message, a.message
     _assert_identical(a, b)
+
+
+@pytest.mark.parametrize("overrides", [["controller.k1=1e4"], ["plant.control_direction=-1", "sim.divergence_bound=50"]])
+def test_divergence_messages_agree_with_the_record(overrides):
+    """The reasoning behind the fixtures above: the value named is beyond the bound, the record is within it."""
+    cfg = load_config(overrides=overrides + ["sim.duration=1"])
+    res = run(cfg, chunk=100)
+    dt, bound, x = cfg["sim"]["timestep"], cfg["sim"]["divergence_bound"], res.series["x"]
+    head, _, rest = res.message.partition(" left the bound ")
+    value = float(head.split(" = ")[1])
+    t_msg = float(rest.split(" at t = ")[1].split(" s")[0])
+    assert abs(value) > bound and np.all(np.abs(x) <= bound)
+    assert len(x) == res.metrics["n_steps"] and t_msg == pytest.approx(len(x) * dt, abs=1e-12)
+    if "controller.k1=1e4" in overrides:
+        qd2 = np.abs(x[:, 3])
+        assert np.all(qd2[2:] > 10 * qd2[1:-1]) and abs(value) > 10 * qd2[-1]
+
+
+def test_nussbaum_divergence_messages_follow_from_N3():
+    from fuzzy_mujoco.paper.nussbaum_functions import N3, ZETA_MAX_N3
+
+    assert ZETA_MAX_N3 < 27 and abs(N3(4.5)) == pytest.approx(math.exp(20.25) / math.sqrt(2), rel=1e-12)
+    assert 1e8 < abs(N3(4.5)) < 1e9  # u = N(ζ)·(…) passes 1e9 only through the rest of the law, at once
+    for z0, msg in ((27, "u became non-finite at t = 0 s"), (4.5, "u exceeded 1e+09 at t = 0 s")):
+        res = run(load_config(overrides=["controller.type=nussbaum", f"controller.nussbaum.zeta0={z0}",
+                                         "sim.duration=0.1"]))
+        assert res.message == msg and res.metrics["n_steps"] == 0
 
 
 def test_sinks_progress_and_stop_flag():

@@ -242,7 +242,10 @@ def test_n3_overflow_ends_the_run_as_diverged_naming_u():
     res = simulate(cfg)
     assert res.status == "diverged" and res.metrics["status"] == "diverged"
     assert res.message.startswith("u became non-finite"), res.message
-    assert len(res.series["t"]) >= 0 and res.metrics["n_steps"] == len(res.series["t"])
+    # ζ0 = 27 > ZETA_MAX_N3 ≈ 26.64: N3(ζ0) is already ±inf at t = 0, so the run ends before its first step
+    # and records nothing (the record holds the completed steps only)
+    assert res.message == "u became non-finite at t = 0 s", res.message
+    assert len(res.series["t"]) == res.metrics["n_steps"] == 0
 
 
 def test_controller3_converges_on_example1():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 import warnings
 
 import numpy as np
@@ -103,8 +104,10 @@ def test_n3_overflow_returns_inf_without_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert math.isfinite(N3(26.6)) and math.isfinite(N3(-26.6))
-        value = N3(ZETA_MAX_N3)  # right at the edge: finite or inf, never an exception
-        assert math.isfinite(value) or math.isinf(value)
+        value = N3(ZETA_MAX_N3)  # right at the edge: e^{ζ²} = e^{ln(max float)} is still finite
+        # cos(πζ/2)·e^{ζ²} with e^{ζ²} ≈ the largest float (to the rounding of exp(log(max))): ≈ -9.59e307
+        assert math.isfinite(value)
+        assert value == pytest.approx(math.cos(math.pi * ZETA_MAX_N3 / 2) * sys.float_info.max, rel=1e-12)
         for z in (ZETA_MAX_N3 * (1 + 1e-12), 26.7, 30.0, 32.0, 1e3, 1e300, -27.5, -1e300):
             assert math.isinf(N3(z)) and math.isinf(N3s(z))
             assert math.copysign(1.0, N3(z)) == math.copysign(1.0, math.cos(math.pi * z / 2))

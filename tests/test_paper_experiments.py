@@ -54,11 +54,16 @@ def test_controller3_nussbaum_gain_finds_the_sign(results):
         assert np.isfinite(results[name].metrics["zeta_final"])
 
 
-def test_controllers_1_and_2_perform_alike_on_the_arm(results):
-    """Section 5.3: "the performances of controllers 1 and 2 are perfectly the same"."""
-    a = results["ex1_controller1"].metrics["rms_error_tail"]
-    b = results["ex1_controller2"].metrics["rms_error_tail"]
-    np.testing.assert_allclose(a, b, rtol=0.5, atol=0.005)
+def test_controllers_1_and_2_on_the_arm_are_alike_but_not_the_same(results):
+    """Section 5.3 says "the performances of controllers 1 and 2 are perfectly the same". Measured here they
+    are not: controller 2's tail RMS error of joint 1 is 38% above controller 1's (0.0448 vs 0.0325 rad);
+    joint 2 is within 10% (0.0055 vs 0.0059 rad). This test records the measured ratios (a regression
+    band around them, see docs/testing.md); it does not claim the paper's sentence holds."""
+    a = np.asarray(results["ex1_controller1"].metrics["rms_error_tail"])
+    b = np.asarray(results["ex1_controller2"].metrics["rms_error_tail"])
+    ratio = b / a
+    assert 1.3 < ratio[0] < 1.45, ratio  # measured 1.377: 38% apart, not "perfectly the same"
+    assert 0.85 < ratio[1] < 1.0, ratio  # measured 0.919
 
 
 @pytest.mark.parametrize("name", ["ex1_controller1", "ex1_controller2", "ex2_controller1", "ex2_controller2"])
