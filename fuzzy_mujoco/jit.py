@@ -26,6 +26,7 @@ import types as pytypes
 from typing import Any, Callable
 
 from llvmlite import ir
+from numba import config as numba_config
 from numba import njit, types
 from numba.core.dispatcher import Dispatcher
 from numba.core.options import DefaultOptions
@@ -34,7 +35,21 @@ from numba.extending import intrinsic
 _FAST: dict[str, Any] = {k: v for k, v in (("_nrt", False),) if hasattr(DefaultOptions, k)}
 _INLINE: dict[str, Any] = {"forceinline": True} if hasattr(DefaultOptions, "forceinline") else {}
 
-kernel = njit(cache=True, nogil=True, error_model="numpy", **_FAST)
+def _plain(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """Under ``NUMBA_DISABLE_JIT=1`` numba's decorators return the function itself; give it the dispatcher's
+    ``py_func`` so the code that asks a dispatcher for its source (the loop builder, the tests) still works.
+    Used by mutation testing (scripts/mutation_score.py): a mutant then runs as plain Python, uncompiled."""
+    fn.py_func = fn  # type: ignore[attr-defined]
+    return fn
+
+
+def _njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
+    if numba_config.DISABLE_JIT:
+        return _plain
+    return njit(**options)
+
+
+kernel = _njit(cache=True, nogil=True, error_model="numpy", **_FAST)
 """Decorator of the loop (error_model "numpy": x/0 gives inf or nan, never raises; nogil: a sink's worker
 thread, or another run's thread, works on the other core while a chunk is simulated)."""
 
@@ -82,7 +97,7 @@ def _stable(d: Dispatcher) -> Dispatcher:
 
 def helper(fn: Callable[..., Any]) -> Dispatcher:
     """Decorator of a per-step function that other stages call (inlined into its caller)."""
-    return njit(cache=True, error_model="numpy", **_FAST, **_INLINE)(fn)
+    return _njit(cache=True, error_model="numpy", **_FAST, **_INLINE)(fn)
 
 
 def stage(fn: Callable[..., Any]) -> Dispatcher:
@@ -91,7 +106,7 @@ def stage(fn: Callable[..., Any]) -> Dispatcher:
     Use it for every function handed to :func:`fuzzy_mujoco.sim.chain.run_chain`; it makes the loop's
     disk cache work across processes (see the module docstring). Helpers it calls are ``@helper``.
     """
-    return _stable(njit(cache=True, error_model="numpy", **_FAST, **_INLINE)(fn))
+    return _stable(_njit(cache=True, error_model="numpy", **_FAST, **_INLINE)(fn))
 
 
 def stabilise(d: Dispatcher) -> Dispatcher:
@@ -146,3 +161,13 @@ def call_void_pp(typingctx, fn, a, b):
         return context.get_dummy_value()
 
     return sig, codegen
+
+
+if numba_config.DISABLE_JIT:  # an intrinsic cannot run in CPython: the same call through ctypes
+    import ctypes
+
+    _PP = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
+
+    def call_void_pp(fn: int, a: int, b: int) -> None:  # type: ignore[no-redef]  # noqa: F811
+        """``void fn(void*, void*)`` at address ``fn``, by ctypes (``NUMBA_DISABLE_JIT=1`` only)."""
+        _PP(int(fn))(int(a), int(b))
