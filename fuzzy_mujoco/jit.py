@@ -43,8 +43,12 @@ def _plain(fn: Callable[..., Any]) -> Callable[..., Any]:
     return fn
 
 
+_DISABLED = bool(getattr(numba_config, "DISABLE_JIT", False))
+"""``NUMBA_DISABLE_JIT=1``: every decorator returns plain Python."""
+
+
 def _njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
-    if numba_config.DISABLE_JIT:
+    if _DISABLED:
         return _plain
     return njit(**options)
 
@@ -89,7 +93,7 @@ def _stable(d: Dispatcher) -> Dispatcher:
     try:
         u = f"{d.py_func.__module__}.{d.py_func.__qualname__}:{_code_hash(d.py_func)}"
         if getattr(d, "_Dispatcher__uuid", None) is None:
-            d._set_uuid(u)
+            d._set_uuid(u)  # type: ignore[attr-defined]
     except Exception:  # noqa: BLE001 - a numba without these internals still works, only uncached
         pass
     return d
@@ -163,11 +167,13 @@ def call_void_pp(typingctx, fn, a, b):
     return sig, codegen
 
 
-if numba_config.DISABLE_JIT:  # an intrinsic cannot run in CPython: the same call through ctypes
+if _DISABLED:  # an intrinsic cannot run in CPython: the same call through ctypes
     import ctypes
 
     _PP = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 
-    def call_void_pp(fn: int, a: int, b: int) -> None:  # type: ignore[no-redef]  # noqa: F811
+    def _call_void_pp_ctypes(fn: int, a: int, b: int) -> None:
         """``void fn(void*, void*)`` at address ``fn``, by ctypes (``NUMBA_DISABLE_JIT=1`` only)."""
         _PP(int(fn))(int(a), int(b))
+
+    call_void_pp = _call_void_pp_ctypes  # type: ignore[assignment]

@@ -1,0 +1,256 @@
+"""Mutation score of the maths, the controllers, the plants and the chain, per module, within a time budget.
+
+    python scripts/mutation_score.py                       # every module, 30 min budget, table on stdout
+    python scripts/mutation_score.py --budget 600 --only paper/  --json mutation.json
+
+How: mutmut 3's mutation operators (``mutmut.mutation.mutators``: numbers, names, operators, comparisons,
+assignments, call arguments, strings, ...) applied one at a time to a whole file, mutmut 2 style. mutmut 3's
+own runner cannot be used here: it rewrites each function into a trampoline and skips every decorated
+function (``file_mutation.py``: "ignore decorated functions"), which is every ``@helper``/``@stage`` of this
+package, i.e. all its maths. So this script keeps mutmut's operators and replaces only the runner:
+
+- each mutant is written over its file in a shadow copy of the package (the worktree is never touched);
+- the tests run with ``NUMBA_DISABLE_JIT=1`` (``fuzzy_mujoco/jit.py`` honours it), so a mutant runs as
+  plain Python and nothing is recompiled;
+- heavy imports (numpy, mujoco, numba, pytest, hypothesis) are done once; each mutant runs in a forked
+  child that imports ``fuzzy_mujoco`` from the shadow copy and runs that module's fast test subset
+  (``-x``: the first failure kills the mutant);
+- a mutant that does not compile is not counted; one that runs past 3x the clean time (+5 s) is killed.
+
+Mutants are sampled (seeded, the same sample every run) when a module has more than its share of the
+budget allows; the score is killed / (killed + survived) over the mutants run, and ``--json`` writes it
+with every survivor (line and the mutated code). The equivalent survivors are discussed in docs/testing.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import shutil
+import signal
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ["NUMBA_DISABLE_JIT"] = "1"  # before numba is imported, here or in a child
+sys.dont_write_bytecode = True  # a mutant of the same size in the same second must not reuse a stale .pyc
+
+ROOT = Path(__file__).resolve().parents[1]
+T = "tests/"
+SHARED_SCALE = T + "test_chain.py::test_shared_scale_equals_dense_pi_law"
+CONTROLLER_TESTS = [T + "test_controllers_indirect_nussbaum.py", T + "test_tracking.py", T + "test_baselines_math.py"]
+PLANT_TESTS = [T + "test_plant.py", T + "test_academic.py"]
+CHAIN_TESTS = [T + "test_chain.py::test_divergence_messages_agree_with_the_record",
+               T + "test_chain.py::test_nussbaum_divergence_messages_follow_from_N3",
+               T + "test_chain.py::test_the_controller_object_holds_the_final_adaptive_state",
+               T + "test_controllers_indirect_nussbaum.py", T + "test_tracking.py"]
+
+MODULES: dict[str, list[str]] = {
+    # the paper's maths (goal >= 90%)
+    "paper/fuzzy_basis.py": [T + "test_fuzzy.py", SHARED_SCALE],
+    "paper/adaptation_law.py": [T + "test_adaptation.py", T + "test_anchors.py", SHARED_SCALE],
+    "paper/robust_terms.py": [T + "test_adaptation.py"],
+    "paper/nussbaum_functions.py": [T + "test_nussbaum.py"],
+    "paper/decomposition.py": [T + "test_decomposition.py"],
+    # the controllers, the plants, the chain (goal >= 80% overall)
+    "controllers/fuzzy_terms.py": CONTROLLER_TESTS,
+    "controllers/direct.py": CONTROLLER_TESTS,
+    "controllers/indirect.py": CONTROLLER_TESTS,
+    "controllers/nussbaum.py": CONTROLLER_TESTS,
+    "controllers/pd.py": CONTROLLER_TESTS,
+    "plants/arm.py": PLANT_TESTS,
+    "plants/academic.py": PLANT_TESTS,
+    "sim/chain.py": CHAIN_TESTS,
+}
+PAPER = tuple(m for m in MODULES if m.startswith("paper/"))
+
+
+def _patch_numba() -> None:
+    """Plain ``@njit`` functions (outside fuzzy_mujoco.jit) get ``py_func`` too under NUMBA_DISABLE_JIT."""
+    import numba
+
+    def plain(*args, **kwargs):
+        def deco(fn):
+            fn.py_func = fn
+            return fn
+        if len(args) == 1 and callable(args[0]) and not kwargs:
+            return deco(args[0])
+        return deco
+
+    numba.njit = numba.jit = plain  # type: ignore[assignment]
+
+
+def mutants(source: str) -> list[tuple[int, str, str]]:
+    """(line, original snippet, mutated file) for every mutation mutmut 3's operators make in ``source``."""
+    import libcst as cst
+    from libcst.metadata import MetadataWrapper, PositionProvider
+    from mutmut.mutation.file_mutation import NEVER_MUTATE_FUNCTION_NAMES, MutationVisitor, deep_replace
+    from mutmut.mutation.mutators import mutation_operators
+    from mutmut.mutation.pragma_handling import IgnoredCode, PragmaVisitor
+
+    class FileLevel(MutationVisitor):
+        """mutmut's visitor, except that decorated functions are mutated (no trampoline is needed for a
+        file-level mutant) and docstrings are left alone (they are not behaviour)."""
+
+        def _skip_node_and_children(self, node):
+            if isinstance(node, cst.Expr) and isinstance(node.value, (cst.SimpleString, cst.ConcatenatedString)):
+                return True
+            if isinstance(node, cst.FunctionDef) and node.decorators:
+                return node.name.value in NEVER_MUTATE_FUNCTION_NAMES
+            return super()._skip_node_and_children(node)
+
+    module = cst.parse_module(source)
+    wrapper = MetadataWrapper(module)
+    pragmas = PragmaVisitor("source")  # ``# pragma: no mutate`` is honoured, as by mutmut
+    wrapper.visit(pragmas)
+    visitor = FileLevel(mutation_operators, IgnoredCode(pragmas.no_mutate_lines, pragmas.ignore_node_lines, set()))
+    module = wrapper.visit(visitor)
+    positions = wrapper.resolve(PositionProvider)
+    out = []
+    for m in visitor.mutations:
+        pos = positions.get(m.original_node)
+        line = pos.start.line if pos else 0
+        new = deep_replace(module, m.original_node, m.mutated_node)
+        snippet = module.code_for_node(m.original_node).strip().splitlines()[0][:80] + "  ->  " + \
+            module.code_for_node(m.mutated_node).strip().splitlines()[0][:80]
+        out.append((line, snippet, new.code))
+    return out
+
+
+def _run_child(shadow: Path, tests: list[str], timeout: float) -> tuple[str, float]:
+    """Run ``tests`` against the shadow package in a forked child: 'killed', 'survived' or 'timeout'."""
+    t0 = time.monotonic()
+    pid = os.fork()
+    if pid == 0:  # the child: import fuzzy_mujoco from the shadow copy, run pytest, exit with its code
+        try:
+            os.chdir(tempfile.mkdtemp(prefix="mut-cwd-"))
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, 1)
+            os.dup2(devnull, 2)
+            sys.path.insert(0, str(shadow))
+            os.environ["PYTHONPATH"] = str(shadow)
+            import pytest
+
+            code = pytest.main(["-x", "-q", "-p", "no:cacheprovider", "-p", "no:randomly", f"--rootdir={ROOT}",
+                                "-c", str(ROOT / "pyproject.toml"), "-o", "addopts=",
+                                *[str(ROOT / t) for t in tests]])
+            os._exit(int(code))
+        except BaseException:  # noqa: BLE001 - any failure of the child is a killed mutant
+            os._exit(99)
+    deadline = t0 + timeout
+    while True:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            code = os.waitstatus_to_exitcode(status)
+            return ("survived" if code == 0 else "killed"), time.monotonic() - t0
+        if time.monotonic() > deadline:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            return "timeout", time.monotonic() - t0
+        time.sleep(0.02)
+
+
+def _check_shadow(shadow: Path) -> None:
+    pid = os.fork()
+    if pid == 0:
+        sys.path.insert(0, str(shadow))
+        import fuzzy_mujoco
+
+        os._exit(0 if Path(fuzzy_mujoco.__file__).resolve().is_relative_to(shadow.resolve()) else 3)
+    _, status = os.waitpid(pid, 0)
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise SystemExit(f"mutation_score: the shadow copy {shadow} is not the fuzzy_mujoco the child imports")
+
+
+def score_module(shadow: Path, rel: str, tests: list[str], budget: float, seed: int,
+                 log=print) -> dict:
+    path = shadow / "fuzzy_mujoco" / rel
+    original = path.read_text()
+    clean, t_clean = _run_child(shadow, tests, 600.0)
+    if clean != "survived":
+        return {"module": rel, "error": "the test subset fails on the unmutated code", "tests": tests}
+    timeout = 3.0 * t_clean + 5.0
+    allm = mutants(original)
+    order = list(range(len(allm)))
+    random.Random(f"{seed}:{rel}").shuffle(order)
+    res = {"module": rel, "tests": tests, "mutants_total": len(allm), "killed": 0, "survived": 0, "timeout": 0,
+           "invalid": 0, "survivors": [], "clean_test_s": round(t_clean, 2)}
+    t_end = time.monotonic() + budget
+    try:
+        for i in order:
+            if time.monotonic() + t_clean > t_end:
+                break
+            line, snippet, code = allm[i]
+            try:
+                compile(code, str(path), "exec")
+            except SyntaxError:
+                res["invalid"] += 1
+                continue
+            path.write_text(code)
+            outcome, _ = _run_child(shadow, tests, timeout)
+            res["killed" if outcome == "killed" else outcome] += 1
+            if outcome == "survived":
+                res["survivors"].append({"line": line, "mutation": snippet})
+    finally:
+        path.write_text(original)
+    run = res["killed"] + res["survived"] + res["timeout"]
+    res["tested"] = run
+    res["score"] = round((res["killed"] + res["timeout"]) / run, 4) if run else None
+    log(f"{rel:32s} {res['score'] if run else float('nan'):7.1%}  killed {res['killed'] + res['timeout']:4d}"
+        f" / {run:4d} run  ({len(allm)} mutants, tests {t_clean:.1f} s)")
+    return res
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--budget", type=float, default=1800.0, help="seconds for all modules together (default 1800)")
+    ap.add_argument("--only", default="", help="comma-separated prefixes of modules (e.g. paper/,plants/arm.py)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the mutant sample (default 0)")
+    ap.add_argument("--json", metavar="PATH", help="write the scores and survivors as JSON")
+    a = ap.parse_args(argv)
+    mods = {m: t for m, t in MODULES.items() if not a.only or any(m.startswith(p) for p in a.only.split(","))}
+    if not mods:
+        ap.error(f"--only {a.only!r} matches none of {', '.join(MODULES)}")
+    _patch_numba()
+    import hypothesis  # noqa: F401 - imported once here, inherited by every forked child
+    import mujoco  # noqa: F401
+    import numpy  # noqa: F401
+    import pytest  # noqa: F401
+
+    with tempfile.TemporaryDirectory(prefix="mut-shadow-") as tmp:
+        shadow = Path(tmp)
+        shutil.copytree(ROOT / "fuzzy_mujoco", shadow / "fuzzy_mujoco", symlinks=True,
+                        ignore=shutil.ignore_patterns("__pycache__"))
+        _check_shadow(shadow)
+        results, t_start, left = [], time.monotonic(), a.budget
+        for k, (rel, tests) in enumerate(mods.items()):
+            share = left / (len(mods) - k)
+            t0 = time.monotonic()
+            results.append(score_module(shadow, rel, tests, share, a.seed))
+            left -= time.monotonic() - t0
+    ok = [r for r in results if r.get("tested")]
+
+    def total(rs):
+        k = sum(r["killed"] + r["timeout"] for r in rs)
+        n = sum(r["tested"] for r in rs)
+        return round(k / n, 4) if n else None
+
+    summary = {"paper": total([r for r in ok if r["module"] in PAPER]), "overall": total(ok),
+               "budget_s": a.budget, "elapsed_s": round(time.monotonic() - t_start, 1), "seed": a.seed}
+    print(f"paper maths {summary['paper']:.1%}   overall {summary['overall']:.1%}   "
+          f"({summary['elapsed_s']:.0f} s)" if ok else "no mutant was run")
+    for r in results:
+        for s in r.get("survivors", []):
+            print(f"  survived  {r['module']}:{s['line']}  {s['mutation']}")
+        if "error" in r:
+            print(f"  ERROR {r['module']}: {r['error']}")
+    if a.json:
+        Path(a.json).write_text(json.dumps({"summary": summary, "modules": results}, indent=1, ensure_ascii=False))
+    return 0 if all("error" not in r for r in results) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
