@@ -94,7 +94,7 @@ def _stable(d: Dispatcher) -> Dispatcher:
         u = f"{d.py_func.__module__}.{d.py_func.__qualname__}:{_code_hash(d.py_func)}"
         if getattr(d, "_Dispatcher__uuid", None) is None:
             d._set_uuid(u)  # type: ignore[attr-defined]
-    except Exception:  # noqa: BLE001 - a numba without these internals still works, only uncached
+    except Exception:  # noqa: BLE001 - a numba without these internals still works, only uncached  # nosec B110  # numba internals missing means only an uncached loop, same results
         pass
     return d
 

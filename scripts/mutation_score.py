@@ -52,9 +52,9 @@ MODULES: dict[str, list[str]] = {
     # the paper's maths (goal >= 90%)
     "paper/fuzzy_basis.py": [T + "test_fuzzy.py", SHARED_SCALE],
     "paper/adaptation_law.py": [T + "test_adaptation.py", T + "test_anchors.py", SHARED_SCALE],
-    "paper/robust_terms.py": [T + "test_adaptation.py"],
-    "paper/nussbaum_functions.py": [T + "test_nussbaum.py"],
-    "paper/decomposition.py": [T + "test_decomposition.py"],
+    "paper/robust_terms.py": [T + "test_adaptation.py", T + "test_mutation_kills.py"],
+    "paper/nussbaum_functions.py": [T + "test_nussbaum.py", T + "test_mutation_kills.py"],
+    "paper/decomposition.py": [T + "test_decomposition.py", T + "test_mutation_kills.py"],
     # the controllers, the plants, the chain (goal >= 80% overall)
     "controllers/fuzzy_terms.py": CONTROLLER_TESTS,
     "controllers/direct.py": CONTROLLER_TESTS,

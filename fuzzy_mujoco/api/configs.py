@@ -16,7 +16,7 @@ ConfigLike = Union[str, "os.PathLike[str]", Mapping[str, Any], None]
 """A YAML path, a packaged experiment name (``paper/ex1_controller3``), a config tree or a loaded config;
 None for the built-in defaults (Example 1 with controller 1)."""
 
-OverridesLike = Union[Sequence[str], Mapping[str, Any], None]
+OverridesLike = Sequence[str] | Mapping[str, Any] | None
 """``["sim.duration=5", ...]`` (YAML values, as ``--set``) or ``{"sim.duration": 5, ...}`` (dotted keys)."""
 
 _EXPECTED = "expected a list of KEY=VALUE strings or a dict of dotted keys"
@@ -126,7 +126,7 @@ def load(config: ConfigLike = None, overrides: OverridesLike = None) -> tuple[di
 
     extra = getattr(loader, "config_warnings", None)
     if callable(extra):
-        found += [one_line(str(w)) for w in extra(cfg) if one_line(str(w)) not in found]
+        found += [one_line(str(w)) for w in extra(cfg) if one_line(str(w)) not in found]  # nosec B610  # not Django; `extra` is a local list of loader warnings
     return cfg, found
 
 

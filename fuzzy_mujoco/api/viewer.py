@@ -20,7 +20,7 @@ import ipaddress
 import os
 import shutil
 import socket
-import subprocess
+import subprocess  # nosec B404  # starts only the rerun viewer, an argument list without a shell
 import sys
 import time
 from pathlib import Path
@@ -129,13 +129,13 @@ def spawn_viewer(bind: str = DEFAULT_BIND, port: int = DEFAULT_PORT) -> str:
         If the viewer cannot be started or does not listen within :data:`SPAWN_TIMEOUT`.
     """
     require_display("--rerun spawn")
-    host = "127.0.0.1" if bind in ("0.0.0.0", "::", "") else bind
+    host = "127.0.0.1" if bind in ("0.0.0.0", "::", "") else bind  # nosec B104  # maps a wildcard bind to loopback for the URL we connect to
     url = f"rerun+http://{host}:{port}/proxy"
     if is_listening(host, port):
         return url  # a viewer is already there, as rerun's own spawn does
     cmd = [*viewer_command(), "--bind", bind, "--port", str(port)]
     try:
-        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,  # nosec B603  # fixed argv (viewer binary, --bind, --port ints), no shell
                                 start_new_session=True)
     except OSError as exc:
         raise FuzzyMujocoError(f"--rerun spawn: cannot start the rerun viewer ({cmd[0]}): "

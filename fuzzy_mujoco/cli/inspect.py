@@ -16,7 +16,7 @@ Wiring (in :mod:`fuzzy_mujoco.cli.main`): ``add_parsers(sub)`` after the other s
 from __future__ import annotations
 
 import argparse
-import subprocess
+import subprocess  # nosec B404  # starts only the rerun viewer, an argument list without a shell
 from collections.abc import Callable
 from pathlib import Path
 
@@ -64,7 +64,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     require_display("view")
     cmd = [*viewer_command(), "--bind", bind, "--port", str(port), str(rrd)]
     try:
-        rc = subprocess.call(cmd)
+        rc = subprocess.call(cmd)  # nosec B603  # fixed argv (viewer binary, --bind, --port, the .rrd path), no shell
     except OSError as exc:
         raise FuzzyMujocoError(f"cannot start the rerun viewer ({cmd[0]}): {exc.strerror or exc}") from None
     if rc != 0:  # the viewer printed why; the exit code says "environment", not "internal error"

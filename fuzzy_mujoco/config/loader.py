@@ -97,7 +97,7 @@ def _owner_hint(path: str, ctrl_type: str, plant_type: str) -> str:
                 continue
             try:
                 paths = _flat_paths(schema.controller_keys(get_controller_class(name)))
-            except Exception:  # noqa: BLE001, S112 - a broken third-party plugin must not hide the user's error
+            except Exception:  # noqa: BLE001, S112 - a broken third-party plugin must not hide the user's error  # nosec B112  # a broken plugin is skipped; the user's own error is still raised
                 continue
             if any(p == path or path.startswith(p + ".") or p.startswith(path + ".") for p in paths):
                 owners.append(name)

@@ -52,7 +52,7 @@ def warm_up(context: Context, runner_cls: type[Runner], first: int) -> None:
         cfg = copy.deepcopy(context.plan.config(first))
         cfg["sim"]["duration"] = 2 * cfg["sim"]["timestep"]
         runner_cls(context, None).execute(cfg)
-    except Exception:  # noqa: BLE001, S110 - the run itself will report its problem in its row
+    except Exception:  # noqa: BLE001, S110 - the run itself will report its problem in its row  # nosec B110  # the warm-up run; the real run reports its error in its row
         pass
 
 
@@ -199,7 +199,7 @@ def run_ray(context: Context, runner_cls: type[Runner], work: Iterator[list[int]
                 for ref in pending:
                     try:
                         yield ray.get(ref)
-                    except Exception:  # noqa: BLE001, S110 - a cancelled batch: its runs stay missing
+                    except Exception:  # noqa: BLE001, S110 - a cancelled batch: its runs stay missing  # nosec B110  # a cancelled Ray batch; its runs stay missing and are reported
                         pass
                 return
             done, pending = ray.wait(pending, num_returns=1, timeout=POLL_S)

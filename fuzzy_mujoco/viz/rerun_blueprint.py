@@ -9,6 +9,7 @@ from typing import Any
 
 from fuzzy_mujoco.viz.rerun_scene import CAMERAS, E_COLOR, E_DOT_COLOR, TRAIL_SECONDS, Scene3D
 
+
 def _visible(width: int, i: int) -> list[bool]:
     return [j == i for j in range(width)]
 

@@ -241,7 +241,7 @@ class RerunSink:
         for k in range(n):
             try:
                 G = np.asarray(self.plant.gain_matrix(x[k]), float)
-            except Exception:  # a plugin plant without G, or a state near divergence
+            except Exception:  # a plugin plant without G, or a state near divergence  # nosec B112  # a plant without G(x) just logs no G for that frame
                 continue
             if G.ndim == 2 and G.shape[0] == G.shape[1] and np.all(np.isfinite(G)):
                 Gs.append(G)
@@ -317,7 +317,7 @@ class RerunSink:
         if not self._started:  # no row was ever recorded: still store a layout
             try:
                 self.rec.send_blueprint(build_blueprint(1, nussbaum=False, scene=False))
-            except Exception:
+            except Exception:  # nosec B110  # an older viewer without blueprints still gets the data
                 pass
         try:
             if self.flush_timeout is None:

@@ -18,10 +18,10 @@ entries, led by the parent's own copy of the package, so the child runs the same
 from __future__ import annotations
 
 import os
-import pickle
+import pickle  # nosec B403  # pickle only on the pipe from our own parent process (see below)
 import queue
 import signal
-import subprocess
+import subprocess  # nosec B404  # starts only our own writer child (sys.executable -I -m ...), no shell
 import sys
 import threading
 from pathlib import Path
@@ -59,7 +59,7 @@ class ProcessSink:
     """
 
     def __init__(self, run_dir: str | Path | None = None):
-        self._proc = subprocess.Popen(
+        self._proc = subprocess.Popen(  # nosec B603  # argv is child_command(): this interpreter, isolated, our module
             child_command(), stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
             cwd=PACKAGE_ROOT, env=child_env(),
         )
@@ -70,7 +70,7 @@ class ProcessSink:
         if run_dir is not None:
             self.attach(run_dir)
 
-    def attach(self, run_dir: str | Path, recording_id: str | None = None) -> "ProcessSink":
+    def attach(self, run_dir: str | Path, recording_id: str | None = None) -> ProcessSink:
         """Name the run folder whose ``config.yaml`` the child builds its recording from (made absolute:
         the child's cwd is not the parent's) and the recording's id (default: the folder's name)."""
         path = Path(run_dir).resolve()
@@ -119,7 +119,7 @@ def _main() -> int:
 
     stdin = sys.stdin.buffer
     try:
-        run_dir, recording_id = pickle.load(stdin)
+        run_dir, recording_id = pickle.load(stdin)  # nosec B301  # stdin is a pipe written only by our parent (RrdWriter), never a file
     except EOFError:  # aborted before the run started
         return 0
     cfg = load_config(Path(run_dir) / "config.yaml")
@@ -130,7 +130,7 @@ def _main() -> int:
     buf: dict[str, np.ndarray] = {}
     while True:
         try:
-            lo, hi, rows = pickle.load(stdin)
+            lo, hi, rows = pickle.load(stdin)  # nosec B301  # stdin is a pipe written only by our parent (RrdWriter), never a file
         except EOFError:
             break
         for k, v in rows.items():
