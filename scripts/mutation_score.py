@@ -194,6 +194,7 @@ def score_module(shadow: Path, rel: str, tests: list[str], budget: float, seed: 
             res["killed" if outcome == "killed" else outcome] += 1
             if outcome == "survived":
                 res["survivors"].append({"line": line, "mutation": snippet})
+                log(f"  survived  {rel}:{line}  {snippet}")
     finally:
         path.write_text(original)
     run = res["killed"] + res["survived"] + res["timeout"]
@@ -243,8 +244,6 @@ def main(argv: list[str] | None = None) -> int:
     print(f"paper maths {summary['paper']:.1%}   overall {summary['overall']:.1%}   "
           f"({summary['elapsed_s']:.0f} s)" if ok else "no mutant was run")
     for r in results:
-        for s in r.get("survivors", []):
-            print(f"  survived  {r['module']}:{s['line']}  {s['mutation']}")
         if "error" in r:
             print(f"  ERROR {r['module']}: {r['error']}")
     if a.json:
