@@ -41,12 +41,16 @@ sys.dont_write_bytecode = True  # a mutant of the same size in the same second m
 ROOT = Path(__file__).resolve().parents[1]
 T = "tests/"
 SHARED_SCALE = T + "test_chain.py::test_shared_scale_equals_dense_pi_law"
-CONTROLLER_TESTS = [T + "test_controllers_indirect_nussbaum.py", T + "test_tracking.py", T + "test_baselines_math.py"]
-PLANT_TESTS = [T + "test_plant.py", T + "test_academic.py"]
+# Fast subsets: under NUMBA_DISABLE_JIT a closed-loop run is ~100x slower, so the long convergence runs
+# (test_controller3_converges_on_example1, ..._finds_the_reversed_direction: 35 s and 18 s) are left out.
+NOT_SLOW = ["-k", "not converges_on_example1 and not finds_the_reversed_direction"]
+CONTROLLER_TESTS = [T + "test_controllers_indirect_nussbaum.py", T + "test_tracking.py",
+                    T + "test_anchors.py::test_controller1_torque_is_eq39_by_hand", *NOT_SLOW]
+PLANT_TESTS = [T + "test_plant.py", T + "test_academic.py", T + "test_anchors.py"]
 CHAIN_TESTS = [T + "test_chain.py::test_divergence_messages_agree_with_the_record",
                T + "test_chain.py::test_nussbaum_divergence_messages_follow_from_N3",
                T + "test_chain.py::test_the_controller_object_holds_the_final_adaptive_state",
-               T + "test_controllers_indirect_nussbaum.py", T + "test_tracking.py"]
+               T + "test_controllers_indirect_nussbaum.py", T + "test_tracking.py", *NOT_SLOW]
 
 MODULES: dict[str, list[str]] = {
     # the paper's maths (goal >= 90%)
@@ -136,7 +140,7 @@ def _run_child(shadow: Path, tests: list[str], timeout: float) -> tuple[str, flo
 
             code = pytest.main(["-x", "-q", "-p", "no:cacheprovider", "-p", "no:randomly", f"--rootdir={ROOT}",
                                 "-c", str(ROOT / "pyproject.toml"), "-o", "addopts=",
-                                *[str(ROOT / t) for t in tests]])
+                                *[str(ROOT / t) if t.startswith(T) else t for t in tests]])
             os._exit(int(code))
         except BaseException:  # noqa: BLE001 - any failure of the child is a killed mutant
             os._exit(99)

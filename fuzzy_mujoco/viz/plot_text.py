@@ -14,7 +14,7 @@ import json
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import yaml
 
@@ -157,7 +157,8 @@ def _reference_configs(plant: Any, ctrl: Any) -> list[tuple[str, dict[str, Any]]
     from fuzzy_mujoco.io.resources import config_path
 
     refs: list[tuple[str, dict[str, Any]]] = []
-    loaders = [(f"configs/{name}", lambda name=name: load_config(config_path(name))) for name in PAPER_CONFIGS]
+    loaders: list[tuple[str, Callable[..., dict[str, Any]]]] = [
+        (f"configs/{name}", lambda name=name: load_config(config_path(name))) for name in PAPER_CONFIGS]
     loaders.append(("the built-in defaults",
                     lambda: resolve_config({"plant": {"type": plant}, "controller": {"type": ctrl}})))
     for label, load in loaders:

@@ -25,7 +25,7 @@ import subprocess  # nosec B404  # starts only our own writer child (sys.executa
 import sys
 import threading
 from pathlib import Path
-from typing import Mapping
+from typing import IO, Mapping, cast
 
 import numpy as np
 
@@ -84,7 +84,7 @@ class ProcessSink:
         self._proc.wait()
 
     def _pump(self) -> None:
-        stdin = self._proc.stdin
+        stdin = cast(IO[bytes], self._proc.stdin)  # stdin=PIPE: never None
         try:
             while (item := self._queue.get()) is not None:
                 pickle.dump(item, stdin, protocol=pickle.HIGHEST_PROTOCOL)
@@ -101,7 +101,7 @@ class ProcessSink:
     def close(self) -> None:
         self._queue.put(None)
         self._thread.join()
-        err = self._proc.stderr.read().decode(errors="replace").strip()
+        err = cast(IO[bytes], self._proc.stderr).read().decode(errors="replace").strip()  # stderr=PIPE
         rc = self._proc.wait()
         if rc != 0 or self._pipe_error is not None:
             last = err.splitlines()[-1] if err else f"exit code {rc}"
