@@ -45,8 +45,9 @@ SHARED_SCALE = T + "test_chain.py::test_shared_scale_equals_dense_pi_law"
 # (test_controller3_converges_on_example1, ..._finds_the_reversed_direction: 35 s and 18 s) are left out.
 NOT_SLOW = ["-k", "not converges_on_example1 and not finds_the_reversed_direction"]
 CONTROLLER_TESTS = [T + "test_controllers_indirect_nussbaum.py", T + "test_tracking.py",
-                    T + "test_anchors.py::test_controller1_torque_is_eq39_by_hand", *NOT_SLOW]
-PLANT_TESTS = [T + "test_plant.py", T + "test_academic.py", T + "test_anchors.py"]
+                    T + "test_anchors.py::test_controller1_torque_is_eq39_by_hand", T + "test_mutation_kills.py",
+                    *NOT_SLOW]
+PLANT_TESTS = [T + "test_plant.py", T + "test_academic.py", T + "test_anchors.py", T + "test_mutation_kills.py"]
 CHAIN_TESTS = [T + "test_chain.py::test_divergence_messages_agree_with_the_record",
                T + "test_chain.py::test_nussbaum_divergence_messages_follow_from_N3",
                T + "test_chain.py::test_the_controller_object_holds_the_final_adaptive_state",
@@ -54,8 +55,8 @@ CHAIN_TESTS = [T + "test_chain.py::test_divergence_messages_agree_with_the_recor
 
 MODULES: dict[str, list[str]] = {
     # the paper's maths (goal >= 90%)
-    "paper/fuzzy_basis.py": [T + "test_fuzzy.py", SHARED_SCALE],
-    "paper/adaptation_law.py": [T + "test_adaptation.py", T + "test_anchors.py", SHARED_SCALE],
+    "paper/fuzzy_basis.py": [T + "test_fuzzy.py", T + "test_mutation_kills.py", SHARED_SCALE],
+    "paper/adaptation_law.py": [T + "test_adaptation.py", T + "test_anchors.py", T + "test_mutation_kills.py", SHARED_SCALE],
     "paper/robust_terms.py": [T + "test_adaptation.py", T + "test_mutation_kills.py"],
     "paper/nussbaum_functions.py": [T + "test_nussbaum.py", T + "test_mutation_kills.py"],
     "paper/decomposition.py": [T + "test_decomposition.py", T + "test_mutation_kills.py"],

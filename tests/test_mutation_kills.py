@@ -46,3 +46,102 @@ def test_unknown_robust_kind_names_the_choices():
     assert str(info.value) == f"unknown robust term 'sgn'; expected one of {', '.join(ROBUST_KINDS)}"
     assert "sign, tanh, sat, arctan, ratio" in str(info.value)
     assert np.isfinite(robust_function("sign")(1.0))
+
+
+# ---- fuzzy basis (eq. 22-23) ---------------------------------------------------------------------------
+
+
+def test_two_fuzzy_sets_are_a_valid_universe():
+    from fuzzy_mujoco.paper.fuzzy_basis import InputUniverse
+
+    u = InputUniverse(-1.0, 3.0, 2)  # mutant: n < 2 → n < 3
+    np.testing.assert_array_equal(u.centres, [-1.0, 3.0])
+
+
+def test_many_sets_take_the_bisection_path_and_match_the_closed_form():
+    """n > 16 triangular sets use the bisection branch: (k, w) still the two sets around x."""
+    from fuzzy_mujoco.paper.fuzzy_basis import FuzzyBasis, InputUniverse
+
+    u = InputUniverse(0.0, 20.0, 21)  # centres 0, 1, ..., 20
+    basis = FuzzyBasis([u])
+    for x, k, w in ((3.25, 3, 0.75), (0.0, 0, 1.0), (19.5, 19, 0.5), (-5.0, 0, 1.0), (25.0, 19, 0.0)):
+        psi = basis.psi(np.array([x]))
+        want = np.zeros(21)
+        want[k], want[k + 1] = w, 1.0 - w
+        np.testing.assert_allclose(psi, want, atol=1e-15, err_msg=f"x = {x}")
+
+
+def test_too_wide_a_universe_says_how_to_fix_it():
+    from fuzzy_mujoco.errors import ConfigError
+    from fuzzy_mujoco.paper.fuzzy_basis import InputUniverse
+
+    with pytest.raises(ConfigError, match="choose bounds of moderate size and spread"):
+        InputUniverse(-1e308, 1e308, 5).validate("controller.fuzzy.universes.q1")
+
+
+# ---- the PI law's running ‖J‖² (adaptation_law.pi_advance) ----------------------------------------------
+
+
+def test_running_q_is_recomputed_exactly_every_RECOMPUTE_EVERY_updates():
+    """cnt_q counts updates since the exact ‖J‖²; the RECOMPUTE_EVERY-th update resets it to 0."""
+    from fuzzy_mujoco.paper.adaptation_law import RECOMPUTE_EVERY, pi_advance, pi_eval
+    from tests_support_pi import one_system
+
+    pp, ps = one_system()
+    for k in range(1, RECOMPUTE_EVERY + 1):
+        pi_eval(0, 0.01, pp, ps)
+        pi_advance(0, 1e-6, pp, ps)
+        assert ps.cnt_q[0] == (k % RECOMPUTE_EVERY), k  # mutants: += 1 → -= 1, < → <=
+
+
+# ---- Nussbaum functions: every code of nussbaum_value is its named function ------------------------------
+
+
+def test_nussbaum_value_dispatches_every_code_to_its_function():
+    from fuzzy_mujoco.paper.nussbaum_functions import NUSSBAUM_CODES, NUSSBAUM_FUNCTIONS, nussbaum_value
+
+    assert len(NUSSBAUM_CODES) == len(NUSSBAUM_FUNCTIONS) == 8
+    for name, code in NUSSBAUM_CODES.items():
+        f = NUSSBAUM_FUNCTIONS[name]
+        for z in (0.3, 1.7, -2.4, 5.5):
+            assert nussbaum_value.py_func(code, z) == f(z), (name, z)
+            assert nussbaum_value(code, z) == f(z), (name, z)
+
+
+# ---- controllers, plants ---------------------------------------------------------------------------------
+
+
+def test_controller3_on_the_arm_defaults_to_its_recommended_step():
+    from fuzzy_mujoco.config.loader import load_config
+
+    assert load_config(overrides=["controller.type=nussbaum"])["sim"]["timestep"] == 2e-4
+    assert load_config(overrides=["controller.type=nussbaum", "plant.type=academic"])["sim"]["timestep"] == 5e-4
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_arm_plant_from_config_is_eq76_with_its_params(direction):
+    """ArmPlant built from a config: its params reach the model, its state follows STATE_LAYOUT, and
+    gain_matrix is control_direction·M(q)⁻¹ of eq. 76."""
+    from fuzzy_mujoco.config.loader import load_config
+    from fuzzy_mujoco.plants.arm import ArmParams, arm_mass_matrix
+    from fuzzy_mujoco.plants.plant import build_plant
+
+    cfg = load_config(overrides=["plant.params.m1=1.7", "plant.params.l1=0.7", f"plant.control_direction={direction}"])
+    plant = build_plant(cfg)
+    assert plant.model.body_mass[1] == 1.7
+    x = np.array([0.3, -0.4, 0.1, 0.7])
+    plant.reset(x)
+    np.testing.assert_array_equal(plant.state(), x)
+    np.testing.assert_array_equal(plant.data.qpos, [0.3, 0.1])
+    p = ArmParams(**cfg["plant"]["params"])
+    np.testing.assert_allclose(plant.gain_matrix(x), direction * np.linalg.inv(arm_mass_matrix(x[[0, 2]], p)),
+                               rtol=1e-12)
+
+
+def test_academic_F_accepts_any_shape_of_four_numbers():
+    from fuzzy_mujoco.plants.academic import academic_F, academic_G
+
+    x = np.array([0.5, -0.2, 1.0, 0.3])
+    for shaped in (x.reshape(4, 1), x.reshape(1, 4), list(x)):
+        np.testing.assert_array_equal(academic_F(shaped), academic_F(x))
+        np.testing.assert_array_equal(academic_G(shaped), academic_G(x))
