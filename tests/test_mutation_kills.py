@@ -157,3 +157,22 @@ def test_pd_torque_is_kp_e_plus_kd_edot_by_hand():
     np.testing.assert_allclose(exp.controller.torque(obs), [30, 40] * obs.e + np.array([5, 6]) * obs.e_dot,
                                rtol=1e-14)
     assert np.all(obs.e != 0.0) and np.all(obs.e_dot != 0.0)
+
+
+@pytest.mark.parametrize("key", ["robust.eps", "robust.k", "lambda"])
+def test_fuzzy_controller_positive_keys_refuse_zero(key):
+    from fuzzy_mujoco.config.loader import load_config
+    from fuzzy_mujoco.errors import ConfigError
+
+    with pytest.raises(ConfigError) as info:
+        load_config(overrides=[f"controller.{key}=0"])
+    assert info.value.key.startswith(f"controller.{key}")
+
+
+def test_fuzzy_controllers_default_to_a_1_ms_step():
+    from fuzzy_mujoco.config.loader import load_config
+
+    for ctrl in ("direct", "indirect"):
+        for plant in ("arm", "academic"):
+            cfg = load_config(overrides=[f"controller.type={ctrl}", f"plant.type={plant}"])
+            assert cfg["sim"]["timestep"] == 1e-3, (ctrl, plant)
