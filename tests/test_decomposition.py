@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -131,6 +131,7 @@ entries = st.one_of(st.floats(-10.0, 10.0), st.integers(-2, 2).map(float))
 
 @settings(max_examples=200, deadline=None)
 @given(st.integers(1, 5).flatmap(lambda p: arrays(np.float64, (p, p), elements=entries)))
+@example(np.array([[6.103515625e-05, 0, 0, 1.47746416], [0, 1.0, 0, 0], [1.0, 0, 1.0, 0], [0, 0, 0, 1.0]]))
 def test_property_decomposes_or_raises_value_error(G):
     try:
         Gs, D, T = gsdt_decomposition(G)
@@ -146,7 +147,10 @@ def test_property_decomposes_or_raises_value_error(G):
     # backward error of elimination without pivoting scales with the size of the factors
     scale = np.linalg.norm(Gs, 2) * np.linalg.norm(T, 2)
     np.testing.assert_allclose(Gs @ D @ T, G, rtol=0, atol=1e-13 * scale)
-    if np.min(np.abs(scaled_minors(G))) > 1e-6:
+    # well-conditioned leading minors bound the multipliers (≤ ~max|G|/1e-2), so the error is ≤ 1e-8‖G‖;
+    # below that the growth is only bounded by ‖Gs‖‖T‖ (above). A threshold of 1e-6 was too loose:
+    # Hypothesis found G00 = 6.1e-5 with G03 = 1.48, multiplier 16384, error 2.3e-8 > 1e-8‖G‖.
+    if np.min(np.abs(scaled_minors(G))) > 1e-2:
         np.testing.assert_allclose(Gs @ D @ T, G, rtol=0, atol=1e-8 * np.linalg.norm(G, 2))
         assert np.all(np.linalg.eigvalsh(Gs) > 0.0)
 
