@@ -84,8 +84,9 @@ def test_too_wide_a_universe_says_how_to_fix_it():
 
 def test_running_q_is_recomputed_exactly_every_RECOMPUTE_EVERY_updates():
     """cnt_q counts updates since the exact ‖J‖²; the RECOMPUTE_EVERY-th update resets it to 0."""
-    from fuzzy_mujoco.paper.adaptation_law import RECOMPUTE_EVERY, pi_advance, pi_eval
     from tests_support_pi import one_system
+
+    from fuzzy_mujoco.paper.adaptation_law import RECOMPUTE_EVERY, pi_advance, pi_eval
 
     pp, ps = one_system()
     for k in range(1, RECOMPUTE_EVERY + 1):
