@@ -177,3 +177,24 @@ def test_fuzzy_controllers_default_to_a_1_ms_step():
         for plant in ("arm", "academic"):
             cfg = load_config(overrides=[f"controller.type={ctrl}", f"plant.type={plant}"])
             assert cfg["sim"]["timestep"] == 1e-3, (ctrl, plant)
+
+
+# ---- decomposition (Lemma 2, eq. 57) -------------------------------------------------------------------
+
+
+def test_an_integer_matrix_decomposes_like_its_float_copy():
+    from fuzzy_mujoco.paper.decomposition import gsdt_decomposition
+
+    G = np.array([[2, 1], [3, -4]])  # ints: the elimination must work in floats
+    for a, b in zip(gsdt_decomposition(G), gsdt_decomposition(G.astype(float))):
+        np.testing.assert_array_equal(a, b)
+    Gs, D, T = gsdt_decomposition(G)
+    np.testing.assert_allclose(Gs @ D @ T, G, rtol=1e-14)
+
+
+def test_zero_and_singular_matrices_cite_lemma_2():
+    from fuzzy_mujoco.paper.decomposition import gsdt_decomposition
+
+    for G in (np.zeros((2, 2)), np.array([[0.0, 1.0], [1.0, 0.0]])):
+        with pytest.raises(ValueError, match=r"Lemma 2 \(eq\. 57\) needs every leading principal minor non-zero$"):
+            gsdt_decomposition(G)
