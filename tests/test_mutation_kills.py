@@ -198,3 +198,14 @@ def test_zero_and_singular_matrices_cite_lemma_2():
     for G in (np.zeros((2, 2)), np.array([[0.0, 1.0], [1.0, 0.0]])):
         with pytest.raises(ValueError, match=r"Lemma 2 \(eq\. 57\) needs every leading principal minor non-zero$"):
             gsdt_decomposition(G)
+
+
+def test_decomposition_errors_name_the_function():
+    from fuzzy_mujoco.paper.decomposition import gsdt_decomposition, leading_principal_minors, sign_pattern_D
+
+    for f in (gsdt_decomposition, sign_pattern_D):
+        with pytest.raises(ValueError, match=rf"^{f.__name__}: leading principal minor Δ_1 = det G\[:1, :1\] is zero"):
+            f(np.array([[0.0, 1.0], [1.0, 0.0]]))
+    for f in (gsdt_decomposition, sign_pattern_D, leading_principal_minors):
+        with pytest.raises(ValueError, match=rf"^{f.__name__}: "):
+            f(np.ones((2, 3)))
