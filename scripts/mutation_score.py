@@ -51,6 +51,8 @@ PLANT_TESTS = [T + "test_plant.py", T + "test_academic.py", T + "test_anchors.py
 CHAIN_TESTS = [T + "test_chain.py::test_divergence_messages_agree_with_the_record",
                T + "test_chain.py::test_nussbaum_divergence_messages_follow_from_N3",
                T + "test_chain.py::test_the_controller_object_holds_the_final_adaptive_state",
+               T + "test_mutation_kills.py::test_clip_actuator_closed_form",
+               T + "test_mutation_kills.py::test_a_run_with_a_torque_limit_records_u_clipped_and_u_cmd",
                T + "test_controllers_indirect_nussbaum.py", T + "test_tracking.py", *NOT_SLOW]
 
 MODULES: dict[str, list[str]] = {

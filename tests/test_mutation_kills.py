@@ -209,3 +209,30 @@ def test_decomposition_errors_name_the_function():
     for f in (gsdt_decomposition, sign_pattern_D, leading_principal_minors):
         with pytest.raises(ValueError, match=rf"^{f.__name__}: "):
             f(np.ones((2, 3)))
+
+
+# ---- the chain: the torque limit clips the applied u and records the commanded one -----------------------
+
+
+def test_clip_actuator_closed_form():
+    from fuzzy_mujoco.sim.chain import ActuatorParams, clip_actuator
+
+    ap = ActuatorParams(True, np.array([1.0, 2.0]))
+    for fn in (clip_actuator, clip_actuator.py_func):
+        for u, want in (([3.0, -3.0], [1.0, -2.0]), ([-0.5, 1.5], [-0.5, 1.5]), ([-7.0, 9.0], [-1.0, 2.0])):
+            ua = np.empty(2)
+            fn(ap, np.array(u), ua)
+            np.testing.assert_array_equal(ua, want)
+        ua = np.empty(2)
+        fn(ActuatorParams(False, np.array([1.0, 2.0])), np.array([3.0, -3.0]), ua)
+        np.testing.assert_array_equal(ua, [3.0, -3.0])
+
+
+def test_a_run_with_a_torque_limit_records_u_clipped_and_u_cmd():
+    from fuzzy_mujoco.config.loader import load_config
+    from fuzzy_mujoco.sim.engine import run
+
+    res = run(load_config(overrides=["sim.torque_limit=0.5", "sim.duration=0.05"]))
+    s = res.series
+    assert np.max(np.abs(s["u_cmd"])) > 0.5
+    np.testing.assert_array_equal(s["u"], np.clip(s["u_cmd"], -0.5, 0.5))
