@@ -26,6 +26,7 @@ import types as pytypes
 from typing import Any, Callable
 
 from llvmlite import ir
+from numba import config as numba_config
 from numba import njit, types
 from numba.core.dispatcher import Dispatcher
 from numba.core.options import DefaultOptions
@@ -34,7 +35,25 @@ from numba.extending import intrinsic
 _FAST: dict[str, Any] = {k: v for k, v in (("_nrt", False),) if hasattr(DefaultOptions, k)}
 _INLINE: dict[str, Any] = {"forceinline": True} if hasattr(DefaultOptions, "forceinline") else {}
 
-kernel = njit(cache=True, nogil=True, error_model="numpy", **_FAST)
+def _plain(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """Under ``NUMBA_DISABLE_JIT=1`` numba's decorators return the function itself; give it the dispatcher's
+    ``py_func`` so the code that asks a dispatcher for its source (the loop builder, the tests) still works.
+    Used by mutation testing (scripts/mutation_score.py): a mutant then runs as plain Python, uncompiled."""
+    fn.py_func = fn  # type: ignore[attr-defined]
+    return fn
+
+
+_DISABLED = bool(getattr(numba_config, "DISABLE_JIT", False))
+"""``NUMBA_DISABLE_JIT=1``: every decorator returns plain Python."""
+
+
+def _njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
+    if _DISABLED:
+        return _plain
+    return njit(**options)
+
+
+kernel = _njit(cache=True, nogil=True, error_model="numpy", **_FAST)
 """Decorator of the loop (error_model "numpy": x/0 gives inf or nan, never raises; nogil: a sink's worker
 thread, or another run's thread, works on the other core while a chunk is simulated)."""
 
@@ -75,15 +94,15 @@ def _stable(d: Dispatcher) -> Dispatcher:
         # numba keeps it as _MemoMixin.__uuid; set once, so the hash is computed once per dispatcher, not
         # at every run (compiled_loop stabilises every stage: ~1.5 ms a run)
         if getattr(d, "_MemoMixin__uuid", None) is None and getattr(d, "_Dispatcher__uuid", None) is None:
-            d._set_uuid(f"{d.py_func.__module__}.{d.py_func.__qualname__}:{_code_hash(d.py_func)}")
-    except Exception:  # noqa: BLE001 - a numba without these internals still works, only uncached
+            d._set_uuid(f"{d.py_func.__module__}.{d.py_func.__qualname__}:{_code_hash(d.py_func)}")  # type: ignore[attr-defined]
+    except Exception:  # noqa: BLE001  # nosec B110  # numba without these internals: only an uncached loop, same results
         pass
     return d
 
 
 def helper(fn: Callable[..., Any]) -> Dispatcher:
     """Decorator of a per-step function that other stages call (inlined into its caller)."""
-    return njit(cache=True, error_model="numpy", **_FAST, **_INLINE)(fn)
+    return _njit(cache=True, error_model="numpy", **_FAST, **_INLINE)(fn)
 
 
 def stage(fn: Callable[..., Any]) -> Dispatcher:
@@ -92,7 +111,7 @@ def stage(fn: Callable[..., Any]) -> Dispatcher:
     Use it for every function handed to :func:`fuzzy_mujoco.sim.chain.run_chain`; it makes the loop's
     disk cache work across processes (see the module docstring). Helpers it calls are ``@helper``.
     """
-    return _stable(njit(cache=True, error_model="numpy", **_FAST, **_INLINE)(fn))
+    return _stable(_njit(cache=True, error_model="numpy", **_FAST, **_INLINE)(fn))
 
 
 def stabilise(d: Dispatcher) -> Dispatcher:
@@ -147,3 +166,15 @@ def call_void_pp(typingctx, fn, a, b):
         return context.get_dummy_value()
 
     return sig, codegen
+
+
+if _DISABLED:  # an intrinsic cannot run in CPython: the same call through ctypes
+    import ctypes
+
+    _PP = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
+
+    def _call_void_pp_ctypes(fn: int, a: int, b: int) -> None:
+        """``void fn(void*, void*)`` at address ``fn``, by ctypes (``NUMBA_DISABLE_JIT=1`` only)."""
+        _PP(int(fn))(int(a), int(b))
+
+    call_void_pp = _call_void_pp_ctypes  # type: ignore[assignment]
