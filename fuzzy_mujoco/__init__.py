@@ -35,8 +35,20 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
     from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
     from fuzzy_mujoco.study import compare, load_sweep, sweep
 
-_API = ("ConfigInfo", "ConfigLike", "OverridesLike", "RerunOptions", "RunResult", "UnsuitableEnvironment",
-        "controllers", "list_configs", "load_config", "load_run", "plants", "run")
+_API = (
+    "ConfigInfo",
+    "ConfigLike",
+    "OverridesLike",
+    "RerunOptions",
+    "RunResult",
+    "UnsuitableEnvironment",
+    "controllers",
+    "list_configs",
+    "load_config",
+    "load_run",
+    "plants",
+    "run",
+)
 _ERRORS = ("ConfigError", "FuzzyMujocoError")
 _STUDY = ("compare", "load_sweep", "sweep")
 

@@ -35,6 +35,7 @@ from numba.extending import intrinsic
 _FAST: dict[str, Any] = {k: v for k, v in (("_nrt", False),) if hasattr(DefaultOptions, k)}
 _INLINE: dict[str, Any] = {"forceinline": True} if hasattr(DefaultOptions, "forceinline") else {}
 
+
 def _plain(fn: Callable[..., Any]) -> Callable[..., Any]:
     """Under ``NUMBA_DISABLE_JIT=1`` numba's decorators return the function itself; give it the dispatcher's
     ``py_func`` so the code that asks a dispatcher for its source (the loop builder, the tests) still works.

@@ -46,9 +46,15 @@ def load_run(path: str | Path) -> RunResult:
     run_dir = Path(path)
     metrics, series = read_run(run_dir)
     config = _load_file(run_dir / "config.yaml")
-    return RunResult(status=str(metrics.get("status", "")), message=str(metrics.get("message", "")),
-                     series=series, metrics=metrics, wall_time=float(metrics.get("wall_time_s") or 0.0),
-                     config=config, run_dir=run_dir)
+    return RunResult(
+        status=str(metrics.get("status", "")),
+        message=str(metrics.get("message", "")),
+        series=series,
+        metrics=metrics,
+        wall_time=float(metrics.get("wall_time_s") or 0.0),
+        config=config,
+        run_dir=run_dir,
+    )
 
 
 __all__ = [

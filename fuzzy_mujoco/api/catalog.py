@@ -82,8 +82,11 @@ def list_configs() -> list[ConfigInfo]:
         Each with its name (``paper/ex1_controller1``, ...), figure, plant, controller and timestep.
     """
     # configs/studies/ holds sweep specs (fuzzy-mujoco sweep), not experiments
-    return [_describe(p) for p in sorted(CONFIGS_DIR.rglob("*.yaml"))
-            if p.relative_to(CONFIGS_DIR).parts[0] != "studies" and p.stat().st_size <= MAX_CATALOG_BYTES]
+    return [
+        _describe(p)
+        for p in sorted(CONFIGS_DIR.rglob("*.yaml"))
+        if p.relative_to(CONFIGS_DIR).parts[0] != "studies" and p.stat().st_size <= MAX_CATALOG_BYTES
+    ]
 
 
 def config_source(name: str | Path) -> Path:
@@ -101,8 +104,9 @@ def config_source(name: str | Path) -> Path:
         if candidate.is_file():
             return candidate
     names = ", ".join(c.name for c in list_configs())
-    raise ConfigError(f"file not found, and not a packaged experiment (fuzzy-mujoco configs lists them: {names})",
-                      source=text)
+    raise ConfigError(
+        f"file not found, and not a packaged experiment (fuzzy-mujoco configs lists them: {names})", source=text
+    )
 
 
 def controllers() -> list[str]:

@@ -34,8 +34,9 @@ def _yaml_value(key: str, value: Any) -> str:
     try:
         text = yaml.safe_dump([value], default_flow_style=True, width=1 << 30).strip()
     except yaml.YAMLError:
-        raise ConfigError(f"expected a YAML value (number, string, list, mapping), got {_short(value)}",
-                          key=key, source="overrides") from None
+        raise ConfigError(
+            f"expected a YAML value (number, string, list, mapping), got {_short(value)}", key=key, source="overrides"
+        ) from None
     return text[1:-1]
 
 
@@ -64,8 +65,9 @@ def override_strings(overrides: OverridesLike) -> list[str]:
         if not isinstance(item, str):
             raise ConfigError(f"{_EXPECTED}; the item {_short(item)} is not a string", source="overrides")
         if "=" not in item:
-            raise ConfigError(f"expected KEY=VALUE, got {_short(item)} (no '='), e.g. --set sim.duration=5",
-                              source="--set")
+            raise ConfigError(
+                f"expected KEY=VALUE, got {_short(item)} (no '='), e.g. --set sim.duration=5", source="--set"
+            )
     return list(overrides)
 
 
@@ -88,8 +90,10 @@ def _load(config: ConfigLike, strings: list[str]) -> dict[str, Any]:
             parts, value = parse_override(text)
             _set_dotted(tree, parts, value)
         return resolve_config(tree, source="<dict>")
-    raise ConfigError(f"expected a path, a packaged experiment name, a dict or a loaded config, got "
-                      f"{type(config).__name__}", source="config")
+    raise ConfigError(
+        f"expected a path, a packaged experiment name, a dict or a loaded config, got {type(config).__name__}",
+        source="config",
+    )
 
 
 def _set_dotted(tree: dict[str, Any], parts: list[str], value: Any) -> None:
@@ -99,8 +103,9 @@ def _set_dotted(tree: dict[str, Any], parts: list[str], value: Any) -> None:
         if nxt is None:
             nxt = node[k] = {}
         if not isinstance(nxt, dict):
-            raise ConfigError("cannot set a key below a value that is not a mapping",
-                              key=".".join(parts[: i + 1]), source="overrides")
+            raise ConfigError(
+                "cannot set a key below a value that is not a mapping", key=".".join(parts[: i + 1]), source="overrides"
+            )
         node = nxt
     node[parts[-1]] = value
 
@@ -119,9 +124,12 @@ def load(config: ConfigLike = None, overrides: OverridesLike = None) -> tuple[di
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         cfg = _load(config, strings)
-    found = [one_line(str(w.message)) for w in caught
-             if not issubclass(w.category, (DeprecationWarning, PendingDeprecationWarning))
-             or "fuzzy_mujoco" in str(w.filename)]
+    found = [
+        one_line(str(w.message))
+        for w in caught
+        if not issubclass(w.category, (DeprecationWarning, PendingDeprecationWarning))
+        or "fuzzy_mujoco" in str(w.filename)
+    ]
     from fuzzy_mujoco.config import loader
 
     extra = getattr(loader, "config_warnings", None)
@@ -153,4 +161,3 @@ def load_config(config: ConfigLike = None, overrides: OverridesLike = None) -> d
         One line naming the file, the key and what was expected.
     """
     return load(config, overrides)[0]
-

@@ -65,11 +65,13 @@ class RerunOptions:
         if not isinstance(opts, cls):
             raise ConfigError(f"expected a mode name or RerunOptions, got {type(value).__name__}", source="rerun")
         if opts.mode is not None and opts.mode not in RERUN_MODES:
-            raise FuzzyMujocoError(f"--rerun: expected one of {', '.join(RERUN_MODES)} (connect may take a URL), "
-                                   f"got {opts.mode!r}")
+            raise FuzzyMujocoError(
+                f"--rerun: expected one of {', '.join(RERUN_MODES)} (connect may take a URL), got {opts.mode!r}"
+            )
         if opts.fallback not in viewer.FALLBACKS:
-            raise FuzzyMujocoError(f"--rerun-fallback: expected one of {', '.join(viewer.FALLBACKS)}, "
-                                   f"got {opts.fallback!r}")
+            raise FuzzyMujocoError(
+                f"--rerun-fallback: expected one of {', '.join(viewer.FALLBACKS)}, got {opts.fallback!r}"
+            )
         return opts
 
 
@@ -83,8 +85,13 @@ class Prepared:
     url: str | None
 
 
-def prepare(config: ConfigLike = None, overrides: OverridesLike = None, rerun: RerunOptions | str | None = None,
-            notice: Notice | None = None, contact: bool = True) -> Prepared:
+def prepare(
+    config: ConfigLike = None,
+    overrides: OverridesLike = None,
+    rerun: RerunOptions | str | None = None,
+    notice: Notice | None = None,
+    contact: bool = True,
+) -> Prepared:
     """Resolve the config and check the rerun destination; nothing is created.
 
     ``contact`` False skips every network and display check (``validate``); the loopback policy is
@@ -135,8 +142,10 @@ def _signals_to(stop: Any, enabled: bool) -> Iterator[None]:
     if not enabled or threading.current_thread() is not threading.main_thread():
         yield
         return
-    old = {s: signal.signal(s, lambda signum, frame: stop(signal.Signals(signum).name))
-           for s in (signal.SIGINT, signal.SIGTERM)}
+    old = {
+        s: signal.signal(s, lambda signum, frame: stop(signal.Signals(signum).name))
+        for s in (signal.SIGINT, signal.SIGTERM)
+    }
     try:
         yield
     finally:
@@ -167,8 +176,7 @@ def _viewer_url(prep: Prepared, opts: RerunOptions, notice: Notice | None) -> st
         return None
 
 
-def _sinks(prep: Prepared, folder: Any, exp: Any, early: Any, opts: RerunOptions,
-           notice: Notice | None) -> list[Any]:
+def _sinks(prep: Prepared, folder: Any, exp: Any, early: Any, opts: RerunOptions, notice: Notice | None) -> list[Any]:
     from fuzzy_mujoco.viz.rerun_log import RerunSink, sink_options
 
     url = _viewer_url(prep, opts, notice) if prep.mode in ("connect", "spawn") else None
@@ -176,15 +184,24 @@ def _sinks(prep: Prepared, folder: Any, exp: Any, early: Any, opts: RerunOptions
         return []
     if prep.mode == "save":
         if folder is None:
-            raise ConfigError("save needs a run folder: pass out= or runs_root= (or use spawn/connect)",
-                              key="output.rerun")
+            raise ConfigError(
+                "save needs a run folder: pass out= or runs_root= (or use spawn/connect)", key="output.rerun"
+            )
         from fuzzy_mujoco.viz.rrd_writer import ProcessSink
 
         sink = early if early is not None else ProcessSink()
         return [sink.attach(folder.path, recording_id=folder.leaf)]
     recording_id = folder.leaf if folder is not None else None
-    return [RerunSink("connect", url=url, experiment=exp, recording_id=recording_id,
-                      flush_timeout=NETWORK_FLUSH_TIMEOUT, **sink_options(prep.cfg))]
+    return [
+        RerunSink(
+            "connect",
+            url=url,
+            experiment=exp,
+            recording_id=recording_id,
+            flush_timeout=NETWORK_FLUSH_TIMEOUT,
+            **sink_options(prep.cfg),
+        )
+    ]
 
 
 def _finish(result: RunResult, cfg: dict[str, Any], mj_messages: list[str]) -> None:
@@ -321,8 +338,15 @@ def _open_folder(cfg: Mapping[str, Any], out: str | Path | None, runs_root: str 
     return folder
 
 
-def _step(prep: Prepared, exp: Any, sinks: list[Any], stop: Any, catch_signals: bool,
-          progress: Callable[[float], None] | None, notice: Notice | None) -> RunResult:
+def _step(
+    prep: Prepared,
+    exp: Any,
+    sinks: list[Any],
+    stop: Any,
+    catch_signals: bool,
+    progress: Callable[[float], None] | None,
+    notice: Notice | None,
+) -> RunResult:
     from fuzzy_mujoco.io.mujoco_warnings import capture_mujoco_warnings
     from fuzzy_mujoco.sim.engine import run as engine_run
 
@@ -357,4 +381,3 @@ def _save(result: RunResult, cfg: dict[str, Any], folder: Any, sinks: list[Any],
     if problems:
         result.extra["sink_problems"] = problems
     return result
-

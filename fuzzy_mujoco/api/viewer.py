@@ -72,8 +72,10 @@ def check_url_allowed(url: str, from_command_line: bool) -> None:
     """Refuse a non-loopback URL that came from a config file rather than the command line."""
     host, _ = parse_url(url)
     if not is_loopback(host) and not from_command_line:
-        raise FuzzyMujocoError(f"output.rerun_url: {url!r} names another machine; a config file cannot send "
-                               "data off this machine by itself: give the URL on the command line with --rerun-url")
+        raise FuzzyMujocoError(
+            f"output.rerun_url: {url!r} names another machine; a config file cannot send "
+            "data off this machine by itself: give the URL on the command line with --rerun-url"
+        )
 
 
 def is_listening(host: str, port: int, timeout: float = CHECK_TIMEOUT) -> bool:
@@ -89,9 +91,11 @@ def require_listening(url: str) -> None:
     """FuzzyMujocoError (one line, with the fixes) if nothing accepts a TCP connection at ``url``."""
     host, port = parse_url(url)
     if not is_listening(host, port):
-        raise FuzzyMujocoError(f"--rerun connect: no rerun viewer is listening at {host}:{port}; start one with "
-                               f"'rerun --bind 127.0.0.1 --port {port}', or add --rerun-fallback save to run anyway "
-                               "and save run.rrd")
+        raise FuzzyMujocoError(
+            f"--rerun connect: no rerun viewer is listening at {host}:{port}; start one with "
+            f"'rerun --bind 127.0.0.1 --port {port}', or add --rerun-fallback save to run anyway "
+            "and save run.rrd"
+        )
 
 
 def has_display() -> bool:
@@ -104,9 +108,11 @@ def has_display() -> bool:
 def require_display(what: str) -> None:
     """UnsuitableEnvironment if no window can open (see :func:`has_display`)."""
     if not has_display():
-        raise UnsuitableEnvironment(f"{what}: no display (DISPLAY and WAYLAND_DISPLAY are unset), so the rerun "
-                                    "viewer cannot open; use 'fuzzy-mujoco plot RUN_DIR' for figures, or "
-                                    "scripts/screenshot.py for a picture of the viewer under xvfb")
+        raise UnsuitableEnvironment(
+            f"{what}: no display (DISPLAY and WAYLAND_DISPLAY are unset), so the rerun "
+            "viewer cannot open; use 'fuzzy-mujoco plot RUN_DIR' for figures, or "
+            "scripts/screenshot.py for a picture of the viewer under xvfb"
+        )
 
 
 def viewer_command() -> list[str]:
@@ -135,16 +141,24 @@ def spawn_viewer(bind: str = DEFAULT_BIND, port: int = DEFAULT_PORT) -> str:
         return url  # a viewer is already there, as rerun's own spawn does
     cmd = [*viewer_command(), "--bind", bind, "--port", str(port)]
     try:
-        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,  # nosec B603  # fixed argv (viewer binary, --bind, --port ints), no shell
-                                start_new_session=True)
+        proc = subprocess.Popen(
+            cmd,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,  # nosec B603  # fixed argv (viewer binary, --bind, --port ints), no shell
+            start_new_session=True,
+        )
     except OSError as exc:
-        raise FuzzyMujocoError(f"--rerun spawn: cannot start the rerun viewer ({cmd[0]}): "
-                               f"{exc.strerror or exc}") from None
+        raise FuzzyMujocoError(
+            f"--rerun spawn: cannot start the rerun viewer ({cmd[0]}): {exc.strerror or exc}"
+        ) from None
     deadline = time.monotonic() + SPAWN_TIMEOUT
     while time.monotonic() < deadline:
         if proc.poll() is not None:
-            raise FuzzyMujocoError(f"--rerun spawn: the rerun viewer exited at once (exit code {proc.returncode}); "
-                                   "try 'fuzzy-mujoco view' on a saved run, or --rerun save")
+            raise FuzzyMujocoError(
+                f"--rerun spawn: the rerun viewer exited at once (exit code {proc.returncode}); "
+                "try 'fuzzy-mujoco view' on a saved run, or --rerun save"
+            )
         if is_listening(host, port, timeout=0.2):
             return url
         time.sleep(0.1)

@@ -27,8 +27,12 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``view`` and ``plot`` sub-commands to the ``fuzzy-mujoco`` parser."""
     view = subparsers.add_parser("view", help="open a saved run (RUN_DIR/run.rrd) in the rerun viewer")
     view.add_argument("run_dir", metavar="RUN_DIR", help="a run folder written with --rerun save")
-    view.add_argument("--bind", default="127.0.0.1", metavar="ADDR",
-                      help="address the viewer's gRPC server listens on (default: 127.0.0.1)")
+    view.add_argument(
+        "--bind",
+        default="127.0.0.1",
+        metavar="ADDR",
+        help="address the viewer's gRPC server listens on (default: 127.0.0.1)",
+    )
     view.add_argument("--port", type=int, default=9876, help="the viewer's gRPC port (default: 9876)")
     plot = subparsers.add_parser("plot", help="write PNG and PDF figures in the paper's panel layout")
     plot.add_argument("run_dir", metavar="RUN_DIR", help="a run folder (reads timeseries.npz)")
@@ -42,8 +46,10 @@ def rrd_path(run_dir: str | Path) -> Path:
         raise FuzzyMujocoError(f"{run_dir}: no such run folder")
     rrd = run_dir / "run.rrd"
     if not rrd.is_file():
-        raise FuzzyMujocoError(f"{rrd}: missing; a run writes it only with --rerun save, e.g. "
-                               f"fuzzy-mujoco run {run_dir / 'config.yaml'} --rerun save")
+        raise FuzzyMujocoError(
+            f"{rrd}: missing; a run writes it only with --rerun save, e.g. "
+            f"fuzzy-mujoco run {run_dir / 'config.yaml'} --rerun save"
+        )
     return rrd
 
 
@@ -68,8 +74,10 @@ def cmd_view(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise FuzzyMujocoError(f"cannot start the rerun viewer ({cmd[0]}): {exc.strerror or exc}") from None
     if rc != 0:  # the viewer printed why; the exit code says "environment", not "internal error"
-        raise UnsuitableEnvironment(f"view: the rerun viewer exited with code {rc}; try 'fuzzy-mujoco plot "
-                                    f"{args.run_dir}' or scripts/screenshot.py")
+        raise UnsuitableEnvironment(
+            f"view: the rerun viewer exited with code {rc}; try 'fuzzy-mujoco plot "
+            f"{args.run_dir}' or scripts/screenshot.py"
+        )
     return 0
 
 

@@ -36,46 +36,83 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _add_run_parser(sub: Any) -> None:
-    run = sub.add_parser("run", help="run an experiment and write its run folder",
-                         description="Run an experiment and write its run folder (config.yaml, metrics.json, "
-                         "timeseries.npz, and run.rrd with --rerun save). Example: fuzzy-mujoco run "
-                         "paper/ex1_controller3 --set sim.duration=5")
-    run.add_argument("config", nargs="?", help="YAML file or packaged experiment, e.g. paper/ex1_controller3 "
-                     "(fuzzy-mujoco configs lists them); built-in defaults when omitted")
-    run.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a dotted key with a YAML value, e.g. --set sim.timestep=0.0005")
+    run = sub.add_parser(
+        "run",
+        help="run an experiment and write its run folder",
+        description="Run an experiment and write its run folder (config.yaml, metrics.json, "
+        "timeseries.npz, and run.rrd with --rerun save). Example: fuzzy-mujoco run "
+        "paper/ex1_controller3 --set sim.duration=5",
+    )
+    run.add_argument(
+        "config",
+        nargs="?",
+        help="YAML file or packaged experiment, e.g. paper/ex1_controller3 "
+        "(fuzzy-mujoco configs lists them); built-in defaults when omitted",
+    )
+    run.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a dotted key with a YAML value, e.g. --set sim.timestep=0.0005",
+    )
     run.add_argument("--out", metavar="DIR", help="write the run folder exactly here (must not exist)")
-    run.add_argument("--runs-root", default="runs", metavar="DIR",
-                     help="where new run folders go without --out (default: runs)")
-    run.add_argument("--rerun", nargs="+", default=None, metavar=("MODE", "URL"),
-                     help="off | save | spawn | connect [URL] (default: output.rerun of the config)")
-    run.add_argument("--rerun-url", metavar="URL", help="gRPC URL of a running viewer for --rerun connect; "
-                     "may name another machine (a config file may name only this one)")
-    run.add_argument("--rerun-fallback", choices=("fail", "save"), default="fail",
-                     help="when the viewer cannot be reached or opened: fail before the run (default) or save "
-                     "run.rrd instead")
-    run.add_argument("--bind", default="127.0.0.1", metavar="ADDR",
-                     help="address a viewer started by --rerun spawn listens on (default: 127.0.0.1)")
-    run.add_argument("--engine", choices=("auto", "compiled", "interpreted", "reference"),
-                     help="compiled chain, or the same source interpreted by CPython for debugging "
-                          "(reference: deprecated name of interpreted; default: sim.engine of the config, auto)")
-    run.add_argument("--profile", action="store_true",
-                     help="print where the run's time went (engine phases and a cProfile table)")
+    run.add_argument(
+        "--runs-root", default="runs", metavar="DIR", help="where new run folders go without --out (default: runs)"
+    )
+    run.add_argument(
+        "--rerun",
+        nargs="+",
+        default=None,
+        metavar=("MODE", "URL"),
+        help="off | save | spawn | connect [URL] (default: output.rerun of the config)",
+    )
+    run.add_argument(
+        "--rerun-url",
+        metavar="URL",
+        help="gRPC URL of a running viewer for --rerun connect; "
+        "may name another machine (a config file may name only this one)",
+    )
+    run.add_argument(
+        "--rerun-fallback",
+        choices=("fail", "save"),
+        default="fail",
+        help="when the viewer cannot be reached or opened: fail before the run (default) or save run.rrd instead",
+    )
+    run.add_argument(
+        "--bind",
+        default="127.0.0.1",
+        metavar="ADDR",
+        help="address a viewer started by --rerun spawn listens on (default: 127.0.0.1)",
+    )
+    run.add_argument(
+        "--engine",
+        choices=("auto", "compiled", "interpreted", "reference"),
+        help="compiled chain, or the same source interpreted by CPython for debugging "
+        "(reference: deprecated name of interpreted; default: sim.engine of the config, auto)",
+    )
+    run.add_argument(
+        "--profile", action="store_true", help="print where the run's time went (engine phases and a cProfile table)"
+    )
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog="fuzzy-mujoco",
-                 description="Adaptive fuzzy control of MIMO plants in MuJoCo (Boulkroune et al., 2009).",
-                 epilog="exit codes: 0 completed, 1 internal error, 2 bad input, 3 diverged, 4 interrupted, "
-                        "5 unsuitable environment (e.g. no display)")
+    ap = _Parser(
+        prog="fuzzy-mujoco",
+        description="Adaptive fuzzy control of MIMO plants in MuJoCo (Boulkroune et al., 2009).",
+        epilog="exit codes: 0 completed, 1 internal error, 2 bad input, 3 diverged, 4 interrupted, "
+        "5 unsuitable environment (e.g. no display)",
+    )
     ap.add_argument("--version", action="version", version=f"fuzzy-mujoco {__version__}")
     sub = ap.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
     _add_run_parser(sub)
     val = sub.add_parser("validate", help="check a config and print it fully resolved")
     val.add_argument("config", nargs="?", help="YAML file or packaged experiment; built-in defaults when omitted")
-    val.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a dotted key, as for run")
+    val.add_argument(
+        "--set", dest="sets", action="append", default=[], metavar="KEY=VALUE", help="override a dotted key, as for run"
+    )
     sub.add_parser("configs", help="list the packaged experiments (paper figure, plant, controller, timestep)")
     sub.add_parser("controllers", help="list the available controllers")
     add_inspect_parsers(sub)
@@ -100,8 +137,7 @@ class Progress:
 
     WIDTH = 30
 
-    def __init__(self, enabled: bool, duration: float, clock: Callable[[], float] = time.monotonic,
-                 stream: Any = None):
+    def __init__(self, enabled: bool, duration: float, clock: Callable[[], float] = time.monotonic, stream: Any = None):
         self.enabled = enabled
         self.duration = float(duration)
         self.clock = clock
@@ -117,8 +153,10 @@ class Progress:
         t0, f0 = self._first
         eta = "ETA --" if frac <= f0 else f"ETA {(now - t0) / (frac - f0) * (1.0 - frac):.1f} s"
         n = int(frac * self.WIDTH)
-        return (f"[{'#' * n}{'.' * (self.WIDTH - n)}] {100 * frac:5.1f}%  "
-                f"t = {frac * self.duration:.3g}/{self.duration:.3g} s  {eta}")
+        return (
+            f"[{'#' * n}{'.' * (self.WIDTH - n)}] {100 * frac:5.1f}%  "
+            f"t = {frac * self.duration:.3g}/{self.duration:.3g} s  {eta}"
+        )
 
     def __call__(self, frac: float) -> None:
         if self.enabled:
@@ -169,10 +207,12 @@ def summary_line(result: Any) -> str:
     m, cfg = result.metrics, result.config or {}
     y_unit, u_unit = _units(str(cfg.get("plant", {}).get("type", "")))
     status = result.status + (", not tracking" if result.status == "completed" and not m.get("tracking") else "")
-    line = (f"{status}: t_end = {m['t_end']:.3g} s, tail RMS e = {_fmt(m.get('rms_error_tail'))} {y_unit} "
-            f"(tolerance {m.get('tracking_tolerance', 0.05):g}), peak |u| = {_fmt(m.get('max_abs_torque'))} {u_unit}"
-            f" (after the first step {_fmt(m.get('max_abs_torque_after_first_step'))}), "
-            f"run folder: {result.run_dir}")
+    line = (
+        f"{status}: t_end = {m['t_end']:.3g} s, tail RMS e = {_fmt(m.get('rms_error_tail'))} {y_unit} "
+        f"(tolerance {m.get('tracking_tolerance', 0.05):g}), peak |u| = {_fmt(m.get('max_abs_torque'))} {u_unit}"
+        f" (after the first step {_fmt(m.get('max_abs_torque_after_first_step'))}), "
+        f"run folder: {result.run_dir}"
+    )
     if result.message:
         line += f" ({result.message})"
     return line
@@ -186,8 +226,10 @@ def _rerun_options(args: argparse.Namespace) -> Any:
     if args.rerun is not None:
         mode, *rest = args.rerun
         if len(rest) > (1 if mode == "connect" else 0):
-            raise FuzzyMujocoError(f"--rerun: expected one of off, save, spawn, connect (connect may take a URL), "
-                                   f"got {' '.join(args.rerun)!r}")
+            raise FuzzyMujocoError(
+                f"--rerun: expected one of off, save, spawn, connect (connect may take a URL), "
+                f"got {' '.join(args.rerun)!r}"
+            )
         url = rest[0] if rest else url
     return RerunOptions(mode=mode, url=url, fallback=args.rerun_fallback, bind=args.bind)
 
@@ -214,8 +256,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     rust_log = os.environ.get("RUST_LOG")
     os.environ.setdefault("RUST_LOG", "off")
     try:
-        result = api.run(args.config, sets, out=args.out, runs_root=args.runs_root, rerun=opts,
-                         progress=progress, notice=progress.notice, catch_signals=True)
+        result = api.run(
+            args.config,
+            sets,
+            out=args.out,
+            runs_root=args.runs_root,
+            rerun=opts,
+            progress=progress,
+            notice=progress.notice,
+            catch_signals=True,
+        )
     finally:
         if rust_log is None:
             os.environ.pop("RUST_LOG", None)
@@ -237,8 +287,11 @@ def _print_profile(result: Any, profiler: Any) -> None:
     timing = result.extra.get("timing")
     out = sys.stderr
     n = max(1, int(result.metrics.get("n_steps", 0)))
-    print(f"profile: engine {result.extra.get('engine', 'reference')}, {n} steps, "
-          f"wall {result.wall_time:.3f} s = {1e6 * result.wall_time / n:.2f} us/step", file=out)
+    print(
+        f"profile: engine {result.extra.get('engine', 'reference')}, {n} steps, "
+        f"wall {result.wall_time:.3f} s = {1e6 * result.wall_time / n:.2f} us/step",
+        file=out,
+    )
     for k, v in (timing or {}).items():
         print(f"profile:   {k} = {v:.4g}" if isinstance(v, float) else f"profile:   {k} = {v}", file=out)
     buf = io.StringIO()
@@ -277,8 +330,14 @@ def cmd_controllers(args: argparse.Namespace) -> int:
 
 
 def _handlers() -> dict[str, Callable[[argparse.Namespace], int]]:
-    return {"run": cmd_run, "validate": cmd_validate, "configs": cmd_configs, "controllers": cmd_controllers,
-            **inspect_handlers(), **study_handlers()}
+    return {
+        "run": cmd_run,
+        "validate": cmd_validate,
+        "configs": cmd_configs,
+        "controllers": cmd_controllers,
+        **inspect_handlers(),
+        **study_handlers(),
+    }
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -305,8 +364,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # a bug: one line, the traceback only on request
         if os.environ.get("FUZZY_MUJOCO_DEBUG"):
             raise
-        print(f"fuzzy-mujoco: internal error: {exc.__class__.__name__}: {one_line(str(exc))[:300]} "
-              "(rerun with FUZZY_MUJOCO_DEBUG=1 for the traceback, and please report it)", file=sys.stderr)
+        print(
+            f"fuzzy-mujoco: internal error: {exc.__class__.__name__}: {one_line(str(exc))[:300]} "
+            "(rerun with FUZZY_MUJOCO_DEBUG=1 for the traceback, and please report it)",
+            file=sys.stderr,
+        )
         return EXIT_INTERNAL
 
 

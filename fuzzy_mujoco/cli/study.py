@@ -21,32 +21,62 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``sweep`` and ``compare`` sub-commands to the ``fuzzy-mujoco`` parser."""
     sw = subparsers.add_parser("sweep", help="run a grid / Monte-Carlo study of many runs on all cores or on Ray")
     sw.add_argument("spec", nargs="?", metavar="SPEC.yaml", help="the sweep spec (optional with --resume)")
-    sw.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                    help="grid.KEY=[...], samples.KEY={...}, samples.n=N, seed=S change the spec; any other "
-                         "dotted key overrides the base config of every run")
+    sw.add_argument(
+        "--set",
+        dest="sets",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="grid.KEY=[...], samples.KEY={...}, samples.n=N, seed=S change the spec; any other "
+        "dotted key overrides the base config of every run",
+    )
     sw.add_argument("--out", metavar="DIR", help="the new sweep folder (default: sweeps/<time>-<spec name>)")
     sw.add_argument("--workers", type=int, metavar="N", help="parallel runs (default: all cores)")
-    sw.add_argument("--backend", choices=("local", "ray"), default="local",
-                    help="local processes (default) or Ray tasks")
-    sw.add_argument("--local-mode", choices=("process", "thread"), default=None,
-                    help="local workers as processes (default, measured faster) or threads")
-    sw.add_argument("--ray-address", metavar="ADDR",
-                    help="an existing Ray cluster (e.g. ray://head:10001 or auto); default: a local instance")
+    sw.add_argument(
+        "--backend", choices=("local", "ray"), default="local", help="local processes (default) or Ray tasks"
+    )
+    sw.add_argument(
+        "--local-mode",
+        choices=("process", "thread"),
+        default=None,
+        help="local workers as processes (default, measured faster) or threads",
+    )
+    sw.add_argument(
+        "--ray-address",
+        metavar="ADDR",
+        help="an existing Ray cluster (e.g. ray://head:10001 or auto); default: a local instance",
+    )
     sw.add_argument("--resume", metavar="DIR", help="finish an interrupted sweep: run only its missing runs")
-    sw.add_argument("--rank-by", metavar="METRIC", help="column of the best/worst runs in the summary "
-                    "(default: rank_by of the spec, rms_error_tail.1)")
+    sw.add_argument(
+        "--rank-by",
+        metavar="METRIC",
+        help="column of the best/worst runs in the summary (default: rank_by of the spec, rms_error_tail.1)",
+    )
     sw.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
-    sw.add_argument("--progress", choices=("auto", "on", "off"), default="auto",
-                    help="the progress bar on stderr (auto: when stderr is a terminal)")
+    sw.add_argument(
+        "--progress",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="the progress bar on stderr (auto: when stderr is a terminal)",
+    )
     cp = subparsers.add_parser("compare", help="overlay runs, tabulate their metrics, plot sweeps against parameters")
     cp.add_argument("paths", nargs="+", metavar="RUN_OR_SWEEP", help="run folders and/or sweep folders")
-    cp.add_argument("--by", metavar="KEY", help="label runs by this config key (default: every key that differs); "
-                    "for a sweep, the swept key on the x axis")
-    cp.add_argument("--metric", default=None, metavar="COLUMN",
-                    help="metric of the sweep plots (default: rms_error_tail.1)")
+    cp.add_argument(
+        "--by",
+        metavar="KEY",
+        help="label runs by this config key (default: every key that differs); "
+        "for a sweep, the swept key on the x axis",
+    )
+    cp.add_argument(
+        "--metric", default=None, metavar="COLUMN", help="metric of the sweep plots (default: rms_error_tail.1)"
+    )
     cp.add_argument("--out", metavar="DIR", help="folder for the figures and tables (default: ./compare)")
-    cp.add_argument("--rerun", choices=("off", "save"), default="off",
-                    help="save: also compare.rrd with each run under its own entity prefix")
+    cp.add_argument(
+        "--rerun",
+        choices=("off", "save"),
+        default="off",
+        help="save: also compare.rrd with each run under its own entity prefix",
+    )
 
 
 def _summary(outcome, rank_by: str) -> list[str]:
@@ -54,8 +84,12 @@ def _summary(outcome, rank_by: str) -> list[str]:
     from fuzzy_mujoco.study.results import ResultsTable
 
     counts = ", ".join(f"{v} {k}" for k, v in sorted(outcome.counts.items())) or "no runs"
-    lines = [(f"sweep {outcome.folder}: {sum(outcome.counts.values())}/{outcome.n_runs} runs ({counts}) "
-              f"in {outcome.wall_time:.3g} s")]
+    lines = [
+        (
+            f"sweep {outcome.folder}: {sum(outcome.counts.values())}/{outcome.n_runs} runs ({counts}) "
+            f"in {outcome.wall_time:.3g} s"
+        )
+    ]
     if outcome.missing:
         lines.append(f"stopped with {outcome.missing} runs left: fuzzy-mujoco sweep --resume {outcome.folder}")
     best, worst = outcome.best, outcome.worst
@@ -82,9 +116,17 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from fuzzy_mujoco.study.driver import run_sweep
 
     show = args.progress == "on" or (args.progress == "auto" and sys.stderr.isatty())
-    outcome = run_sweep(args.spec, sets=args.sets, out=args.out, workers=args.workers, backend=args.backend,
-                        ray_address=args.ray_address, resume=args.resume, progress=show and not args.quiet,
-                        local_mode=args.local_mode)
+    outcome = run_sweep(
+        args.spec,
+        sets=args.sets,
+        out=args.out,
+        workers=args.workers,
+        backend=args.backend,
+        ray_address=args.ray_address,
+        resume=args.resume,
+        progress=show and not args.quiet,
+        local_mode=args.local_mode,
+    )
     if not args.quiet:
         print("\n".join(_summary(outcome, args.rank_by or outcome.rank_by)))
     return outcome.exit_code

@@ -60,8 +60,7 @@ def _yaml_message(exc: yaml.YAMLError) -> str:
 def parse_yaml(text: str, source: str, key: str | None = None) -> Any:
     """``text`` parsed by :class:`BoundedLoader`; ConfigError (naming ``source``) for bad or hostile YAML."""
     if len(text) > MAX_CONFIG_BYTES:
-        raise ConfigError(f"is {len(text)} characters; at most {MAX_CONFIG_BYTES} are accepted", key=key,
-                          source=source)
+        raise ConfigError(f"is {len(text)} characters; at most {MAX_CONFIG_BYTES} are accepted", key=key, source=source)
     loader = None
     try:
         loader = BoundedLoader(text)
@@ -91,8 +90,9 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     try:
         size = path.stat().st_size
         if size > MAX_CONFIG_BYTES:
-            raise ConfigError(f"is {size} bytes; a config file may be at most {MAX_CONFIG_BYTES} bytes (1 MiB)",
-                              source=src)
+            raise ConfigError(
+                f"is {size} bytes; a config file may be at most {MAX_CONFIG_BYTES} bytes (1 MiB)", source=src
+            )
         with path.open("rb") as f:
             data = f.read(MAX_CONFIG_BYTES + 1)  # bounded even when the size lies (a device, a pipe)
         if len(data) > MAX_CONFIG_BYTES:

@@ -50,8 +50,17 @@ from fuzzy_mujoco.errors import ConfigError, short_repr
 from fuzzy_mujoco.io.series_store import parse_stride
 
 RERUN_AUTO_PERIOD = schema.RERUN_AUTO_PERIOD
-__all__ = ["ConfigWarning", "config_warnings", "dump_config", "load_config", "parse_override", "plant_info",
-           "read_yaml", "rerun_stride", "resolve_config"]
+__all__ = [
+    "ConfigWarning",
+    "config_warnings",
+    "dump_config",
+    "load_config",
+    "parse_override",
+    "plant_info",
+    "read_yaml",
+    "rerun_stride",
+    "resolve_config",
+]
 
 
 class ConfigWarning(UserWarning):
@@ -85,8 +94,9 @@ def _set(tree: dict, parts: list[str], value: Any, source: str) -> None:
         if nxt is None:
             nxt = node[k] = {}
         if not isinstance(nxt, dict):
-            raise ConfigError("cannot set a key below a value that is not a mapping", key=".".join(parts[: i + 1]),
-                              source=source)
+            raise ConfigError(
+                "cannot set a key below a value that is not a mapping", key=".".join(parts[: i + 1]), source=source
+            )
         node = nxt
     node[parts[-1]] = value
 
@@ -109,12 +119,14 @@ def _owner_hint(path: str, ctrl_type: str, plant_type: str) -> str:
             if any(p == path or path.startswith(p + ".") or p.startswith(path + ".") for p in paths):
                 owners.append(name)
         if owners:
-            return (f"; it belongs to controller.type {' or '.join(owners)}, this config has controller.type "
-                    f"{ctrl_type} (set controller.type: {owners[0]})")
+            return (
+                f"; it belongs to controller.type {' or '.join(owners)}, this config has controller.type "
+                f"{ctrl_type} (set controller.type: {owners[0]})"
+            )
     if path.startswith("plant.params."):
         from fuzzy_mujoco.plants.plant import available_plants, get_plant_class
 
-        param = path[len("plant.params."):].split(".")[0]
+        param = path[len("plant.params.") :].split(".")[0]
         owners = [n for n in available_plants() if n != plant_type and param in get_plant_class(n).PARAM_DEFAULTS]
         if owners:
             return f"; it belongs to plant.type {' or '.join(owners)}, this config has plant.type {plant_type}"
@@ -139,8 +151,10 @@ def _plugins(raw: Mapping[str, Any]) -> tuple[Any, Any]:
         from fuzzy_mujoco.plants.plant import available_plants
 
         known = available_plants()  # built-ins and installed entry points
-        raise ConfigError(f"unknown plant {plant_type!r}{suggest(plant_type, known)}; expected one of "
-                          f"{', '.join(known)}"[:300], key="plant.type") from None
+        raise ConfigError(
+            f"unknown plant {plant_type!r}{suggest(plant_type, known)}; expected one of {', '.join(known)}"[:300],
+            key="plant.type",
+        ) from None
     ctrl_type = ctrl_raw.get("type", "direct")
     if not isinstance(ctrl_type, str):
         raise ConfigError(f"expected a controller name, got {short_repr(ctrl_type)}", key="controller.type")
@@ -161,25 +175,37 @@ def _resolve_timestep(cfg: dict, plant_cls: Any, ctrl_cls: Any) -> None:
         recommended = getattr(ctrl_cls, "RECOMMENDED_TIMESTEP", {}).get(cfg["plant"]["type"])
         sim["timestep"] = float(recommended) if recommended else schema.FALLBACK_TIMESTEP
     if sim["duration"] < sim["timestep"]:
-        raise ConfigError(f"expected at least one physics step: {sim['duration']:g} s is shorter than sim.timestep = "
-                          f"{sim['timestep']:g} s", key="sim.duration")
+        raise ConfigError(
+            f"expected at least one physics step: {sim['duration']:g} s is shorter than sim.timestep = "
+            f"{sim['timestep']:g} s",
+            key="sim.duration",
+        )
     steps = sim["duration"] / sim["timestep"]
     stride = parse_stride(cfg["output"].get("timeseries", "full"))
     rows = steps / stride if stride else 0.0
     what = "every step" if stride == 1 else f"one step in {stride}"
     if rows > schema.MAX_STEPS:
-        raise ConfigError(f"{sim['duration']:g} s at sim.timestep = {sim['timestep']:g} s is {steps:.3g} steps; a run "
-                          f"records {what} (output.timeseries), so at most {schema.MAX_STEPS:,} recorded rows are "
-                          "accepted: record fewer (output.timeseries: every:K or off), shorten the run or lengthen "
-                          "the step", key="sim.duration")
+        raise ConfigError(
+            f"{sim['duration']:g} s at sim.timestep = {sim['timestep']:g} s is {steps:.3g} steps; a run "
+            f"records {what} (output.timeseries), so at most {schema.MAX_STEPS:,} recorded rows are "
+            "accepted: record fewer (output.timeseries: every:K or off), shorten the run or lengthen "
+            "the step",
+            key="sim.duration",
+        )
     if steps > MAX_RUN_STEPS:
-        raise ConfigError(f"{sim['duration']:g} s at sim.timestep = {sim['timestep']:g} s is {steps:.3g} steps; at "
-                          f"most {MAX_RUN_STEPS:,} are accepted: shorten the run or lengthen the step",
-                          key="sim.duration")
+        raise ConfigError(
+            f"{sim['duration']:g} s at sim.timestep = {sim['timestep']:g} s is {steps:.3g} steps; at "
+            f"most {MAX_RUN_STEPS:,} are accepted: shorten the run or lengthen the step",
+            key="sim.duration",
+        )
 
 
-def resolve_config(raw: Mapping[str, Any], source: str = "<defaults>",
-                   notices: list[str] | None = None, base_dir: str | Path | None = None) -> dict[str, Any]:
+def resolve_config(
+    raw: Mapping[str, Any],
+    source: str = "<defaults>",
+    notices: list[str] | None = None,
+    base_dir: str | Path | None = None,
+) -> dict[str, Any]:
     """Validate a raw config tree (file + overrides) and return the fully resolved config.
 
     Parameters
@@ -252,8 +278,12 @@ def config_warnings(cfg: Mapping[str, Any]) -> list[str]:
     if stable is None or dt <= stable:
         return []
     safe = getattr(ctrl_cls, "RECOMMENDED_TIMESTEP", {}).get(plant) or stable
-    return [(f"sim.timestep: {dt:g} s is above the largest stable step of controller {ctrl_cls.name} on the "
-             f"{plant} plant ({stable:g} s); the run may diverge: use sim.timestep={safe:g} (or leave it unset)")]
+    return [
+        (
+            f"sim.timestep: {dt:g} s is above the largest stable step of controller {ctrl_cls.name} on the "
+            f"{plant} plant ({stable:g} s); the run may diverge: use sim.timestep={safe:g} (or leave it unset)"
+        )
+    ]
 
 
 def _check_remote_url(cfg: Mapping[str, Any], path: Any, set_keys: set[str]) -> None:
@@ -262,13 +292,18 @@ def _check_remote_url(cfg: Mapping[str, Any], path: Any, set_keys: set[str]) -> 
     url = out["rerun_url"]
     if path is None or out["rerun"] != "connect" or url is None or "output.rerun_url" in set_keys or is_loopback(url):
         return
-    raise ConfigError(f"{short_repr(url_host(url))} is not this machine, and a config file may not send data off "
-                      "it by itself; pass the URL on the command line: --rerun connect URL (or --set "
-                      "output.rerun_url=URL)", key="output.rerun_url", source=str(path))
+    raise ConfigError(
+        f"{short_repr(url_host(url))} is not this machine, and a config file may not send data off "
+        "it by itself; pass the URL on the command line: --rerun connect URL (or --set "
+        "output.rerun_url=URL)",
+        key="output.rerun_url",
+        source=str(path),
+    )
 
 
-def load_config(path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = (),
-                notices: list[str] | None = None) -> dict[str, Any]:
+def load_config(
+    path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = (), notices: list[str] | None = None
+) -> dict[str, Any]:
     """Defaults ← the YAML file at ``path`` (if any) ← each ``KEY=VALUE`` override; resolved.
 
     Parameters
@@ -293,12 +328,14 @@ def load_config(path: str | Path | None = None, overrides: list[str] | tuple[str
         set_keys.add(".".join(parts))
     found: list[str] = []
     try:
-        cfg = resolve_config(raw, source=source, notices=found,
-                             base_dir=Path(path).parent if path is not None else None)
+        cfg = resolve_config(
+            raw, source=source, notices=found, base_dir=Path(path).parent if path is not None else None
+        )
         _check_remote_url(cfg, path, set_keys)
     except ConfigError as exc:
-        if exc.key and any(exc.key == k or exc.key.startswith((k + ".", k + "[")) or k.startswith(exc.key + ".")
-                           for k in set_keys):
+        if exc.key and any(
+            exc.key == k or exc.key.startswith((k + ".", k + "[")) or k.startswith(exc.key + ".") for k in set_keys
+        ):
             exc.source = "--set"
             exc.args = (str(exc),)
         raise
@@ -338,4 +375,3 @@ def _plain(v: Any) -> Any:
     if isinstance(v, Vec):
         return float(v)
     return v
-

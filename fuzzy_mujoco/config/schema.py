@@ -119,95 +119,274 @@ ARM_UNITS = "rad (arm), plant units (academic)"
 BASE_KEYS: tuple[Key, ...] = (
     Key("plant.type", "arm", "the plant: `arm` (eq. 76), `academic` (eq. 78) or a registered plugin"),
     Key("plant.control_direction", 1, "`-1` flips the sign of G(x) (both actuators' gear for the arm)", rule=(1, -1)),
-    Key("plant.x0", None, "x(0), one number per state entry (arm: [q1, q̇1, q2, q̇2]); default: the plant's",
-        unit="rad, rad/s (arm)", kind="state"),
-    Key("plant.payload.mass", 0.0, "(arm) a point mass in a body fixed at link 2's `end_point` site, written into "
-        "the model before compiling; 0: none (an `events` entry can pick one up later)", unit="kg",
-        rule="nonnegative"),
-    Key("plant.payload.offset", [0.0, 0.0, 0.0], "(arm) where the payload's mass sits from `end_point`, in "
-        "link-2 axes: [x, y] or [x, y, z]", unit="m", kind="any"),
-    Key("sim.duration", paper.DURATION, "simulated time (Figs. 2-7; the paper prints no horizon)", unit="s",
-        rule="positive"),
-    Key("sim.timestep", None, "physics step (the controller runs once per step unless `controller.period`); null: "
+    Key(
+        "plant.x0",
+        None,
+        "x(0), one number per state entry (arm: [q1, q̇1, q2, q̇2]); default: the plant's",
+        unit="rad, rad/s (arm)",
+        kind="state",
+    ),
+    Key(
+        "plant.payload.mass",
+        0.0,
+        "(arm) a point mass in a body fixed at link 2's `end_point` site, written into "
+        "the model before compiling; 0: none (an `events` entry can pick one up later)",
+        unit="kg",
+        rule="nonnegative",
+    ),
+    Key(
+        "plant.payload.offset",
+        [0.0, 0.0, 0.0],
+        "(arm) where the payload's mass sits from `end_point`, in link-2 axes: [x, y] or [x, y, z]",
+        unit="m",
+        kind="any",
+    ),
+    Key(
+        "sim.duration",
+        paper.DURATION,
+        "simulated time (Figs. 2-7; the paper prints no horizon)",
+        unit="s",
+        rule="positive",
+    ),
+    Key(
+        "sim.timestep",
+        None,
+        "physics step (the controller runs once per step unless `controller.period`); null: "
         "the controller's "
         "recommended step for the plant (else 0.001); above its stable step a warning names the safe one",
-        unit="s", kind="number", rule="positive", nullable=True),
+        unit="s",
+        kind="number",
+        rule="positive",
+        nullable=True,
+    ),
     Key("sim.integrator", "Euler", "MuJoCo's integrator (u is held over the step for all of them)", rule=INTEGRATORS),
-    Key("sim.engine", "auto", "`auto` (compiled when supported), `compiled` or `interpreted` (the same chain run "
-        "by CPython); `reference` is the deprecated name of `interpreted`", rule=ENGINES, aliases=ENGINE_ALIASES),
-    Key("sim.divergence_bound", 1.0e6, "a state entry beyond this ends the run as `diverged`", unit=ARM_UNITS,
-        rule="positive"),
-    Key("sim.torque_limit", None, "null, or \\|u_i\\| ≤ limit_i *per output*: the applied torque is clipped (last, "
-        "after `actuator.delay` and `actuator.time_constant`), the command kept as `u_cmd`", unit="N·m (arm)",
-        kind="vec", rule="positive", nullable=True),
-    Key("sim.seed", None, "the base of every random stream of the run whose own seed is null (sensor noise, white "
-        "disturbances; sweeps set it per run); null: 0, so a run stays reproducible", kind="integer", rule="int>=0",
-        nullable=True),
-    Key("reference.type", "sinusoid", "the desired trajectory: `sinusoid` y_di = A sin(ωt + φ) + c, `multisine` "
-        "(`terms`), `step` (`steps`, smoothed) or `file` (a CSV)", rule=REFERENCE_KINDS),
+    Key(
+        "sim.engine",
+        "auto",
+        "`auto` (compiled when supported), `compiled` or `interpreted` (the same chain run "
+        "by CPython); `reference` is the deprecated name of `interpreted`",
+        rule=ENGINES,
+        aliases=ENGINE_ALIASES,
+    ),
+    Key(
+        "sim.divergence_bound",
+        1.0e6,
+        "a state entry beyond this ends the run as `diverged`",
+        unit=ARM_UNITS,
+        rule="positive",
+    ),
+    Key(
+        "sim.torque_limit",
+        None,
+        "null, or \\|u_i\\| ≤ limit_i *per output*: the applied torque is clipped (last, "
+        "after `actuator.delay` and `actuator.time_constant`), the command kept as `u_cmd`",
+        unit="N·m (arm)",
+        kind="vec",
+        rule="positive",
+        nullable=True,
+    ),
+    Key(
+        "sim.seed",
+        None,
+        "the base of every random stream of the run whose own seed is null (sensor noise, white "
+        "disturbances; sweeps set it per run); null: 0, so a run stays reproducible",
+        kind="integer",
+        rule="int>=0",
+        nullable=True,
+    ),
+    Key(
+        "reference.type",
+        "sinusoid",
+        "the desired trajectory: `sinusoid` y_di = A sin(ωt + φ) + c, `multisine` "
+        "(`terms`), `step` (`steps`, smoothed) or `file` (a CSV)",
+        rule=REFERENCE_KINDS,
+    ),
     Key("reference.amplitude", Vec(paper.YD_AMPLITUDE), "A_i, *per output*", unit=ARM_UNITS),
     Key("reference.frequency", Vec(paper.YD_FREQUENCY), "ω_i, *per output*", unit="rad/s"),
     Key("reference.phase", Vec(0.0), "φ_i, *per output*", unit="rad"),
     Key("reference.offset", Vec(0.0), "c_i, *per output* (`sinusoid`, `multisine`)", unit=ARM_UNITS),
-    Key("reference.terms", None, "`multisine`: a list of 1-64 `{amplitude, frequency, phase}` (each *per output*); "
-        "y_d = Σ_k A_k sin(ω_k t + φ_k) + offset", kind="any", nullable=True),
+    Key(
+        "reference.terms",
+        None,
+        "`multisine`: a list of 1-64 `{amplitude, frequency, phase}` (each *per output*); "
+        "y_d = Σ_k A_k sin(ω_k t + φ_k) + offset",
+        kind="any",
+        nullable=True,
+    ),
     Key("reference.initial", Vec(0.0), "`step`: y_d before the first step, *per output*", unit=ARM_UNITS),
-    Key("reference.steps", None, "`step`: a list of 1-10000 `{t, value}` (s; the level reached, *per output*), t "
-        "increasing; each step is smoothed by the filter (a/(s+a))^n", kind="any", nullable=True),
-    Key("reference.filter_order", 3, "`step`: n of the critically damped filter; n ≥ 3 keeps ÿ_d continuous",
-        rule="int>=3"),
+    Key(
+        "reference.steps",
+        None,
+        "`step`: a list of 1-10000 `{t, value}` (s; the level reached, *per output*), t "
+        "increasing; each step is smoothed by the filter (a/(s+a))^n",
+        kind="any",
+        nullable=True,
+    ),
+    Key(
+        "reference.filter_order",
+        3,
+        "`step`: n of the critically damped filter; n ≥ 3 keeps ÿ_d continuous",
+        rule="int>=3",
+    ),
     Key("reference.bandwidth", 10.0, "`step`: a of the filter", unit="rad/s", rule="positive"),
-    Key("reference.file", None, "`file`: a CSV `t, yd1, yd2` (or with `yd1_dot, yd2_dot, yd1_ddot, yd2_ddot`), "
-        "relative to the config's folder, covering [0, sim.duration]", kind="string", nullable=True),
-    Key("reference.smoothing", 0.0, "`file`: α of the cubic smoothing spline (0 interpolates)", unit="s³",
-        rule="nonnegative"),
-    Key("disturbance.type", "square", "`square` (starts at +A), `sinusoid`, `impulse`, `step`, `white` or `none`; "
-        "`disturbance` may also be a list of such terms, summed", rule=DISTURBANCE_KINDS),
-    Key("disturbance.amplitude", Vec(paper.DISTURBANCE_AMPLITUDE), "*per output*; added to each joint torque "
-        "(arm) or acceleration (academic)", unit="N·m (arm)"),
+    Key(
+        "reference.file",
+        None,
+        "`file`: a CSV `t, yd1, yd2` (or with `yd1_dot, yd2_dot, yd1_ddot, yd2_ddot`), "
+        "relative to the config's folder, covering [0, sim.duration]",
+        kind="string",
+        nullable=True,
+    ),
+    Key(
+        "reference.smoothing",
+        0.0,
+        "`file`: α of the cubic smoothing spline (0 interpolates)",
+        unit="s³",
+        rule="nonnegative",
+    ),
+    Key(
+        "disturbance.type",
+        "square",
+        "`square` (starts at +A), `sinusoid`, `impulse`, `step`, `white` or `none`; "
+        "`disturbance` may also be a list of such terms, summed",
+        rule=DISTURBANCE_KINDS,
+    ),
+    Key(
+        "disturbance.amplitude",
+        Vec(paper.DISTURBANCE_AMPLITUDE),
+        "*per output*; added to each joint torque (arm) or acceleration (academic)",
+        unit="N·m (arm)",
+    ),
     Key("disturbance.period", Vec(paper.DISTURBANCE_PERIOD), "*per output*", unit="s", rule="positive"),
-    Key("disturbance.phase", Vec(0.0), "*per output*; `square`: advances the wave by this fraction of a period, "
-        "`sinusoid`: in rad", unit="periods, rad"),
+    Key(
+        "disturbance.phase",
+        Vec(0.0),
+        "*per output*; `square`: advances the wave by this fraction of a period, `sinusoid`: in rad",
+        unit="periods, rad",
+    ),
     Key("disturbance.time", 0.0, "`impulse`: start, `step`: switch-on time", unit="s"),
-    Key("disturbance.width", 1.0e-3, "`impulse`: duration (the impulse is amplitude·width)", unit="s",
-        rule="positive"),
-    Key("disturbance.std", Vec(1.0), "`white`: standard deviation per physics step, *per output* (PSD std²·h)",
-        unit="N·m (arm)", rule="nonnegative"),
-    Key("disturbance.seed", None, "`white`: seed of its stream; null: `sim.seed`", kind="integer", rule="int>=0",
-        nullable=True),
-    Key("sensor.noise.std", 0.0, "additive Gaussian noise on the state the controller sees: one number or one per "
-        "state entry (arm: [q1, q̇1, q2, q̇2])", unit="rad, rad/s (arm)", kind="per_state", rule="nonnegative"),
-    Key("sensor.noise.seed", None, "seed of the sensor noise; null: `sim.seed` (set per run by a sweep)",
-        kind="integer", rule="int>=0", nullable=True),
-    Key("sensor.quantization", None, "encoder resolution *per output* (0: that output exact), after the noise: "
-        "q_s = res·round(q/res); null: none", unit="rad per count (arm)", kind="vec", rule="nonnegative",
-        nullable=True),
-    Key("sensor.velocity", "measured", "`measured`: q̇ plus its own noise; `difference`: the filtered difference of "
-        "the sensed angle over the controller period", rule=VELOCITY_MODES),
-    Key("sensor.velocity_cutoff", None, "`difference`: cutoff of its first-order low-pass; null: the raw "
-        "difference", unit="Hz", kind="number", rule="positive", nullable=True),
+    Key("disturbance.width", 1.0e-3, "`impulse`: duration (the impulse is amplitude·width)", unit="s", rule="positive"),
+    Key(
+        "disturbance.std",
+        Vec(1.0),
+        "`white`: standard deviation per physics step, *per output* (PSD std²·h)",
+        unit="N·m (arm)",
+        rule="nonnegative",
+    ),
+    Key(
+        "disturbance.seed",
+        None,
+        "`white`: seed of its stream; null: `sim.seed`",
+        kind="integer",
+        rule="int>=0",
+        nullable=True,
+    ),
+    Key(
+        "sensor.noise.std",
+        0.0,
+        "additive Gaussian noise on the state the controller sees: one number or one per "
+        "state entry (arm: [q1, q̇1, q2, q̇2])",
+        unit="rad, rad/s (arm)",
+        kind="per_state",
+        rule="nonnegative",
+    ),
+    Key(
+        "sensor.noise.seed",
+        None,
+        "seed of the sensor noise; null: `sim.seed` (set per run by a sweep)",
+        kind="integer",
+        rule="int>=0",
+        nullable=True,
+    ),
+    Key(
+        "sensor.quantization",
+        None,
+        "encoder resolution *per output* (0: that output exact), after the noise: q_s = res·round(q/res); null: none",
+        unit="rad per count (arm)",
+        kind="vec",
+        rule="nonnegative",
+        nullable=True,
+    ),
+    Key(
+        "sensor.velocity",
+        "measured",
+        "`measured`: q̇ plus its own noise; `difference`: the filtered difference of "
+        "the sensed angle over the controller period",
+        rule=VELOCITY_MODES,
+    ),
+    Key(
+        "sensor.velocity_cutoff",
+        None,
+        "`difference`: cutoff of its first-order low-pass; null: the raw difference",
+        unit="Hz",
+        kind="number",
+        rule="positive",
+        nullable=True,
+    ),
     Key("controller.type", "direct", "a registered controller (`fuzzy-mujoco controllers`); its keys follow"),
-    Key("controller.period", None, "controller update period, a multiple of `sim.timestep`: u is held in between "
-        "(zero-order hold), the adaptive state advances once per update; null: every step", unit="s",
-        kind="number", rule="positive", nullable=True),
-    Key("actuator.delay", 0.0, "command delay, a multiple of `sim.timestep`: a FIFO that applies zeros until the "
-        "first command arrives", unit="s", rule="nonnegative"),
-    Key("actuator.time_constant", 0.0, "first-order motor lag τ (exact discretisation); 0: none", unit="s",
-        rule="nonnegative"),
-    Key("events", [], "`[{t: s, set: {key: value}}, ...]`: change `plant.payload.*` or `plant.params.{damping, "
+    Key(
+        "controller.period",
+        None,
+        "controller update period, a multiple of `sim.timestep`: u is held in between "
+        "(zero-order hold), the adaptive state advances once per update; null: every step",
+        unit="s",
+        kind="number",
+        rule="positive",
+        nullable=True,
+    ),
+    Key(
+        "actuator.delay",
+        0.0,
+        "command delay, a multiple of `sim.timestep`: a FIFO that applies zeros until the first command arrives",
+        unit="s",
+        rule="nonnegative",
+    ),
+    Key(
+        "actuator.time_constant",
+        0.0,
+        "first-order motor lag τ (exact discretisation); 0: none",
+        unit="s",
+        rule="nonnegative",
+    ),
+    Key(
+        "events",
+        [],
+        "`[{t: s, set: {key: value}}, ...]`: change `plant.payload.*` or `plant.params.{damping, "
         "frictionloss, armature, m1, me, I1, Ie}` at the first step at or after t, without recompiling (arm)",
-        kind="any"),
-    Key("metrics.tracking_tolerance", 0.05, "a completed run whose tail RMS error exceeds this is `not tracking`",
-        unit=ARM_UNITS, rule="positive"),
+        kind="any",
+    ),
+    Key(
+        "metrics.tracking_tolerance",
+        0.05,
+        "a completed run whose tail RMS error exceeds this is `not tracking`",
+        unit=ARM_UNITS,
+        rule="positive",
+    ),
     Key("output.rerun", "off", "as `--rerun`", rule=RERUN_MODES),
-    Key("output.rerun_url", None, "with `connect`: the viewer's URL; null: rerun's local default. A host other "
-        "than loopback is accepted only from the command line", kind="url", nullable=True),
-    Key("output.rerun_every", "auto", "stream every k-th step to rerun; `auto`: at most 1 kHz of simulated time "
-        "(the `.npz` follows `output.timeseries`)", kind="stride", nullable=True),
+    Key(
+        "output.rerun_url",
+        None,
+        "with `connect`: the viewer's URL; null: rerun's local default. A host other "
+        "than loopback is accepted only from the command line",
+        kind="url",
+        nullable=True,
+    ),
+    Key(
+        "output.rerun_every",
+        "auto",
+        "stream every k-th step to rerun; `auto`: at most 1 kHz of simulated time "
+        "(the `.npz` follows `output.timeseries`)",
+        kind="stride",
+        nullable=True,
+    ),
     Key("output.progress", "auto", "progress bar: `auto` (on a terminal), `on`, `off`", rule=("auto", "on", "off")),
-    Key("output.timeseries", "full", "what `timeseries.npz` keeps: `full` (every step), `every:K` (every K-th step) "
+    Key(
+        "output.timeseries",
+        "full",
+        "what `timeseries.npz` keeps: `full` (every step), `every:K` (every K-th step) "
         "or `off` (no series); the metrics see every step either way. Sweeps: metrics only unless set",
-        kind="timeseries"),
+        kind="timeseries",
+    ),
     Key("output.compress", False, "deflate `timeseries.npz` (zlib level 1; `numpy.load` reads it either way)"),
 )
 
@@ -218,23 +397,42 @@ BUILTIN_DOCS: dict[str, dict[str, tuple[str, str]]] = {
         "lambda": ("λ_i of eq. 5, *per output*", "1/s"),
         "k1": ("k1i of eq. 39, *per output*", ""),
         "k0": ("k0i of eq. 39, *per output*", ""),
-        "kp": ("proportional gain, *per output*; for `computed_torque` the acceleration gain K_p (1/s²) of "
-               "ë + K_d ė + K_p e = 0", "N·m/rad (arm)"),
-        "kd": ("derivative gain, *per output*; for `computed_torque` the acceleration gain K_d (1/s) of "
-               "ë + K_d ė + K_p e = 0", "N·m·s/rad (arm)"),
-        "bound": (("the known bound on the uncertainty Δ_i = (M − M̂)q̈_r + (C − Ĉ)q̇_r − d + τ_friction (model "
-                   "error, disturbance, friction); S reaches its boundary layer when bound_i ≥ sup\\|Δ_i\\| "
-                   "(academic plant, exact eq. 79 model: Δ = −d), *per output*"), "N·m (arm)"),
+        "kp": (
+            "proportional gain, *per output*; for `computed_torque` the acceleration gain K_p (1/s²) of "
+            "ë + K_d ė + K_p e = 0",
+            "N·m/rad (arm)",
+        ),
+        "kd": (
+            "derivative gain, *per output*; for `computed_torque` the acceleration gain K_d (1/s) of "
+            "ë + K_d ė + K_p e = 0",
+            "N·m·s/rad (arm)",
+        ),
+        "bound": (
+            (
+                "the known bound on the uncertainty Δ_i = (M − M̂)q̈_r + (C − Ĉ)q̇_r − d + τ_friction (model "
+                "error, disturbance, friction); S reaches its boundary layer when bound_i ≥ sup\\|Δ_i\\| "
+                "(academic plant, exact eq. 79 model: Δ = −d), *per output*"
+            ),
+            "N·m (arm)",
+        ),
         "eta": ("reaching margin η_i; the switching gain is K_i = bound_i + eta_i, *per output*", "N·m (arm)"),
-        "phi": ("boundary-layer width Φ_i on S (sat(S/Φ)); ultimately \\|e_i\\| ≤ Φ_i/λ_i, *per output*",
-                "rad/s (arm)"),
-        **{f"nominal.{name}": (f"the arm model M̂, Ĉ (eq. 76) of `smc`: {doc}", unit) for name, (doc, unit) in (
-            ("m1", ("mass of link 1", "kg")), ("me", ("mass of link 2 with its load", "kg")),
-            ("l1", ("length of link 1", "m")), ("lc1", ("shoulder to link 1's centre of mass", "m")),
-            ("lce", ("elbow to link 2's centre of mass", "m")),
-            ("I1", ("inertia of link 1 about its centre of mass", "kg·m²")),
-            ("Ie", ("inertia of link 2 about its centre of mass", "kg·m²")),
-            ("delta_e_deg", ("angle of link 2's centre of mass from the link axis", "deg")))},
+        "phi": (
+            "boundary-layer width Φ_i on S (sat(S/Φ)); ultimately \\|e_i\\| ≤ Φ_i/λ_i, *per output*",
+            "rad/s (arm)",
+        ),
+        **{
+            f"nominal.{name}": (f"the arm model M̂, Ĉ (eq. 76) of `smc`: {doc}", unit)
+            for name, (doc, unit) in (
+                ("m1", ("mass of link 1", "kg")),
+                ("me", ("mass of link 2 with its load", "kg")),
+                ("l1", ("length of link 1", "m")),
+                ("lc1", ("shoulder to link 1's centre of mass", "m")),
+                ("lce", ("elbow to link 2's centre of mass", "m")),
+                ("I1", ("inertia of link 1 about its centre of mass", "kg·m²")),
+                ("Ie", ("inertia of link 2 about its centre of mass", "kg·m²")),
+                ("delta_e_deg", ("angle of link 2's centre of mass from the link axis", "deg")),
+            )
+        },
         "robust.type": ("`sign` (the paper's), or Remark 9(a)'s `tanh`, `sat`, `arctan`, `ratio` (S/(ε+\\|S\\|))", ""),
         "robust.k": ("slope k_ri of the smooth replacements", ""),
         "robust.eps": ("ε_ri of the smooth replacements", ""),
@@ -244,17 +442,29 @@ BUILTIN_DOCS: dict[str, dict[str, tuple[str, str]]] = {
         "adaptation.gamma1": ("γ1i of eq. 42 (proportional gain), *per output*", ""),
         "adaptation.sigma": ("σ_i of eq. 42 (e-modification), *per output*", ""),
         "adaptation.theta0": ("initial value of every entry of the integral part of θ (Remark 3)", ""),
-        "fuzzy.inputs": (("one list of input names per output: state names, `e1`, `ed1`, `S1`, `v1`, `yd1`, and "
-                          "for the indirect schemes `u2..up`; null: the controller's default (Section 5.1)"), ""),
+        "fuzzy.inputs": (
+            (
+                "one list of input names per output: state names, `e1`, `ed1`, `S1`, `v1`, `yd1`, and "
+                "for the indirect schemes `u2..up`; null: the controller's default (Section 5.1)"
+            ),
+            "",
+        ),
         "fuzzy.universe.lo": ("lower end of every input's universe", ARM_UNITS),
         "fuzzy.universe.hi": ("upper end of every input's universe", ARM_UNITS),
         "fuzzy.universe.n_sets": ("fuzzy sets per input (flat shoulders at both ends)", ""),
         "fuzzy.universe.kind": ("membership functions: `triangular` or `gaussian`", ""),
-        "fuzzy.universes": (("per input NAME, overrides of any key of `universe` (control inputs default to "
-                             "[-25, 25])"), ""),
+        "fuzzy.universes": (
+            ("per input NAME, overrides of any key of `universe` (control inputs default to [-25, 25])"),
+            "",
+        ),
         "D": ("the diagonal of D, each ±1 (eq. 63, Lemma 2)", ""),
-        "zbar": (("default fuzzy inputs when `fuzzy.inputs` is null: `paper`: z̄_i = [x, u_{i+1..p}] (Section "
-                  "5.1(b)); `x`: the state (Remark 5); `x_E`: the state and e_i, ė_i"), ""),
+        "zbar": (
+            (
+                "default fuzzy inputs when `fuzzy.inputs` is null: `paper`: z̄_i = [x, u_{i+1..p}] (Section "
+                "5.1(b)); `x`: the state (Remark 5); `x_E`: the state and e_i, ė_i"
+            ),
+            "",
+        ),
         "nussbaum.choice": ("Table 1's sign choice, 1-4", ""),
         "nussbaum.function": ("`N1`..`N4` or the sine variants `N1s`..`N4s` (N3 = cos(πζ/2)e^{ζ²}, eq. 68)", ""),
         "nussbaum.zeta0": ("ζ(0) (chosen; the paper prints none)", ""),
@@ -287,8 +497,13 @@ def _flatten(tree: Mapping[str, Any], prefix: str = "") -> Iterable[tuple[str, A
             yield rel, v
 
 
-def plugin_keys(prefix: str, defaults: Mapping[str, Any], constraints: Mapping[str, Any],
-                docs: Mapping[str, str] | None = None, units: Mapping[str, str] | None = None) -> list[Key]:
+def plugin_keys(
+    prefix: str,
+    defaults: Mapping[str, Any],
+    constraints: Mapping[str, Any],
+    docs: Mapping[str, str] | None = None,
+    units: Mapping[str, str] | None = None,
+) -> list[Key]:
     """The :class:`Key` entries of a plugin's defaults below ``prefix`` (``controller`` or ``plant.params``)."""
     docs, units = dict(docs or {}), dict(units or {})
     fallback = BUILTIN_DOCS.get(prefix, {})
@@ -299,23 +514,42 @@ def plugin_keys(prefix: str, defaults: Mapping[str, Any], constraints: Mapping[s
         template = default.template if isinstance(default, MapOf) else BUILTIN_TEMPLATES.get(path, "")
         if isinstance(default, MapOf):
             template = path.rsplit(".", 1)[0] + "." + template
-        keys.append(Key(path, default, docs.get(rel, doc), unit=units.get(rel, unit), rule=constraints.get(rel),
-                        kind="map_of" if template else "", template=template))
+        keys.append(
+            Key(
+                path,
+                default,
+                docs.get(rel, doc),
+                unit=units.get(rel, unit),
+                rule=constraints.get(rel),
+                kind="map_of" if template else "",
+                template=template,
+            )
+        )
     return keys
 
 
 def controller_keys(ctrl_cls: Any) -> list[Key]:
     """The keys below ``controller.`` of a controller class (beside ``controller.type``)."""
-    return plugin_keys("controller", ctrl_cls.DEFAULTS, getattr(ctrl_cls, "CONSTRAINTS", {}),
-                       getattr(ctrl_cls, "DOCS", None), getattr(ctrl_cls, "UNITS", None))
+    return plugin_keys(
+        "controller",
+        ctrl_cls.DEFAULTS,
+        getattr(ctrl_cls, "CONSTRAINTS", {}),
+        getattr(ctrl_cls, "DOCS", None),
+        getattr(ctrl_cls, "UNITS", None),
+    )
 
 
 def plant_keys(plant_cls: Any) -> list[Key]:
     """The keys below ``plant.params.`` of a plant class; a plant without parameters has one free-form key."""
     if not plant_cls.PARAM_DEFAULTS:
         return [Key("plant.params", {}, "the plant's physical parameters (this plant has none)", kind="mapping")]
-    return plugin_keys("plant.params", plant_cls.PARAM_DEFAULTS, plant_cls.PARAM_CONSTRAINTS,
-                       getattr(plant_cls, "PARAM_DOCS", None), getattr(plant_cls, "PARAM_UNITS", None))
+    return plugin_keys(
+        "plant.params",
+        plant_cls.PARAM_DEFAULTS,
+        plant_cls.PARAM_CONSTRAINTS,
+        getattr(plant_cls, "PARAM_DOCS", None),
+        getattr(plant_cls, "PARAM_UNITS", None),
+    )
 
 
 def config_keys(plant_cls: Any, ctrl_cls: Any) -> list[Key]:

@@ -115,8 +115,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{path}: no schema-table markers", file=sys.stderr)
             return 2
         if args.check and readme_table(text) != table:
-            print(f"{path}: the key table is out of date; run python -m fuzzy_mujoco.config.schema --write {path}",
-                  file=sys.stderr)
+            print(
+                f"{path}: the key table is out of date; run python -m fuzzy_mujoco.config.schema --write {path}",
+                file=sys.stderr,
+            )
             return 1
         if args.write:
             Path(path).write_text(_BLOCK.sub(lambda m: table, text, count=1), encoding="utf-8")

@@ -33,15 +33,17 @@ def pop_disturbance_list(raw: Any) -> list[Any] | None:
 def check_disturbance_list(terms: list[Any], keys: Mapping[str, Any], ctx: Context) -> list[dict[str, Any]]:
     """Each term of a list-form ``disturbance``, complete (its defaults filled in) and checked."""
     if not terms or len(terms) > MAX_DISTURBANCE_TERMS:
-        raise ConfigError(f"expected a mapping or a list of 1 to {MAX_DISTURBANCE_TERMS} mappings, got "
-                          f"{len(terms)} terms", key="disturbance")
+        raise ConfigError(
+            f"expected a mapping or a list of 1 to {MAX_DISTURBANCE_TERMS} mappings, got {len(terms)} terms",
+            key="disturbance",
+        )
     out = []
     for j, term in enumerate(terms):
         try:
             out.append(validate(term, keys["disturbance"], ctx, f"disturbance[{j}]"))
         except ConfigError as exc:  # a value error names the schema key: name the term instead
             if exc.key and exc.key.startswith("disturbance."):
-                exc.key = f"disturbance[{j}]" + exc.key[len("disturbance"):]
+                exc.key = f"disturbance[{j}]" + exc.key[len("disturbance") :]
                 exc.args = (str(exc),)
             raise
     return out
@@ -62,8 +64,14 @@ def check_stages(cfg: dict[str, Any], degrees: tuple[int, ...]) -> None:
     from fuzzy_mujoco.sim.sensors import make_sensor
 
     dt, p = float(cfg["sim"]["timestep"]), len(degrees)
-    act = make_actuator(cfg["controller"].get("period"), cfg["actuator"]["delay"], cfg["actuator"]["time_constant"],
-                        cfg["sim"].get("torque_limit"), p, dt)
+    act = make_actuator(
+        cfg["controller"].get("period"),
+        cfg["actuator"]["delay"],
+        cfg["actuator"]["time_constant"],
+        cfg["sim"].get("torque_limit"),
+        p,
+        dt,
+    )
     sensor = cfg["sensor"]
     if sensor["noise"]["std"] != 0.0 or sensor["quantization"] is not None or sensor["velocity"] != "measured":
         make_sensor(sensor, degrees, dt * act.period, 0)
@@ -81,8 +89,11 @@ def _check_unmodelled(cfg: dict[str, Any]) -> None:
     """Payload, joint terms and events: the arm only; the events scheduled on the model they will change."""
     if cfg["plant"]["type"] != "arm":
         which = "events" if cfg.get("events") else "plant.payload.mass"
-        raise ConfigError(f"unmodelled dynamics and events are available for plant.type arm only, not "
-                          f"{short_repr(cfg['plant']['type'])}", key=which)
+        raise ConfigError(
+            f"unmodelled dynamics and events are available for plant.type arm only, not "
+            f"{short_repr(cfg['plant']['type'])}",
+            key=which,
+        )
     from fuzzy_mujoco.plants.unmodelled import (
         _offset,
         event_schedule,

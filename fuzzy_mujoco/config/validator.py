@@ -97,8 +97,9 @@ def _vec(value: Any, key: Key, ctx: Context) -> list[float]:
     value = [numeric_text(v) for v in value] if isinstance(value, list) else numeric_text(value)
     vals = [value] * ctx.p if is_number(value) else value
     if not isinstance(vals, list) or not all(is_number(v) for v in vals):
-        raise ConfigError(f"expected a number or a list of one number per output, got {short_repr(value)}",
-                          key=key.path)
+        raise ConfigError(
+            f"expected a number or a list of one number per output, got {short_repr(value)}", key=key.path
+        )
     if len(vals) != ctx.p:
         raise ConfigError(f"expected {ctx.p} values (one per output), got {len(vals)}", key=key.path)
     out = [float(v) for v in vals]
@@ -121,8 +122,10 @@ def _per_state(value: Any, key: Key, ctx: Context) -> float | list[float]:
         return float(value)
     n = ctx.n_state
     if not (isinstance(value, list) and len(value) == n and all(is_number(v) and math.isfinite(v) for v in value)):
-        raise ConfigError(f"expected a number or a list of {n} finite numbers (one per state entry), got "
-                          f"{short_repr(value)}", key=key.path)
+        raise ConfigError(
+            f"expected a number or a list of {n} finite numbers (one per state entry), got {short_repr(value)}",
+            key=key.path,
+        )
     return [float(v) for v in value]
 
 
@@ -144,8 +147,9 @@ def _timeseries(value: Any, key: Key, ctx: Context) -> str:
             raise ValueError(value)
         k = parse_stride(value)
     except ValueError:
-        raise ConfigError(f"expected full, off or every:K with an integer K >= 1, got {short_repr(value)}",
-                          key=key.path) from None
+        raise ConfigError(
+            f"expected full, off or every:K with an integer K >= 1, got {short_repr(value)}", key=key.path
+        ) from None
     return "off" if k == 0 else ("full" if k == 1 and value != "every:1" else f"every:{k}")
 
 
@@ -159,8 +163,9 @@ def url_host(url: str) -> str | None:
 
 def _url(value: Any, key: Key, ctx: Context) -> str:
     if not isinstance(value, str) or not url_host(value):
-        raise ConfigError(f"expected a URL like rerun+http://127.0.0.1:9876/proxy, got {short_repr(value)}",
-                          key=key.path)
+        raise ConfigError(
+            f"expected a URL like rerun+http://127.0.0.1:9876/proxy, got {short_repr(value)}", key=key.path
+        )
     return value
 
 
@@ -175,8 +180,9 @@ def _map_of(value: Any, key: Key, ctx: Context) -> dict[str, Any]:
     template = lookup(ctx.tree, key.template)
     names = ", ".join(template) if isinstance(template, dict) else ""
     if not isinstance(value, dict):
-        raise ConfigError(f"expected a mapping of names to mappings with {names}, got {short_repr(value)}",
-                          key=key.path)
+        raise ConfigError(
+            f"expected a mapping of names to mappings with {names}, got {short_repr(value)}", key=key.path
+        )
     out = {}
     for name, entry in value.items():
         where = f"{key.path}.{name}"
@@ -186,16 +192,27 @@ def _map_of(value: Any, key: Key, ctx: Context) -> dict[str, Any]:
             raise ConfigError(f"expected a mapping with {names}, got {short_repr(entry)}", key=where)
         for k in entry:
             if k not in template:
-                raise ConfigError(f"unknown key {short_repr(k)}{suggest(str(k), list(template))}; expected {names}",
-                                  key=where)
+                raise ConfigError(
+                    f"unknown key {short_repr(k)}{suggest(str(k), list(template))}; expected {names}", key=where
+                )
         out[name] = {k: check_value(v, template[k], ctx, f"{where}.{k}") for k, v in entry.items()}
     return out
 
 
 _KINDS: dict[str, Callable[[Any, Key, Context], Any]] = {
-    "number": _number, "integer": _integer, "bool": _bool, "string": _string, "vec": _vec, "state": _state,
+    "number": _number,
+    "integer": _integer,
+    "bool": _bool,
+    "string": _string,
+    "vec": _vec,
+    "state": _state,
     "per_state": _per_state,
-    "stride": _stride, "timeseries": _timeseries, "url": _url, "mapping": _mapping, "any": _mapping, "map_of": _map_of,
+    "stride": _stride,
+    "timeseries": _timeseries,
+    "url": _url,
+    "mapping": _mapping,
+    "any": _mapping,
+    "map_of": _map_of,
 }
 
 

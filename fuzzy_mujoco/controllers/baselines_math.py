@@ -56,12 +56,12 @@ import mujoco
 import numpy as np
 from numba.extending import overload
 
-from fuzzy_mujoco.plants.arm import ArmParams, arm_coefficients
-from fuzzy_mujoco.sim.trajectories import reference_eval
-
 from fuzzy_mujoco.jit import call_void_pp as _call_void_pp
 from fuzzy_mujoco.jit import helper as _jit
 from fuzzy_mujoco.jit import stage as _stage
+from fuzzy_mujoco.plants.arm import ArmParams, arm_coefficients
+from fuzzy_mujoco.sim.trajectories import reference_eval
+
 _MJ_INVERSE: int | None = None
 _CFUNCS: dict[int, object] = {}
 
@@ -82,6 +82,7 @@ def call_c_pp(fn: int, a: int, b: int) -> None:
 def _call_c_pp_compiled(fn, a, b):
     def impl(fn, a, b):
         _call_void_pp(fn, a, b)
+
     return impl
 
 
@@ -101,8 +102,16 @@ def mj_inverse_address() -> int:
     return _MJ_INVERSE
 
 
-def computed_torque(model: mujoco.MjModel, scratch: mujoco.MjData, q: np.ndarray, qd: np.ndarray,
-                    ref: np.ndarray, kp: np.ndarray, kd: np.ndarray, gear: float = 1.0) -> np.ndarray:
+def computed_torque(
+    model: mujoco.MjModel,
+    scratch: mujoco.MjData,
+    q: np.ndarray,
+    qd: np.ndarray,
+    ref: np.ndarray,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    gear: float = 1.0,
+) -> np.ndarray:
     """Motor command (N·m) of computed torque, by ``mujoco.mj_inverse`` on ``scratch`` (Python path)."""
     scratch.qpos[:] = q
     scratch.qvel[:] = qd
@@ -117,14 +126,24 @@ and the scratch data's addresses, the scratch arrays (views into its C memory), 
 K_d (1/s) per joint, and the gear (±1)."""
 
 
-def make_computed_torque(model: mujoco.MjModel, kp: Sequence[float], kd: Sequence[float],
-                         gear: float = 1.0) -> tuple[CTParams, mujoco.MjData]:
+def make_computed_torque(
+    model: mujoco.MjModel, kp: Sequence[float], kd: Sequence[float], gear: float = 1.0
+) -> tuple[CTParams, mujoco.MjData]:
     """CTParams over a fresh scratch MjData; keep the returned MjData alive as long as the params."""
     scratch = mujoco.MjData(model)
     n = model.nv
-    params = CTParams(mj_inverse_address(), model._address, scratch._address, scratch.qpos, scratch.qvel,
-                      scratch.qacc, scratch.qfrc_inverse, np.broadcast_to(np.asarray(kp, float), n).copy(),
-                      np.broadcast_to(np.asarray(kd, float), n).copy(), float(gear))
+    params = CTParams(
+        mj_inverse_address(),
+        model._address,
+        scratch._address,
+        scratch.qpos,
+        scratch.qvel,
+        scratch.qacc,
+        scratch.qfrc_inverse,
+        np.broadcast_to(np.asarray(kp, float), n).copy(),
+        np.broadcast_to(np.asarray(kd, float), n).copy(),
+        float(gear),
+    )
     return params, scratch
 
 
@@ -145,8 +164,9 @@ SMCParams.__doc__ = """Parameters of :func:`smc_stage`: nominal â1..â4 (4,) of
 K (2,) (N·m), Φ (2,) (rad/s), gear (±1)."""
 
 
-def make_smc(nominal: ArmParams, lam: Sequence[float], k: Sequence[float], phi: Sequence[float],
-             gear: float = 1.0) -> SMCParams:
+def make_smc(
+    nominal: ArmParams, lam: Sequence[float], k: Sequence[float], phi: Sequence[float], gear: float = 1.0
+) -> SMCParams:
     """SMCParams from the controller's nominal arm parameters and its gains."""
     vec = [np.broadcast_to(np.asarray(v, float), 2).copy() for v in (lam, k, phi)]
     return SMCParams(np.array(arm_coefficients(nominal)), vec[0], vec[1], vec[2], float(gear))
@@ -189,8 +209,9 @@ run's RefParams ``ref`` and scratch ``yd`` (3, p), ``q``, ``qd`` (p,), and the i
 def make_baseline(law, ref, pos: Sequence[int], vel: Sequence[int]) -> BaselineParams:
     """BaselineParams of ``law`` over the reference ``ref`` with the state layout ``pos``, ``vel``."""
     p = len(pos)
-    return BaselineParams(law, ref, np.zeros((3, p)), np.zeros(p), np.zeros(p),
-                          np.asarray(pos, np.int64), np.asarray(vel, np.int64))
+    return BaselineParams(
+        law, ref, np.zeros((3, p)), np.zeros(p), np.zeros(p), np.asarray(pos, np.int64), np.asarray(vel, np.int64)
+    )
 
 
 @_jit

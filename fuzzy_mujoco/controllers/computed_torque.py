@@ -100,15 +100,18 @@ class ComputedTorqueController(Controller):
     @classmethod
     def resolve(cls, cfg: dict[str, Any], info: PlantInfo) -> dict[str, Any]:
         if tuple(info.state_names) not in (ARM_STATE, ACADEMIC_STATE):
-            raise ConfigError("computed_torque needs the plant's inverse dynamics; it supports plant.type arm "
-                              "and academic only", key="controller.type")
+            raise ConfigError(
+                "computed_torque needs the plant's inverse dynamics; it supports plant.type arm and academic only",
+                key="controller.type",
+            )
         return cfg
 
     def bind_run(self, plant: Any, yd: np.ndarray) -> None:
         """Called by the run before :meth:`build`: the true plant and the chain's reference rows (r+1, p)."""
         if not isinstance(plant, (ArmPlant, AcademicPlant)):
-            raise ConfigError(f"computed_torque supports plant.type arm and academic, not {plant.name!r}",
-                              key="controller.type")
+            raise ConfigError(
+                f"computed_torque supports plant.type arm and academic, not {plant.name!r}", key="controller.type"
+            )
         self._plant, self._yd = plant, yd
 
     def build(self) -> ControllerStages:
@@ -119,9 +122,15 @@ class ComputedTorqueController(Controller):
         gear = 1.0 if academic else float(plant.control_direction)
         law, self._scratch = make_computed_torque(plant.model, self.cfg["kp"], self.cfg["kd"], gear)
         info, p = self.info, self.info.p
-        params = CTChainParams(law, self._yd, np.zeros(p), np.zeros(p), np.zeros(p),
-                               np.array([info.signal_index("x", 2 * i) for i in range(p)], np.int64),
-                               np.array([info.signal_index("x", 2 * i + 1) for i in range(p)], np.int64),
-                               float(plant.control_direction))
+        params = CTChainParams(
+            law,
+            self._yd,
+            np.zeros(p),
+            np.zeros(p),
+            np.zeros(p),
+            np.array([info.signal_index("x", 2 * i) for i in range(p)], np.int64),
+            np.array([info.signal_index("x", 2 * i + 1) for i in range(p)], np.int64),
+            float(plant.control_direction),
+        )
         torque = ct_academic_torque if academic else ct_arm_torque
         return ControllerStages(torque, no_advance, params, np.zeros(1), ())

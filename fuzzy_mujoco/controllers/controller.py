@@ -135,7 +135,7 @@ def _flatten(diagnostics: tuple[tuple[str, tuple[int, ...]], ...], diag: np.ndar
     k = 0
     for name, shape in diagnostics:
         n = int(np.prod(shape, dtype=int))
-        out[name] = diag[k: k + n].reshape(shape).copy() if shape else float(diag[k])
+        out[name] = diag[k : k + n].reshape(shape).copy() if shape else float(diag[k])
         k += n
     return out
 

@@ -18,6 +18,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from fuzzy_mujoco.config.schema import MapOf, Vec  # the markers live with the schema; Vec is re-exported
 from fuzzy_mujoco.controllers.controller import Controller, ControllerStages, PlantInfo
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import helper, interpreted, stage
@@ -42,7 +43,6 @@ from fuzzy_mujoco.paper.fuzzy_basis import (
 )
 from fuzzy_mujoco.paper.robust_terms import ROBUST_KINDS, robust_value
 from fuzzy_mujoco.paper.section5 import N_SETS, STATE_UNIVERSE, U_UNIVERSE
-from fuzzy_mujoco.config.schema import MapOf, Vec  # the markers live with the schema; Vec is re-exported
 
 _OBS_SIGNALS = {"e": "e", "ed": "e_dot", "S": "S", "v": "v", "yd": "yd"}
 _NAME = re.compile(r"^(e|ed|S|v|yd|u|x)([1-9][0-9]*)$")
@@ -54,8 +54,13 @@ FUZZY_DEFAULTS: dict[str, Any] = {
     "k0": Vec(paper.EX1_C1_K0),  # k0i of eq. 39
     "robust": {"type": "sign", "k": 10.0, "eps": 0.01},  # Remark 9(a)
     "k0_adaptive": {"enabled": False, "gamma2": Vec(1.0)},  # Remark 9(b): k̇0i = γ2i |S_i|
-    "adaptation": {"gamma0": Vec(paper.EX1_C1_GAMMA0), "gamma1": Vec(paper.EX1_C1_GAMMA1),
-                   "sigma": Vec(paper.EX1_C1_SIGMA), "theta0": 0.0, "theta0_mode": "integral"},
+    "adaptation": {
+        "gamma0": Vec(paper.EX1_C1_GAMMA0),
+        "gamma1": Vec(paper.EX1_C1_GAMMA1),
+        "sigma": Vec(paper.EX1_C1_SIGMA),
+        "theta0": 0.0,
+        "theta0_mode": "integral",
+    },
     "fuzzy": {
         "inputs": None,  # None: the controller's default (Section 5.1)
         "universe": {"lo": STATE_UNIVERSE[0], "hi": STATE_UNIVERSE[1], "n_sets": N_SETS, "kind": "triangular"},
@@ -85,10 +90,12 @@ FUZZY_CONSTRAINTS: dict[str, Any] = {
 
 FUZZY_DOCS: dict[str, str] = {
     "adaptation.theta0": "initial value of every entry of θ: of its integral part (`theta0_mode: integral`) or "
-                         "of the whole θ (`whole`)",
-    "adaptation.theta0_mode": ("`integral`: I(0) = θ0, so θ(0) = θ0 + γ1 S(0)ψ(0) when S(0) ≠ 0 (Remark 3's "
-                               "form, the default); `whole`: θ(0) = θ0, i.e. I(0) = θ0(1 + γ1σ\\|S(0)\\|) − "
-                               "γ1 S(0)ψ(0)"),
+    "of the whole θ (`whole`)",
+    "adaptation.theta0_mode": (
+        "`integral`: I(0) = θ0, so θ(0) = θ0 + γ1 S(0)ψ(0) when S(0) ≠ 0 (Remark 3's "
+        "form, the default); `whole`: θ(0) = θ0, i.e. I(0) = θ0(1 + γ1σ\\|S(0)\\|) − "
+        "γ1 S(0)ψ(0)"
+    ),
 }
 """One-line docs of the shared keys that the schema's built-in table does not carry."""
 FUZZY_UNITS: dict[str, str] = {}
@@ -146,7 +153,9 @@ def resolve_fuzzy(
                 base.update(lo=U_UNIVERSE[0], hi=U_UNIVERSE[1])  # Section 5.1(b): u2 on [-25, 25]
             over = fz["universes"].get(name, {})
             if not isinstance(over, dict):
-                raise ConfigError("expected a mapping with lo, hi, n_sets, kind", key=f"controller.fuzzy.universes.{name}")
+                raise ConfigError(
+                    "expected a mapping with lo, hi, n_sets, kind", key=f"controller.fuzzy.universes.{name}"
+                )
             unknown = set(over) - set(base)
             if unknown:
                 raise ConfigError(
@@ -157,7 +166,9 @@ def resolve_fuzzy(
             universes[name] = base
     for name in fz["universes"]:
         if name not in universes:
-            raise ConfigError("universe given for an input no fuzzy system uses", key=f"controller.fuzzy.universes.{name}")
+            raise ConfigError(
+                "universe given for an input no fuzzy system uses", key=f"controller.fuzzy.universes.{name}"
+            )
     for i, z in enumerate(inputs):
         for name in z:
             signal_getter(name, info, allow_u=range(i + 1, info.p) if allow_u else ())
@@ -257,7 +268,7 @@ def fuzzy_advance(cp, cs, sig, dt):
 class _Integrals(list):
     """The list :attr:`FuzzyPIController.integrals` returns: ``ctrl.integrals[i] = I`` writes I_i back."""
 
-    def __init__(self, owner: "FuzzyPIController", values: list[np.ndarray]):
+    def __init__(self, owner: FuzzyPIController, values: list[np.ndarray]):
         super().__init__(values)
         self._owner = owner
 
@@ -322,22 +333,43 @@ class FuzzyPIController(Controller):
         r = cfg["robust"]
         code, u_sign, rate_sign = self._nussbaum()
         return FuzzyParams(
-            PIParams(np.array(sys_rows, np.int64).reshape(-1, 4), self.gains), np.array(rows, np.int64).reshape(-1, 3),
-            centres, np.asarray(cfg["k1"], float), np.asarray(cfg["k0_adaptive"]["gamma2"], float),
-            bool(cfg["k0_adaptive"]["enabled"]), ROBUST_KINDS.index(r["type"]), float(r["k"]), float(r["eps"]),
-            info.signal_index("S", 0), info.signal_index("u", 0),
-            np.asarray(cfg.get("D", np.ones(info.p)), float), code, u_sign, rate_sign, *self._zeta_law(),
-            self.theta0, self.theta0_whole,
+            PIParams(np.array(sys_rows, np.int64).reshape(-1, 4), self.gains),
+            np.array(rows, np.int64).reshape(-1, 3),
+            centres,
+            np.asarray(cfg["k1"], float),
+            np.asarray(cfg["k0_adaptive"]["gamma2"], float),
+            bool(cfg["k0_adaptive"]["enabled"]),
+            ROBUST_KINDS.index(r["type"]),
+            float(r["k"]),
+            float(r["eps"]),
+            info.signal_index("S", 0),
+            info.signal_index("u", 0),
+            np.asarray(cfg.get("D", np.ones(info.p)), float),
+            code,
+            u_sign,
+            rate_sign,
+            *self._zeta_law(),
+            self.theta0,
+            self.theta0_whole,
         )
 
     def _state(self, info) -> FuzzyState:
         p = info.p
         width = max(math.prod(2 if u.kind == "triangular" else u.n_sets for u in b.universes) for b in self.bases)
         n = sum(b.n_rules for b in self.bases)
-        pi = PIState(np.zeros(n), np.zeros((p, ST_SIZE)), np.zeros(p, np.int64), np.zeros((p, width), np.int64),
-                     np.zeros((p, width)), np.zeros((p, width)), np.zeros((p, width)), np.zeros(p, np.int64))
-        return FuzzyState(pi, np.zeros(p), np.zeros(4), np.zeros(p), np.zeros(p), np.zeros(p), np.zeros(p),
-                          np.ones(1, np.int64))
+        pi = PIState(
+            np.zeros(n),
+            np.zeros((p, ST_SIZE)),
+            np.zeros(p, np.int64),
+            np.zeros((p, width), np.int64),
+            np.zeros((p, width)),
+            np.zeros((p, width)),
+            np.zeros((p, width)),
+            np.zeros(p, np.int64),
+        )
+        return FuzzyState(
+            pi, np.zeros(p), np.zeros(4), np.zeros(p), np.zeros(p), np.zeros(p), np.zeros(p), np.ones(1, np.int64)
+        )
 
     def reset(self) -> None:
         """I(0) = θ0 (θ(0) = θ0 when S(0)ψ is 0; with ``theta0_mode: whole`` the first update resets I so that
@@ -352,7 +384,7 @@ class FuzzyPIController(Controller):
     def integrals(self) -> list[np.ndarray]:
         """I_i of every fuzzy system (values I = s·J; assigning an entry or the list writes them back)."""
         pi, fz_sys = self.state.pi, self.params.pi.fz_sys
-        return _Integrals(self, [pi.st[i, ST_SCALE] * pi.J[o: o + n] for i, (_, _, o, n) in enumerate(fz_sys)])
+        return _Integrals(self, [pi.st[i, ST_SCALE] * pi.J[o : o + n] for i, (_, _, o, n) in enumerate(fz_sys)])
 
     @integrals.setter
     def integrals(self, values: list[np.ndarray]) -> None:
@@ -362,7 +394,7 @@ class FuzzyPIController(Controller):
     def _set_integral(self, i: int, value: np.ndarray) -> None:
         pi, fz_sys = self.state.pi, self.params.pi.fz_sys
         o, n = int(fz_sys[i, 2]), int(fz_sys[i, 3])
-        pi.J[o: o + n] = np.asarray(value, float).reshape(n)
+        pi.J[o : o + n] = np.asarray(value, float).reshape(n)
         pi.st[i, ST_SCALE] = 1.0
         # Q = ‖J_i‖² by the loop's own sum, interpreted (no compiled code to load before the run starts)
         pi.st[i, ST_Q] = pi.st[i, ST_QMAX] = interpreted(exact_q)(i, pi.J, fz_sys)

@@ -127,8 +127,12 @@ def gain_defaults(gamma0: float, gamma1: float, sigma: float, lam: float, k1: fl
         "lambda": Vec(lam),
         "k1": Vec(k1),
         "k0": Vec(k0),
-        "adaptation": {**FUZZY_DEFAULTS["adaptation"], "gamma0": Vec(gamma0), "gamma1": Vec(gamma1),
-                       "sigma": Vec(sigma)},
+        "adaptation": {
+            **FUZZY_DEFAULTS["adaptation"],
+            "gamma0": Vec(gamma0),
+            "gamma1": Vec(gamma1),
+            "sigma": Vec(sigma),
+        },
     }
 
 
@@ -147,8 +151,14 @@ class IndirectController(FuzzyPIController):
     name = "indirect"
     allow_u = True
     DEFAULTS = {
-        **gain_defaults(paper.EX1_C2_GAMMA0, paper.EX1_C2_GAMMA1, paper.EX1_C2_SIGMA,
-                        paper.EX1_C2_LAMBDA, paper.EX1_C2_K1, paper.EX1_C2_K0),
+        **gain_defaults(
+            paper.EX1_C2_GAMMA0,
+            paper.EX1_C2_GAMMA1,
+            paper.EX1_C2_SIGMA,
+            paper.EX1_C2_LAMBDA,
+            paper.EX1_C2_K1,
+            paper.EX1_C2_K0,
+        ),
         "D": Vec(1.0),
         "zbar": "paper",
     }

@@ -121,13 +121,25 @@ class NussbaumController(FuzzyPIController):
     name = "nussbaum"
     allow_u = True
     DEFAULTS = {
-        **gain_defaults(paper.EX1_C3_GAMMA0, paper.EX1_C3_GAMMA1, paper.EX1_C3_SIGMA,
-                        paper.EX1_C3_LAMBDA, paper.EX1_C3_K1, paper.EX1_C3_K0),
+        **gain_defaults(
+            paper.EX1_C3_GAMMA0,
+            paper.EX1_C3_GAMMA1,
+            paper.EX1_C3_SIGMA,
+            paper.EX1_C3_LAMBDA,
+            paper.EX1_C3_K1,
+            paper.EX1_C3_K0,
+        ),
         "zbar": "paper",
         # ζ(0) = 0 is our choice: the paper prints no ζ(0) (Section 5.1(c) and Fig. 4(f) leave it out).
         # modification: none = eq. 69 exactly; dead_zone / leakage are opt-in (docs/controller3_long_horizon.md).
-        "nussbaum": {"choice": 1, "function": "N3", "zeta0": 0.0,
-                     "modification": "none", "dead_zone_width": 0.01, "leakage_rate": 0.0},
+        "nussbaum": {
+            "choice": 1,
+            "function": "N3",
+            "zeta0": 0.0,
+            "modification": "none",
+            "dead_zone_width": 0.01,
+            "leakage_rate": 0.0,
+        },
     }
     CONSTRAINTS = {
         **FUZZY_CONSTRAINTS,
@@ -140,14 +152,15 @@ class NussbaumController(FuzzyPIController):
     }
     DOCS = {
         **FUZZY_DOCS,
-        "nussbaum.modification": ("ζ̇ of eq. 69: `none` (the paper's, exactly); opt-in fixes of ζ's long-run drift: "
-                                  "`dead_zone` (ζ̇ = r·Σ S_Δ,i B_i) or `leakage` (ζ̇ = r·Σ S_i B_i − σ_ζ(ζ − ζ0)); "
-                                  "docs/controller3_long_horizon.md"),
+        "nussbaum.modification": (
+            "ζ̇ of eq. 69: `none` (the paper's, exactly); opt-in fixes of ζ's long-run drift: "
+            "`dead_zone` (ζ̇ = r·Σ S_Δ,i B_i) or `leakage` (ζ̇ = r·Σ S_i B_i − σ_ζ(ζ − ζ0)); "
+            "docs/controller3_long_horizon.md"
+        ),
         "nussbaum.dead_zone_width": "with `dead_zone`: δ; ζ̇ = 0 while every \\|S_i\\| ≤ δ",
         "nussbaum.leakage_rate": "with `leakage`: σ_ζ, the rate at which ζ leaks back to `zeta0`",
     }
-    UNITS = {**FUZZY_UNITS, "nussbaum.dead_zone_width": "S's units (rad/s for the arm)",
-             "nussbaum.leakage_rate": "1/s"}
+    UNITS = {**FUZZY_UNITS, "nussbaum.dead_zone_width": "S's units (rad/s for the arm)", "nussbaum.leakage_rate": "1/s"}
 
     RECOMMENDED_TIMESTEP = {"arm": 2e-4, "academic": 5e-4}
     MAX_STABLE_TIMESTEP = {"arm": 3e-4, "academic": 2e-3}
@@ -159,8 +172,12 @@ class NussbaumController(FuzzyPIController):
 
     def _zeta_law(self) -> tuple[int, float, float, float]:
         nb = self.cfg["nussbaum"]
-        return (ZETA_MODIFICATIONS.index(nb["modification"]), float(nb["dead_zone_width"]),
-                float(nb["leakage_rate"]), float(nb["zeta0"]))
+        return (
+            ZETA_MODIFICATIONS.index(nb["modification"]),
+            float(nb["dead_zone_width"]),
+            float(nb["leakage_rate"]),
+            float(nb["zeta0"]),
+        )
 
     @classmethod
     def resolve(cls, cfg, info: PlantInfo):

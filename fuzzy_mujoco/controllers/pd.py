@@ -60,6 +60,10 @@ class PDController(Controller):
 
     def build(self) -> ControllerStages:
         info = self.info
-        params = PDParams(np.asarray(self.cfg["kp"], float), np.asarray(self.cfg["kd"], float),
-                          info.signal_index("e", 0), info.signal_index("e_dot", 0))
+        params = PDParams(
+            np.asarray(self.cfg["kp"], float),
+            np.asarray(self.cfg["kd"], float),
+            info.signal_index("e", 0),
+            info.signal_index("e_dot", 0),
+        )
         return ControllerStages(pd_torque, no_advance, params, np.zeros(1), ())

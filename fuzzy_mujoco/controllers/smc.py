@@ -99,18 +99,29 @@ class SMCController(Controller):
     """
 
     name = "smc"
-    DEFAULTS = {"lambda": Vec(5.0), "bound": Vec(2.0), "eta": Vec(1.0), "phi": Vec(0.05),
-                "nominal": dict(NOMINAL_DEFAULTS)}
-    CONSTRAINTS = {"lambda": "positive", "bound": "nonnegative", "eta": "positive", "phi": "positive",
-                   **{f"nominal.{k}": "positive" for k in NOMINAL_DEFAULTS if k != "delta_e_deg"}}
+    DEFAULTS = {
+        "lambda": Vec(5.0),
+        "bound": Vec(2.0),
+        "eta": Vec(1.0),
+        "phi": Vec(0.05),
+        "nominal": dict(NOMINAL_DEFAULTS),
+    }
+    CONSTRAINTS = {
+        "lambda": "positive",
+        "bound": "nonnegative",
+        "eta": "positive",
+        "phi": "positive",
+        **{f"nominal.{k}": "positive" for k in NOMINAL_DEFAULTS if k != "delta_e_deg"},
+    }
     RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
     MAX_STABLE_TIMESTEP = {"arm": 2e-2, "academic": 5e-2}  # 60 s: arm held at 2e-2 (chatters above 5e-3)
 
     @classmethod
     def resolve(cls, cfg: dict[str, Any], info: PlantInfo) -> dict[str, Any]:
         if tuple(info.state_names) not in (ArmPlant.STATE_NAMES, AcademicPlant.STATE_NAMES):
-            raise ConfigError("smc needs a model of the plant; it supports plant.type arm and academic only",
-                              key="controller.type")
+            raise ConfigError(
+                "smc needs a model of the plant; it supports plant.type arm and academic only", key="controller.type"
+            )
         try:
             ArmParams(**cfg["nominal"]).validate()
         except ConfigError as exc:  # the same checks as plant.params, named under controller.nominal
@@ -120,8 +131,9 @@ class SMCController(Controller):
     def bind_run(self, plant: Any, yd: np.ndarray) -> None:
         """Called by the run before :meth:`build`: the plant (for its gear only) and the reference rows."""
         if not isinstance(plant, (ArmPlant, AcademicPlant)):
-            raise ConfigError(f"smc supports plant.type arm and academic only, not {plant.name!r}",
-                              key="controller.type")
+            raise ConfigError(
+                f"smc supports plant.type arm and academic only, not {plant.name!r}", key="controller.type"
+            )
         self._gear, self._yd = float(plant.control_direction), yd
         self._academic = isinstance(plant, AcademicPlant)
 
@@ -133,9 +145,14 @@ class SMCController(Controller):
         k = np.asarray(c["bound"], float) + np.asarray(c["eta"], float)
         law = make_smc(ArmParams(**c["nominal"]), c["lambda"], k, c["phi"], self._gear)
         info = self.info
-        params = SMCChainParams(law, yd, np.zeros(2), np.zeros(2),
-                                np.array([info.signal_index("x", 0), info.signal_index("x", 2)], np.int64),
-                                np.array([info.signal_index("x", 1), info.signal_index("x", 3)], np.int64),
-                                info.signal_index("S", 0))
+        params = SMCChainParams(
+            law,
+            yd,
+            np.zeros(2),
+            np.zeros(2),
+            np.array([info.signal_index("x", 0), info.signal_index("x", 2)], np.int64),
+            np.array([info.signal_index("x", 1), info.signal_index("x", 3)], np.int64),
+            info.signal_index("S", 0),
+        )
         torque = smc_academic_torque if self._academic else smc_torque
         return ControllerStages(torque, no_advance, params, np.zeros(1), (("s_over_phi", (2,)),))

@@ -20,8 +20,14 @@ def _per_output(a: np.ndarray) -> list[float]:
 
 
 def compute_metrics(
-    series: Mapping[str, np.ndarray], dt: float, *, status: str, t_end: float, message: str = "",
-    torque_limit: np.ndarray | None = None, tracking_tolerance: float = TRACKING_TOLERANCE,
+    series: Mapping[str, np.ndarray],
+    dt: float,
+    *,
+    status: str,
+    t_end: float,
+    message: str = "",
+    torque_limit: np.ndarray | None = None,
+    tracking_tolerance: float = TRACKING_TOLERANCE,
 ) -> dict[str, Any]:
     """Metrics of a run.
 
@@ -69,13 +75,23 @@ def tracking_verdict(metrics: Mapping[str, Any], tolerance: float = TRACKING_TOL
         without a finite tail error, does not track.
     """
     tail = metrics.get("rms_error_tail")
-    ok = (metrics.get("status") == "completed" and tail is not None and len(tail) > 0
-          and all(v is not None and math.isfinite(v) and v <= tolerance for v in tail))
+    ok = (
+        metrics.get("status") == "completed"
+        and tail is not None
+        and len(tail) > 0
+        and all(v is not None and math.isfinite(v) and v <= tolerance for v in tail)
+    )
     return {"tracking": bool(ok), "tracking_tolerance": float(tolerance)}
 
 
-def _metrics(series: Mapping[str, np.ndarray], dt: float, status: str, t_end: float, message: str,
-             torque_limit: np.ndarray | None) -> dict[str, Any]:
+def _metrics(
+    series: Mapping[str, np.ndarray],
+    dt: float,
+    status: str,
+    t_end: float,
+    message: str,
+    torque_limit: np.ndarray | None,
+) -> dict[str, Any]:
     acc = OnlineMetrics(dt, tail_from=(1.0 - TAIL_FRACTION) * t_end, torque_limit=torque_limit)
     if len(series["t"]):
         acc.update(series, 0)
@@ -161,8 +177,14 @@ class OnlineMetrics:
         if n == 0:
             return
         m = np.empty((7, e.shape[1]))
-        n_tail = chunk_moments(np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(e, dtype=float),
-                               np.ascontiguousarray(u, dtype=float), self.tail_from, lo == 0, m)
+        n_tail = chunk_moments(
+            np.ascontiguousarray(t, dtype=float),
+            np.ascontiguousarray(e, dtype=float),
+            np.ascontiguousarray(u, dtype=float),
+            self.tail_from,
+            lo == 0,
+            m,
+        )
         with np.errstate(all="ignore"):  # a diverged run's huge values give inf, reported as such
             self._add("e2", m[0])
             self._add("abs_e", m[1])

@@ -49,8 +49,9 @@ class RunFolder:
         self.stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
         if self.final is not None and (self.final.exists() or self.final.is_symlink()):
             kind = "a folder" if self.final.is_dir() else "a file"
-            raise FuzzyMujocoError(f"--out {self.final}: already exists ({kind}); choose a new folder, "
-                                   "runs are never overwritten")
+            raise FuzzyMujocoError(
+                f"--out {self.final}: already exists ({kind}); choose a new folder, runs are never overwritten"
+            )
         parent = self.final.parent if self.final is not None else self.root
         if parent.exists() and not parent.is_dir():
             raise FuzzyMujocoError(f"{parent}: is a file, expected the folder that holds runs")
@@ -91,8 +92,10 @@ class RunFolder:
                 self.final.mkdir()
                 return self.final
             except OSError as exc:
-                raise FuzzyMujocoError(f"--out {self.final}: cannot create the folder ({exc.strerror or exc}); "
-                                       f"the run is kept in {self.path}") from None
+                raise FuzzyMujocoError(
+                    f"--out {self.final}: cannot create the folder ({exc.strerror or exc}); "
+                    f"the run is kept in {self.path}"
+                ) from None
         for i in range(1000):
             path = self.root / (f"{self.stamp}-{self.name}" + (f"-{i}" if i else ""))
             try:
@@ -101,8 +104,9 @@ class RunFolder:
             except FileExistsError:
                 continue
             except OSError as exc:
-                raise FuzzyMujocoError(f"{self.root}: cannot create a run folder ({exc.strerror or exc}); "
-                                       f"the run is kept in {self.path}") from None
+                raise FuzzyMujocoError(
+                    f"{self.root}: cannot create a run folder ({exc.strerror or exc}); the run is kept in {self.path}"
+                ) from None
         raise FuzzyMujocoError(f"{self.root}: could not find a free run folder name; the run is kept in {self.path}")
 
     def commit(self) -> Path:
@@ -153,8 +157,9 @@ def write_timeseries(run_dir: str | Path, series: Mapping[str, np.ndarray], comp
     write_npz(Path(run_dir) / "timeseries.npz", series, compress)
 
 
-def save_run(path: str | Path, config: Mapping[str, Any], metrics: Mapping[str, Any],
-             series: Mapping[str, np.ndarray]) -> Path:
+def save_run(
+    path: str | Path, config: Mapping[str, Any], metrics: Mapping[str, Any], series: Mapping[str, np.ndarray]
+) -> Path:
     """Write a whole run folder at ``path`` (must not exist); returns it."""
     from fuzzy_mujoco.config.loader import dump_config
 

@@ -61,7 +61,7 @@ def _close(fd: list[int]) -> None:
 def _read_exact(fd: int, buf: memoryview, offset: int) -> None:
     done = 0
     while done < len(buf):
-        n = os.preadv(fd, [buf[done: done + BLOCK_BYTES]], offset + done)
+        n = os.preadv(fd, [buf[done : done + BLOCK_BYTES]], offset + done)
         if n <= 0:
             raise FuzzyMujocoError(f"the series spool file ended early ({done} of {len(buf)} bytes)")
         done += n
@@ -85,8 +85,14 @@ class DiskSeries(MutableMapping):
         Whether :func:`write_npz` deflates this run's ``timeseries.npz`` (``output.compress``).
     """
 
-    def __init__(self, fd: int | None, segments: dict[str, list[tuple[int, int]]], shapes: dict[str, tuple[int, ...]],
-                 rows: int, compress: bool = False):
+    def __init__(
+        self,
+        fd: int | None,
+        segments: dict[str, list[tuple[int, int]]],
+        shapes: dict[str, tuple[int, ...]],
+        rows: int,
+        compress: bool = False,
+    ):
         self._fd = [fd] if fd is not None else []
         self._segments = {k: list(v) for k, v in segments.items()}
         self._shapes = dict(shapes)
@@ -125,7 +131,7 @@ class DiskSeries(MutableMapping):
             view = arr.reshape(-1).view(np.uint8).data
             pos = 0
             for off, size in self._segments[key]:
-                _read_exact(self._fd[0], view[pos: pos + size], off)
+                _read_exact(self._fd[0], view[pos : pos + size], off)
                 pos += size
             self._loaded[key] = arr
         return self._loaded[key]
@@ -174,8 +180,13 @@ class SeriesSpool:
         Where the file is made before it is unlinked (default: the temporary folder).
     """
 
-    def __init__(self, shapes: Mapping[str, tuple[int, ...]], stride: int = 1, compress: bool = False,
-                 folder: str | Path | None = None):
+    def __init__(
+        self,
+        shapes: Mapping[str, tuple[int, ...]],
+        stride: int = 1,
+        compress: bool = False,
+        folder: str | Path | None = None,
+    ):
         if stride < 1:
             raise ValueError(f"stride = {stride}; expected >= 1")
         self.stride = int(stride)
@@ -202,7 +213,7 @@ class SeriesSpool:
         n = 0
         fd = self._fd[0]
         for key in self.shapes:
-            block = chunk[key][first:: self.stride] if self.stride > 1 else chunk[key]
+            block = chunk[key][first :: self.stride] if self.stride > 1 else chunk[key]
             n = len(block)
             if n == 0:
                 continue
@@ -210,7 +221,7 @@ class SeriesSpool:
             self.segments[key].append((self.offset, len(mv)))
             self.offset += len(mv)
             while len(mv):
-                mv = mv[os.write(fd, mv):]
+                mv = mv[os.write(fd, mv) :]
         self.rows += n
 
     def finish(self) -> DiskSeries:
@@ -268,8 +279,9 @@ def write_npz(path: str | Path, series: Mapping[str, Any], compress: bool | None
     try:
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o644)
         with os.fdopen(fd, "wb") as raw:
-            with zipfile.ZipFile(raw, "w", compression=method, allowZip64=True,
-                                 compresslevel=COMPRESS_LEVEL if compress else None) as zf:
+            with zipfile.ZipFile(
+                raw, "w", compression=method, allowZip64=True, compresslevel=COMPRESS_LEVEL if compress else None
+            ) as zf:
                 _write_members(zf, series)
             raw.flush()
             os.fsync(raw.fileno())

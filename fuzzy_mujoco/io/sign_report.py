@@ -94,16 +94,22 @@ def leading_minors_batch(G: np.ndarray) -> np.ndarray:
         return np.stack([np.linalg.det(G[:, :k, :k]) for k in range(1, G.shape[1] + 1)], axis=1)
 
 
-def gains_at(gain_matrix: Callable[[np.ndarray], np.ndarray], xs: np.ndarray,
-             batch: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
+def gains_at(
+    gain_matrix: Callable[[np.ndarray], np.ndarray],
+    xs: np.ndarray,
+    batch: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> np.ndarray:
     """G(x) at each row of xs, (n, p, p): by ``batch`` (a plant's ``gain_matrices``) when given."""
     if batch is not None:
         return np.asarray(batch(xs), dtype=float)
     return np.array([gain_matrix(x) for x in xs], dtype=float)
 
 
-def report_from_samples(gain_matrix: Callable[[np.ndarray], np.ndarray], xs: np.ndarray,
-                        batch: Callable[[np.ndarray], np.ndarray] | None = None) -> dict[str, Any]:
+def report_from_samples(
+    gain_matrix: Callable[[np.ndarray], np.ndarray],
+    xs: np.ndarray,
+    batch: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> dict[str, Any]:
     """:func:`gain_sign_report` of already sampled states xs (n_samples, r), the first row first."""
     minors = leading_minors_batch(gains_at(gain_matrix, xs, batch))
     signs = np.sign(minors)

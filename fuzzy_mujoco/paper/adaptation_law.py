@@ -197,8 +197,7 @@ def pi_theta(integral: np.ndarray, S: float, psi: np.ndarray, g: PIGains) -> np.
 
 def pi_integrand(theta: np.ndarray, S: float, psi: np.ndarray, g: PIGains) -> np.ndarray:
     """İ_i on whole vectors (:func:`integrand_eq42`)."""
-    return interpreted(integrand_eq42)(np.asarray(theta, float), S, np.asarray(psi, float), g.gamma0,
-                                       g.sigma * abs(S))
+    return interpreted(integrand_eq42)(np.asarray(theta, float), S, np.asarray(psi, float), g.gamma0, g.sigma * abs(S))
 
 
 def pi_delta(theta: np.ndarray, S: float, psi: np.ndarray, g: PIGains) -> np.ndarray:

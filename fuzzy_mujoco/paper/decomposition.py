@@ -59,15 +59,19 @@ def _check_minors(G: np.ndarray, who: str) -> None:
     """ValueError naming the first leading minor that is zero relative to ‖G‖₂^k."""
     norm = np.linalg.norm(G, 2)
     if norm == 0.0:
-        raise ValueError(f"{who}: G is the zero matrix, so leading principal minor Δ_1 is zero; "
-                         "Lemma 2 (eq. 57) needs every leading principal minor non-zero")
+        raise ValueError(
+            f"{who}: G is the zero matrix, so leading principal minor Δ_1 is zero; "
+            "Lemma 2 (eq. 57) needs every leading principal minor non-zero"
+        )
     # Scale first: Δ_k(G/‖G‖) = Δ_k(G)/‖G‖^k, and |Δ_k(G/‖G‖)| <= 1 by Hadamard; no overflow for large G.
     scaled = leading_principal_minors(G / norm)
     for k, delta in enumerate(scaled, start=1):
         if abs(delta) <= MINOR_RTOL:
-            raise ValueError(f"{who}: leading principal minor Δ_{k} = det G[:{k}, :{k}] is zero "
-                             f"(|Δ_{k}|/‖G‖₂^{k} = {abs(delta):.3g} <= {MINOR_RTOL:g}); Lemma 2 (eq. 57) "
-                             "needs every leading principal minor non-zero")
+            raise ValueError(
+                f"{who}: leading principal minor Δ_{k} = det G[:{k}, :{k}] is zero "
+                f"(|Δ_{k}|/‖G‖₂^{k} = {abs(delta):.3g} <= {MINOR_RTOL:g}); Lemma 2 (eq. 57) "
+                "needs every leading principal minor non-zero"
+            )
 
 
 def _ldu(G: np.ndarray, who: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -76,8 +80,8 @@ def _ldu(G: np.ndarray, who: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     A = G.copy()
     L = np.eye(p)
     for k in range(p - 1):
-        L[k + 1:, k] = A[k + 1:, k] / A[k, k]
-        A[k + 1:, k:] -= np.outer(L[k + 1:, k], A[k, k:])
+        L[k + 1 :, k] = A[k + 1 :, k] / A[k, k]
+        A[k + 1 :, k:] -= np.outer(L[k + 1 :, k], A[k, k:])
     d0 = np.diag(A).copy()
     if np.any(d0 == 0.0):  # only reachable through rounding right at the tolerance
         k = int(np.flatnonzero(d0 == 0.0)[0]) + 1

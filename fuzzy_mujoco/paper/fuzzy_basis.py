@@ -153,8 +153,9 @@ def _pack_one(centres: Sequence[np.ndarray], kinds: Sequence[str]) -> tuple[np.n
     cen = np.zeros((len(centres), n_max))
     for j, c in enumerate(centres):
         cen[j, : len(c)] = c
-    fz_in = np.array([(j, len(c), MEMBERSHIP_KINDS.index(k)) for j, (c, k) in enumerate(zip(centres, kinds))],
-                     np.int64).reshape(-1, 3)
+    fz_in = np.array(
+        [(j, len(c), MEMBERSHIP_KINDS.index(k)) for j, (c, k) in enumerate(zip(centres, kinds))], np.int64
+    ).reshape(-1, 3)
     fz_sys = np.array([[0, len(centres), 0, math.prod(len(c) for c in centres)]], np.int64)
     return fz_sys, fz_in, cen
 
@@ -306,17 +307,23 @@ class InputUniverse:
             if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
                 raise ConfigError(f"expected a finite number, got {v!r}", key=f"{key}.{field}")
         if not self.lo < self.hi:
-            raise ConfigError(f"must be greater than lo = {self.lo!r}, got {self.hi!r}; swap or widen the "
-                              "bounds", key=f"{key}.hi")
+            raise ConfigError(
+                f"must be greater than lo = {self.lo!r}, got {self.hi!r}; swap or widen the bounds", key=f"{key}.hi"
+            )
         n = self.n_sets
         if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 2:
             raise ConfigError(f"expected an integer >= 2, got {n!r}", key=f"{key}.n_sets")
         if self.kind not in MEMBERSHIP_KINDS:
-            raise ConfigError(f"unknown membership kind {self.kind!r}; expected one of "
-                              f"{', '.join(MEMBERSHIP_KINDS)}", key=f"{key}.kind")
+            raise ConfigError(
+                f"unknown membership kind {self.kind!r}; expected one of {', '.join(MEMBERSHIP_KINDS)}",
+                key=f"{key}.kind",
+            )
         if not math.isfinite(self.hi - self.lo) or not np.all(np.diff(self.centres) > 0.0):
-            raise ConfigError(f"[{self.lo!r}, {self.hi!r}] cannot hold {n} distinct float64 centres; "
-                              "choose bounds of moderate size and spread", key=f"{key}.hi")
+            raise ConfigError(
+                f"[{self.lo!r}, {self.hi!r}] cannot hold {n} distinct float64 centres; "
+                "choose bounds of moderate size and spread",
+                key=f"{key}.hi",
+            )
 
 
 class FuzzyBasis:
@@ -422,6 +429,7 @@ class FuzzyBasis:
         """
         if not self._triangular:
             j = next(j for j, u in enumerate(self.universes) if u.kind != "triangular")
-            raise ValueError(f"active_rules needs an all-triangular basis; input {j} is "
-                             f"{self.universes[j].kind}, use psi instead")
+            raise ValueError(
+                f"active_rules needs an all-triangular basis; input {j} is {self.universes[j].kind}, use psi instead"
+            )
         return self._expand(self._inputs(z))

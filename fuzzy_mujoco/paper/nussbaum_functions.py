@@ -122,8 +122,14 @@ def N4s(zeta: float) -> float:
 
 
 NUSSBAUM_FUNCTIONS: dict[str, Callable[[float], float]] = {
-    "N1": N1, "N2": N2, "N3": N3, "N4": N4,
-    "N1s": N1s, "N2s": N2s, "N3s": N3s, "N4s": N4s,
+    "N1": N1,
+    "N2": N2,
+    "N3": N3,
+    "N4": N4,
+    "N1s": N1s,
+    "N2s": N2s,
+    "N3s": N3s,
+    "N4s": N4s,
 }
 
 NUSSBAUM_CODES: dict[str, int] = {name: k for k, name in enumerate(NUSSBAUM_FUNCTIONS)}
@@ -165,5 +171,7 @@ def nussbaum(name: str) -> Callable[[float], float]:
     try:
         return NUSSBAUM_FUNCTIONS[name]
     except (KeyError, TypeError):
-        raise ConfigError(f"unknown Nussbaum function {name!r}; expected one of "
-                          f"{', '.join(NUSSBAUM_FUNCTIONS)}", key="controller.nussbaum.function") from None
+        raise ConfigError(
+            f"unknown Nussbaum function {name!r}; expected one of {', '.join(NUSSBAUM_FUNCTIONS)}",
+            key="controller.nussbaum.function",
+        ) from None

@@ -158,9 +158,7 @@ class AcademicPlant(Plant):
         """Raise ConfigError (key ``plant.params.<first key>``) if any parameter is given."""
         if params:
             first = next(iter(params))
-            raise ConfigError(
-                "the academic plant has no parameters; remove plant.params", key=f"plant.params.{first}"
-            )
+            raise ConfigError("the academic plant has no parameters; remove plant.params", key=f"plant.params.{first}")
 
     def forces(self):
         return academic_forces, AcademicForceParams(float(self.control_direction))

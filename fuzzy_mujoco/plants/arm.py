@@ -227,8 +227,7 @@ def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1) -> mu
     motors = [spec.actuator(name) for name in ("shoulder_motor", "elbow_motor")]
     if None in (link1, link2, geom1, *motors):
         raise AssetError(
-            f"{path}: expected bodies link1, link2, geom link1_visual and actuators "
-            "shoulder_motor, elbow_motor"
+            f"{path}: expected bodies link1, link2, geom link1_visual and actuators shoulder_motor, elbow_motor"
         )
     link1.mass = p.m1
     link1.ipos = [p.lc1, 0.0, 0.0]
@@ -250,8 +249,10 @@ def check_sim(timestep: Any, integrator: Any) -> None:
             f"unknown integrator {integrator!r}; use one of {', '.join(_INTEGRATORS)}",
             key="sim.integrator",
         )
-    if isinstance(timestep, bool) or not isinstance(timestep, (int, float)) or not (
-        math.isfinite(timestep) and timestep > 0
+    if (
+        isinstance(timestep, bool)
+        or not isinstance(timestep, (int, float))
+        or not (math.isfinite(timestep) and timestep > 0)
     ):
         raise ConfigError(f"expected a finite positive step in seconds, got {timestep!r}", key="sim.timestep")
 
@@ -323,9 +324,11 @@ class ArmPlant(Plant):
     OUTPUT_NAMES = ("q1", "q2")
     OUTPUT_UNITS = ("rad", "rad")
     INPUT_UNITS = ("N·m", "N·m")
-    PARAM_DEFAULTS: ClassVar[dict[str, Any]] = {**{f.name: float(f.default) for f in fields(ArmParams)},  # type: ignore[arg-type]
-                      **{k: Vec(0.0) for k in UNMODELLED_PARAMS}}
-    PARAM_CONSTRAINTS: ClassVar[dict[str, Any]] = {k: "nonnegative" for k in UNMODELLED_PARAMS}
+    PARAM_DEFAULTS: ClassVar[dict[str, Any]] = {
+        **{f.name: float(f.default) for f in fields(ArmParams)},  # type: ignore[arg-type]
+        **{k: Vec(0.0) for k in UNMODELLED_PARAMS},
+    }
+    PARAM_CONSTRAINTS: ClassVar[dict[str, Any]] = dict.fromkeys(UNMODELLED_PARAMS, "nonnegative")
     X0_DEFAULT = paper.EX1_X0
 
     def __init__(self, params: Mapping[str, Any], control_direction: int, timestep: float, integrator: str):

@@ -119,12 +119,12 @@ def get_plant_class(name: Any) -> type[Plant]:
         if name in eps:
             cls = eps[name].load()
             if not (isinstance(cls, type) and issubclass(cls, Plant)):
-                raise ConfigError(f"entry point {name!r} must be a fuzzy_mujoco.plants.plant.Plant subclass",
-                                  key="plant.type")
+                raise ConfigError(
+                    f"entry point {name!r} must be a fuzzy_mujoco.plants.plant.Plant subclass", key="plant.type"
+                )
             _PLANTS[name] = cls
     if not isinstance(name, str) or name not in _PLANTS:
-        raise ConfigError(f"unknown plant {name!r}; expected one of {', '.join(available_plants())}",
-                          key="plant.type")
+        raise ConfigError(f"unknown plant {name!r}; expected one of {', '.join(available_plants())}", key="plant.type")
     return _PLANTS[name]
 
 

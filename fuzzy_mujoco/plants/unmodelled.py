@@ -68,36 +68,48 @@ class Unmodelled:
 
 def _nonneg(value: Any, n: int, key: str) -> tuple[float, ...]:
     items = value if isinstance(value, (list, tuple)) else [value] * n
-    if len(items) != n or any(isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v)
-                              or v < 0 for v in items):
+    if len(items) != n or any(
+        isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v) or v < 0 for v in items
+    ):
         raise ConfigError(f"expected a number >= 0 or a list of {n} of them, got {value!r}", key=key)
     return tuple(float(v) for v in items)
 
 
 def _offset(value: Any, key: str) -> tuple[float, float, float]:
     items = list(value) if isinstance(value, (list, tuple)) else None
-    if items is None or len(items) not in (2, 3) or any(
-            isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v) for v in items):
+    if (
+        items is None
+        or len(items) not in (2, 3)
+        or any(isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v) for v in items)
+    ):
         raise ConfigError(f"expected [x, y] or [x, y, z] in metres (link-2 axes), got {value!r}", key=key)
     return (float(items[0]), float(items[1]), float(items[2]) if len(items) == 3 else 0.0)
 
 
 def needs_payload_body(payload_mass: float, events: Sequence[Mapping[str, Any]] | None) -> bool:
     """True if the payload body must exist: a positive mass, or an event that sets ``plant.payload.*``."""
-    touched = any(str(k).startswith("plant.payload.") for ev in (events or ())
-                  if isinstance(ev, Mapping) and isinstance(ev.get("set"), Mapping) for k in ev["set"])
+    touched = any(
+        str(k).startswith("plant.payload.")
+        for ev in (events or ())
+        if isinstance(ev, Mapping) and isinstance(ev.get("set"), Mapping)
+        for k in ev["set"]
+    )
     return payload_mass > 0 or touched
 
 
-def unmodelled_from_config(extra: Mapping[str, Any] | None, payload: Mapping[str, Any] | None,
-                           events: Sequence[Mapping[str, Any]] | None = None) -> Unmodelled:
+def unmodelled_from_config(
+    extra: Mapping[str, Any] | None,
+    payload: Mapping[str, Any] | None,
+    events: Sequence[Mapping[str, Any]] | None = None,
+) -> Unmodelled:
     """Validate ``plant.params.{damping,frictionloss,armature}`` (``extra``) and ``plant.payload``."""
     extra, payload = dict(extra or {}), dict(payload or {})
     vals = {k: _nonneg(extra.get(k, 0.0), 2, f"plant.params.{k}") for k in JOINT_KEYS}
     mass = _nonneg(payload.get("mass", 0.0), 1, "plant.payload.mass")[0]
     offset = _offset(payload.get("offset", [0.0, 0.0, 0.0]), "plant.payload.offset")
-    return Unmodelled(vals["damping"], vals["frictionloss"], vals["armature"], mass, offset,
-                      needs_payload_body(mass, events))
+    return Unmodelled(
+        vals["damping"], vals["frictionloss"], vals["armature"], mass, offset, needs_payload_body(mass, events)
+    )
 
 
 def apply_unmodelled(spec: mujoco.MjSpec, u: Unmodelled) -> mujoco.MjSpec:
@@ -117,8 +129,9 @@ def apply_unmodelled(spec: mujoco.MjSpec, u: Unmodelled) -> mujoco.MjSpec:
     return spec
 
 
-def build_unmodelled_arm(p: ArmParams, control_direction: int, timestep: float, integrator: str,
-                         u: Unmodelled) -> mujoco.MjModel:
+def build_unmodelled_arm(
+    p: ArmParams, control_direction: int, timestep: float, integrator: str, u: Unmodelled
+) -> mujoco.MjModel:
     """:func:`fuzzy_mujoco.plants.arm.build_arm_model` with ``u`` written into the spec first."""
     check_sim(timestep, integrator)
     spec = apply_unmodelled(build_arm_spec(p, control_direction), u)
@@ -127,8 +140,9 @@ def build_unmodelled_arm(p: ArmParams, control_direction: int, timestep: float, 
     try:
         model = spec.compile()
     except Exception as exc:  # noqa: BLE001 - mujoco raises ValueError with a multi-line message
-        raise AssetError(f"two_link_arm.xml with unmodelled dynamics: does not compile: "
-                         f"{' '.join(str(exc).split())}") from None
+        raise AssetError(
+            f"two_link_arm.xml with unmodelled dynamics: does not compile: {' '.join(str(exc).split())}"
+        ) from None
     if u.payload_body:
         release_sameframe(model)
     return model
@@ -151,10 +165,16 @@ def model_from_config(cfg: Mapping[str, Any]) -> mujoco.MjModel:
     """
     pl = cfg["plant"]
     params = pl["params"]
-    um = unmodelled_from_config({k: params[k] for k in UNMODELLED_PARAMS if k in params}, pl.get("payload"),
-                                cfg.get("events"))
-    model = build_unmodelled_arm(ArmParams(**rigid_params(params)), pl["control_direction"],
-                                 float(cfg["sim"]["timestep"]), cfg["sim"]["integrator"], um)
+    um = unmodelled_from_config(
+        {k: params[k] for k in UNMODELLED_PARAMS if k in params}, pl.get("payload"), cfg.get("events")
+    )
+    model = build_unmodelled_arm(
+        ArmParams(**rigid_params(params)),
+        pl["control_direction"],
+        float(cfg["sim"]["timestep"]),
+        cfg["sim"]["integrator"],
+        um,
+    )
     model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
     return model
 
@@ -187,14 +207,16 @@ def payload_coefficients(p: ArmParams, mass: float, r: Sequence[float]) -> tuple
     return mass * (p.l1**2 + r2), mass * r2, mass * p.l1 * rx, -mass * p.l1 * ry
 
 
-def payload_mass_matrix(q: np.ndarray, p: ArmParams, mass: float, r: Sequence[float],
-                        armature: Sequence[float] = (0.0, 0.0)) -> np.ndarray:
+def payload_mass_matrix(
+    q: np.ndarray, p: ArmParams, mass: float, r: Sequence[float], armature: Sequence[float] = (0.0, 0.0)
+) -> np.ndarray:
     """M(q) of eq. (76) plus the point mass's contribution and the armature on the diagonal (kg·m²)."""
     d1, d2, d3, d4 = payload_coefficients(p, mass, r)
     c, s = math.cos(float(q[1])), math.sin(float(q[1]))
     dm12 = d2 + d3 * c + d4 * s
-    return arm_mass_matrix(q, p) + np.array([[d1 + 2 * d3 * c + 2 * d4 * s + armature[0], dm12],
-                                             [dm12, d2 + armature[1]]])
+    return arm_mass_matrix(q, p) + np.array(
+        [[d1 + 2 * d3 * c + 2 * d4 * s + armature[0], dm12], [dm12, d2 + armature[1]]]
+    )
 
 
 # ---- events ----------------------------------------------------------------------------------------
@@ -204,12 +226,17 @@ EVENT_FIELDS = ("body_mass", "body_inertia", "body_ipos", "dof_damping", "dof_fr
 
 def _targets(key: str, model: mujoco.MjModel, where: str) -> tuple[str, list[int], int]:
     """(field, flat indices, values expected) of an event key; ConfigError for anything else."""
+
     def body(name: str) -> int:
         b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
         if b < 0:
-            raise ConfigError(f"the model has no body {name!r}; set plant.payload.mass (0 is fine) or "
-                              "let events name plant.payload.* before the model is built", key=where)
+            raise ConfigError(
+                f"the model has no body {name!r}; set plant.payload.mass (0 is fine) or "
+                "let events name plant.payload.* before the model is built",
+                key=where,
+            )
         return b
+
     if key == "plant.payload.mass":
         return "body_mass", [body(PAYLOAD_BODY)], 1
     if key == "plant.payload.offset":
@@ -226,7 +253,9 @@ def _targets(key: str, model: mujoco.MjModel, where: str) -> tuple[str, list[int
         return JOINT_KEYS[name], dofs, 0  # 0: one number or one per joint
     raise ConfigError(
         f"{key!r} cannot be changed mid-run; events may set plant.payload.mass, plant.payload.offset, "
-        "plant.params.{damping,frictionloss,armature,m1,me,I1,Ie}", key=where)
+        "plant.params.{damping,frictionloss,armature,m1,me,I1,Ie}",
+        key=where,
+    )
 
 
 def _values(value: Any, n_idx: int, expected: int, field: str, where: str) -> list[float]:
@@ -238,15 +267,21 @@ def _values(value: Any, n_idx: int, expected: int, field: str, where: str) -> li
     positive = field in ("body_mass", "body_inertia") and "payload" not in where
     out: list[float] = []
     for v in items:
-        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v) or v < 0 or (
-                positive and v == 0):
+        if (
+            isinstance(v, bool)
+            or not isinstance(v, numbers.Real)
+            or not math.isfinite(v)
+            or v < 0
+            or (positive and v == 0)
+        ):
             raise ConfigError(f"expected a finite number {'> 0' if positive else '>= 0'}, got {v!r}", key=where)
         out.append(float(v))
     return out
 
 
-def event_schedule(events: Sequence[Mapping[str, Any]] | None, model: mujoco.MjModel, timestep: float,
-                   duration: float | None = None) -> list[tuple[int, str, int, float]]:
+def event_schedule(
+    events: Sequence[Mapping[str, Any]] | None, model: mujoco.MjModel, timestep: float, duration: float | None = None
+) -> list[tuple[int, str, int, float]]:
     """Sorted ``(step, field, flat index, value)`` of the events; later list entries win at one step."""
     if events is None:
         return []
@@ -258,10 +293,16 @@ def event_schedule(events: Sequence[Mapping[str, Any]] | None, model: mujoco.MjM
         if not isinstance(ev, Mapping) or set(ev) != {"t", "set"} or not isinstance(ev["set"], Mapping):
             raise ConfigError(f"expected {{t: seconds, set: {{key: value}}}}, got {ev!r}"[:200], key=where)
         t = ev["t"]
-        if isinstance(t, bool) or not isinstance(t, numbers.Real) or not math.isfinite(t) or t < 0 or (
-                duration is not None and float(t) > duration):
-            raise ConfigError(f"expected a time in [0, {duration if duration is not None else 'inf'}] s, "
-                              f"got {t!r}", key=f"{where}.t")
+        if (
+            isinstance(t, bool)
+            or not isinstance(t, numbers.Real)
+            or not math.isfinite(t)
+            or t < 0
+            or (duration is not None and float(t) > duration)
+        ):
+            raise ConfigError(
+                f"expected a time in [0, {duration if duration is not None else 'inf'}] s, got {t!r}", key=f"{where}.t"
+            )
         step = max(0, math.ceil(float(t) / timestep - 1e-9))
         for key, value in ev["set"].items():
             field, idx, expected = _targets(str(key), model, f"{where}.set.{key}")
@@ -277,9 +318,12 @@ def apply_event(model: mujoco.MjModel, field: str, index: int, value: float) -> 
 
 def event_arrays(schedule: Sequence[tuple[int, str, int, float]]) -> tuple[np.ndarray, ...]:
     """(steps int64, field codes int64 into EVENT_FIELDS, flat indices int64, values float64)."""
-    return (np.array([e[0] for e in schedule], np.int64),
-            np.array([EVENT_FIELDS.index(e[1]) for e in schedule], np.int64),
-            np.array([e[2] for e in schedule], np.int64), np.array([e[3] for e in schedule], float))
+    return (
+        np.array([e[0] for e in schedule], np.int64),
+        np.array([EVENT_FIELDS.index(e[1]) for e in schedule], np.int64),
+        np.array([e[2] for e in schedule], np.int64),
+        np.array([e[3] for e in schedule], float),
+    )
 
 
 def event_views(model: mujoco.MjModel) -> tuple[np.ndarray, ...]:

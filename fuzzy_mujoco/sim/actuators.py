@@ -43,7 +43,6 @@ from typing import Any
 import numpy as np
 
 from fuzzy_mujoco.errors import ConfigError
-
 from fuzzy_mujoco.jit import helper as _jit
 from fuzzy_mujoco.jit import stage as _stage
 
@@ -118,13 +117,13 @@ def steps_of(value: Any, dt: float, key: str, allow_zero: bool) -> int:
     n = round(ratio)
     if abs(ratio - n) > 1e-9 * max(1.0, abs(ratio)) or n < (0 if allow_zero else 1):
         least = "0" if allow_zero else "one step"
-        raise ConfigError(
-            f"expected a multiple of sim.timestep = {dt:g} s (at least {least}), got {value!r}", key=key)
+        raise ConfigError(f"expected a multiple of sim.timestep = {dt:g} s (at least {least}), got {value!r}", key=key)
     return int(n)
 
 
-def make_actuator(controller_period: Any, delay: Any, time_constant: Any, torque_limit: Any,
-                  nu: int, dt: float) -> ActuatorParams:
+def make_actuator(
+    controller_period: Any, delay: Any, time_constant: Any, torque_limit: Any, nu: int, dt: float
+) -> ActuatorParams:
     """Build the actuator stages from ``controller.period``, ``actuator.delay``,
     ``actuator.time_constant`` and ``sim.torque_limit`` (each may be None) for ``nu`` inputs, step ``dt``.
     """
@@ -132,17 +131,27 @@ def make_actuator(controller_period: Any, delay: Any, time_constant: Any, torque
     n_delay = 0 if delay is None else steps_of(delay, dt, "actuator.delay", True)
     tau = 0.0 if time_constant is None else time_constant
     if isinstance(tau, bool) or not isinstance(tau, numbers.Real) or not math.isfinite(tau) or tau < 0:
-        raise ConfigError(f"expected a finite number of seconds >= 0, got {tau!r}",
-                          key="actuator.time_constant")
+        raise ConfigError(f"expected a finite number of seconds >= 0, got {tau!r}", key="actuator.time_constant")
     alpha = 1.0 if tau == 0 else -math.expm1(-dt / float(tau))  # 1 − e^{−h/τ} without cancellation
     if torque_limit is None:
         limit = np.full(nu, np.inf)
     else:
         items = torque_limit if isinstance(torque_limit, (list, tuple)) else [torque_limit] * nu
-        if len(items) != nu or any(isinstance(v, bool) or not isinstance(v, numbers.Real) or not float(v) > 0
-                                   for v in items):
-            raise ConfigError(f"expected null, a number > 0 or a list of {nu} of them, got {torque_limit!r}",
-                              key="sim.torque_limit")
+        if len(items) != nu or any(
+            isinstance(v, bool) or not isinstance(v, numbers.Real) or not float(v) > 0 for v in items
+        ):
+            raise ConfigError(
+                f"expected null, a number > 0 or a list of {nu} of them, got {torque_limit!r}", key="sim.torque_limit"
+            )
         limit = np.array([float(v) for v in items])
-    return ActuatorParams(period, n_delay, float(alpha), int(float(tau) > 0), limit, np.zeros((max(n_delay, 1), nu)),
-                          np.zeros(1, np.int64), np.zeros(nu), torque_limit is not None)
+    return ActuatorParams(
+        period,
+        n_delay,
+        float(alpha),
+        int(float(tau) > 0),
+        limit,
+        np.zeros((max(n_delay, 1), nu)),
+        np.zeros(1, np.int64),
+        np.zeros(nu),
+        torque_limit is not None,
+    )

@@ -42,7 +42,9 @@ def mj_step_address() -> int:
     global _MJ_STEP
     if _MJ_STEP is None:
         here = os.path.dirname(mujoco.__file__)
-        libs = sorted(glob.glob(os.path.join(here, "libmujoco.so*"))) + sorted(glob.glob(os.path.join(here, "libmujoco*.dylib")))
+        libs = sorted(glob.glob(os.path.join(here, "libmujoco.so*"))) + sorted(
+            glob.glob(os.path.join(here, "libmujoco*.dylib"))
+        )
         if not libs:
             raise OSError(f"no libmujoco.so* beside {mujoco.__file__}")
         _MJ_STEP = ctypes.cast(ctypes.CDLL(libs[0]).mj_step, ctypes.c_void_p).value
@@ -94,14 +96,14 @@ def python_controller_stages(exp: Any, yd: np.ndarray) -> ControllerStages:
         x = sig[:nx].copy()
         E = np.empty(nx)
         for i, r in enumerate(info.degrees):
-            E[offsets[i]: offsets[i] + r] = yd[:r, i] - x[offsets[i]: offsets[i] + r]
-        blocks = [sig[nx + b * p: nx + (b + 1) * p].copy() for b in range(5)]
+            E[offsets[i] : offsets[i] + r] = yd[:r, i] - x[offsets[i] : offsets[i] + r]
+        blocks = [sig[nx + b * p : nx + (b + 1) * p].copy() for b in range(5)]
         obs = Observation(t, x, blocks[0], blocks[1], E, blocks[2], blocks[3], blocks[4])
         u[:] = np.asarray(ctrl.torque(obs), float).reshape(p)
         k = 0
-        for name, val in dict(ctrl.diagnostics()).items():
+        for val in dict(ctrl.diagnostics()).values():
             v = np.asarray(val, float).ravel()
-            diag[k: k + v.size] = v
+            diag[k : k + v.size] = v
             k += v.size
 
     def advance(cp, cs, sig, dt):
@@ -162,21 +164,48 @@ def assemble(exp: Any, *, compiled: bool, chunk: int) -> Assembled:
     limit = sim.get("torque_limit")
     sample = int(sensed or every > 1)
     loop = C.LoopParams(
-        mj_step_address(), m._address, d._address, d.qpos, d.qvel, d.ctrl, d.qfrc_applied, time_view(d),
-        d.warning.number, int(mujoco.mjtWarning.mjWARN_BADCTRL), int(mujoco.mjtWarning.mjWARN_BADQACC),
-        xsrc, xidx, float(sim["timestep"]), float(sim["divergence_bound"]), every, sample, limit is not None,
+        mj_step_address(),
+        m._address,
+        d._address,
+        d.qpos,
+        d.qvel,
+        d.ctrl,
+        d.qfrc_applied,
+        time_view(d),
+        d.warning.number,
+        int(mujoco.mjtWarning.mjWARN_BADCTRL),
+        int(mujoco.mjtWarning.mjWARN_BADQACC),
+        xsrc,
+        xidx,
+        float(sim["timestep"]),
+        float(sim["divergence_bound"]),
+        every,
+        sample,
+        limit is not None,
     )
     params = C.ChainParams(
-        ev_p, ref_p, sen_p,
+        ev_p,
+        ref_p,
+        sen_p,
         tracker_params(np.asarray(cfg["controller"]["lambda"], float), info.degrees, nx),
-        cst.params, act, dist_p, plant_params, loop,
+        cst.params,
+        act,
+        dist_p,
+        plant_params,
+        loop,
     )
     sig = np.full(info.n_signals, np.nan)
     sigt = np.full(info.n_signals, np.nan) if sample else sig  # sample 0: the controller reads the true signals
-    scratch = C.Scratch(np.zeros(nx), np.zeros(nx), np.zeros(nx), yd, sig, sigt,
-                        np.zeros(p), np.zeros(p), np.zeros(p), np.zeros(n_diag))
+    scratch = C.Scratch(
+        np.zeros(nx), np.zeros(nx), np.zeros(nx), yd, sig, sigt, np.zeros(p), np.zeros(p), np.zeros(p), np.zeros(n_diag)
+    )
     diagnostics = cst.diagnostics + ((("e_sensed", (p,)),) if sensed else ())
     n_rec = n_diag + (p if sensed else 0)
-    buffers = C.Buffers(np.zeros(chunk), np.zeros((chunk, nx)), *(np.zeros((chunk, p)) for _ in range(8)),
-                        np.zeros((chunk if act.use_limit else 1, p)), np.zeros((chunk, n_rec)))
+    buffers = C.Buffers(
+        np.zeros(chunk),
+        np.zeros((chunk, nx)),
+        *(np.zeros((chunk, p)) for _ in range(8)),
+        np.zeros((chunk if act.use_limit else 1, p)),
+        np.zeros((chunk, n_rec)),
+    )
     return Assembled(chain, params, cst.state, scratch, buffers, diagnostics, compiled, plain)

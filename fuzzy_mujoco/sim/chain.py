@@ -48,11 +48,12 @@ RC_OK, RC_BAD_OUTPUT, RC_HUGE_U, RC_BAD_STATE, RC_BOUND, RC_MJ_WARNING = range(6
 
 Chain = namedtuple("Chain", "events reference sensor torque advance actuator disturbance forces step")
 """The stage functions of one run."""
-ChainParams = namedtuple("ChainParams",
-                         "events reference sensor tracker controller actuator disturbance plant loop")
+ChainParams = namedtuple("ChainParams", "events reference sensor tracker controller actuator disturbance plant loop")
 """The parameters of each stage (named tuples)."""
-LoopParams = namedtuple("LoopParams", "fn m_addr d_addr qpos qvel ctrl qfrc tview warn w_ctrl w_qacc xsrc xidx "
-                                      "dt bound every sample limited")
+LoopParams = namedtuple(
+    "LoopParams",
+    "fn m_addr d_addr qpos qvel ctrl qfrc tview warn w_ctrl w_qacc xsrc xidx dt bound every sample limited",
+)
 """MuJoCo's addresses and views, the state layout, dt (s), the divergence bound, the controller period
 (in steps), ``sample`` (0: the controller reads the true signals, ``Scratch.sig`` is ``Scratch.sigt``;
 1: it samples the sensor every ``every`` steps) and ``limited`` (a torque limit is set: a huge command

@@ -29,9 +29,8 @@ from typing import Any
 import numpy as np
 
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.sim.rng import STREAM_DISTURBANCE, normal_key, stream_key
-
 from fuzzy_mujoco.jit import stage as _stage
+from fuzzy_mujoco.sim.rng import STREAM_DISTURBANCE, normal_key, stream_key
 
 KINDS = ("square", "sinusoid", "impulse", "step", "white")
 D_SQUARE, D_SINUSOID, D_IMPULSE, D_STEP, D_WHITE = range(5)
@@ -73,8 +72,12 @@ def _vec(value: Any, n: int, key: str, positive: bool = False) -> np.ndarray:
     if len(items) != n:
         raise ConfigError(f"expected one number or a list of {n}, got {len(items)} values", key=key)
     for v in items:
-        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v) or (
-                positive and not float(v) > 0):
+        if (
+            isinstance(v, bool)
+            or not isinstance(v, numbers.Real)
+            or not math.isfinite(v)
+            or (positive and not float(v) > 0)
+        ):
             raise ConfigError(f"expected finite numbers{' > 0' if positive else ''}, got {v!r}", key=key)
     return np.array([float(v) for v in items])
 
@@ -99,8 +102,12 @@ def _term(term: Mapping[str, Any], j: int, nch: int, prefix: str, seed: int | No
     return code, amp, period, phase, time, width, keys
 
 
-def make_disturbance(cfg: Mapping[str, Any] | Sequence[Mapping[str, Any]] | None, nch: int,
-                     seed: int | None = None, key: str = "disturbance") -> DistParams | None:
+def make_disturbance(
+    cfg: Mapping[str, Any] | Sequence[Mapping[str, Any]] | None,
+    nch: int,
+    seed: int | None = None,
+    key: str = "disturbance",
+) -> DistParams | None:
     """Build the stage from one term (a mapping) or a list of terms (summed); None if there are none.
 
     ``type: none`` terms are dropped. ``seed`` overrides every white term's ``seed`` (a sweep passes
@@ -122,5 +129,13 @@ def make_disturbance(cfg: Mapping[str, Any] | Sequence[Mapping[str, Any]] | None
     if not terms:
         return None
     cols = list(zip(*terms))
-    return DistParams(np.array(cols[0], np.int64), np.stack(cols[1]), np.stack(cols[2]), np.stack(cols[3]),
-                      np.array(cols[4]), np.array(cols[5]), np.array(cols[6], np.int64), np.zeros(1, np.int64))
+    return DistParams(
+        np.array(cols[0], np.int64),
+        np.stack(cols[1]),
+        np.stack(cols[2]),
+        np.stack(cols[3]),
+        np.array(cols[4]),
+        np.array(cols[5]),
+        np.array(cols[6], np.int64),
+        np.zeros(1, np.int64),
+    )

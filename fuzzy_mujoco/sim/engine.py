@@ -65,7 +65,7 @@ def chunk_views(chunk: C.Buffers, n: int, asm: Assembled) -> dict[str, np.ndarra
     j = 0
     for name, shape in asm.diagnostics:
         w = int(np.prod(shape, dtype=int))
-        out[name] = chunk.diag[:n, j: j + w].reshape((n,) + tuple(shape))
+        out[name] = chunk.diag[:n, j : j + w].reshape((n,) + tuple(shape))
         j += w
     return out
 
@@ -88,8 +88,7 @@ class Recorder:
         ``output.compress`` for the ``.npz``.
     """
 
-    def __init__(self, n_steps: int, asm: Assembled, stride: int = 1, in_memory: bool = False,
-                 compress: bool = False):
+    def __init__(self, n_steps: int, asm: Assembled, stride: int = 1, in_memory: bool = False, compress: bool = False):
         self.rows = 0
         self.asm, self.stride, self.compress = asm, stride, compress
         shapes = {k: v.shape[1:] for k, v in chunk_views(asm.buffers, 0, asm).items()}
@@ -116,8 +115,14 @@ class Recorder:
         out: MutableMapping[str, np.ndarray]
         if self.buf:
             k = max(1, self.stride)
-            out = {} if self.stride == 0 else {key: v[: self.rows: k].copy() if (k > 1 or len(v) != self.rows)
-                                               else v for key, v in self.buf.items()}
+            out = (
+                {}
+                if self.stride == 0
+                else {
+                    key: v[: self.rows : k].copy() if (k > 1 or len(v) != self.rows) else v
+                    for key, v in self.buf.items()
+                }
+            )
         elif self.spool is not None:
             out = self.spool.finish()
         else:
@@ -139,8 +144,9 @@ class Online:
         dt = float(cfg["sim"]["timestep"])
         limit = cfg["sim"].get("torque_limit")
         self.exp = exp
-        self.metrics = OnlineMetrics(dt, (1.0 - TAIL_FRACTION) * n_steps * dt,
-                                     None if limit is None else np.asarray(limit, float))
+        self.metrics = OnlineMetrics(
+            dt, (1.0 - TAIL_FRACTION) * n_steps * dt, None if limit is None else np.asarray(limit, float)
+        )
         self.signs = SignSampler(n_steps, len(exp.info.state_names))
         self.last_t = 0.0
 
@@ -158,8 +164,12 @@ class Online:
             return {}
         plant = self.exp.plant
         rep = report_from_samples(plant.gain_matrix, xs, getattr(plant, "gain_matrices", None))
-        return {"true_D": rep["true_D"], "D_constant": rep["D_constant"],
-                "min_abs_leading_minor": rep["min_abs_leading_minor"], "G_definite": rep["definite"]}
+        return {
+            "true_D": rep["true_D"],
+            "D_constant": rep["D_constant"],
+            "min_abs_leading_minor": rep["min_abs_leading_minor"],
+            "G_definite": rep["definite"],
+        }
 
 
 def output_options(cfg: Mapping[str, Any]) -> tuple[int, bool]:
@@ -172,8 +182,7 @@ def output_options(cfg: Mapping[str, Any]) -> tuple[int, bool]:
     return stride, bool(out.get("compress", False))
 
 
-def _choose(cfg: Mapping[str, Any], exp: Experiment, engine: str | None,
-            notice: Callable[[str], None] | None) -> bool:
+def _choose(cfg: Mapping[str, Any], exp: Experiment, engine: str | None, notice: Callable[[str], None] | None) -> bool:
     """Whether to run compiled."""
     from fuzzy_mujoco.controllers.controller import is_plain_python
 
@@ -184,13 +193,18 @@ def _choose(cfg: Mapping[str, Any], exp: Experiment, engine: str | None,
     plain = is_plain_python(exp.controller)
     name = cfg["controller"]["type"]
     if engine == "compiled" and plain:
-        raise ConfigError(f"the compiled engine does not support this run: controller {name!r} is plain Python "
-                          "(no build()); use sim.engine: auto or interpreted", key="sim.engine")
+        raise ConfigError(
+            f"the compiled engine does not support this run: controller {name!r} is plain Python "
+            "(no build()); use sim.engine: auto or interpreted",
+            key="sim.engine",
+        )
     if engine == "reference" and notice is not None:
         notice("sim.engine: reference is deprecated; it is now called interpreted")
     if plain and notice is not None:
-        notice(f"controller {name!r} is plain Python (no build()): running the interpreted chain, "
-               "about 100x slower than a compiled controller")
+        notice(
+            f"controller {name!r} is plain Python (no build()): running the interpreted chain, "
+            "about 100x slower than a compiled controller"
+        )
     return engine in ("auto", "compiled") and not plain
 
 
@@ -219,8 +233,7 @@ def _entry_point(disp: Any, args: tuple) -> Callable[..., Any]:
         return disp
 
 
-def _message(rc: int, info: int, asm: Assembled, exp: Experiment, dt: float, bound: float,
-             last_t: float) -> str:
+def _message(rc: int, info: int, asm: Assembled, exp: Experiment, dt: float, bound: float, last_t: float) -> str:
     t_now = float(exp.plant.data.time)
     if rc == C.RC_HUGE_U:
         return huge_u_message(t_now)
@@ -334,13 +347,28 @@ def run(
         rec.discard()
         raise
     wall = clock() - t0
-    timing = {"setup_s": t_setup, "first_call_s": t_first, "kernel_s": t_kernel, "kernel_cpu_s": cpu_kernel,
-              "sinks_and_progress_s": t_sinks}
+    timing = {
+        "setup_s": t_setup,
+        "first_call_s": t_first,
+        "kernel_s": t_kernel,
+        "kernel_cpu_s": cpu_kernel,
+        "sinks_and_progress_s": t_sinks,
+    }
     return _result(cfg, exp, asm, rec, online, status, message, wall, timing, compiled)
 
 
-def _result(cfg: Mapping[str, Any], exp: Experiment, asm: Assembled, rec: Recorder, online: Online, status: str,
-            message: str, wall: float, timing: dict[str, Any], compiled: bool) -> RunResult:
+def _result(
+    cfg: Mapping[str, Any],
+    exp: Experiment,
+    asm: Assembled,
+    rec: Recorder,
+    online: Online,
+    status: str,
+    message: str,
+    wall: float,
+    timing: dict[str, Any],
+    compiled: bool,
+) -> RunResult:
     """The RunResult: the recorded series, the metrics (and the plant's sign report), the timing."""
     tm = time.perf_counter()
     dt = float(cfg["sim"]["timestep"])
@@ -351,5 +379,11 @@ def _result(cfg: Mapping[str, Any], exp: Experiment, asm: Assembled, rec: Record
     metrics["n_steps"] = rec.rows
     metrics["wall_time_s"] = wall
     timing.update(series_and_metrics_s=time.perf_counter() - tm, steps=rec.rows)
-    return RunResult(status, message, series, metrics, wall,
-                     extra={"engine": "compiled" if compiled else "interpreted", "timing": timing})
+    return RunResult(
+        status,
+        message,
+        series,
+        metrics,
+        wall,
+        extra={"engine": "compiled" if compiled else "interpreted", "timing": timing},
+    )

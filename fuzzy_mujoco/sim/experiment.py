@@ -110,9 +110,11 @@ class Tracker:
         E = np.empty_like(x)
         for i, r in enumerate(info.degrees):
             k = int(tp.xoff[i])
-            E[k: k + r] = yd[:r, i] - x[k: k + r]
-        blk = {b: sig[info.signal_index(b, 0): info.signal_index(b, 0) + info.p].copy()
-               for b in ("e", "e_dot", "S", "v", "yd")}
+            E[k : k + r] = yd[:r, i] - x[k : k + r]
+        blk = {
+            b: sig[info.signal_index(b, 0) : info.signal_index(b, 0) + info.p].copy()
+            for b in ("e", "e_dot", "S", "v", "yd")
+        }
         return Observation(t=t, x=x, E=E, **blk)
 
 
@@ -128,7 +130,7 @@ class Experiment:
     disturbance: Disturbance | StageDisturbance
 
     @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], plant: Plant | None = None) -> "Experiment":
+    def from_config(cls, cfg: Mapping[str, Any], plant: Plant | None = None) -> Experiment:
         """Build every object of a run; ``plant``: a plant of the same structure to reuse (already reset)."""
         info = plant_info(cfg)
         if plant is None or cfg.get("events"):  # events change the model they run on: never reuse one

@@ -37,8 +37,12 @@ MIN_FILTER_ORDER = 3  # r + 1 for r = 2: ÿ_d continuous
 
 
 def _num(value: Any, key: str, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value) or (
-            positive and not float(value) > 0):
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, numbers.Real)
+        or not math.isfinite(value)
+        or (positive and not float(value) > 0)
+    ):
         raise ConfigError(f"expected a finite number{' > 0' if positive else ''}, got {value!r}", key=key)
     return float(value)
 
@@ -59,20 +63,25 @@ def _list(value: Any, key: str, limit: int) -> list:
     return value
 
 
-def make_reference(cfg: Mapping[str, Any], p: int, duration: float | None = None,
-                   base_dir: str | Path | None = None) -> RefParams:
+def make_reference(
+    cfg: Mapping[str, Any], p: int, duration: float | None = None, base_dir: str | Path | None = None
+) -> RefParams:
     """RefParams of the ``reference`` section for ``p`` outputs over ``[0, duration]`` s."""
     kind = cfg.get("type", "sinusoid")
     if kind not in REFERENCE_TYPES:
         raise ConfigError(f"expected one of {', '.join(REFERENCE_TYPES)}, got {kind!r}", key="reference.type")
     if kind == "sinusoid":
-        a, w, f = (_vec(cfg.get(k, d), p, f"reference.{k}") for k, d in
-                   (("amplitude", 1.0), ("frequency", 1.0), ("phase", 0.0)))
+        a, w, f = (
+            _vec(cfg.get(k, d), p, f"reference.{k}")
+            for k, d in (("amplitude", 1.0), ("frequency", 1.0), ("phase", 0.0))
+        )
         return multisine_params(a[:, None], w[:, None], f[:, None], _vec(cfg.get("offset", 0.0), p, "reference.offset"))
     if kind == "multisine":
         terms = _list(cfg.get("terms"), "reference.terms", MAX_TERMS)
-        cols = [[_vec(t.get(k, d), p, f"reference.terms[{j}].{k}") for j, t in enumerate(terms)]
-                for k, d in (("amplitude", 1.0), ("frequency", 1.0), ("phase", 0.0))]
+        cols = [
+            [_vec(t.get(k, d), p, f"reference.terms[{j}].{k}") for j, t in enumerate(terms)]
+            for k, d in (("amplitude", 1.0), ("frequency", 1.0), ("phase", 0.0))
+        ]
         a, w, f = (np.stack(c, axis=1) for c in cols)
         return multisine_params(a, w, f, _vec(cfg.get("offset", 0.0), p, "reference.offset"))
     if kind == "step":
@@ -83,8 +92,10 @@ def make_reference(cfg: Mapping[str, Any], p: int, duration: float | None = None
         levels = np.stack([_vec(s.get("value"), p, f"reference.steps[{j}].value") for j, s in enumerate(steps)])
         order = cfg.get("filter_order", MIN_FILTER_ORDER)
         if isinstance(order, bool) or not isinstance(order, int) or not MIN_FILTER_ORDER <= order <= 20:
-            raise ConfigError(f"expected an integer in [{MIN_FILTER_ORDER}, 20] (n ≥ r + 1 so that ÿ_d is "
-                              f"continuous), got {order!r}", key="reference.filter_order")
+            raise ConfigError(
+                f"expected an integer in [{MIN_FILTER_ORDER}, 20] (n ≥ r + 1 so that ÿ_d is continuous), got {order!r}",
+                key="reference.filter_order",
+            )
         bandwidth = _num(cfg.get("bandwidth", 10.0), "reference.bandwidth", positive=True)
         return step_params(_vec(cfg.get("initial", 0.0), p, "reference.initial"), times, levels, order, bandwidth)
     name = cfg.get("file")
@@ -92,10 +103,18 @@ def make_reference(cfg: Mapping[str, Any], p: int, duration: float | None = None
         raise ConfigError(f"expected the path of a CSV file, got {name!r}", key="reference.file")
     path = Path(base_dir or ".") / name
     alpha = cfg.get("smoothing", 0.0)
-    if isinstance(alpha, bool) or not isinstance(alpha, numbers.Real) or not float(alpha) >= 0 or not math.isfinite(alpha):
+    if (
+        isinstance(alpha, bool)
+        or not isinstance(alpha, numbers.Real)
+        or not float(alpha) >= 0
+        or not math.isfinite(alpha)
+    ):
         raise ConfigError(f"expected a finite number >= 0 (s^3), got {alpha!r}", key="reference.smoothing")
     kind_code, knots, table = reference_table(path, p, float(alpha))
     if knots[0] > 0.0 or (duration is not None and knots[-1] < duration):
-        raise ConfigError(f"expected samples covering [0, {duration}] s, got [{knots[0]}, {knots[-1]}]",
-                          key="reference.file", source=str(path))
+        raise ConfigError(
+            f"expected samples covering [0, {duration}] s, got [{knots[0]}, {knots[-1]}]",
+            key="reference.file",
+            source=str(path),
+        )
     return table_params(kind_code, knots, table)

@@ -50,8 +50,12 @@ def _header(path: Path, line: int, text: str, p: int) -> bool:
         return False
     if names == full:
         return True
-    raise _fail(path, line, f"expected the header {', '.join(plain)} (optionally followed by "
-                            f"{', '.join(full[p + 1:])}), got {text.strip()[:80]!r}")
+    raise _fail(
+        path,
+        line,
+        f"expected the header {', '.join(plain)} (optionally followed by "
+        f"{', '.join(full[p + 1 :])}), got {text.strip()[:80]!r}",
+    )
 
 
 def read_reference_csv(path: str | os.PathLike, p: int) -> tuple[np.ndarray, np.ndarray, bool]:

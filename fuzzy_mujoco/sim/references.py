@@ -43,8 +43,13 @@ def sinusoid_reference(rp, t, yd):
     """y_di(t) = A_i sin(ω_i t + φ_i) + c_i: row k of ``yd`` is the k-th derivative A ω^k sin(ωt + φ + kπ/2)."""
     p = rp.amplitude.shape[0]
     for i in range(p):
-        if i > 0 and rp.amplitude[i] == rp.amplitude[i - 1] and rp.frequency[i] == rp.frequency[i - 1] \
-                and rp.phase[i] == rp.phase[i - 1] and rp.offset[i] == rp.offset[i - 1]:
+        if (
+            i > 0
+            and rp.amplitude[i] == rp.amplitude[i - 1]
+            and rp.frequency[i] == rp.frequency[i - 1]
+            and rp.phase[i] == rp.phase[i - 1]
+            and rp.offset[i] == rp.offset[i - 1]
+        ):
             for k in range(rp.rmax + 1):  # the same sinusoid as output i-1 (the paper's y_d1 = y_d2 = sin t)
                 yd[k, i] = yd[k, i - 1]
             continue
@@ -75,8 +80,12 @@ def sine_wave(t, amplitude, period, phase):
 def disturbance(dp, t, d):
     """d_i(t) for every input channel i (``none``, ``square`` or ``sinusoid``)."""
     for i in range(d.shape[0]):
-        if i > 0 and dp.amplitude[i] == dp.amplitude[i - 1] and dp.period[i] == dp.period[i - 1] \
-                and dp.phase[i] == dp.phase[i - 1]:
+        if (
+            i > 0
+            and dp.amplitude[i] == dp.amplitude[i - 1]
+            and dp.period[i] == dp.period[i - 1]
+            and dp.phase[i] == dp.phase[i - 1]
+        ):
             d[i] = d[i - 1]  # the same wave as channel i-1
         elif dp.kind == DIST_SQUARE:
             d[i] = square_wave(t, dp.amplitude[i], dp.period[i], dp.phase[i])
@@ -101,8 +110,9 @@ def disturbance_params(cfg: Mapping[str, Any]) -> DisturbanceParams:
 # ---- Python views of the stages (tests, plots) -------------------------------------------------------
 
 
-def sinusoid_derivatives(t: float, order: int, amplitude: np.ndarray, frequency: np.ndarray,
-                         phase: np.ndarray, offset: np.ndarray) -> np.ndarray:
+def sinusoid_derivatives(
+    t: float, order: int, amplitude: np.ndarray, frequency: np.ndarray, phase: np.ndarray, offset: np.ndarray
+) -> np.ndarray:
     """Derivatives 0..order of A sin(ωt + φ) + c, shape (order + 1, p), by :func:`sinusoid_reference`."""
     rp = ReferenceParams(*(np.asarray(v, float) for v in (amplitude, frequency, phase, offset)), int(order))
     out = np.empty((order + 1, rp.amplitude.shape[0]))
@@ -140,8 +150,10 @@ class Disturbance:
     def __call__(self, t: float) -> np.ndarray:
         if self.kind not in DISTURBANCE_KINDS:
             raise ValueError(f"unknown disturbance kind {self.kind!r}")
-        dp = DisturbanceParams(DISTURBANCE_KINDS.index(self.kind), *(np.asarray(v, float) for v in
-                                                                      (self.amplitude, self.period, self.phase)))
+        dp = DisturbanceParams(
+            DISTURBANCE_KINDS.index(self.kind),
+            *(np.asarray(v, float) for v in (self.amplitude, self.period, self.phase)),
+        )
         out = np.empty(dp.amplitude.shape[0])
         interpreted(disturbance)(dp, float(t), out)
         return out

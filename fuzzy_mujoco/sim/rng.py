@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import math
 
-
 from fuzzy_mujoco.jit import helper as _jit
 
 MASK32 = 0xFFFFFFFF

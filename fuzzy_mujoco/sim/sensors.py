@@ -32,9 +32,8 @@ from typing import Any
 import numpy as np
 
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.sim.rng import STREAM_SENSOR, normal_key, stream_key
-
 from fuzzy_mujoco.jit import stage as _stage
+from fuzzy_mujoco.sim.rng import STREAM_SENSOR, normal_key, stream_key
 
 VELOCITY_MODES = ("measured", "difference")
 
@@ -113,16 +112,16 @@ def state_indices(degrees: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
     pos, vel, off = [], [], 0
     for r in degrees:
         if r < 2:
-            raise ConfigError(f"the sensor stage needs relative degree >= 2 per output, got {r}",
-                              key="sensor")
+            raise ConfigError(f"the sensor stage needs relative degree >= 2 per output, got {r}", key="sensor")
         pos.append(off)
         vel.append(off + 1)
         off += r
     return np.array(pos, np.int64), np.array(vel, np.int64)
 
 
-def make_sensor(cfg: Mapping[str, Any] | None, degrees: Sequence[int], dt: float,
-                seed: int | None = None) -> SensorParams | None:
+def make_sensor(
+    cfg: Mapping[str, Any] | None, degrees: Sequence[int], dt: float, seed: int | None = None
+) -> SensorParams | None:
     """Build the sensor stage from the ``sensor`` config section; None when it is the identity.
 
     Parameters
@@ -152,10 +151,13 @@ def make_sensor(cfg: Mapping[str, Any] | None, degrees: Sequence[int], dt: float
     cutoff = cfg.get("velocity_cutoff")
     if cutoff is None:
         beta = 1.0
-    elif isinstance(cutoff, bool) or not isinstance(cutoff, numbers.Real) or not float(cutoff) > 0 or \
-            not math.isfinite(cutoff):
-        raise ConfigError(f"expected a finite cutoff > 0 in Hz or null, got {cutoff!r}",
-                          key="sensor.velocity_cutoff")
+    elif (
+        isinstance(cutoff, bool)
+        or not isinstance(cutoff, numbers.Real)
+        or not float(cutoff) > 0
+        or not math.isfinite(cutoff)
+    ):
+        raise ConfigError(f"expected a finite cutoff > 0 in Hz or null, got {cutoff!r}", key="sensor.velocity_cutoff")
     else:
         beta = 1.0 - math.exp(-2.0 * math.pi * float(cutoff) * dt)
     diff = int(mode == "difference")
@@ -164,5 +166,17 @@ def make_sensor(cfg: Mapping[str, Any] | None, degrees: Sequence[int], dt: float
     if not std.any() and not res.any() and not diff:
         return None
     keys = np.array([stream_key(int(seed), STREAM_SENSOR + j) for j in range(nx)], np.int64)
-    return SensorParams(pos, vel, std, res, keys, diff, float(beta), 1.0 / float(dt), np.zeros(p), np.zeros(p),
-                        np.zeros(1, np.int64), np.zeros(1, np.int64))
+    return SensorParams(
+        pos,
+        vel,
+        std,
+        res,
+        keys,
+        diff,
+        float(beta),
+        1.0 / float(dt),
+        np.zeros(p),
+        np.zeros(p),
+        np.zeros(1, np.int64),
+        np.zeros(1, np.int64),
+    )

@@ -79,8 +79,14 @@ def sensor_stage(cfg: Mapping[str, Any], degrees: tuple[int, ...], nx: int, ever
 def actuator_stage(cfg: Mapping[str, Any], p: int) -> tuple[Any, Any]:
     """(stage, params) of the command path: ZOH period, delay, lag, torque limit."""
     act = cfg.get("actuator") or {}
-    ap = make_actuator(cfg["controller"].get("period"), act.get("delay"), act.get("time_constant"),
-                       cfg["sim"].get("torque_limit"), p, float(cfg["sim"]["timestep"]))
+    ap = make_actuator(
+        cfg["controller"].get("period"),
+        act.get("delay"),
+        act.get("time_constant"),
+        cfg["sim"].get("torque_limit"),
+        p,
+        float(cfg["sim"]["timestep"]),
+    )
     if ap.delay == 0 and ap.lag == 0:
         return C.clip_actuator, ap
     return actuate, ap._replace(use_limit=True)  # the applied u differs from the command: record u_cmd
@@ -95,8 +101,9 @@ def disturbance_stage(cfg: Mapping[str, Any], p: int) -> tuple[Any, Any]:
     seeded = [dict(t, seed=stream_seed(t.get("seed"), cfg)) for t in terms]
     dp = make_disturbance(seeded if not isinstance(dc, Mapping) else seeded[0], p)
     if dp is None:  # every term is `none`
-        return disturbance, disturbance_params({"disturbance": {"type": "none", "amplitude": [0.0] * p,
-                                                                "period": [1.0] * p, "phase": [0.0] * p}})
+        return disturbance, disturbance_params(
+            {"disturbance": {"type": "none", "amplitude": [0.0] * p, "period": [1.0] * p, "phase": [0.0] * p}}
+        )
     return disturbance_sum, dp
 
 

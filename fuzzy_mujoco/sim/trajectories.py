@@ -62,8 +62,19 @@ def multisine_params(amp, freq, phase, offset) -> RefParams:
     """RefParams of ``Σ_k A_ik sin(ω_ik t + φ_ik) + c_i``; arrays (p, K) and (p,)."""
     a, w, f = (np.atleast_2d(np.asarray(v, float)) for v in (amp, freq, phase))
     p = a.shape[0]
-    return RefParams(REF_MULTISINE, a, w, f, np.asarray(offset, float).reshape(p), _empty(0),
-                     _empty(0, p), 0, 0.0, _empty(0), _empty(p, 3, 0))
+    return RefParams(
+        REF_MULTISINE,
+        a,
+        w,
+        f,
+        np.asarray(offset, float).reshape(p),
+        _empty(0),
+        _empty(0, p),
+        0,
+        0.0,
+        _empty(0),
+        _empty(p, 3, 0),
+    )
 
 
 def step_params(initial, times, levels, order, bandwidth) -> RefParams:
@@ -72,15 +83,37 @@ def step_params(initial, times, levels, order, bandwidth) -> RefParams:
     lv = np.asarray(levels, float).reshape(len(times), y0.shape[0])
     heights = np.diff(np.vstack([y0, lv]), axis=0)
     p = y0.shape[0]
-    return RefParams(REF_STEP, _empty(p, 0), _empty(p, 0), _empty(p, 0), y0, np.asarray(times, float),
-                     heights, int(order), float(bandwidth), _empty(0), _empty(p, 3, 0))
+    return RefParams(
+        REF_STEP,
+        _empty(p, 0),
+        _empty(p, 0),
+        _empty(p, 0),
+        y0,
+        np.asarray(times, float),
+        heights,
+        int(order),
+        float(bandwidth),
+        _empty(0),
+        _empty(p, 3, 0),
+    )
 
 
 def table_params(kind: int, knots: np.ndarray, table: np.ndarray) -> RefParams:
     """RefParams of a file reference (REF_SPLINE or REF_HERMITE) from its knots and table (p, 3, N)."""
     p = table.shape[0]
-    return RefParams(kind, _empty(p, 0), _empty(p, 0), _empty(p, 0), _empty(p), _empty(0), _empty(0, p),
-                     0, 0.0, np.ascontiguousarray(knots, float), np.ascontiguousarray(table, float))
+    return RefParams(
+        kind,
+        _empty(p, 0),
+        _empty(p, 0),
+        _empty(p, 0),
+        _empty(p),
+        _empty(0),
+        _empty(0, p),
+        0,
+        0.0,
+        np.ascontiguousarray(knots, float),
+        np.ascontiguousarray(table, float),
+    )
 
 
 @_jit
@@ -167,10 +200,12 @@ def _spline(p, j, t, i, out):
     b = 1.0 - a
     g0, g1 = p.table[i, 0, j], p.table[i, 0, j + 1]
     c0, c1 = p.table[i, 1, j], p.table[i, 1, j + 1]
-    vals = (a * g0 + b * g1 + ((a * a * a - a) * c0 + (b * b * b - b) * c1) * h * h / 6.0,
-            (g1 - g0) / h - (3.0 * a * a - 1.0) * h * c0 / 6.0 + (3.0 * b * b - 1.0) * h * c1 / 6.0,
-            a * c0 + b * c1,
-            (c1 - c0) / h)
+    vals = (
+        a * g0 + b * g1 + ((a * a * a - a) * c0 + (b * b * b - b) * c1) * h * h / 6.0,
+        (g1 - g0) / h - (3.0 * a * a - 1.0) * h * c0 / 6.0 + (3.0 * b * b - 1.0) * h * c1 / 6.0,
+        a * c0 + b * c1,
+        (c1 - c0) / h,
+    )
     for m in range(out.shape[0]):
         out[m, i] = vals[m] if m < 4 else 0.0
 

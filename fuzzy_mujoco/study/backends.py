@@ -43,7 +43,7 @@ def batch_size(n_runs: int, workers: int, cap: int = 64) -> int:
 def batches(indices: list[int], size: int) -> Iterator[list[int]]:
     """``indices`` in consecutive slices of ``size``."""
     for i in range(0, len(indices), size):
-        yield indices[i: i + size]
+        yield indices[i : i + size]
 
 
 def warm_up(context: Context, runner_cls: type[Runner], first: int) -> None:
@@ -73,8 +73,9 @@ def _process_batch(indices: list[int]) -> list[dict[str, str]]:
     return _WORKER["runner"].run_batch(indices)
 
 
-def _drain(pool: cf.Executor, submit: Any, work: Iterator[list[int]], workers: int,
-           stop: threading.Event, remote_stop: Any) -> Iterator[list[dict[str, str]]]:
+def _drain(
+    pool: cf.Executor, submit: Any, work: Iterator[list[int]], workers: int, stop: threading.Event, remote_stop: Any
+) -> Iterator[list[dict[str, str]]]:
     """Keep ``2·workers`` batches in flight; yield rows as batches finish; stop submitting on ``stop``."""
     pending: set[cf.Future] = set()
     exhausted = False
@@ -96,13 +97,21 @@ def _drain(pool: cf.Executor, submit: Any, work: Iterator[list[int]], workers: i
             except cf.process.BrokenProcessPool:
                 # a worker died (killed, out of memory, a crash in native code): stop cleanly; the rows
                 # finished so far are on disk and --resume runs the rest
-                raise FuzzyMujocoError("a worker process died while running its batch; the finished rows are kept, "
-                                       "resume with: fuzzy-mujoco sweep --resume DIR") from None
+                raise FuzzyMujocoError(
+                    "a worker process died while running its batch; the finished rows are kept, "
+                    "resume with: fuzzy-mujoco sweep --resume DIR"
+                ) from None
             yield rows
 
 
-def run_local(context: Context, runner_cls: type[Runner], work: Iterator[list[int]], workers: int,
-              stop: threading.Event, mode: str = LOCAL_DEFAULT) -> Iterator[list[dict[str, str]]]:
+def run_local(
+    context: Context,
+    runner_cls: type[Runner],
+    work: Iterator[list[int]],
+    workers: int,
+    stop: threading.Event,
+    mode: str = LOCAL_DEFAULT,
+) -> Iterator[list[dict[str, str]]]:
     """Run the batches of ``work`` on ``workers`` local processes or threads; yield each batch's rows."""
     if mode not in LOCAL_MODES:
         raise FuzzyMujocoError(f"local mode: expected one of {', '.join(LOCAL_MODES)}, got {mode!r}")
@@ -126,8 +135,9 @@ def run_local(context: Context, runner_cls: type[Runner], work: Iterator[list[in
     method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
     ctx = mp.get_context(method)
     event = ctx.Event()
-    with cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_process_init,
-                                initargs=(context, runner_cls, event)) as procs:
+    with cf.ProcessPoolExecutor(
+        workers, mp_context=ctx, initializer=_process_init, initargs=(context, runner_cls, event)
+    ) as procs:
         yield from _drain(procs, lambda b: procs.submit(_process_batch, b), work, workers, stop, event)
 
 
@@ -172,8 +182,14 @@ def start_ray(address: str | None, workers: int) -> bool:
     return True
 
 
-def run_ray(context: Context, runner_cls: type[Runner], work: Iterator[list[int]], workers: int,
-            stop: threading.Event, address: str | None = None) -> Iterator[list[dict[str, str]]]:
+def run_ray(
+    context: Context,
+    runner_cls: type[Runner],
+    work: Iterator[list[int]],
+    workers: int,
+    stop: threading.Event,
+    address: str | None = None,
+) -> Iterator[list[dict[str, str]]]:
     """Run the batches of ``work`` as Ray tasks (retried up to 3 times if a worker dies)."""
     import ray
 

@@ -52,8 +52,12 @@ def load_run(folder: Path) -> dict[str, Any]:
     if (folder / "timeseries.npz").is_file():
         with np.load(folder / "timeseries.npz", allow_pickle=False) as z:
             series = {k: z[k] for k in z.files if k in ("t", "e", "u", "theta_norm", "N", "zeta")}
-    return {"folder": folder, "config": flatten(cfg or {}), "metrics": json.loads((folder / "metrics.json").read_text()),
-            "series": series}
+    return {
+        "folder": folder,
+        "config": flatten(cfg or {}),
+        "metrics": json.loads((folder / "metrics.json").read_text()),
+        "series": series,
+    }
 
 
 def labels(runs: list[dict[str, Any]], by: str | None) -> list[str]:
@@ -68,8 +72,9 @@ def labels(runs: list[dict[str, Any]], by: str | None) -> list[str]:
     differ = [k for k in differ if not k.startswith("sim.seed")] or differ
     if not differ:
         return [r["folder"].name for r in runs]
-    return [", ".join(f"{k}={r['config'].get(k)}" for k in differ[:3]) + (" …" if len(differ) > 3 else "")
-            for r in runs]
+    return [
+        ", ".join(f"{k}={r['config'].get(k)}" for k in differ[:3]) + (" …" if len(differ) > 3 else "") for r in runs
+    ]
 
 
 def _table_files(out: Path, stem: str, columns: list[str], rows: list[dict[str, Any]]) -> list[Path]:
@@ -79,8 +84,10 @@ def _table_files(out: Path, stem: str, columns: list[str], rows: list[dict[str, 
     w.writerows(rows)
     md = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     md += ["| " + " | ".join(_md(r.get(c, "")) for c in columns) + " |" for r in rows]
-    return [atomic_write_bytes(out / f"{stem}.csv", buf.getvalue().encode()),
-            atomic_write_bytes(out / f"{stem}.md", ("\n".join(md) + "\n").encode())]
+    return [
+        atomic_write_bytes(out / f"{stem}.csv", buf.getvalue().encode()),
+        atomic_write_bytes(out / f"{stem}.md", ("\n".join(md) + "\n").encode()),
+    ]
 
 
 def _md(v: Any) -> str:
@@ -104,8 +111,15 @@ def compare_runs(runs: list[dict[str, Any]], out: Path, by: str | None, rerun: s
     for name, r in zip(names, runs):
         cells = metric_cells(r["metrics"])
         cols |= set(cells)
-        rows.append({"run": name, "folder": str(r["folder"]), "status": r["metrics"].get("status", ""),
-                     "t_end": r["metrics"].get("t_end", ""), **cells})
+        rows.append(
+            {
+                "run": name,
+                "folder": str(r["folder"]),
+                "status": r["metrics"].get("status", ""),
+                "t_end": r["metrics"].get("t_end", ""),
+                **cells,
+            }
+        )
     columns = ["run", "folder", "status", "t_end", *sorted(cols, key=metric_sort_key)]
     written = _table_files(out, "runs", columns, rows)
     with_series = [(n, r["series"]) for n, r in zip(names, runs) if r["series"]][:MAX_RUNS_OVERLAID]
@@ -162,13 +176,20 @@ def point_rows(table: list[dict[str, Any]], grid: list[str], metric: str) -> lis
         groups.setdefault(tuple(r.get(k) for k in grid), []).append(r)
     out = []
     for key, rows in groups.items():
-        vals = [float(r[metric]) for r in rows
-                if isinstance(r.get(metric), (int, float)) and r.get("status") == "completed"]
+        vals = [
+            float(r[metric]) for r in rows if isinstance(r.get(metric), (int, float)) and r.get("status") == "completed"
+        ]
         done = sum(r.get("status") == "completed" for r in rows)
-        out.append({**dict(zip(grid, key)), "runs": len(rows), "completed": done,
-                    f"mean {metric}": statistics.fmean(vals) if vals else "",
-                    f"median {metric}": statistics.median(vals) if vals else "",
-                    f"max {metric}": max(vals) if vals else ""})
+        out.append(
+            {
+                **dict(zip(grid, key)),
+                "runs": len(rows),
+                "completed": done,
+                f"mean {metric}": statistics.fmean(vals) if vals else "",
+                f"median {metric}": statistics.median(vals) if vals else "",
+                f"max {metric}": max(vals) if vals else "",
+            }
+        )
     return out
 
 
@@ -181,11 +202,17 @@ def compare_sweep(folder: Path, out: Path, by: str | None, metric: str) -> list[
     info = _sweep_spec(folder)
     grid = [by] if by is not None else info["grid"]
     if by is not None and table and by not in table[0]:
-        raise FuzzyMujocoError(f"--by {by}: not a swept key of {folder} (swept: {', '.join(info['grid'] + info['sampled'])})")
+        raise FuzzyMujocoError(
+            f"--by {by}: not a swept key of {folder} (swept: {', '.join(info['grid'] + info['sampled'])})"
+        )
     points = point_rows(table, grid, metric)
     stem = folder.name
-    written = _table_files(out, f"{stem}_points", [*grid, "runs", "completed", *list(points[0])[len(grid) + 2:]]
-                           if points else grid, points)
+    written = _table_files(
+        out,
+        f"{stem}_points",
+        [*grid, "runs", "completed", *list(points[0])[len(grid) + 2 :]] if points else grid,
+        points,
+    )
     if have_matplotlib():
         from fuzzy_mujoco.study.figures import sweep_figures
 
@@ -201,14 +228,22 @@ def have_matplotlib() -> bool:
     if importlib.util.find_spec("matplotlib") is not None:
         return True
     if not getattr(have_matplotlib, "warned", False):
-        print('fuzzy-mujoco compare: no figures without matplotlib (pip install "fuzzy-mujoco[plot]"); '
-              "tables only", file=sys.stderr)
+        print(
+            'fuzzy-mujoco compare: no figures without matplotlib (pip install "fuzzy-mujoco[plot]"); tables only',
+            file=sys.stderr,
+        )
         have_matplotlib.warned = True  # type: ignore[attr-defined]
     return False
 
 
-def compare(paths: list[str | Path], *, by: str | None = None, out: str | Path | None = None,
-            metric: str | None = None, rerun: str = "off") -> list[Path]:
+def compare(
+    paths: list[str | Path],
+    *,
+    by: str | None = None,
+    out: str | Path | None = None,
+    metric: str | None = None,
+    rerun: str = "off",
+) -> list[Path]:
     """Compare run folders and sweep folders (see the module docstring); return the files written."""
     out = Path(out) if out is not None else Path("compare")
     if out.is_symlink() or (out.exists() and not out.is_dir()):

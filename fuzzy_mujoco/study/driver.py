@@ -100,8 +100,10 @@ def _prepare(spec: Any, sets: Any, out: Any, resume: Any) -> tuple[Spec, Plan, P
             given = load_spec(spec, sets)
             Plan(given)  # reads its bases, so the comparison sees the same trees
             if _spec_text(given) != _spec_text(stored):
-                raise FuzzyMujocoError(f"--resume {folder}: {spec} (with --set) is not the spec this sweep was started "
-                                       f"with; resume without SPEC, or start a new sweep")
+                raise FuzzyMujocoError(
+                    f"--resume {folder}: {spec} (with --set) is not the spec this sweep was started "
+                    f"with; resume without SPEC, or start a new sweep"
+                )
         plan.validate()
         return stored, plan, folder, True
     if spec is None:
@@ -134,7 +136,9 @@ class Progress:
         eta = (self.total - done) / rate if rate > 0 else math.inf
         n = int(30 * done / max(1, self.total))
         eta_text = f"{eta:.0f} s" if math.isfinite(eta) else "?"
-        sys.stderr.write(f"\r[{'#' * n}{'.' * (30 - n)}] {done}/{self.total} runs, {bad} not completed, ETA {eta_text} ")
+        sys.stderr.write(
+            f"\r[{'#' * n}{'.' * (30 - n)}] {done}/{self.total} runs, {bad} not completed, ETA {eta_text} "
+        )
         sys.stderr.flush()
 
     def close(self) -> None:
@@ -169,10 +173,19 @@ def _rank(rows: list[dict[str, str]], metric: str, k: int = 3) -> tuple[list[dic
     return [s[2] for s in scored[:k]], [s[2] for s in scored[::-1][:k]]
 
 
-def run_sweep(spec: str | Path | Mapping[str, Any] | None = None, *, sets: tuple[str, ...] | list[str] = (),
-              out: str | Path | None = None, workers: int | None = None, backend: str = "local",
-              ray_address: str | None = None, resume: str | Path | None = None, progress: bool = False,
-              runner: type[Runner] = Runner, local_mode: str | None = None) -> Outcome:
+def run_sweep(
+    spec: str | Path | Mapping[str, Any] | None = None,
+    *,
+    sets: tuple[str, ...] | list[str] = (),
+    out: str | Path | None = None,
+    workers: int | None = None,
+    backend: str = "local",
+    ray_address: str | None = None,
+    resume: str | Path | None = None,
+    progress: bool = False,
+    runner: type[Runner] = Runner,
+    local_mode: str | None = None,
+) -> Outcome:
     """Run a sweep (see the module docstring) and return its :class:`Outcome`.
 
     Raises
@@ -221,8 +234,18 @@ def run_sweep(spec: str | Path | Mapping[str, Any] | None = None, *, sets: tuple
     for r in rows:
         counts[r["status"]] = counts.get(r["status"], 0) + 1
     best, worst = _rank(rows, checked.rank_by)
-    return Outcome(folder, len(plan), counts, stop.is_set(), ran, time.perf_counter() - t0, best, worst,
-                   checked.rank_by, checked.swept_keys)
+    return Outcome(
+        folder,
+        len(plan),
+        counts,
+        stop.is_set(),
+        ran,
+        time.perf_counter() - t0,
+        best,
+        worst,
+        checked.rank_by,
+        checked.swept_keys,
+    )
 
 
 def sweep(spec: str | Path | Mapping[str, Any] | None = None, **kwargs: Any) -> Any:

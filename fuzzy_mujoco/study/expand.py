@@ -57,7 +57,9 @@ def config_tree(ref: Any, folder: Path, where: str, source: str) -> dict[str, An
     if isinstance(ref, dict):
         return copy.deepcopy(ref)
     if not isinstance(ref, str):
-        raise ConfigError(f"expected a config path, a packaged name or a mapping, got {ref!r}", key=where, source=source)
+        raise ConfigError(
+            f"expected a config path, a packaged name or a mapping, got {ref!r}", key=where, source=source
+        )
     from fuzzy_mujoco.io.resources import config_path
 
     for cand in (folder / ref, Path(ref)):
@@ -67,8 +69,11 @@ def config_tree(ref: Any, folder: Path, where: str, source: str) -> dict[str, An
     try:
         return read_yaml(config_path(name))
     except FuzzyMujocoError:
-        raise ConfigError(f"no config file or packaged config {ref!r} (packaged names look like "
-                          "paper/ex1_controller1)", key=where, source=source) from None
+        raise ConfigError(
+            f"no config file or packaged config {ref!r} (packaged names look like paper/ex1_controller1)",
+            key=where,
+            source=source,
+        ) from None
 
 
 def _set_path(tree: dict[str, Any], path: list[str | int], value: Any, resolved: Mapping[str, Any], key: str) -> None:
@@ -185,7 +190,7 @@ class Plan:
         small sweep resolves each run once, not twice; a large one keeps memory flat.
         """
         count = 0
-        for run in (range(len(self)) if runs is None else runs):
+        for run in range(len(self)) if runs is None else runs:
             cfg = self.config(run)
             if count < keep:
                 self._cache[run] = cfg

@@ -56,13 +56,19 @@ def overlay_figure(runs: list[tuple[str, Mapping[str, np.ndarray]]], out: Path) 
                     ax.plot(s["t"], v[:, i], lw=0.8, label=name)
         ax.set_ylabel(title)
         ax.grid(alpha=0.3)
-    for ax in axes.flat[len(panels):]:
+    for ax in axes.flat[len(panels) :]:
         ax.axis("off")
     for ax in axes[-1]:
         ax.set_xlabel("t (s)")
     handles, names = axes.flat[0].get_legend_handles_labels()
-    fig.legend(handles, names, loc="upper center", ncol=min(3, len(names)), fontsize=7,
-               bbox_to_anchor=(0.5, 1.0 + 0.02 * math.ceil(len(names) / 3)))
+    fig.legend(
+        handles,
+        names,
+        loc="upper center",
+        ncol=min(3, len(names)),
+        fontsize=7,
+        bbox_to_anchor=(0.5, 1.0 + 0.02 * math.ceil(len(names) / 3)),
+    )
     fig.tight_layout()
     return [_save(fig, out / "overlay.png")]
 
@@ -81,8 +87,12 @@ def _ordered(values: list[Any]) -> list[Any]:
 def _metric(rows: list[dict[str, Any]], metric: str) -> np.ndarray:
     """The metric of each row; NaN where the run did not complete (a diverged run's figures cover only
     the time it reached, so they are left out of means, bands and boxes)."""
-    return np.array([_num(r.get(metric)) if _num(r.get(metric)) is not None and r.get("status") == "completed"
-                     else np.nan for r in rows])
+    return np.array(
+        [
+            _num(r.get(metric)) if _num(r.get(metric)) is not None and r.get("status") == "completed" else np.nan
+            for r in rows
+        ]
+    )
 
 
 def line_plot(table: list[dict[str, Any]], key: str, metric: str, path: Path) -> Path:
@@ -131,8 +141,15 @@ def heatmap(table: list[dict[str, Any]], keys: list[str], metric: str, path: Pat
         norm = LogNorm(finite.min(), finite.max())  # errors spanning decades: a log colour scale
     im = ax.imshow(grid, aspect="auto", cmap="viridis", norm=norm)
     for (i, j), v in np.ndenumerate(grid):
-        ax.text(j, i, "none completed" if not np.isfinite(v) else f"{v:.3g}", ha="center", va="center",
-                fontsize=6, color="w" if np.isfinite(v) else "k")
+        ax.text(
+            j,
+            i,
+            "none completed" if not np.isfinite(v) else f"{v:.3g}",
+            ha="center",
+            va="center",
+            fontsize=6,
+            color="w" if np.isfinite(v) else "k",
+        )
     ax.set_xticks(range(len(xs)), [str(x) for x in xs], fontsize=7)
     ax.set_yticks(range(len(ys)), [str(y) for y in ys], fontsize=7)
     ax.set_xlabel(keys[1])
@@ -182,8 +199,9 @@ def scatter(table: list[dict[str, Any]], sampled: str, grid: list[str], metric: 
     return _save(fig, path)
 
 
-def sweep_figures(table: list[dict[str, Any]], grid: list[str], sampled: list[str], metric: str, out: Path,
-                  stem: str) -> list[Path]:
+def sweep_figures(
+    table: list[dict[str, Any]], grid: list[str], sampled: list[str], metric: str, out: Path, stem: str
+) -> list[Path]:
     """Every figure of one sweep (see the module docstring); the files written."""
     safe = metric.replace("/", "_")
     written = []

@@ -110,7 +110,8 @@ class ResultsTable:
             self._rewrite(self.rows())
         f = self._open()
         csv.DictWriter(f, fieldnames=self.header, lineterminator="\n").writerow(
-            {c: row.get(c, "") for c in self.header})
+            {c: row.get(c, "") for c in self.header}
+        )
         f.flush()
         self.done.add(run)
 

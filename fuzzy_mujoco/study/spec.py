@@ -98,9 +98,17 @@ class Spec:
                 grid.setdefault("zip", []).append(dict(zip(a.keys, a.values)))
         samples: dict[str, Any] = {"n": self.n, "seed": self.seed}
         samples.update({k: {kind: args} for k, (kind, args) in self.distributions.items()})
-        return {"description": self.description, "base": self.base, "overrides": list(self.overrides),
-                "grid": grid, "samples": samples, "seed": self.seed,
-                "per_run_folders": self.per_run_folders, "rank_by": self.rank_by, "bases": dict(self.bases)}
+        return {
+            "description": self.description,
+            "base": self.base,
+            "overrides": list(self.overrides),
+            "grid": grid,
+            "samples": samples,
+            "seed": self.seed,
+            "per_run_folders": self.per_run_folders,
+            "rank_by": self.rank_by,
+            "bases": dict(self.bases),
+        }
 
 
 def parse_key(key: Any, where: str, source: str) -> list[str | int]:
@@ -181,7 +189,9 @@ def _axes(grid: Any, source: str) -> list[Axis]:
             for i, block in enumerate(blocks):
                 where = "grid.zip" + (f"[{i}]" if isinstance(value, list) else "")
                 if not isinstance(block, dict) or not block:
-                    raise ConfigError(f"expected a mapping of dotted key to a list, got {block!r}", key=where, source=source)
+                    raise ConfigError(
+                        f"expected a mapping of dotted key to a list, got {block!r}", key=where, source=source
+                    )
                 keys = list(block)
                 lists = [_list(block[k], f"{where}.{k}", source) for k in keys]
                 for k in keys:
@@ -199,20 +209,30 @@ def _axes(grid: Any, source: str) -> list[Axis]:
 def _distribution(key: str, value: Any, source: str) -> tuple[str, list[Any]]:
     where = f"samples.{key}"
     if not isinstance(value, dict) or len(value) != 1 or next(iter(value)) not in DISTRIBUTIONS:
-        raise ConfigError(f"expected one of {{uniform: [lo, hi]}}, {{normal: [mu, sd]}}, {{loguniform: [lo, hi]}}, "
-                          f"{{choice: [...]}}, got {value!r}", key=where, source=source)
+        raise ConfigError(
+            f"expected one of {{uniform: [lo, hi]}}, {{normal: [mu, sd]}}, {{loguniform: [lo, hi]}}, "
+            f"{{choice: [...]}}, got {value!r}",
+            key=where,
+            source=source,
+        )
     kind, args = next(iter(value.items()))
     if kind == "choice":
         return kind, _list(args, where, source)
-    ok = (isinstance(args, list) and len(args) == 2
-          and all(isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a) for a in args))
+    ok = (
+        isinstance(args, list)
+        and len(args) == 2
+        and all(isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a) for a in args)
+    )
     if ok and kind in ("uniform", "loguniform"):
         ok = args[0] <= args[1] and (kind == "uniform" or args[0] > 0)
     if ok and kind == "normal":
         ok = args[1] >= 0
     if not ok:
-        need = {"uniform": "[lo, hi] with lo <= hi", "loguniform": "[lo, hi] with 0 < lo <= hi",
-                "normal": "[mu, sd] with sd >= 0"}[kind]
+        need = {
+            "uniform": "[lo, hi] with lo <= hi",
+            "loguniform": "[lo, hi] with 0 < lo <= hi",
+            "normal": "[mu, sd] with sd >= 0",
+        }[kind]
         raise ConfigError(f"{kind}: expected {need}, got {args!r}", key=where, source=source)
     return kind, [float(a) for a in args]
 
@@ -221,8 +241,9 @@ def _samples(samples: Any, source: str) -> tuple[int, int | None, dict[str, tupl
     if samples is None:
         return 1, None, {}
     if not isinstance(samples, dict):
-        raise ConfigError(f"expected a mapping with n, seed and distributions, got {samples!r}", key="samples",
-                          source=source)
+        raise ConfigError(
+            f"expected a mapping with n, seed and distributions, got {samples!r}", key="samples", source=source
+        )
     n = samples.get("n", 1)
     if not isinstance(n, int) or isinstance(n, bool) or not 1 <= n <= MAX_RUNS:
         raise ConfigError(f"expected an integer from 1 to {MAX_RUNS}, got {n!r}", key="samples.n", source=source)
@@ -257,7 +278,9 @@ def check_spec(raw: Mapping[str, Any], source: str = "<spec>", folder: Path | No
             raise ConfigError(f"unknown key; expected one of {', '.join(SPEC_KEYS)}", key=str(k), source=source)
     base = raw.get("base")
     if base is not None and not isinstance(base, (str, dict)):
-        raise ConfigError(f"expected a config path, a packaged name or a mapping, got {base!r}", key="base", source=source)
+        raise ConfigError(
+            f"expected a config path, a packaged name or a mapping, got {base!r}", key="base", source=source
+        )
     overrides = raw.get("overrides") or []
     if not isinstance(overrides, list) or not all(isinstance(o, str) for o in overrides):
         raise ConfigError(f"expected a list of KEY=VALUE strings, got {overrides!r}", key="overrides", source=source)
@@ -272,8 +295,9 @@ def check_spec(raw: Mapping[str, Any], source: str = "<spec>", folder: Path | No
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise ConfigError(f"expected a non-negative integer, got {seed!r}", key="seed", source=source)
     if sample_seed is not None and "seed" in raw and raw["seed"] != sample_seed:
-        raise ConfigError(f"seed {raw['seed']!r} and samples.seed {sample_seed!r} differ; give one", key="seed",
-                          source=source)
+        raise ConfigError(
+            f"seed {raw['seed']!r} and samples.seed {sample_seed!r} differ; give one", key="seed", source=source
+        )
     keys = [k for a in axes for k in a.keys] + list(dists)
     dup = next((k for i, k in enumerate(keys) if k in keys[:i]), None)
     if dup is not None:
@@ -283,15 +307,32 @@ def check_spec(raw: Mapping[str, Any], source: str = "<spec>", folder: Path | No
         raise ConfigError(f"expected true or false, got {per_run!r}", key="per_run_folders", source=source)
     rank_by = raw.get("rank_by", DEFAULT_RANK_BY)
     if not isinstance(rank_by, str):
-        raise ConfigError(f"expected a metric column like rms_error_tail.1, got {rank_by!r}", key="rank_by", source=source)
+        raise ConfigError(
+            f"expected a metric column like rms_error_tail.1, got {rank_by!r}", key="rank_by", source=source
+        )
     bases = raw.get("bases") or {}
     if not isinstance(bases, dict) or not all(isinstance(k, str) and isinstance(v, dict) for k, v in bases.items()):
         raise ConfigError("expected a mapping of config reference to config mapping", key="bases", source=source)
-    spec = Spec(source, base, list(overrides), axes, n, seed, dists, per_run, rank_by,
-                str(raw.get("description") or ""), folder or Path.cwd(), dict(bases))
+    spec = Spec(
+        source,
+        base,
+        list(overrides),
+        axes,
+        n,
+        seed,
+        dists,
+        per_run,
+        rank_by,
+        str(raw.get("description") or ""),
+        folder or Path.cwd(),
+        dict(bases),
+    )
     if spec.n_runs > MAX_RUNS:
-        raise ConfigError(f"{spec.grid_points} grid points × {spec.n} samples = {spec.n_runs} runs; at most "
-                          f"{MAX_RUNS} are allowed", key="grid", source=source)
+        raise ConfigError(
+            f"{spec.grid_points} grid points × {spec.n} samples = {spec.n_runs} runs; at most {MAX_RUNS} are allowed",
+            key="grid",
+            source=source,
+        )
     return spec
 
 

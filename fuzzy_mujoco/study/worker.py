@@ -28,10 +28,26 @@ from fuzzy_mujoco.study.expand import Plan
 
 # The metrics of fuzzy_mujoco.io.metrics and the plant's sign report, in the order the table shows them;
 # any other metric follows in alphabetical order.
-METRIC_ORDER = ("rms_error", "rms_error_tail", "iae", "ise", "max_abs_error_tail", "max_abs_torque",
-                "control_energy", "theta_norm_max", "theta_norm_final", "zeta_final", "nussbaum_max_abs",
-                "k0_final", "saturated_fraction", "true_D", "D_constant", "min_abs_leading_minor",
-                "G_definite", "n_steps")
+METRIC_ORDER = (
+    "rms_error",
+    "rms_error_tail",
+    "iae",
+    "ise",
+    "max_abs_error_tail",
+    "max_abs_torque",
+    "control_energy",
+    "theta_norm_max",
+    "theta_norm_final",
+    "zeta_final",
+    "nussbaum_max_abs",
+    "k0_final",
+    "saturated_fraction",
+    "true_D",
+    "D_constant",
+    "min_abs_leading_minor",
+    "G_definite",
+    "n_steps",
+)
 LEAD, TRAIL = ("status", "t_end"), ("wall_time_s", "message")
 FINISHED = ("completed", "diverged", "failed")  # a row with one of these is final; resume skips its run
 
@@ -43,7 +59,9 @@ def cell(value: Any) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
-        return repr(value) if math.isfinite(value) else ("nan" if math.isnan(value) else ("inf" if value > 0 else "-inf"))
+        return (
+            repr(value) if math.isfinite(value) else ("nan" if math.isnan(value) else ("inf" if value > 0 else "-inf"))
+        )
     if isinstance(value, int):
         return str(value)
     if isinstance(value, (list, tuple, dict)):
@@ -59,8 +77,9 @@ def metric_cells(metrics: Mapping[str, Any]) -> dict[str, str]:
             continue
         if isinstance(value, (list, tuple)):
             if all(isinstance(v, (int, float)) for v in value):
-                out.update({f"{name}.{i + 1}": cell(float(v) if not isinstance(v, bool) else v)
-                            for i, v in enumerate(value)})
+                out.update(
+                    {f"{name}.{i + 1}": cell(float(v) if not isinstance(v, bool) else v) for i, v in enumerate(value)}
+                )
         elif isinstance(value, (int, float, str, bool)) or value is None:
             out[name] = cell(value)
     return out
@@ -110,8 +129,19 @@ def plant_structure(cfg: Mapping[str, Any]) -> str:
     """What a plant's compiled model depends on: its type, parameters (with the joint terms), payload, control
     direction, step, integrator, and events (a config with events never reuses a model: they change it)."""
     pc, sc = cfg["plant"], cfg["sim"]
-    return json.dumps([pc["type"], pc.get("params"), pc.get("payload"), pc["control_direction"], sc["timestep"],
-                       sc["integrator"], cfg.get("events")], sort_keys=True, default=repr)
+    return json.dumps(
+        [
+            pc["type"],
+            pc.get("params"),
+            pc.get("payload"),
+            pc["control_direction"],
+            sc["timestep"],
+            sc["integrator"],
+            cfg.get("events"),
+        ],
+        sort_keys=True,
+        default=repr,
+    )
 
 
 def run_folder_name(run: int) -> str:
@@ -191,9 +221,15 @@ class Runner:
         if status == "interrupted" or (self.stop is not None and self.stop.set and status != "completed"):
             return None
         wall = time.perf_counter() - t0
-        row = {"run": str(index), **{k: cell(v) for k, v in values.items()}, "status": status,
-               "t_end": cell(metrics.get("t_end", 0.0)), **metric_cells(metrics),
-               "wall_time_s": cell(wall), "message": one_line(message or "")}
+        row = {
+            "run": str(index),
+            **{k: cell(v) for k, v in values.items()},
+            "status": status,
+            "t_end": cell(metrics.get("t_end", 0.0)),
+            **metric_cells(metrics),
+            "wall_time_s": cell(wall),
+            "message": one_line(message or ""),
+        }
         if cfg is not None and result is not None and wants_folder:
             self._write_folder(index, cfg, result)
         return row

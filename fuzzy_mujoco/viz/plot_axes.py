@@ -49,8 +49,8 @@ def symlog_ticks(linthresh: float, vmax: float, per_side: int = 3) -> tuple[floa
     k0 = math.ceil(math.log10(linthresh))
     k1 = max(k0, math.floor(math.log10(vmax)))
     step = max(1, math.ceil((k1 - k0 + 1) / per_side))
-    decades = [10.0 ** k for k in range(k1, k0 - 1, -step)]
-    return 10.0 ** k0, sorted([-d for d in decades] + [0.0] + decades)
+    decades = [10.0**k for k in range(k1, k0 - 1, -step)]
+    return 10.0**k0, sorted([-d for d in decades] + [0.0] + decades)
 
 
 def _decade_label(v: float, _pos: Any = None) -> str:
@@ -89,8 +89,15 @@ def _break_marks(left: Any, right: Any) -> None:
     """The // marks of a broken time axis, on the facing edges of the two axes."""
     left.spines["right"].set_visible(False)
     right.spines["left"].set_visible(False)
-    kw = {"marker": [(-1, -1.5), (1, 1.5)], "ms": 7, "ls": "none", "color": "k", "mec": "k", "mew": 0.8,
-          "clip_on": False}
+    kw = {
+        "marker": [(-1, -1.5), (1, 1.5)],
+        "ms": 7,
+        "ls": "none",
+        "color": "k",
+        "mec": "k",
+        "mew": 0.8,
+        "clip_on": False,
+    }
     left.plot([1, 1], [0, 1], transform=left.transAxes, **kw)
     right.plot([0, 0], [0, 1], transform=right.transAxes, **kw)
 
@@ -117,8 +124,9 @@ def strip_boxes(box: Box, n_strips: int, split: bool) -> list[list[Box]]:
     return rows
 
 
-def draw_panel(fig: Any, box: Box, panel: Panel, t: np.ndarray, split_at: float | None,
-               end_mark: bool = False) -> list[Any]:
+def draw_panel(
+    fig: Any, box: Box, panel: Panel, t: np.ndarray, split_at: float | None, end_mark: bool = False
+) -> list[Any]:
     """Draw ``panel`` into ``box`` (x, y, width, height in inches); return its axes (strip by strip, left to right).
 
     Parameters
@@ -133,13 +141,18 @@ def draw_panel(fig: Any, box: Box, panel: Panel, t: np.ndarray, split_at: float 
     n_strips = len(panel.strips)
     fw, fh = fig.get_size_inches()
     i = int(np.searchsorted(t, split_at)) if split else 0
-    pieces = ([("transient", slice(0, i + 1)), ("rest", slice(max(i - 1, 0), t.size))] if split
-              else [("full", slice(0, t.size))])
+    pieces = (
+        [("transient", slice(0, i + 1)), ("rest", slice(max(i - 1, 0), t.size))]
+        if split
+        else [("full", slice(0, t.size))]
+    )
     axes: list[Any] = []
     first: list[Any] = []
     for r, (strip, rects) in enumerate(zip(panel.strips, strip_boxes(box, n_strips, split))):
-        row = [fig.add_axes((x / fw, y / fh, w / fw, h / fh), sharex=first[c] if first else None)
-               for c, (x, y, w, h) in enumerate(rects)]
+        row = [
+            fig.add_axes((x / fw, y / fh, w / fw, h / fh), sharex=first[c] if first else None)
+            for c, (x, y, w, h) in enumerate(rects)
+        ]
         first = first or row
         for ax, (kind, sl) in zip(row, pieces):
             _draw_strip(ax, t, strip, sl, kind)
@@ -156,8 +169,16 @@ def draw_panel(fig: Any, box: Box, panel: Panel, t: np.ndarray, split_at: float 
         elif t.size and t[-1] > t[0]:
             row[0].set_xlim(t[0], t[-1] + (END_MARGIN * (t[-1] - t[0]) if end_mark else 0.0))
         if t.size == 0:
-            row[0].text(0.5, 0.5, "no samples recorded", transform=row[0].transAxes, ha="center",
-                        va="center", fontsize=FONT["label"], color=pl.GREY)
+            row[0].text(
+                0.5,
+                0.5,
+                "no samples recorded",
+                transform=row[0].transAxes,
+                ha="center",
+                va="center",
+                fontsize=FONT["label"],
+                color=pl.GREY,
+            )
         if r < n_strips - 1:
             for ax in row:
                 ax.tick_params(labelbottom=False)
@@ -172,7 +193,17 @@ def draw_panel(fig: Any, box: Box, panel: Panel, t: np.ndarray, split_at: float 
     top_right = axes[1] if split else axes[0]
     handles, labels = axes[0].get_legend_handles_labels()
     if labels:
-        top_right.legend(handles, labels, fontsize=FONT["legend"], loc="lower right", bbox_to_anchor=(1.0, 1.0),
-                         ncol=len(labels), frameon=False, borderaxespad=0.2,
-                         handlelength=2.0, columnspacing=0.9, handletextpad=0.5)
+        top_right.legend(
+            handles,
+            labels,
+            fontsize=FONT["legend"],
+            loc="lower right",
+            bbox_to_anchor=(1.0, 1.0),
+            ncol=len(labels),
+            frameon=False,
+            borderaxespad=0.2,
+            handlelength=2.0,
+            columnspacing=0.9,
+            handletextpad=0.5,
+        )
     return axes

@@ -88,8 +88,9 @@ def _units_label(units: list[str]) -> str:
     return ", ".join(dict.fromkeys(units))
 
 
-def build_panels(series: Mapping[str, np.ndarray], plant_type: str = "arm",
-                 u_limit: Sequence[float] | None = None) -> list[Panel]:
+def build_panels(
+    series: Mapping[str, np.ndarray], plant_type: str = "arm", u_limit: Sequence[float] | None = None
+) -> list[Panel]:
     """The figure's panels, in order: outputs (when recorded), then the paper's (a), (b), ...
 
     ``u_limit`` (``sim.torque_limit``, one per input) adds the ±limit lines to the input panel.
@@ -103,15 +104,29 @@ def build_panels(series: Mapping[str, np.ndarray], plant_type: str = "arm",
         y, yd = _columns(series["y"], n), _columns(series["yd"], n)
         for i in range(p):
             style = {"color": (pl.BLUE, pl.VERMILLION)[i % 2], "ls": "-", "lw": 1.4}
-            panels.append(Panel(f"{who[i]}: output and reference", [Strip(
-                f"$y_{i + 1}$ ({out_u[i]})",
-                [Line(yd[:, i], pl.REFERENCE, f"$y_{{d{i + 1}}}$"), Line(y[:, i], style, f"$y_{i + 1}$")])],
-                split=False))
+            panels.append(
+                Panel(
+                    f"{who[i]}: output and reference",
+                    [
+                        Strip(
+                            f"$y_{i + 1}$ ({out_u[i]})",
+                            [Line(yd[:, i], pl.REFERENCE, f"$y_{{d{i + 1}}}$"), Line(y[:, i], style, f"$y_{i + 1}$")],
+                        )
+                    ],
+                    split=False,
+                )
+            )
     lettered: list[Panel] = []
     for i in range(p):
-        lettered.append(Panel(f"tracking errors of {who[i]}", [
-            Strip(f"$e_{i + 1}$ ({out_u[i]})", [Line(e[:, i], pl.FIRST)]),
-            Strip(rf"$\dot e_{i + 1}$ ({ptx.rate_unit(out_u[i])})", [Line(ed[:, i], pl.SECOND)])]))
+        lettered.append(
+            Panel(
+                f"tracking errors of {who[i]}",
+                [
+                    Strip(f"$e_{i + 1}$ ({out_u[i]})", [Line(e[:, i], pl.FIRST)]),
+                    Strip(rf"$\dot e_{i + 1}$ ({ptx.rate_unit(out_u[i])})", [Line(ed[:, i], pl.SECOND)]),
+                ],
+            )
+        )
 
     def pair(key: str, sym: str, whole: str, title: str, unit: str) -> Panel:
         arr = _columns(series[key], n)
@@ -125,12 +140,21 @@ def build_panels(series: Mapping[str, np.ndarray], plant_type: str = "arm",
     if "theta_norm" in series:
         # ψ is a vector of normalised firing strengths (dimensionless), so θᵀψ, and ‖θ‖, carry the
         # units of what the fuzzy system estimates: the ideal control (eq. 33) or α (eq. 60), both u's.
-        lettered.append(pair("theta_norm", r"$\|\theta_{}\|$", r"$\|\theta\|$", "norm of fuzzy parameters", _units_label(in_u)))
+        lettered.append(
+            pair("theta_norm", r"$\|\theta_{}\|$", r"$\|\theta\|$", "norm of fuzzy parameters", _units_label(in_u))
+        )
     if has_nussbaum(series):
-        lettered.append(Panel(r"evolution of $N(\zeta)$",
-                              [Strip(r"$N(\zeta)$ (–)", [Line(_columns(series["N"], n)[:, 0], pl.SECOND)])]))
-        lettered.append(Panel(r"evolution of $\zeta$",
-                              [Strip(r"$\zeta$ (–)", [Line(_columns(series["zeta"], n)[:, 0], pl.SECOND)])]))
+        lettered.append(
+            Panel(
+                r"evolution of $N(\zeta)$",
+                [Strip(r"$N(\zeta)$ (–)", [Line(_columns(series["N"], n)[:, 0], pl.SECOND)])],
+            )
+        )
+        lettered.append(
+            Panel(
+                r"evolution of $\zeta$", [Strip(r"$\zeta$ (–)", [Line(_columns(series["zeta"], n)[:, 0], pl.SECOND)])]
+            )
+        )
     for k, panel in enumerate(lettered):
         panel.title = f"({_LETTERS[k]}) {panel.title}"
     return panels + lettered
@@ -140,7 +164,7 @@ def _rows(panels: list[Panel]) -> list[list[Panel]]:
     """Two panels per row; the output panels start the first row, the lettered ones a new row."""
     outs = [q for q in panels if not q.split]
     lettered = [q for q in panels if q.split]
-    return [outs[i:i + 2] for i in range(0, len(outs), 2)] + [lettered[i:i + 2] for i in range(0, len(lettered), 2)]
+    return [outs[i : i + 2] for i in range(0, len(outs), 2)] + [lettered[i : i + 2] for i in range(0, len(lettered), 2)]
 
 
 def row_height(row: list[Panel]) -> float:
@@ -149,7 +173,9 @@ def row_height(row: list[Panel]) -> float:
     return MARGIN_TOP + MARGIN_BOTTOM + n * STRIP_HEIGHT + (n - 1) * STRIP_GAP
 
 
-def panel_boxes(panels: list[Panel]) -> tuple[tuple[float, float], list[tuple[Panel, tuple[float, float, float, float]]]]:
+def panel_boxes(
+    panels: list[Panel],
+) -> tuple[tuple[float, float], list[tuple[Panel, tuple[float, float, float, float]]]]:
     """(figure size, [(panel, (x, y, width, height))]) in inches, y from the bottom of the figure."""
     rows = _rows(panels)
     height = TITLE_HEIGHT + sum(row_height(r) for r in rows)

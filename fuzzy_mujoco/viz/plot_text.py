@@ -61,8 +61,10 @@ def plant_units(plant_type: str, p: int) -> tuple[list[str], list[str]]:
         cls: Any = get_plant_class(plant_type)
     except FuzzyMujocoError:  # a plug-in plant not installed here: the fallback table still labels the axes
         cls = None
-    return (_per_output(getattr(cls, "OUTPUT_UNITS", None), p, out_fb),
-            _per_output(getattr(cls, "INPUT_UNITS", None), p, in_fb))
+    return (
+        _per_output(getattr(cls, "OUTPUT_UNITS", None), p, out_fb),
+        _per_output(getattr(cls, "INPUT_UNITS", None), p, in_fb),
+    )
 
 
 def rate_unit(unit: str) -> str:
@@ -158,9 +160,11 @@ def _reference_configs(plant: Any, ctrl: Any) -> list[tuple[str, dict[str, Any]]
 
     refs: list[tuple[str, dict[str, Any]]] = []
     loaders: list[tuple[str, Callable[..., dict[str, Any]]]] = [
-        (f"configs/{name}", lambda name=name: load_config(config_path(name))) for name in PAPER_CONFIGS]
-    loaders.append(("the built-in defaults",
-                    lambda: resolve_config({"plant": {"type": plant}, "controller": {"type": ctrl}})))
+        (f"configs/{name}", lambda name=name: load_config(config_path(name))) for name in PAPER_CONFIGS
+    ]
+    loaders.append(
+        ("the built-in defaults", lambda: resolve_config({"plant": {"type": plant}, "controller": {"type": ctrl}}))
+    )
     for label, load in loaders:
         # a packaged config that no longer loads, or a plug-in type not installed here, is no reference
         with contextlib.suppress(FuzzyMujocoError):
@@ -222,8 +226,9 @@ def _figures(metrics: Mapping[str, Any], out_unit: str, in_unit: str) -> str:
     return "; ".join(parts)
 
 
-def status_text(metrics: Mapping[str, Any] | None, t_last: float | None, n_rows: int,
-                units: tuple[str, str] = DEFAULT_UNITS) -> str:
+def status_text(
+    metrics: Mapping[str, Any] | None, t_last: float | None, n_rows: int, units: tuple[str, str] = DEFAULT_UNITS
+) -> str:
     """How the run ended, e.g. ``completed, tail RMS e = ... rad; ...`` or ``diverged: u exceeded ...``.
 
     Parameters
@@ -268,8 +273,9 @@ def experiment_name(cfg: Mapping[str, Any] | None) -> str:
     return f"{EXPERIMENTS.get(plant, str(plant))}, {CONTROLLERS.get(ctrl, str(ctrl))}"
 
 
-def figure_title(cfg: Mapping[str, Any] | None, metrics: Mapping[str, Any] | None,
-                 t_last: float | None, n_rows: int) -> str:
+def figure_title(
+    cfg: Mapping[str, Any] | None, metrics: Mapping[str, Any] | None, t_last: float | None, n_rows: int
+) -> str:
     """Two lines: experiment and status; the overrides against the nearest packaged config."""
     out_u, in_u = plant_units(config_value(cfg, "plant.type", str) or "", 1)
     head = f"{experiment_name(cfg)}: {status_text(metrics, t_last, n_rows, (out_u[0], in_u[0]))}"

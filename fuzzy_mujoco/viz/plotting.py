@@ -97,8 +97,13 @@ def check_series(series: Mapping[str, np.ndarray], source: str = "timeseries.npz
             raise FuzzyMujocoError(f"{source}: {key!r} holds {arr.dtype} values, expected numbers")
 
 
-def make_figure(series: Mapping[str, np.ndarray], title: str = "", plant_type: str = "arm",
-                end_mark: bool = False, u_limit: Sequence[float] | None = None) -> Any:
+def make_figure(
+    series: Mapping[str, np.ndarray],
+    title: str = "",
+    plant_type: str = "arm",
+    end_mark: bool = False,
+    u_limit: Sequence[float] | None = None,
+) -> Any:
     """The matplotlib Figure of ``series`` (see the module docstring for the layout).
 
     Parameters
@@ -126,7 +131,7 @@ def make_figure(series: Mapping[str, np.ndarray], title: str = "", plant_type: s
     if title:
         lines = [w for line in title.splitlines() for w in textwrap.wrap(line, TITLE_WIDTH)]
         if len(lines) > TITLE_LINES:
-            lines = lines[:TITLE_LINES - 1] + [lines[TITLE_LINES - 1][:TITLE_WIDTH - 4] + " ..."]
+            lines = lines[: TITLE_LINES - 1] + [lines[TITLE_LINES - 1][: TITLE_WIDTH - 4] + " ..."]
         fig.suptitle("\n".join(lines), fontsize=10, y=1 - 0.08 / size[1], va="top")
     return fig
 
@@ -139,13 +144,21 @@ def render(fig: Any, fmt: str) -> bytes:
     return buf.getvalue()
 
 
-def plot_series(series: Mapping[str, np.ndarray], out_dir: str | Path, title: str = "",
-                plant_type: str = "arm", end_mark: bool = False) -> list[Path]:
+def plot_series(
+    series: Mapping[str, np.ndarray],
+    out_dir: str | Path,
+    title: str = "",
+    plant_type: str = "arm",
+    end_mark: bool = False,
+) -> list[Path]:
     """Write ``figure.png`` and ``figure.pdf`` in ``out_dir`` (created if needed); return their paths."""
     out_dir = Path(out_dir)
     _make_dir(out_dir)
-    return _write(make_figure(series, title, plant_type, end_mark),
-                  [out_dir / f"{FIGURE_NAME}.png", out_dir / f"{FIGURE_NAME}.pdf"], overwrite=True)
+    return _write(
+        make_figure(series, title, plant_type, end_mark),
+        [out_dir / f"{FIGURE_NAME}.png", out_dir / f"{FIGURE_NAME}.pdf"],
+        overwrite=True,
+    )
 
 
 def _write(fig: Any, paths: list[Path], overwrite: bool) -> list[Path]:
@@ -186,8 +199,9 @@ def output_paths(run_dir: Path, out: str | Path | None, overwrite: bool = False)
             raise FuzzyMujocoError(f"--out {out}: already exists; choose another file name or remove it first")
         return [out], True
     if out.exists() and not out.is_dir():
-        raise FuzzyMujocoError(f"--out {out}: is a file; expected a folder or a file name ending in "
-                               f"{', '.join(FORMATS)}")
+        raise FuzzyMujocoError(
+            f"--out {out}: is a file; expected a folder or a file name ending in {', '.join(FORMATS)}"
+        )
     return [out / f"{FIGURE_NAME}.png", out / f"{FIGURE_NAME}.pdf"], True
 
 
@@ -197,8 +211,9 @@ def read_series(npz: Path) -> dict[str, np.ndarray]:
         with zipfile.ZipFile(npz) as zf:
             size = sum(info.file_size for info in zf.infolist())
         if size > MAX_NPZ_BYTES:
-            raise FuzzyMujocoError(f"{npz}: {size / 2**30:.1f} GiB uncompressed, more than the "
-                                   f"{MAX_NPZ_BYTES / 2**30:.0f} GiB plot reads")
+            raise FuzzyMujocoError(
+                f"{npz}: {size / 2**30:.1f} GiB uncompressed, more than the {MAX_NPZ_BYTES / 2**30:.0f} GiB plot reads"
+            )
         with np.load(npz, allow_pickle=False) as z:
             return {k: z[k] for k in KEYS if k in z.files}
     except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
@@ -237,11 +252,16 @@ def plot_run(run_dir: str | Path, out_dir: str | Path | None = None, *, overwrit
     cfg, metrics = ptx.read_config(run_dir), ptx.read_metrics(run_dir)
     t = np.asarray(series["t"], float).reshape(-1)
     title = ptx.figure_title(cfg, metrics, float(t[-1]) if t.size else None, int(t.size))
-    plant = str((cfg or {}).get("plant", {}).get("type", "arm")) if isinstance((cfg or {}).get("plant"), dict) else "arm"
+    plant = (
+        str((cfg or {}).get("plant", {}).get("type", "arm")) if isinstance((cfg or {}).get("plant"), dict) else "arm"
+    )
     status = str((metrics or {}).get("status", ""))
     _make_dir(paths[0].parent)
     limit = ((cfg or {}).get("sim") or {}).get("torque_limit") if isinstance((cfg or {}).get("sim"), dict) else None
-    limit = [float(v) for v in limit] if isinstance(limit, list) and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) for v in limit) else None
+    limit = (
+        [float(v) for v in limit]
+        if isinstance(limit, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in limit)
+        else None
+    )
     fig = make_figure(series, title, plant, end_mark=status.startswith(("diverged", "interrupted")), u_limit=limit)
     return _write(fig, paths, overwrite=replace)

@@ -14,8 +14,9 @@ def _visible(width: int, i: int) -> list[bool]:
     return [j == i for j in range(width)]
 
 
-def build_blueprint(p: int, *, nussbaum: bool, scene: bool, plant_name: str = "arm",
-                    extra: tuple[str, ...] = ()) -> Any:
+def build_blueprint(
+    p: int, *, nussbaum: bool, scene: bool, plant_name: str = "arm", extra: tuple[str, ...] = ()
+) -> Any:
     """The default layout: the panels of Figs. 2-7 in a grid of two columns, the 3D view beside.
 
     Parameters
@@ -39,48 +40,71 @@ def build_blueprint(p: int, *, nussbaum: bool, scene: bool, plant_name: str = "a
     panels = []
     for i in range(p):
         who = f"link {i + 1}" if plant_name == "arm" else f"output {i + 1}"
-        panels.append(rrb.TimeSeriesView(
-            name=f"({letters[i]}) e{i + 1} and ė{i + 1}, {who}",
-            origin="/errors", contents=["/errors/e", "/errors/e_dot"], plot_legend=legend,
-            overrides={
-                "/errors/e": rr.SeriesLines(visible_series=_visible(p, i), colors=[E_COLOR] * p),
-                "/errors/e_dot": rr.SeriesLines(visible_series=_visible(p, i), colors=[E_DOT_COLOR] * p),
-            },
-        ))
+        panels.append(
+            rrb.TimeSeriesView(
+                name=f"({letters[i]}) e{i + 1} and ė{i + 1}, {who}",
+                origin="/errors",
+                contents=["/errors/e", "/errors/e_dot"],
+                plot_legend=legend,
+                overrides={
+                    "/errors/e": rr.SeriesLines(visible_series=_visible(p, i), colors=[E_COLOR] * p),
+                    "/errors/e_dot": rr.SeriesLines(visible_series=_visible(p, i), colors=[E_DOT_COLOR] * p),
+                },
+            )
+        )
     k = p
-    panels.append(rrb.TimeSeriesView(name=f"({letters[k]}) control u", origin="/control",
-                                     contents="/control/u", plot_legend=legend))
-    panels.append(rrb.TimeSeriesView(name=f"({letters[k + 1]}) ‖θ‖", origin="/adaptation",
-                                     contents="/adaptation/theta_norm", plot_legend=legend))
+    panels.append(
+        rrb.TimeSeriesView(
+            name=f"({letters[k]}) control u", origin="/control", contents="/control/u", plot_legend=legend
+        )
+    )
+    panels.append(
+        rrb.TimeSeriesView(
+            name=f"({letters[k + 1]}) ‖θ‖", origin="/adaptation", contents="/adaptation/theta_norm", plot_legend=legend
+        )
+    )
     if nussbaum:
-        panels.append(rrb.TimeSeriesView(name=f"({letters[k + 2]}) N(ζ)", origin="/nussbaum",
-                                         contents="/nussbaum/N", plot_legend=legend))
-        panels.append(rrb.TimeSeriesView(name=f"({letters[k + 3]}) ζ", origin="/nussbaum",
-                                         contents="/nussbaum/zeta", plot_legend=legend))
+        panels.append(
+            rrb.TimeSeriesView(
+                name=f"({letters[k + 2]}) N(ζ)", origin="/nussbaum", contents="/nussbaum/N", plot_legend=legend
+            )
+        )
+        panels.append(
+            rrb.TimeSeriesView(
+                name=f"({letters[k + 3]}) ζ", origin="/nussbaum", contents="/nussbaum/zeta", plot_legend=legend
+            )
+        )
     grid = rrb.Grid(*panels, grid_columns=2, name="Figs. 2-7")
     tabs = [
         rrb.TimeSeriesView(name="y and y_d", origin="/outputs", plot_legend=legend),
         rrb.TimeSeriesView(name="S", origin="/errors", contents="/errors/S", plot_legend=legend),
         rrb.TimeSeriesView(name="disturbance d", origin="/control", contents="/control/d", plot_legend=legend),
-        rrb.TimeSeriesView(name="true D and minors", origin="/plant", contents=["/plant/D", "/plant/minors"],
-                           plot_legend=legend),
+        rrb.TimeSeriesView(
+            name="true D and minors", origin="/plant", contents=["/plant/D", "/plant/minors"], plot_legend=legend
+        ),
     ]
-    titles = {"/nussbaum/zeta_dot": "ζ̇", "/adaptation/k0": "k0",
-              "/adaptation/n_active": "active rules"}
-    tabs += [rrb.TimeSeriesView(name=titles.get(path, path.rsplit("/", 1)[-1]), origin=path, plot_legend=legend)
-             for path in extra]
+    titles = {"/nussbaum/zeta_dot": "ζ̇", "/adaptation/k0": "k0", "/adaptation/n_active": "active rules"}
+    tabs += [
+        rrb.TimeSeriesView(name=titles.get(path, path.rsplit("/", 1)[-1]), origin=path, plot_legend=legend)
+        for path in extra
+    ]
     side: list[Any] = []
     if scene:
         eye, target = CAMERAS.get(plant_name, CAMERAS["arm"])
-        trail_range = rrb.VisibleTimeRanges(timeline="sim_time",
-                                            start=rrb.TimeRangeBoundary.cursor_relative(seconds=-TRAIL_SECONDS),
-                                            end=rrb.TimeRangeBoundary.cursor_relative(seconds=0.0))
-        side.append(rrb.Spatial3DView(
-            name="3D: actual (solid) and desired (ghost)", origin=Scene3D.ROOT,
-            eye_controls=rrb.EyeControls3D(position=eye, look_target=target, eye_up=[0.0, 0.0, 1.0]),
-            overrides={f"{Scene3D.ROOT}/trail/{which}": trail_range for which in ("actual", "desired")},
-            line_grid=rrb.LineGrid3D(visible=True),
-        ))
+        trail_range = rrb.VisibleTimeRanges(
+            timeline="sim_time",
+            start=rrb.TimeRangeBoundary.cursor_relative(seconds=-TRAIL_SECONDS),
+            end=rrb.TimeRangeBoundary.cursor_relative(seconds=0.0),
+        )
+        side.append(
+            rrb.Spatial3DView(
+                name="3D: actual (solid) and desired (ghost)",
+                origin=Scene3D.ROOT,
+                eye_controls=rrb.EyeControls3D(position=eye, look_target=target, eye_up=[0.0, 0.0, 1.0]),
+                overrides={f"{Scene3D.ROOT}/trail/{which}": trail_range for which in ("actual", "desired")},
+                line_grid=rrb.LineGrid3D(visible=True),
+            )
+        )
     side.append(rrb.Tabs(*tabs))
     right = rrb.Vertical(*side, row_shares=[3, 2] if scene else None)
     return rrb.Blueprint(

@@ -80,6 +80,7 @@ STREAMS: dict[str, tuple[str, str]] = {
 # (eq. 27); each streamed column costs about 0.1 µs per step, which matters next to a compiled engine.
 NOT_STREAMED = ("t", "x", "v")
 
+
 def minors_and_D(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Leading principal minors Δ_k and the diagonal of D of eq. 57 for a stack of matrices at once.
 
@@ -145,11 +146,21 @@ class RerunSink:
         Longest wait (s) for the last data to leave in :meth:`close` (None: as long as it takes, for ``save``).
     """
 
-    def __init__(self, mode: str, path: str | Path | None = None, url: str | None = None, every: int = 1,
-                 application_id: str = "fuzzy_mujoco", recording_id: str | None = None,
-                 experiment: Any = None, timestep: float | None = None, fps: float = FRAME_RATE,
-                 plant_rate: float = PLANT_RATE, flush_seconds: float = FLUSH_SECONDS,
-                 flush_timeout: float | None = None):
+    def __init__(
+        self,
+        mode: str,
+        path: str | Path | None = None,
+        url: str | None = None,
+        every: int = 1,
+        application_id: str = "fuzzy_mujoco",
+        recording_id: str | None = None,
+        experiment: Any = None,
+        timestep: float | None = None,
+        fps: float = FRAME_RATE,
+        plant_rate: float = PLANT_RATE,
+        flush_seconds: float = FLUSH_SECONDS,
+        flush_timeout: float | None = None,
+    ):
         import rerun as rr
 
         self.flush_timeout = flush_timeout
@@ -197,8 +208,7 @@ class RerunSink:
             names = [prefix] if width == 1 else [f"{prefix}{i + 1}" for i in range(width)]
         colors = _colors(width, light=key == "yd")
         # MinMax keeps the peaks (u at t = 0) when the viewer aggregates thousands of points per pixel.
-        self.rec.log(path, self.rr.SeriesLines(names=names, colors=colors, aggregation_policy="MinMax"),
-                     static=True)
+        self.rec.log(path, self.rr.SeriesLines(names=names, colors=colors, aggregation_policy="MinMax"), static=True)
         self._named.add(key)
 
     def _streams(self, buf: Mapping[str, np.ndarray]) -> list[tuple[str, str, str]]:
@@ -214,21 +224,36 @@ class RerunSink:
         self._started = True
         p = int(np.shape(buf["e"])[1]) if "e" in buf else 1
         plant_name = getattr(self.plant, "name", "")
-        extra = tuple(path for k, path, _ in self._streams(buf)
-                      if (path.startswith("/adaptation/") and k != "theta_norm") or k == "zeta_dot")
+        extra = tuple(
+            path
+            for k, path, _ in self._streams(buf)
+            if (path.startswith("/adaptation/") and k != "theta_norm") or k == "zeta_dot"
+        )
         try:
-            self.rec.send_blueprint(build_blueprint(p, nussbaum="zeta" in buf and "N" in buf,
-                                                    scene=self.scene is not None, plant_name=plant_name,
-                                                    extra=extra))
+            self.rec.send_blueprint(
+                build_blueprint(
+                    p,
+                    nussbaum="zeta" in buf and "N" in buf,
+                    scene=self.scene is not None,
+                    plant_name=plant_name,
+                    extra=extra,
+                )
+            )
         except Exception as exc:  # a viewer that went away must not end the run
             raise FuzzyMujocoError(f"rerun: cannot send the blueprint: {exc}") from None
         if self.scene is not None:
             self.scene.log_static(self.rec)
         if self.plant is not None:
-            self.rec.log("/plant/D", self.rr.SeriesLines(names=[f"D{i + 1}{i + 1}" for i in range(p)],
-                                                         colors=_colors(p)), static=True)
-            self.rec.log("/plant/minors", self.rr.SeriesLines(names=[f"Δ{i + 1}" for i in range(p)],
-                                                              colors=_colors(p)), static=True)
+            self.rec.log(
+                "/plant/D",
+                self.rr.SeriesLines(names=[f"D{i + 1}{i + 1}" for i in range(p)], colors=_colors(p)),
+                static=True,
+            )
+            self.rec.log(
+                "/plant/minors",
+                self.rr.SeriesLines(names=[f"Δ{i + 1}" for i in range(p)], colors=_colors(p)),
+                static=True,
+            )
 
     def _plant_diagnostics(self, x: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
         """(D diagonal, leading minors), each (n, p), of the true G at the states ``x`` (n, r).
@@ -296,8 +321,7 @@ class RerunSink:
         if self.scene is not None and "y" in buf:
             frames = np.arange(lo + (-lo) % self.frame_every, hi, self.frame_every)
             if frames.size:
-                indexes = [rr.TimeColumn("sim_time", duration=buf["t"][frames]),
-                           rr.TimeColumn("step", sequence=frames)]
+                indexes = [rr.TimeColumn("sim_time", duration=buf["t"][frames]), rr.TimeColumn("step", sequence=frames)]
                 self.scene.send(self.rec, indexes, buf["y"][frames], "actual")
                 if "yd" in buf:
                     self.scene.send(self.rec, indexes, buf["yd"][frames], "desired")
@@ -308,8 +332,7 @@ class RerunSink:
                 if minors is not None:
                     indexes = [rr.TimeColumn("sim_time", duration=buf["t"][rows]), rr.TimeColumn("step", sequence=rows)]
                     self.rec.send_columns("/plant/D", indexes=indexes, columns=rr.Scalars.columns(scalars=D))
-                    self.rec.send_columns("/plant/minors", indexes=indexes,
-                                          columns=rr.Scalars.columns(scalars=minors))
+                    self.rec.send_columns("/plant/minors", indexes=indexes, columns=rr.Scalars.columns(scalars=minors))
 
     def close(self) -> None:
         """Send the pending rows, flush everything and finish the file, so that it reads back whole."""
@@ -351,5 +374,12 @@ def make_sink(cfg: Mapping[str, Any], run_dir: Path, experiment: Any, started: A
         from fuzzy_mujoco.viz.rrd_writer import ProcessSink
 
         return started.attach(run_dir) if started is not None else ProcessSink(run_dir)
-    return RerunSink(out["rerun"], path=Path(run_dir) / "run.rrd", url=out["rerun_url"], every=rerun_stride(cfg),
-                     recording_id=Path(run_dir).name, experiment=experiment, timestep=float(cfg["sim"]["timestep"]))
+    return RerunSink(
+        out["rerun"],
+        path=Path(run_dir) / "run.rrd",
+        url=out["rerun_url"],
+        every=rerun_stride(cfg),
+        recording_id=Path(run_dir).name,
+        experiment=experiment,
+        timestep=float(cfg["sim"]["timestep"]),
+    )

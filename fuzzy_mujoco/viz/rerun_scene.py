@@ -82,11 +82,16 @@ class Scene3D:
         self.data = mujoco.MjData(model)
         self.fps = float(fps)
         gt = mujoco.mjtGeom
-        self.kinds = {int(gt.mjGEOM_CAPSULE): "capsule", int(gt.mjGEOM_CYLINDER): "cylinder",
-                      int(gt.mjGEOM_BOX): "box", int(gt.mjGEOM_SPHERE): "sphere",
-                      int(gt.mjGEOM_ELLIPSOID): "ellipsoid"}  # planes, meshes, height fields: not drawn
-        self.moving = [g for g in range(model.ngeom)
-                       if int(model.geom_bodyid[g]) != 0 and int(model.geom_type[g]) in self.kinds]
+        self.kinds = {
+            int(gt.mjGEOM_CAPSULE): "capsule",
+            int(gt.mjGEOM_CYLINDER): "cylinder",
+            int(gt.mjGEOM_BOX): "box",
+            int(gt.mjGEOM_SPHERE): "sphere",
+            int(gt.mjGEOM_ELLIPSOID): "ellipsoid",
+        }  # planes, meshes, height fields: not drawn
+        self.moving = [
+            g for g in range(model.ngeom) if int(model.geom_bodyid[g]) != 0 and int(model.geom_type[g]) in self.kinds
+        ]
         site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "end_point")
         self.site = site if site >= 0 else None
         self._last_end: dict[str, np.ndarray] = {}
@@ -125,11 +130,13 @@ class Scene3D:
             else:
                 extra["centers"] = [pos]
         if kind == "capsule":  # rerun's capsule runs from its translation to +z·length
-            return rr.Capsules3D.from_fields(lengths=[2 * size[1]], radii=[size[0]], colors=[color],
-                                             fill_mode="solid", **extra)
+            return rr.Capsules3D.from_fields(
+                lengths=[2 * size[1]], radii=[size[0]], colors=[color], fill_mode="solid", **extra
+            )
         if kind == "cylinder":
-            return rr.Cylinders3D.from_fields(lengths=[2 * size[1]], radii=[size[0]], colors=[color],
-                                              fill_mode="solid", **extra)
+            return rr.Cylinders3D.from_fields(
+                lengths=[2 * size[1]], radii=[size[0]], colors=[color], fill_mode="solid", **extra
+            )
         half = [size[0]] * 3 if kind == "sphere" else size
         cls = rr.Boxes3D if kind == "box" else rr.Ellipsoids3D
         return cls.from_fields(half_sizes=[half], colors=[color], fill_mode="solid", **extra)
@@ -142,20 +149,29 @@ class Scene3D:
         rec.log(self.ROOT, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for g in range(m.ngeom):
             if int(m.geom_bodyid[g]) == 0 and int(m.geom_type[g]) in self.kinds:
-                rec.log(f"{self.ROOT}/world/{m.geom(g).name or f'geom{g}'}",
-                        self._shape(rr, g, _rgba255(m.geom_rgba[g]), pose=True), static=True)
+                rec.log(
+                    f"{self.ROOT}/world/{m.geom(g).name or f'geom{g}'}",
+                    self._shape(rr, g, _rgba255(m.geom_rgba[g]), pose=True),
+                    static=True,
+                )
         for g in self.moving:
             looks = (("actual", _rgba255(m.geom_rgba[g]), 1.0), ("desired", GHOST_RGBA, GHOST_SCALE))
             for which, color, scale in looks:
                 rec.log(self.geom_path(g, which), self._shape(rr, g, color, pose=False, scale=scale), static=True)
         for j in range(m.njnt):
             for which, color, scale in (("actual", (230, 230, 230), 1.0), ("desired", GHOST_RGBA, GHOST_SCALE)):
-                rec.log(self.joint_path(j, which), rr.Points3D.from_fields(radii=[0.06 * scale], colors=[color]),
-                        static=True)
+                rec.log(
+                    self.joint_path(j, which),
+                    rr.Points3D.from_fields(radii=[0.06 * scale], colors=[color]),
+                    static=True,
+                )
         if self.site is not None:
             for which, color in (("actual", TRAIL_COLOR), ("desired", TRAIL_DESIRED_COLOR)):
-                rec.log(f"{self.ROOT}/trail/{which}",
-                        rr.LineStrips3D.from_fields(colors=[color], radii=[TRAIL_RADII[which]]), static=True)
+                rec.log(
+                    f"{self.ROOT}/trail/{which}",
+                    rr.LineStrips3D.from_fields(colors=[color], radii=[TRAIL_RADII[which]]),
+                    static=True,
+                )
 
     # frames ---------------------------------------------------------------------------------------
     def poses(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
@@ -201,8 +217,9 @@ class Scene3D:
                 cols = cls.columns(centers=pos[:, i], quaternions=q_xyzw)
             rec.send_columns(self.geom_path(g, which), indexes=indexes, columns=cols)
         for j in range(m.njnt):
-            rec.send_columns(self.joint_path(j, which), indexes=indexes,
-                             columns=rr.Points3D.columns(positions=anchors[:, j]))
+            rec.send_columns(
+                self.joint_path(j, which), indexes=indexes, columns=rr.Points3D.columns(positions=anchors[:, j])
+            )
         if ends is not None:
             # One segment per frame, from the previous frame's end point to this one's; the 3D view shows
             # the segments of the last TRAIL_SECONDS (a visible-time-range override), i.e. the trail.
@@ -210,8 +227,11 @@ class Scene3D:
             prev = self._last_end.get(which, pts[0])
             starts = np.vstack([prev[None, :], pts[:-1]])
             self._last_end[which] = pts[-1]
-            rec.send_columns(f"{self.ROOT}/trail/{which}", indexes=indexes,
-                             columns=rr.LineStrips3D.columns(strips=np.stack([starts, pts], axis=1)))
+            rec.send_columns(
+                f"{self.ROOT}/trail/{which}",
+                indexes=indexes,
+                columns=rr.LineStrips3D.columns(strips=np.stack([starts, pts], axis=1)),
+            )
 
 
 # -------------------------------------------------------------------------------------- blueprint

@@ -60,8 +60,12 @@ class ProcessSink:
 
     def __init__(self, run_dir: str | Path | None = None):
         self._proc = subprocess.Popen(  # nosec B603  # argv is child_command(): this interpreter, isolated, our module
-            child_command(), stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-            cwd=PACKAGE_ROOT, env=child_env(),
+            child_command(),
+            stdin=subprocess.PIPE,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            cwd=PACKAGE_ROOT,
+            env=child_env(),
         )
         self._queue: queue.Queue = queue.Queue()
         self._pipe_error: BaseException | None = None
@@ -124,8 +128,14 @@ def _main() -> int:
         return 0
     cfg = load_config(Path(run_dir) / "config.yaml")
     exp = build_experiment(cfg)  # the 3D scene and the plant's D come from it (None: scalar streams only)
-    sink = RerunSink("save", path=Path(run_dir) / "run.rrd", every=rerun_stride(cfg),
-                     recording_id=recording_id, experiment=exp, timestep=float(cfg["sim"]["timestep"]))
+    sink = RerunSink(
+        "save",
+        path=Path(run_dir) / "run.rrd",
+        every=rerun_stride(cfg),
+        recording_id=recording_id,
+        experiment=exp,
+        timestep=float(cfg["sim"]["timestep"]),
+    )
     n = int(round(cfg["sim"]["duration"] / cfg["sim"]["timestep"]))
     buf: dict[str, np.ndarray] = {}
     while True:
