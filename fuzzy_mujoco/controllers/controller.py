@@ -168,7 +168,11 @@ class Controller:
         st = getattr(self, "_built", None)
         if st is None:
             st = self._built = self.build()
-            n = sum(int(np.prod(s, dtype=int)) for _, s in st.diagnostics)
+            if st is None:
+                raise TypeError(
+                    f"{type(self).__name__}.build() returned None; a plain-Python controller overrides torque()"
+                )
+            n = sum(int(np.prod(s)) for _, s in st.diagnostics)
             self._diag = np.zeros(n)
             self._sig = np.full(self.info.n_signals, np.nan)
         return st

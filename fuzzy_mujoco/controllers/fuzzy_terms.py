@@ -320,7 +320,10 @@ class FuzzyPIController(Controller):
         return 0, 0.0, 0.0, 0.0
 
     def _params(self, cfg, info) -> FuzzyParams:
-        rows, cents, sys_rows, off = [], [], [], 0
+        rows: list[Any] = []
+        cents: list[Any] = []
+        sys_rows: list[Any] = []
+        off = 0
         for i, b in enumerate(self.bases):
             sys_rows.append((len(rows), b.n_inputs, off, b.n_rules))
             for (src, j), u in zip(self.sources[i], b.universes):

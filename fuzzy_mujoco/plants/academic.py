@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
-from typing import Any, Mapping
+from typing import Any, ClassVar, Mapping
 
 import mujoco
 import numpy as np
@@ -142,8 +142,8 @@ class AcademicPlant(Plant):
     OUTPUT_NAMES = ("y1", "y2")
     OUTPUT_UNITS = ("a.u.", "a.u.")  # arbitrary units: eq. 78 is dimensionless
     INPUT_UNITS = ("a.u.", "a.u.")
-    PARAM_DEFAULTS: dict[str, Any] = {}
-    PARAM_CONSTRAINTS: dict[str, Any] = {}
+    PARAM_DEFAULTS: ClassVar[dict[str, Any]] = {}
+    PARAM_CONSTRAINTS: ClassVar[dict[str, Any]] = {}
     X0_DEFAULT = paper.EX2_X0
 
     def __init__(self, params: Mapping[str, Any], control_direction: int, timestep: float, integrator: str):

@@ -19,7 +19,7 @@ The chain (:mod:`fuzzy_mujoco.sim.chain`) alone calls ``mj_step``. Plants regist
 from __future__ import annotations
 
 from importlib.metadata import entry_points
-from typing import Any, ClassVar, Mapping
+from typing import Any, ClassVar, Mapping, cast
 
 import mujoco
 import numpy as np
@@ -132,6 +132,7 @@ def build_plant(cfg: Mapping[str, Any]) -> Plant:
     """Build and reset the plant of a resolved config."""
     pc, sc = cfg["plant"], cfg["sim"]
     cls = get_plant_class(pc["type"])
-    plant = cls(pc["params"], pc["control_direction"], sc["timestep"], sc["integrator"])
+    # the registry holds concrete plants, whose __init__ takes (params, control_direction, timestep, integrator)
+    plant = cast(Any, cls)(pc["params"], pc["control_direction"], sc["timestep"], sc["integrator"])
     plant.reset(np.asarray(pc["x0"], float))
     return plant

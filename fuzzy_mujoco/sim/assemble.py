@@ -158,7 +158,7 @@ def assemble(exp: Any, *, compiled: bool, chunk: int) -> Assembled:
     stages = [ev_fn, ref_fn, sen_fn, cst.torque, cst.advance, act_fn, dist_fn, forces]
     if not compiled:
         stages = [interpreted(s) for s in stages]
-    chain = C.Chain(*stages, step)
+    chain = C.Chain(*stages, step)  # type: ignore[call-arg]  # 8 stages + step: mypy cannot count a list
     m, d = plant.model, plant.data
     xsrc, xidx = plant.layout()
     limit = sim.get("torque_limit")
@@ -201,7 +201,7 @@ def assemble(exp: Any, *, compiled: bool, chunk: int) -> Assembled:
     )
     diagnostics = cst.diagnostics + ((("e_sensed", (p,)),) if sensed else ())
     n_rec = n_diag + (p if sensed else 0)
-    buffers = C.Buffers(
+    buffers = C.Buffers(  # type: ignore[call-arg]  # 12 fields, 8 of them from a generator
         np.zeros(chunk),
         np.zeros((chunk, nx)),
         *(np.zeros((chunk, p)) for _ in range(8)),

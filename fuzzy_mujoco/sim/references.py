@@ -114,7 +114,8 @@ def sinusoid_derivatives(
     t: float, order: int, amplitude: np.ndarray, frequency: np.ndarray, phase: np.ndarray, offset: np.ndarray
 ) -> np.ndarray:
     """Derivatives 0..order of A sin(ωt + φ) + c, shape (order + 1, p), by :func:`sinusoid_reference`."""
-    rp = ReferenceParams(*(np.asarray(v, float) for v in (amplitude, frequency, phase, offset)), int(order))
+    a, w, ph, c = (np.asarray(v, float) for v in (amplitude, frequency, phase, offset))
+    rp = ReferenceParams(a, w, ph, c, int(order))
     out = np.empty((order + 1, rp.amplitude.shape[0]))
     interpreted(sinusoid_reference)(rp, float(t), out)
     return out

@@ -140,7 +140,7 @@ def draw_panel(
     split = panel.split and split_at is not None
     n_strips = len(panel.strips)
     fw, fh = fig.get_size_inches()
-    i = int(np.searchsorted(t, split_at)) if split else 0
+    i = int(np.searchsorted(t, float(split_at))) if split and split_at is not None else 0
     pieces = (
         [("transient", slice(0, i + 1)), ("rest", slice(max(i - 1, 0), t.size))]
         if split

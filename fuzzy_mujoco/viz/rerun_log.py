@@ -191,7 +191,7 @@ class RerunSink:
         self.plant = getattr(experiment, "plant", None)
         p = getattr(getattr(experiment, "info", None), "p", None)
         model = getattr(self.plant, "model", None)
-        if model is not None and self.frame_every and model.nq == p:
+        if model is not None and self.frame_every and timestep and model.nq == p:
             self.scene = Scene3D(model, fps=1.0 / (self.frame_every * timestep))
         self.flush_seconds = float(flush_seconds)
         self._named: set[str] = set()
@@ -263,9 +263,10 @@ class RerunSink:
         """
         n = x.shape[0]
         Gs, ok = [], np.zeros(n, bool)
+        plant: Any = self.plant
         for k in range(n):
             try:
-                G = np.asarray(self.plant.gain_matrix(x[k]), float)
+                G = np.asarray(plant.gain_matrix(x[k]), dtype=float)
             except Exception:  # a plugin plant without G, or a state near divergence  # nosec B112  # a plant without G(x) just logs no G for that frame
                 continue
             if G.ndim == 2 and G.shape[0] == G.shape[1] and np.all(np.isfinite(G)):
@@ -326,11 +327,14 @@ class RerunSink:
                 if "yd" in buf:
                     self.scene.send(self.rec, indexes, buf["yd"][frames], "desired")
         if self.plant is not None and self.plant_every and "x" in buf:
-            rows = np.arange(lo + (-lo) % self.plant_every, hi, self.plant_every)
-            if rows.size:
-                D, minors = self._plant_diagnostics(buf["x"][rows])
+            prows = np.arange(lo + (-lo) % self.plant_every, hi, self.plant_every)
+            if prows.size:
+                D, minors = self._plant_diagnostics(buf["x"][prows])
                 if minors is not None:
-                    indexes = [rr.TimeColumn("sim_time", duration=buf["t"][rows]), rr.TimeColumn("step", sequence=rows)]
+                    indexes = [
+                        rr.TimeColumn("sim_time", duration=buf["t"][prows]),
+                        rr.TimeColumn("step", sequence=prows),
+                    ]
                     self.rec.send_columns("/plant/D", indexes=indexes, columns=rr.Scalars.columns(scalars=D))
                     self.rec.send_columns("/plant/minors", indexes=indexes, columns=rr.Scalars.columns(scalars=minors))
 

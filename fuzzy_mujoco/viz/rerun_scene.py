@@ -33,7 +33,9 @@ CAMERAS = {"arm": ([0.0, -2.4, 4.6], [0.0, 0.2, 0.0]), "academic": ([0.0, -1.3, 
 def _colors(width: int, light: bool = False) -> list[tuple[int, int, int]]:
     """One colour per series; ``light`` mixes them with white (y_d beside y)."""
     cols = [PALETTE[i % len(PALETTE)] for i in range(width)]
-    return [tuple((c + 2 * 255) // 3 for c in col) for col in cols] if light else cols
+    if not light:
+        return cols
+    return [((r + 2 * 255) // 3, (g + 2 * 255) // 3, (b + 2 * 255) // 3) for r, g, b in cols]
 
 
 # --------------------------------------------------------------------------------------------- 3D
@@ -213,7 +215,7 @@ class Scene3D:
                 start = pos[:, i] - float(m.geom_size[g][1]) * zaxis[:, i]  # rerun's capsule runs along +z
                 cols = rr.Capsules3D.columns(translations=start, quaternions=q_xyzw)
             else:
-                cls = {"cylinder": rr.Cylinders3D, "box": rr.Boxes3D}.get(kind, rr.Ellipsoids3D)
+                cls: Any = {"cylinder": rr.Cylinders3D, "box": rr.Boxes3D}.get(kind, rr.Ellipsoids3D)
                 cols = cls.columns(centers=pos[:, i], quaternions=q_xyzw)
             rec.send_columns(self.geom_path(g, which), indexes=indexes, columns=cols)
         for j in range(m.njnt):
