@@ -124,7 +124,7 @@ def test_arm_plant_from_config_is_eq76_with_its_params(direction):
     """ArmPlant built from a config: its params reach the model, its state follows STATE_LAYOUT, and
     gain_matrix is control_direction·M(q)⁻¹ of eq. 76."""
     from fuzzy_mujoco.config.loader import load_config
-    from fuzzy_mujoco.plants.arm import ArmParams, arm_mass_matrix
+    from fuzzy_mujoco.plants.arm import ArmParams, arm_mass_matrix, rigid_params
     from fuzzy_mujoco.plants.plant import build_plant
 
     cfg = load_config(overrides=["plant.params.m1=1.7", "plant.params.l1=0.7", f"plant.control_direction={direction}"])
@@ -134,7 +134,7 @@ def test_arm_plant_from_config_is_eq76_with_its_params(direction):
     plant.reset(x)
     np.testing.assert_array_equal(plant.state(), x)
     np.testing.assert_array_equal(plant.data.qpos, [0.3, 0.1])
-    p = ArmParams(**cfg["plant"]["params"])
+    p = ArmParams(**rigid_params(cfg["plant"]["params"]))  # eq. 76's own; damping etc. are not in it
     np.testing.assert_allclose(plant.gain_matrix(x), direction * np.linalg.inv(arm_mass_matrix(x[[0, 2]], p)),
                                rtol=1e-12)
 

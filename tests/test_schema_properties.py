@@ -71,6 +71,12 @@ def _get(cfg, path):
 
 
 def _canonical(v, key: schema.Key, p: int):
+    if key.path == "reference.file" and isinstance(v, str):
+        # a relative reference file is resolved against the config's folder (here: the working folder),
+        # so the resolved config.yaml reruns from anywhere
+        import os
+
+        return os.path.abspath(v)
     if v is None:
         return {"stride": "auto"}.get(key.kind)
     if key.kind == "vec":
