@@ -1,4 +1,4 @@
-"""Cost per physics step of the closed loop against the cost of the physics alone (issue 4).
+"""Cost per physics step of the closed loop against the cost of the physics alone (see README, "Engines, speed and profiling").
 
 Measured in one process, per physics step, median of ``--repeats`` runs after a warm-up:
 
