@@ -356,10 +356,7 @@ def plant_info(cfg: Mapping[str, Any]) -> PlantInfo:
     from fuzzy_mujoco.plants.plant import get_plant_class
 
     cls = get_plant_class(cfg["plant"]["type"])
-    kw: dict[str, Any] = {"p": cls.P, "degrees": cls.DEGREES, "state_names": cls.STATE_NAMES}
-    if "dt" in {f.name for f in dataclasses.fields(PlantInfo)}:  # PlantInfo.dt is on its way out (issue 9)
-        kw["dt"] = cfg["sim"]["timestep"]
-    return PlantInfo(**kw)
+    return PlantInfo(p=cls.P, degrees=cls.DEGREES, state_names=cls.STATE_NAMES)
 
 
 def dump_config(cfg: Mapping[str, Any]) -> str:
