@@ -78,7 +78,7 @@ def override_keys(strings: Sequence[str]) -> set[str]:
 
 def _load(config: ConfigLike, strings: list[str]) -> dict[str, Any]:
     from fuzzy_mujoco.api.catalog import config_source
-    from fuzzy_mujoco.config.loader import load_config, parse_override, resolve_config
+    from fuzzy_mujoco.config.loader import load_config, parse_override, resolve_config, set_dotted
 
     if config is None:
         return load_config(None, strings)
@@ -88,26 +88,12 @@ def _load(config: ConfigLike, strings: list[str]) -> dict[str, Any]:
         tree = copy.deepcopy(dict(config))
         for text in strings:
             parts, value = parse_override(text)
-            _set_dotted(tree, parts, value)
+            set_dotted(tree, parts, value, "overrides")
         return resolve_config(tree, source="<dict>")
     raise ConfigError(
         f"expected a path, a packaged experiment name, a dict or a loaded config, got {type(config).__name__}",
         source="config",
     )
-
-
-def _set_dotted(tree: dict[str, Any], parts: list[str], value: Any) -> None:
-    node = tree
-    for i, k in enumerate(parts[:-1]):
-        nxt = node.get(k)
-        if nxt is None:
-            nxt = node[k] = {}
-        if not isinstance(nxt, dict):
-            raise ConfigError(
-                "cannot set a key below a value that is not a mapping", key=".".join(parts[: i + 1]), source="overrides"
-            )
-        node = nxt
-    node[parts[-1]] = value
 
 
 def load(config: ConfigLike = None, overrides: OverridesLike = None) -> tuple[dict[str, Any], list[str]]:

@@ -87,7 +87,8 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     return parts, value
 
 
-def _set(tree: dict, parts: list[str], value: Any, source: str) -> None:
+def set_dotted(tree: dict, parts: list[str], value: Any, source: str) -> None:
+    """``tree[parts[0]]...[parts[-1]] = value``, making mappings on the way; ConfigError below a non-mapping."""
     node = tree
     for i, k in enumerate(parts[:-1]):
         nxt = node.get(k)
@@ -324,7 +325,7 @@ def load_config(
     set_keys = set()
     for text in overrides:
         parts, value = parse_override(text)
-        _set(raw, parts, value, "--set")
+        set_dotted(raw, parts, value, "--set")
         set_keys.add(".".join(parts))
     found: list[str] = []
     try:
