@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from fuzzy_mujoco.config.loader import parse_override, read_yaml
+from fuzzy_mujoco.config.validator import count_nodes as config_count_nodes
 from fuzzy_mujoco.errors import ConfigError
 
 MAX_RUNS = 1_000_000  # a sweep larger than this is refused before anything runs
@@ -126,19 +127,11 @@ def parse_key(key: Any, where: str, source: str) -> list[str | int]:
 
 
 def count_nodes(tree: Any, limit: int = MAX_NODES) -> int:
-    """Number of YAML nodes in ``tree``, stopping (with ConfigError) once it exceeds ``limit``."""
-    seen, stack = 0, [tree]
-    while stack:
-        node = stack.pop()
-        seen += 1
-        if seen > limit:
-            raise ConfigError(f"the spec holds more than {limit} values; split the sweep")
-        if isinstance(node, dict):
-            stack.extend(node.keys())
-            stack.extend(node.values())
-        elif isinstance(node, list):
-            stack.extend(node)
-    return seen
+    """Number of YAML nodes in ``tree`` (the config loader's bounded count), with a spec's own message."""
+    try:
+        return config_count_nodes(tree, limit)
+    except ConfigError:
+        raise ConfigError(f"the spec holds more than {limit} values; split the sweep") from None
 
 
 def read_spec(path: str | Path) -> dict[str, Any]:
