@@ -4,8 +4,9 @@ Each term enters where the existing disturbance does (the arm: ``qfrc_applied``,
 unaffected by the gear). Kinds, per channel c with amplitude A_c:
 
 - ``square``: +A over the first half of each period and −A over the second (Section 5: ±1, 2π s);
-  ``phase`` is a fraction of a period (the expression of :func:`fuzzy_mujoco.sim.references.square_wave`);
-- ``sinusoid``: ``A sin(2π t / period + phase)``, phase in rad;
+  ``phase`` is a fraction of a period (:func:`fuzzy_mujoco.sim.references.square_wave`, the one home of
+  the wave);
+- ``sinusoid``: ``A sin(2π t / period + phase)``, phase in rad (:func:`~fuzzy_mujoco.sim.references.sine_wave`);
 - ``impulse``: a rectangular pulse of height A (N·m) on ``[time, time + width)``, so its impulse is
   A·width (N·m·s);
 - ``step``: A for t ≥ ``time``;
@@ -30,6 +31,7 @@ import numpy as np
 
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import stage as _stage
+from fuzzy_mujoco.sim.references import sine_wave, square_wave
 from fuzzy_mujoco.sim.rng import STREAM_DISTURBANCE, normal_key, stream_key
 
 KINDS = ("square", "sinusoid", "impulse", "step", "white")
@@ -54,10 +56,9 @@ def disturbance_sum(p, t, out):
         for c in range(out.shape[0]):
             a = p.amp[j, c]
             if kind == D_SQUARE:
-                frac = (t / p.period[j, c] + p.phase[j, c]) % 1.0
-                v = a if frac < 0.5 else -a
+                v = square_wave(t, a, p.period[j, c], p.phase[j, c])
             elif kind == D_SINUSOID:
-                v = a * math.sin(2.0 * math.pi * t / p.period[j, c] + p.phase[j, c])
+                v = sine_wave(t, a, p.period[j, c], p.phase[j, c])
             elif kind == D_IMPULSE:
                 v = a if p.time[j] <= t < p.time[j] + p.width[j] else 0.0
             elif kind == D_STEP:

@@ -27,15 +27,20 @@ DisturbanceParams = namedtuple("DisturbanceParams", "kind amplitude period phase
 
 
 @helper
-def _power(w, k):
-    # numpy's w**k: exact for k <= 2, pow() beyond.
-    if k == 0:
-        return 1.0
-    if k == 1:
-        return w
-    if k == 2:
-        return w * w
-    return math.pow(w, k)
+def ipow(w, m):
+    """w**m for an integer m >= 0 by repeated multiplication: the same double compiled and interpreted
+    (``**`` is a loop in numba but C ``pow`` in CPython, which may differ in the last bit for m >= 3)."""
+    r = 1.0
+    for _ in range(m):
+        r *= w
+    return r
+
+
+@helper
+def sinusoid_derivative(amplitude, w, arg, k):
+    """d^k/dt^k of A sin(ωt + φ) at arg = ωt + φ: A ω^k sin(arg + kπ/2) (the Section 5 reference and every
+    multisine term)."""
+    return amplitude * ipow(w, k) * math.sin(arg + 0.5 * math.pi * k)
 
 
 @stage
@@ -56,7 +61,7 @@ def sinusoid_reference(rp, t, yd):
         A, w = rp.amplitude[i], rp.frequency[i]
         arg = w * t + rp.phase[i]
         for k in range(rp.rmax + 1):
-            yd[k, i] = A * _power(w, k) * math.sin(arg + 0.5 * math.pi * k)
+            yd[k, i] = sinusoid_derivative(A, w, arg, k)
         yd[0, i] += rp.offset[i]
 
 

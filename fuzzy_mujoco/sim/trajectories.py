@@ -30,6 +30,7 @@ import numpy as np
 
 from fuzzy_mujoco.jit import helper as _jit
 from fuzzy_mujoco.jit import stage as _stage
+from fuzzy_mujoco.sim.references import ipow, sinusoid_derivative
 
 REF_MULTISINE, REF_STEP, REF_SPLINE, REF_HERMITE = range(4)
 REFERENCE_TYPES = ("sinusoid", "multisine", "step", "file")
@@ -131,16 +132,6 @@ def _erlang_cdf(n, x):
 
 
 @_jit
-def _ipow(w, m):
-    """w**m for an integer m ≥ 0 by repeated multiplication: the same double compiled and interpreted
-    (``**`` is a loop in numba but C ``pow`` in CPython, which may differ in the last bit for m ≥ 3)."""
-    r = 1.0
-    for _ in range(m):
-        r *= w
-    return r
-
-
-@_jit
 def _binom(m, l_):
     c = 1.0
     for j in range(l_):
@@ -155,7 +146,7 @@ def _multisine(p, t, out):
             acc = p.offset[i] if m == 0 else 0.0
             for k in range(p.amp.shape[1]):
                 w = p.freq[i, k]
-                acc += p.amp[i, k] * _ipow(w, m) * math.sin(w * t + p.phase[i, k] + 0.5 * math.pi * m)
+                acc += sinusoid_derivative(p.amp[i, k], w, w * t + p.phase[i, k], m)
             out[m, i] = acc
 
 
@@ -174,7 +165,7 @@ def _steps(p, t, out):
             for l_ in range(m + 1):
                 sign = 1.0 if l_ % 2 == 0 else -1.0
                 d += _binom(m, l_) * sign * _erlang_cdf(n - m + l_, x)
-            d *= _ipow(a, m)
+            d *= ipow(a, m)
             for i in range(out.shape[1]):
                 out[m, i] += p.heights[j, i] * d
 
@@ -232,7 +223,7 @@ def _hermite(p, j, t, i, out):
                 for r in range(m):
                     fall *= q - r
                 acc = acc * s + fall * cs[q]
-            acc /= _ipow(h, m)
+            acc /= ipow(h, m)
         out[m, i] = acc
 
 
