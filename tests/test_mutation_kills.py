@@ -215,7 +215,11 @@ def test_decomposition_errors_name_the_function():
 
 
 def test_clip_actuator_closed_form():
-    from fuzzy_mujoco.sim.chain import ActuatorParams, clip_actuator
+    from collections import namedtuple
+
+    from fuzzy_mujoco.sim.chain import clip_actuator
+
+    ActuatorParams = namedtuple("ActuatorParams", "use_limit limit")  # the fields clip_actuator reads
 
     ap = ActuatorParams(True, np.array([1.0, 2.0]))
     for fn in (clip_actuator, clip_actuator.py_func):

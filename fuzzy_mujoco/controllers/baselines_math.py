@@ -45,61 +45,23 @@ this sense; the benchmark shows what happens then.
 
 from __future__ import annotations
 
-import ctypes
-import glob
 import math
-import os
 from collections import namedtuple
 from collections.abc import Sequence
 
 import mujoco
 import numpy as np
-from numba.extending import overload
 
-from fuzzy_mujoco.jit import call_void_pp as _call_void_pp
+from fuzzy_mujoco.cfuncs import call_c_pp, mujoco_address
 from fuzzy_mujoco.jit import helper as _jit
 from fuzzy_mujoco.jit import stage as _stage
 from fuzzy_mujoco.plants.arm import ArmParams, arm_coefficients
 from fuzzy_mujoco.sim.trajectories import reference_eval
 
-_MJ_INVERSE: int | None = None
-_CFUNCS: dict[int, object] = {}
-
-
-def call_c_pp(fn: int, a: int, b: int) -> None:
-    """``void fn(void*, void*)`` at address ``fn``: by ctypes in CPython, by a direct call when compiled.
-
-    The one spelling works on both paths, so the interpreted twin of a stage (its ``py_func``) can call
-    MuJoCo's C functions too.
-    """
-    f = _CFUNCS.get(int(fn))
-    if f is None:
-        f = _CFUNCS[int(fn)] = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)(int(fn))
-    f(int(a), int(b))  # type: ignore[operator]
-
-
-@overload(call_c_pp)
-def _call_c_pp_compiled(fn, a, b):
-    def impl(fn, a, b):
-        _call_void_pp(fn, a, b)
-
-    return impl
-
 
 def mj_inverse_address() -> int:
     """Address of the C function ``mj_inverse(const mjModel*, mjData*)`` of the loaded MuJoCo."""
-    global _MJ_INVERSE
-    if _MJ_INVERSE is None:
-        here = os.path.dirname(mujoco.__file__)
-        libs = sorted(glob.glob(os.path.join(here, "libmujoco.so*")))
-        libs += sorted(glob.glob(os.path.join(here, "libmujoco*.dylib")))
-        if not libs:
-            raise OSError(f"no libmujoco.so* beside {mujoco.__file__}")
-        address = ctypes.cast(ctypes.CDLL(libs[0]).mj_inverse, ctypes.c_void_p).value
-        if not address:
-            raise OSError(f"{libs[0]} exports no mj_inverse")
-        _MJ_INVERSE = int(address)
-    return _MJ_INVERSE
+    return mujoco_address("mj_inverse")
 
 
 def computed_torque(

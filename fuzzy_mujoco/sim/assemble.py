@@ -9,14 +9,13 @@ run only interpreted.
 from __future__ import annotations
 
 import ctypes
-import glob
-import os
 from dataclasses import dataclass
 from typing import Any
 
 import mujoco
 import numpy as np
 
+from fuzzy_mujoco.cfuncs import mujoco_address
 from fuzzy_mujoco.controllers.controller import (
     ControllerStages,
     Observation,
@@ -33,22 +32,12 @@ from fuzzy_mujoco.sim.stage_config import (
     sensor_stage,
 )
 
-_MJ_STEP: int | None = None
 _TIME_OFFSET: int | None = None
 
 
 def mj_step_address() -> int:
     """Address of the C function ``mj_step`` of the loaded MuJoCo library."""
-    global _MJ_STEP
-    if _MJ_STEP is None:
-        here = os.path.dirname(mujoco.__file__)
-        libs = sorted(glob.glob(os.path.join(here, "libmujoco.so*"))) + sorted(
-            glob.glob(os.path.join(here, "libmujoco*.dylib"))
-        )
-        if not libs:
-            raise OSError(f"no libmujoco.so* beside {mujoco.__file__}")
-        _MJ_STEP = ctypes.cast(ctypes.CDLL(libs[0]).mj_step, ctypes.c_void_p).value
-    return int(_MJ_STEP)  # type: ignore[arg-type]
+    return mujoco_address("mj_step")
 
 
 def time_view(data: mujoco.MjData) -> np.ndarray:
@@ -148,17 +137,16 @@ def assemble(exp: Any, *, compiled: bool, chunk: int) -> Assembled:
     cst, plain = _controller_stages(exp, yd)
     n_diag = sum(int(np.prod(s, dtype=int)) for _, s in cst.diagnostics)
     forces, plant_params = plant.forces()
-    step = C.mj_step_compiled if compiled else C.mj_step_python
     ref_fn, ref_p = reference_stage(cfg, rmax, p)
     act_fn, act = actuator_stage(cfg, p)
     every = int(act.period)
     sen_fn, sen_p, sensed = sensor_stage(cfg, info.degrees, nx, every)
     dist_fn, dist_p = disturbance_stage(cfg, p)
     ev_fn, ev_p = events_stage(cfg, plant.model)
-    stages = [ev_fn, ref_fn, sen_fn, cst.torque, cst.advance, act_fn, dist_fn, forces]
+    stages = [ev_fn, ref_fn, sen_fn, cst.torque, cst.advance, act_fn, dist_fn, forces, C.mj_step_stage]
     if not compiled:
         stages = [interpreted(s) for s in stages]
-    chain = C.Chain(*stages, step)  # type: ignore[call-arg]  # 8 stages + step: mypy cannot count a list
+    chain = C.Chain(*stages)  # type: ignore[call-arg]  # 9 stages: mypy cannot count a list
     m, d = plant.model, plant.data
     xsrc, xidx = plant.layout()
     limit = sim.get("torque_limit")

@@ -28,7 +28,6 @@ chunk and returns to Python after each chunk.
 
 from __future__ import annotations
 
-import ctypes
 import hashlib
 import math
 import types as pytypes
@@ -36,6 +35,7 @@ from collections import namedtuple
 
 from numba.core.dispatcher import Dispatcher
 
+from fuzzy_mujoco.cfuncs import call_c_pp
 from fuzzy_mujoco.jit import call_void_pp, helper, kernel, stabilise, stage
 from fuzzy_mujoco.paper.filtered_error import track
 
@@ -63,8 +63,7 @@ Scratch = namedtuple("Scratch", "x xs xn yd sig sigt u ua d diag")
 true signals, commanded and applied u, d, diagnostics."""
 Buffers = namedtuple("Buffers", "t x e e_dot S v y yd u d u_cmd diag")
 """One chunk of recorded rows; names are the series keys (``u_cmd`` only with a torque limit)."""
-SensorParams = namedtuple("SensorParams", "nx")
-ActuatorParams = namedtuple("ActuatorParams", "use_limit limit")
+IdealSensorParams = namedtuple("IdealSensorParams", "nx")
 NoEvents = namedtuple("NoEvents", "n")
 EventParams = namedtuple("EventParams", "steps fields idx values cursor views")
 """The schedule of :func:`fuzzy_mujoco.plants.unmodelled.event_arrays`, its cursor int64 (1,) and the
@@ -102,20 +101,9 @@ def clip_actuator(ap, u, ua):
 
 
 @stage
-def mj_step_compiled(fn, m, d):
-    """``mj_step(m, d)`` through its C address."""
-    call_void_pp(fn, m, d)
-
-
-_CFUNCS: dict[int, object] = {}
-
-
-def mj_step_python(fn, m, d):
-    """``mj_step(m, d)`` through the same C address, by ctypes (the interpreted path)."""
-    f = _CFUNCS.get(fn)
-    if f is None:
-        f = _CFUNCS[fn] = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)(fn)
-    f(m, d)  # type: ignore[operator]
+def mj_step_stage(fn, m, d):
+    """``mj_step(m, d)`` through its C address (a direct call compiled, ctypes interpreted)."""
+    call_c_pp(fn, m, d)
 
 
 @helper

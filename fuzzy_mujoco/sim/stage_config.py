@@ -72,7 +72,7 @@ def sensor_stage(cfg: Mapping[str, Any], degrees: tuple[int, ...], nx: int, ever
     dt = float(cfg["sim"]["timestep"]) * every
     sp = make_sensor(sc, degrees, dt, stream_seed(noise.get("seed"), cfg))
     if sp is None:
-        return C.ideal_sensor, C.SensorParams(nx), False
+        return C.ideal_sensor, C.IdealSensorParams(nx), False
     return sense, sp, True
 
 
