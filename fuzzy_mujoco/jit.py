@@ -6,13 +6,38 @@ same source in CPython: it rebuilds each function from its code object with glob
 dispatcher it calls is replaced, recursively, by its own interpreted twin. Nothing is patched in place,
 so compiled and interpreted runs may coexist in one process.
 
-Two numba details this module takes care of:
+The disk cache is keyed by every source it draws from. numba's own cache checks only the file of the
+cached function (a content hash of that one file) and the function's bytecode. A compiled function
+holds more than that: the helpers it inlines (``forceinline``, from other modules), the stages the loop
+receives as arguments (a plugin's, linked into the loop's machine code), and every non-dispatcher
+global it reads, which numba freezes into the code as a constant at compile time (``U_MAX``, a table
+imported with ``from x import C``: the importing file does not change when ``x`` does). So an edit to
+``paper/filtered_error.py`` left the loop in ``sim/chain.py`` running the old ``track``. Here every
+dispatcher made by these decorators (or given to :func:`stabilise`) gets a :class:`SourceKeyedCache`:
+numba's cache with the locator numba chose (same directory, same file names) wrapped so that its source
+stamp is numba's stamp plus a SHA-256 of every ``.py`` file of each top-level package the function draws
+from: this package, the function's own package, the package of every dispatcher it reaches by a global
+name (recursively) and, for the loop (``kernel(fn, draws_from=stages)``), of every stage of the chain
+and what they reach. A changed stamp makes numba treat the index as stale: it recompiles, and overwrites
+the index and its numbered data files, so the cache does not grow with edits. Each package is hashed
+once per process (:func:`sources_hash`; ~3 ms for this package, see scripts/bench_cache.py), so a
+cached run costs one hash per package. Why not register a locator class in numba's
+``CacheImpl._locator_classes``: that list is process-wide (it would re-key other libraries' functions)
+and ``NUMBA_CACHE_LOCATOR_CLASSES`` replaces it; wrapping the chosen locator per dispatcher keeps both.
+What it does not see: code or constants from a package no dispatcher of the chain belongs to (numpy,
+a data package read at import), values computed at import time from the environment or data files, a
+dispatcher reached only as a module attribute (``mod.f``) of a third package, and a source edited in a
+running process that reloads its modules (the per-process memo; :func:`forget_sources` clears it).
+Any edit to a package's ``.py`` files (a comment included) recompiles that package's functions on the
+next run: sound and simple, at the cost of a cold compile after each edit (~20-30 s for a paper run).
+
+Two more numba details this module takes care of:
 
 - the loop takes the stage functions as arguments, and numba types a dispatcher argument by the
   dispatcher's ``_uuid``, which is random per process, so its disk cache would never hit. :func:`stage`
   gives each dispatcher a uuid made of its qualified name and a hash of its bytecode and of every
-  dispatcher it calls, so a cached loop is found in the next process and a changed stage (or a changed
-  helper it inlines) misses the cache instead of running stale machine code;
+  dispatcher it calls, so a cached loop is found in the next process (the loop for a set of stages is
+  its own function, :func:`fuzzy_mujoco.sim.chain.compiled_loop`);
 - the kernels never allocate, so numba's reference counting is switched off (``_nrt=False``: an atomic
   increment and decrement per array argument of every call, ~40% of the controller's time when
   measured) and helpers are inlined (``forceinline``). Both are numba target options; without them the
@@ -21,13 +46,17 @@ Two numba details this module takes care of:
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import os
+import sys
 import types as pytypes
-from typing import Any, Callable
+from typing import Any, Callable, Iterable
 
 from llvmlite import ir
 from numba import config as numba_config
 from numba import njit, types
+from numba.core.caching import CompileResultCacheImpl, FunctionCache, _CacheLocator
 from numba.core.dispatcher import Dispatcher
 from numba.core.options import DefaultOptions
 from numba.extending import intrinsic
@@ -48,15 +77,131 @@ _DISABLED = bool(getattr(numba_config, "DISABLE_JIT", False))
 """``NUMBA_DISABLE_JIT=1``: every decorator returns plain Python."""
 
 
-def _njit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
+def _njit(cache: bool = False, **options: Any) -> Callable[..., Any]:
+    """numba's ``njit(**options)``; with ``cache`` the dispatcher gets a :class:`SourceKeyedCache`."""
     if _DISABLED:
-        return _plain
-    return njit(**options)
+        return lambda fn, draws_from=(): _plain(fn)
+    jit = njit(**options)
+
+    def deco(fn: Callable[..., Any], draws_from: Iterable[Any] = ()) -> Any:
+        d = jit(fn)
+        if cache:
+            d._cache = SourceKeyedCache(d.py_func, packages_of([d, *draws_from]))
+        return d
+
+    return deco
 
 
 kernel = _njit(cache=True, nogil=True, error_model="numpy", **_FAST)
 """Decorator of the loop (error_model "numpy": x/0 gives inf or nan, never raises; nogil: a sink's worker
-thread, or another run's thread, works on the other core while a chunk is simulated)."""
+thread, or another run's thread, works on the other core while a chunk is simulated). Called as
+``kernel(fn, draws_from=stages)`` its cache is also keyed by the sources of those stages' packages."""
+
+_PACKAGE = __name__.partition(".")[0]
+_SOURCES: dict[str, str] = {}
+
+
+def _source_files(top: str) -> list[tuple[str, str]]:
+    """(name relative to the package, path) of every ``.py`` file of top-level module or package ``top``."""
+    mod = sys.modules.get(top)
+    dirs = list(getattr(mod, "__path__", None) or ())
+    if not dirs:  # a plain module (a plugin's single file, a script's __main__) or one not imported
+        f = getattr(mod, "__file__", None)
+        return [(os.path.basename(f), f)] if isinstance(f, str) and f.endswith(".py") else []
+    out = []
+    for d in dirs:
+        for root, subs, files in os.walk(d):
+            subs[:] = sorted(x for x in subs if x != "__pycache__" and not x.startswith("."))
+            out += [
+                (os.path.relpath(os.path.join(root, f), d), os.path.join(root, f))
+                for f in sorted(files)
+                if f.endswith(".py")
+            ]
+    return out
+
+
+def sources_hash(top: str) -> str:
+    """SHA-256 of the names and contents of every ``.py`` file of package ``top``, once per process."""
+    h = _SOURCES.get(top)
+    if h is None:
+        sha = hashlib.sha256()
+        for rel, path in _source_files(top):
+            try:
+                with open(path, "rb") as fh:
+                    data = fh.read()
+            except OSError:
+                data = b"<unreadable>"
+            sha.update(rel.encode() + b"\0" + hashlib.sha256(data).digest())
+        h = _SOURCES[top] = sha.hexdigest()
+    return h
+
+
+def forget_sources() -> None:
+    """Forget the per-process hashes of :func:`sources_hash` (a process that edits and reloads modules)."""
+    _SOURCES.clear()
+
+
+def packages_of(fns: Iterable[Any]) -> tuple[str, ...]:
+    """This package and the top-level package of each function and of every dispatcher it reaches."""
+    tops, seen, todo = {_PACKAGE}, set(), list(fns)
+    while todo:
+        f = getattr(todo.pop(), "py_func", None)
+        if not isinstance(f, pytypes.FunctionType) or id(f) in seen:
+            continue
+        seen.add(id(f))
+        if isinstance(f.__module__, str):
+            tops.add(f.__module__.partition(".")[0])
+        todo.extend(d for _, d in _walk(f))
+    return tuple(sorted(tops))
+
+
+class _SourceKeyedLocator(_CacheLocator):
+    """numba's chosen locator, whose source stamp also covers the sources of ``packages``."""
+
+    def __init__(self, inner: _CacheLocator, packages: tuple[str, ...]) -> None:
+        self._inner, self._packages = inner, packages
+
+    def ensure_cache_path(self) -> None:
+        self._inner.ensure_cache_path()
+
+    def get_cache_path(self) -> str:
+        return self._inner.get_cache_path()
+
+    def get_disambiguator(self) -> str:
+        return self._inner.get_disambiguator()
+
+    def get_source_stamp(self) -> Any:
+        return self._inner.get_source_stamp(), tuple((p, sources_hash(p)) for p in self._packages)
+
+
+class _SourceKeyedImpl(CompileResultCacheImpl):
+    def __init__(self, py_func: Callable[..., Any], packages: tuple[str, ...] = ()) -> None:
+        super().__init__(py_func)
+        self._locator = _SourceKeyedLocator(self._locator, packages)
+
+
+class SourceKeyedCache(FunctionCache):
+    """numba's per-function disk cache, stale when a source file of ``packages`` changes (module docstring)."""
+
+    def __init__(self, py_func: Callable[..., Any], packages: tuple[str, ...]) -> None:
+        self.packages = packages
+        self._impl_class = functools.partial(_SourceKeyedImpl, packages=packages)  # type: ignore[assignment]
+        super().__init__(py_func)
+
+
+def _rekey(d: Dispatcher) -> None:
+    """Give a dispatcher made elsewhere with numba's own disk cache (a plugin's ``@njit(cache=True)``), and
+    every such dispatcher it reaches, a :class:`SourceKeyedCache`; one without a disk cache keeps none."""
+    todo, seen = [d], set()
+    while todo:
+        x = todo.pop()
+        if id(x) in seen:
+            continue
+        seen.add(id(x))
+        c = getattr(x, "_cache", None)
+        if isinstance(c, FunctionCache) and not isinstance(c, SourceKeyedCache):
+            x._cache = SourceKeyedCache(x.py_func, packages_of([x]))  # type: ignore[attr-defined]
+        todo.extend(y for _, y in _walk(x.py_func))
 
 
 def _walk(fn: Callable[..., Any]):
@@ -116,7 +261,9 @@ def stage(fn: Callable[..., Any]) -> Dispatcher:
 
 
 def stabilise(d: Dispatcher) -> Dispatcher:
-    """:func:`stage`'s cache fix for a dispatcher made elsewhere (e.g. a plugin's own ``@njit``)."""
+    """:func:`stage`'s cache fixes for a dispatcher made elsewhere (e.g. a plugin's own ``@njit``): a stable
+    uuid, and a disk cache (if it has one) keyed by its sources and those of what it calls."""
+    _rekey(d)
     return _stable(d)
 
 

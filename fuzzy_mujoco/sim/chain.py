@@ -244,7 +244,8 @@ def compiled_loop(chain: Chain):
     numba keeps one cache index per function, and it unpickles the whole index (every specialisation's
     stage types, so every plugin module they name) to look one up. A loop per stage set, named after a
     hash of the stages' cache keys, keeps an uninstalled plugin's entry from breaking every other run, and
-    a changed stage from ever finding stale code.
+    a changed stage from ever finding stale code. Its cache is stale when a source file of this package or
+    of a stage's package changes (:class:`fuzzy_mujoco.jit.SourceKeyedCache`).
     """
     for f in chain:
         if isinstance(f, Dispatcher):
@@ -256,7 +257,7 @@ def compiled_loop(chain: Chain):
         g = pytypes.FunctionType(f.__code__, f.__globals__, f.__name__, f.__defaults__, f.__closure__)
         g.__qualname__ = "run_chain_" + hashlib.sha256(key.encode()).hexdigest()[:16]
         g.__doc__ = f.__doc__
-        loop = _LOOPS[key] = kernel(g)
+        loop = _LOOPS[key] = kernel(g, draws_from=chain)  # its disk cache keyed by the stages' sources too
     return loop
 
 
