@@ -142,16 +142,18 @@ def forget_sources() -> None:
 
 
 def packages_of(fns: Iterable[Any]) -> tuple[str, ...]:
-    """This package and the top-level package of each function and of every dispatcher it reaches."""
+    """This package and the top-level package of each function and of every dispatcher it reaches (by a
+    global name, recursively; the stages a plugin passes to the loop reach it through ``draws_from``)."""
     tops, seen, todo = {_PACKAGE}, set(), list(fns)
     while todo:
         f = getattr(todo.pop(), "py_func", None)
         if not isinstance(f, pytypes.FunctionType) or id(f) in seen:
             continue
         seen.add(id(f))
-        if isinstance(f.__module__, str):
-            tops.add(f.__module__.partition(".")[0])
-        todo.extend(d for _, d in _walk(f))
+        top = f.__module__.partition(".")[0] if isinstance(f.__module__, str) else _PACKAGE
+        if top != _PACKAGE:  # this package's code calls only this package's by name: nothing to walk
+            tops.add(top)
+            todo.extend(d for _, d in _walk(f))
     return tuple(sorted(tops))
 
 
