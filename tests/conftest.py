@@ -1,8 +1,35 @@
-"""Shared fixtures: short runs of the paper's configs (the full 20 s run is shared across tests)."""
+"""Shared fixtures: short runs of the paper's configs (the full 20 s run is shared across tests), and the
+Hypothesis profiles.
+
+Hypothesis profiles (docs/testing.md): with ``CI`` set (any value but "", "0", "false", "no"), ``ci``: a
+fixed seed (``derandomize``: the examples are a function of the test alone) and no example database, so
+a run's verdict depends only on the code, never on an earlier run's failures or on chance. Otherwise
+``dev``: Hypothesis's random search with its local database (``.hypothesis/``), which replays a failure
+found earlier until it is fixed. ``HYPOTHESIS_PROFILE=ci|dev`` chooses explicitly. A test's own
+``@settings(max_examples=...)`` keeps its example count under both.
+"""
 
 from __future__ import annotations
 
+import os
+
 import pytest
+from hypothesis import settings
+
+# Hypothesis's own "ci" profile (loaded by it when it sees CI in the environment, whatever its value) made
+# explicit, so .ci/run, a developer's CI=1 and a CI service get the same settings
+settings.register_profile("ci", settings.get_profile("ci"), derandomize=True, database=None, print_blob=True)
+settings.register_profile("dev", settings.get_profile("default"))  # not the default of the moment: CI may have loaded "ci"
+
+
+def hypothesis_profile(env: dict[str, str]) -> str:
+    """``ci`` or ``dev`` for the environment ``env`` (see the module docstring)."""
+    if env.get("HYPOTHESIS_PROFILE"):
+        return env["HYPOTHESIS_PROFILE"]
+    return "ci" if env.get("CI", "").strip().lower() not in ("", "0", "false", "no") else "dev"
+
+
+settings.load_profile(hypothesis_profile(dict(os.environ)))
 
 from fuzzy_mujoco.config.loader import load_config
 from fuzzy_mujoco.sim.engine import run as simulate

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from fuzzy_mujoco.config import schema
@@ -91,6 +91,7 @@ _SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[Heal
 
 @_SETTINGS
 @given(configs())
+@example({"plant.type": "arm", "controller.type": "direct", "sim.duration": 0.01, "reference.file": ""})
 def test_accepted_overrides_round_trip_through_config_yaml(tmp_path_factory, sets):
     overrides = [f"{k}={_text(v)}" for k, v in sets.items()]
     try:

@@ -50,8 +50,14 @@ def check_disturbance_list(terms: list[Any], keys: Mapping[str, Any], ctx: Conte
 
 
 def resolve_reference_file(cfg: dict[str, Any], base_dir: str | Path | None) -> None:
-    """Make a relative ``reference.file`` absolute, relative to the config's folder (else the working one)."""
+    """Make a relative ``reference.file`` absolute, relative to the config's folder (else the working one).
+
+    ``''`` is refused whatever ``reference.type`` is: "no file" is ``null``, and an empty path would
+    resolve to the folder itself (so the resolved config.yaml would name a different value).
+    """
     name = cfg["reference"].get("file")
+    if name == "":
+        raise ConfigError("expected the path of a CSV file, or null for none, got ''", key="reference.file")
     if isinstance(name, str) and name and not os.path.isabs(name):
         cfg["reference"]["file"] = str((Path(base_dir or ".") / name).resolve())
 
