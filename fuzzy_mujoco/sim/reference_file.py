@@ -6,9 +6,12 @@ sample, comma-separated::
     t, yd1, yd2                                   (derivatives by a cubic smoothing spline)
     t, yd1, yd2, yd1_dot, yd2_dot, yd1_ddot, yd2_ddot   (derivatives given: quintic Hermite)
 
-Limits: at most :data:`MAX_BYTES` bytes and :data:`MAX_ROWS` rows; every number finite; t strictly
-increasing; at least 4 rows. Every error is one line naming the file, the line and what was expected.
-Nothing in the file is executed; the file is only read.
+Limits: at most :data:`MAX_BYTES` bytes, :data:`MAX_ROWS` lines in all (comment, blank and header lines
+count) and :data:`MAX_LINE` bytes a line; every number finite; t strictly increasing; at least 4 rows.
+The file is read a line at a time, so the work and the memory are bounded by those limits (a file of
+63 MB of ``##`` lines stops at line 1,000,001 in ~0.5 s, in a few MB). Every error is one line naming
+the file, the line and what was expected. Nothing in the file is executed; the file is only read. A file
+is parsed once per process (:func:`reference_table`).
 
 The smoothing spline is Reinsch's: it minimises ``Σ (y_i − g(t_i))² + α ∫ g''(t)² dt`` over natural
 cubic splines g with knots at the samples (Green & Silverman 1994, ch. 2): with the banded matrices Q
@@ -21,10 +24,14 @@ first and last samples, so the derivatives near the ends are only first-order ac
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 import stat
+from array import array
+from collections import OrderedDict
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -34,7 +41,11 @@ from fuzzy_mujoco.sim.trajectories import REF_HERMITE, REF_SPLINE
 
 MAX_BYTES = 64 * 1024 * 1024
 MAX_ROWS = 1_000_000
+"""At most this many lines in all: comment, blank and header lines count as rows do."""
+MAX_LINE = 4096
+"""At most this many bytes in a line (a row of 7 numbers in repr form is under 200)."""
 KEY = "reference.file"
+_BLOCK = 1 << 20
 
 
 def _fail(path: Path, line: int | None, message: str) -> ConfigError:
@@ -58,9 +69,8 @@ def _header(path: Path, line: int, text: str, p: int) -> bool:
     )
 
 
-def read_reference_csv(path: str | os.PathLike, p: int) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Read the file: times (N,), values (N, p or 3p) and whether the derivative columns are given."""
-    path = Path(path)
+def _stat(path: Path) -> os.stat_result:
+    """The file's stat; ConfigError unless it is a regular file of at most MAX_BYTES bytes."""
     try:
         st = os.stat(path)
     except OSError as exc:
@@ -69,16 +79,43 @@ def read_reference_csv(path: str | os.PathLike, p: int) -> tuple[np.ndarray, np.
         raise _fail(path, None, "expected a regular file")
     if st.st_size > MAX_BYTES:
         raise _fail(path, None, f"expected at most {MAX_BYTES} bytes, got {st.st_size}")
+    return st
+
+
+def _lines(path: Path, sha: Any):
+    """(line number, decoded line) of the file, each counted and bounded, its bytes fed to ``sha``.
+
+    Reads one line at a time (at most MAX_LINE + 1 bytes), so the work and the memory are bounded by the
+    limits, not by the file: a file of 63 MB of comment lines stops at line MAX_ROWS + 1.
+    """
+    total = 0
     with open(path, "rb") as fh:
-        raw = fh.read(MAX_BYTES + 1)
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise _fail(path, None, f"expected UTF-8 text (bad byte at offset {exc.start})") from None
+        for lineno in range(1, MAX_ROWS + 2):
+            raw = fh.readline(MAX_LINE + 1)
+            if not raw:
+                return
+            if lineno > MAX_ROWS:
+                raise _fail(path, lineno, f"expected at most {MAX_ROWS} lines (comment and blank lines included)")
+            total += len(raw)
+            if total > MAX_BYTES:  # grew since its stat
+                raise _fail(path, None, f"expected at most {MAX_BYTES} bytes")
+            if len(raw) > MAX_LINE and not raw.endswith(b"\n"):
+                raise _fail(path, lineno, f"expected lines of at most {MAX_LINE} bytes")
+            sha.update(raw)
+            try:
+                yield lineno, raw.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                raise _fail(path, lineno, f"expected UTF-8 text (bad byte at column {exc.start + 1})") from None
+
+
+def _parse(path: Path, p: int) -> tuple[np.ndarray, np.ndarray, bool, bytes]:
+    """Times (N,), values (N, p or 3p), whether the derivative columns are given, and the SHA-256 of the
+    bytes parsed."""
+    sha = hashlib.sha256()
     derivs: bool | None = None
-    ncol = 0
-    rows: list[list[float]] = []
-    for lineno, line in enumerate(text.splitlines(), 1):
+    ncol, n, last = 0, 0, -math.inf
+    flat = array("d")  # 8 bytes a number: the largest file's rows take 56 MB, not a list of lists
+    for lineno, line in _lines(path, sha):
         s = line.strip()
         if not s or s.startswith("#"):
             continue
@@ -95,15 +132,35 @@ def read_reference_csv(path: str | os.PathLike, p: int) -> tuple[np.ndarray, np.
             raise _fail(path, lineno, f"expected numbers, got {s[:80]!r}") from None
         if not all(math.isfinite(v) for v in row):
             raise _fail(path, lineno, "expected finite numbers")
-        if rows and row[0] <= rows[-1][0]:
-            raise _fail(path, lineno, f"expected t > {rows[-1][0]!r} (strictly increasing), got {row[0]!r}")
-        rows.append(row)
-        if len(rows) > MAX_ROWS:
-            raise _fail(path, lineno, f"expected at most {MAX_ROWS} rows")
-    if derivs is None or len(rows) < 4:
-        raise _fail(path, None, f"expected a header and at least 4 rows, got {len(rows)} rows")
-    data = np.array(rows)
-    return data[:, 0].copy(), data[:, 1:].copy(), bool(derivs)
+        if n and row[0] <= last:
+            raise _fail(path, lineno, f"expected t > {last!r} (strictly increasing), got {row[0]!r}")
+        flat.extend(row)
+        n, last = n + 1, row[0]
+    if derivs is None or n < 4:
+        raise _fail(path, None, f"expected a header and at least 4 rows, got {n} rows")
+    data = np.frombuffer(flat, dtype=float).reshape(n, ncol)
+    return data[:, 0].copy(), data[:, 1:].copy(), bool(derivs), sha.digest()
+
+
+def read_reference_csv(path: str | os.PathLike, p: int) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Read the file: times (N,), values (N, p or 3p) and whether the derivative columns are given."""
+    path = Path(path)
+    _stat(path)
+    t, vals, derivs, _ = _parse(path, p)
+    return t, vals, derivs
+
+
+def _digest(path: Path) -> bytes:
+    """SHA-256 of the file's first MAX_BYTES + 1 bytes, read in blocks."""
+    sha, left = hashlib.sha256(), MAX_BYTES + 1
+    try:
+        with open(path, "rb") as fh:
+            while left > 0 and (block := fh.read(min(_BLOCK, left))):
+                sha.update(block)
+                left -= len(block)
+    except OSError as exc:
+        raise _fail(path, None, f"cannot read: {exc.strerror}") from None
+    return sha.digest()
 
 
 @njit(cache=True)
@@ -160,13 +217,37 @@ def smoothing_spline(t: np.ndarray, y: np.ndarray, alpha: float) -> tuple[np.nda
     return _reinsch(np.ascontiguousarray(t, float), np.ascontiguousarray(y, float), float(alpha))
 
 
+_TABLES: OrderedDict[tuple[Any, ...], tuple[int, np.ndarray, np.ndarray]] = OrderedDict()
+_TABLES_KEPT = 4
+PARSES = [0]
+"""How many times this process parsed a reference file (a miss of :func:`reference_table`'s memo)."""
+
+
 def reference_table(path: str | os.PathLike, p: int, alpha: float) -> tuple[int, np.ndarray, np.ndarray]:
-    """(kind, knots, table (p, 3, N)) of :mod:`fuzzy_mujoco.sim.trajectories` for the file at ``path``."""
-    t, vals, derivs = read_reference_csv(path, p)
+    """(kind, knots, table (p, 3, N)) of :mod:`fuzzy_mujoco.sim.trajectories` for the file at ``path``.
+
+    Parsed and spline-solved once per process for a given file content, p and α: the validator, the
+    experiment and every run of a sweep worker share it. The memo (the last :data:`_TABLES_KEPT` files)
+    is keyed by the resolved path, the file's inode, size and mtime and a SHA-256 of its content, so an
+    edited file is read again. The arrays returned are shared: read them, never write them.
+    """
+    path = Path(path)
+    st = _stat(path)
+    key = (os.path.realpath(path), st.st_ino, st.st_size, st.st_mtime_ns, _digest(path), int(p), float(alpha))
+    hit = _TABLES.get(key)
+    if hit is not None:
+        _TABLES.move_to_end(key)
+        return hit
+    PARSES[0] += 1
+    t, vals, derivs, digest = _parse(path, p)
     table = np.zeros((p, 3, t.shape[0]))
     for i in range(p):
         if derivs:
             table[i] = vals[:, i], vals[:, p + i], vals[:, 2 * p + i]
         else:
             table[i, 0], table[i, 1] = smoothing_spline(t, vals[:, i], alpha)
-    return (REF_HERMITE if derivs else REF_SPLINE), t, table
+    out = (REF_HERMITE if derivs else REF_SPLINE), t, table
+    _TABLES[key[:4] + (digest,) + key[5:]] = out  # under the content parsed, should it have changed since
+    while len(_TABLES) > _TABLES_KEPT:
+        _TABLES.popitem(last=False)
+    return out
