@@ -282,9 +282,15 @@ def _values(value: Any, n_idx: int, expected: int, field: str, where: str) -> li
 def event_schedule(
     events: Sequence[Mapping[str, Any]] | None, model: mujoco.MjModel, timestep: float, duration: float | None = None
 ) -> list[tuple[int, str, int, float]]:
-    """Sorted ``(step, field, flat index, value)`` of the events; later list entries win at one step."""
+    """Sorted ``(step, field, flat index, value)`` of the events; later list entries win at one step.
+
+    An event at t applies at the start of physics step ceil(t / timestep), before that step's controller
+    update: so t = 0 applies before the first step, and with ``duration`` a t whose step is not one of the
+    run's round(duration / timestep) steps (t = duration, or within the last step) is refused.
+    """
     if events is None:
         return []
+    n_steps = None if duration is None else int(round(float(duration) / timestep))
     if not isinstance(events, (list, tuple)) or len(events) > 10_000:
         raise ConfigError("expected a list of at most 10000 {t, set} mappings", key="events")
     out: list[tuple[int, str, int, float]] = []
@@ -293,17 +299,16 @@ def event_schedule(
         if not isinstance(ev, Mapping) or set(ev) != {"t", "set"} or not isinstance(ev["set"], Mapping):
             raise ConfigError(f"expected {{t: seconds, set: {{key: value}}}}, got {ev!r}"[:200], key=where)
         t = ev["t"]
-        if (
-            isinstance(t, bool)
-            or not isinstance(t, numbers.Real)
-            or not math.isfinite(t)
-            or t < 0
-            or (duration is not None and float(t) > duration)
-        ):
-            raise ConfigError(
-                f"expected a time in [0, {duration if duration is not None else 'inf'}] s, got {t!r}", key=f"{where}.t"
-            )
+        if isinstance(t, bool) or not isinstance(t, numbers.Real) or not math.isfinite(t) or t < 0:
+            raise ConfigError(f"expected a time >= 0 s, got {t!r}", key=f"{where}.t")
         step = max(0, math.ceil(float(t) / timestep - 1e-9))
+        if n_steps is not None and step >= n_steps:  # it would apply at a step the run never takes
+            raise ConfigError(
+                f"expected a time before the end of the run, at most {(n_steps - 1) * timestep:.9g} s (an event "
+                f"applies at the start of the first step at or after t; the run has {n_steps} steps of "
+                f"{timestep:g} s), got {t!r}",
+                key=f"{where}.t",
+            )
         for key, value in ev["set"].items():
             field, idx, expected = _targets(str(key), model, f"{where}.set.{key}")
             vals = _values(value, len(idx), expected, field, f"{where}.set.{key}")
