@@ -126,6 +126,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         resume=args.resume,
         progress=show and not args.quiet,
         local_mode=args.local_mode,
+        notice=lambda text: print(f"fuzzy-mujoco: {text}", file=sys.stderr),
     )
     if not args.quiet:
         print("\n".join(_summary(outcome, args.rank_by or outcome.rank_by)))

@@ -20,19 +20,19 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import copy
-import multiprocessing as mp
 import os
 import signal
+import socket
 import threading
 from collections.abc import Iterator
 from typing import Any
 
-from fuzzy_mujoco.errors import FuzzyMujocoError
-from fuzzy_mujoco.study.worker import Context, EventStop, Runner
+from fuzzy_mujoco.errors import FuzzyMujocoError, one_line
+from fuzzy_mujoco.study.pool import POLL_S, Work, run_processes
+from fuzzy_mujoco.study.worker import Context, EventStop, Runner, metric_cells
 
 LOCAL_MODES = ("process", "thread")
 LOCAL_DEFAULT = "process"  # no GIL cap (see the module docstring; scripts/bench_sweep.py measures both)
-POLL_S = 0.1  # how often the driver looks at its stop flag while waiting for batches
 
 
 def batch_size(n_runs: int, workers: int, cap: int = 64) -> int:
@@ -40,105 +40,78 @@ def batch_size(n_runs: int, workers: int, cap: int = 64) -> int:
     return max(1, min(cap, -(-n_runs // (16 * max(1, workers)))))
 
 
-def batches(indices: list[int], size: int) -> Iterator[list[int]]:
-    """``indices`` in consecutive slices of ``size``."""
-    for i in range(0, len(indices), size):
-        yield indices[i : i + size]
+def probe(context: Context, runner_cls: type[Runner], first: int) -> dict[str, str] | None:
+    """Run two steps of run ``first`` here and return its row (None if it failed).
 
-
-def warm_up(context: Context, runner_cls: type[Runner], first: int) -> None:
-    """Run two steps of run ``first`` here, so the compiled kernels are loaded before workers fork."""
+    It loads the compiled kernels before workers fork (so they start warm), and its row names the
+    metric columns a run of this kind writes (``--resume`` checks a table's header against them).
+    """
     try:
         cfg = copy.deepcopy(context.plan.config(first))
         cfg["sim"]["duration"] = 2 * cfg["sim"]["timestep"]
-        runner_cls(context, None).execute(cfg)
-    except Exception:  # noqa: BLE001, S110 - the run itself will report its problem in its row  # nosec B110  # the warm-up run; the real run reports its error in its row
-        pass
+        cfg["output"]["timeseries"] = "off"
+        result = runner_cls(context, None).execute(cfg)
+        return metric_cells(result.metrics)
+    except Exception:  # noqa: BLE001 - the run itself will report its problem in its row
+        return None
 
 
-# ---- processes ------------------------------------------------------------------------------------------
-
-_WORKER: dict[str, Runner] = {}
+warm_up = probe  # the name scripts and older callers use
 
 
-def _process_init(context: Context, runner_cls: type[Runner], event: Any) -> None:
-    # The driver owns SIGINT/SIGTERM (a terminal's Ctrl-C reaches the whole process group): workers
-    # ignore them and stop through the shared event instead, returning what they finished.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    _WORKER["runner"] = runner_cls(context, EventStop(event))
+# ---- threads ----------------------------------------------------------------------------------------------
 
 
-def _process_batch(indices: list[int]) -> list[dict[str, str]]:
-    return _WORKER["runner"].run_batch(indices)
+def _thread_batch(local: threading.local, context: Context, runner_cls: type[Runner], stop: threading.Event, batch):
+    if not hasattr(local, "runner"):
+        local.runner = runner_cls(context, EventStop(stop))
+    rows: list[dict[str, str]] = []
+    try:
+        for row in local.runner.iter_batch(batch):
+            rows.append(row)
+    except BaseException as exc:  # noqa: BLE001 - SystemExit & co. from a run: its worker "died"
+        return rows, f"it raised {type(exc).__name__}: {one_line(str(exc))}"[:300]
+    return rows, None
 
 
-def _drain(
-    pool: cf.Executor, submit: Any, work: Iterator[list[int]], workers: int, stop: threading.Event, remote_stop: Any
+def run_threads(
+    context: Context, runner_cls: type[Runner], work: Work, workers: int, stop: threading.Event
 ) -> Iterator[list[dict[str, str]]]:
-    """Keep ``2·workers`` batches in flight; yield rows as batches finish; stop submitting on ``stop``."""
-    pending: set[cf.Future] = set()
-    exhausted = False
-    while True:
-        while not exhausted and not stop.is_set() and len(pending) < 2 * workers:
-            nxt = next(work, None)
-            if nxt is None:
-                exhausted = True
-                break
-            pending.add(submit(nxt))
-        if not pending:
-            return
-        done, pending = cf.wait(pending, timeout=POLL_S, return_when=cf.FIRST_COMPLETED)
-        if stop.is_set() and remote_stop is not None:
-            remote_stop.set()
-        for fut in done:
-            try:
-                rows = fut.result()
-            except cf.process.BrokenProcessPool:
-                # a worker died (killed, out of memory, a crash in native code): stop cleanly; the rows
-                # finished so far are on disk and --resume runs the rest
-                raise FuzzyMujocoError(
-                    "a worker process died while running its batch; the finished rows are kept, "
-                    "resume with: fuzzy-mujoco sweep --resume DIR"
-                ) from None
-            yield rows
+    """Run ``work`` on ``workers`` threads (1: here, in order); yield rows and the failed rows of crashes."""
+    local = threading.local()
+    if workers == 1:  # no pool at all: the simplest and the reference order
+        while not stop.is_set() and (batch := work.next()) is not None:
+            rows, crash = _thread_batch(local, context, runner_cls, stop, batch)
+            yield rows + (work.crashed(batch, len(rows), crash) if crash else [])
+        return
+    with cf.ThreadPoolExecutor(workers) as pool:
+        pending: dict[cf.Future, list[int]] = {}
+        while True:
+            while not stop.is_set() and len(pending) < 2 * workers and (batch := work.next()) is not None:
+                pending[pool.submit(_thread_batch, local, context, runner_cls, stop, batch)] = batch
+            if not pending:
+                return
+            done, _ = cf.wait(pending, timeout=POLL_S, return_when=cf.FIRST_COMPLETED)
+            for fut in done:
+                batch = pending.pop(fut)
+                rows, crash = fut.result()
+                yield rows + (work.crashed(batch, len(rows), crash) if crash else [])
 
 
 def run_local(
     context: Context,
     runner_cls: type[Runner],
-    work: Iterator[list[int]],
+    work: Work,
     workers: int,
     stop: threading.Event,
     mode: str = LOCAL_DEFAULT,
 ) -> Iterator[list[dict[str, str]]]:
-    """Run the batches of ``work`` on ``workers`` local processes or threads; yield each batch's rows."""
+    """Run the batches of ``work`` on ``workers`` local processes or threads; yield rows as they come."""
     if mode not in LOCAL_MODES:
         raise FuzzyMujocoError(f"local mode: expected one of {', '.join(LOCAL_MODES)}, got {mode!r}")
     if workers == 1 or mode == "thread":
-        local = threading.local()
-
-        def one(indices: list[int]) -> list[dict[str, str]]:
-            if not hasattr(local, "runner"):
-                local.runner = runner_cls(context, EventStop(stop))
-            return local.runner.run_batch(indices)
-
-        if workers == 1:  # no pool at all: the simplest and the reference order
-            for indices in work:
-                if stop.is_set():
-                    return
-                yield one(indices)
-            return
-        with cf.ThreadPoolExecutor(workers) as pool:
-            yield from _drain(pool, lambda b: pool.submit(one, b), work, workers, stop, None)
-        return
-    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-    ctx = mp.get_context(method)
-    event = ctx.Event()
-    with cf.ProcessPoolExecutor(
-        workers, mp_context=ctx, initializer=_process_init, initargs=(context, runner_cls, event)
-    ) as procs:
-        yield from _drain(procs, lambda b: procs.submit(_process_batch, b), work, workers, stop, event)
+        return run_threads(context, runner_cls, work, workers, stop)
+    return run_processes(context, runner_cls, work, workers, stop)
 
 
 def default_workers() -> int:
@@ -152,19 +125,48 @@ def default_workers() -> int:
 # ---- Ray --------------------------------------------------------------------------------------------------
 
 _RAY_RUNNERS: dict[str, Runner] = {}
+RAY_CONNECT_S = 15.0  # a Ray address that does not answer in this time is an error (exit 2)
 
 
-def _ray_batch(context: Context, runner_cls: type[Runner], indices: list[int]) -> list[dict[str, str]]:
+def _ray_batch(context: Context, runner_cls: type[Runner], indices: list[int]) -> Iterator[dict[str, str]]:
     # One Runner per worker process and sweep, kept between tasks (a later Runner may keep models too).
+    # A generator task: each row reaches the driver as its run ends, so a worker's death loses one run.
     runner = _RAY_RUNNERS.get(context.token)
     if runner is None:
         _RAY_RUNNERS.clear()
         runner = _RAY_RUNNERS[context.token] = runner_cls(context, None)
-    return runner.run_batch(indices)
+    yield from runner.iter_batch(indices)
 
 
-def start_ray(address: str | None, workers: int) -> bool:
-    """Connect to the cluster at ``address``, or start a local instance; True if this call started it."""
+def _check_reachable(address: str) -> None:
+    """One TCP connection (2 s) to ``HOST:PORT`` or ``ray://HOST:PORT``; a one-line error naming it if none."""
+    text = address[len("ray://") :] if address.startswith("ray://") else address
+    host, sep, port = text.rpartition(":")
+    if not sep or not port.isdigit():
+        if address.startswith("ray://"):
+            raise FuzzyMujocoError(f"--ray-address {address}: expected ray://HOST:PORT")
+        return  # "auto", "local": Ray looks the cluster up itself
+    try:
+        socket.create_connection((host.strip("[]") or "127.0.0.1", int(port)), timeout=2.0).close()
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise FuzzyMujocoError(
+            f"--ray-address {address}: no Ray cluster answers there ({reason}); start one with "
+            f"'ray start --head', or leave out --ray-address for a private local instance"
+        ) from None
+
+
+class _ConnectTimeout(BaseException):
+    """Raised by the connection timer (a BaseException, so Ray's own ``except Exception`` cannot eat it)."""
+
+
+def start_ray(address: str | None, workers: int, stop: threading.Event | None = None) -> bool:
+    """Connect to the cluster at ``address``, or start a local instance; True if this call started it.
+
+    An address where nothing listens fails at once, and a connection that does not succeed within
+    :data:`RAY_CONNECT_S` fails then: a one-line :class:`FuzzyMujocoError` naming ``address``. SIGINT or
+    SIGTERM while it connects raise KeyboardInterrupt (and set ``stop``).
+    """
     try:
         import ray
     except ImportError:
@@ -173,54 +175,109 @@ def start_ray(address: str | None, workers: int) -> bool:
         return False
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     if address:
-        ray.init(address=address, log_to_driver=False, configure_logging=False)
+        _check_reachable(address)
+        kwargs: dict[str, Any] = {"address": address}
     else:
         # A private instance for this sweep, without the dashboard. Ray's own gRPC servers still listen on
         # every interface (Ray 2.60 resolves 127.0.0.1 to the node's reachable address; seen with ss -ltnp),
         # behind its token authentication: --backend ray is the command line's opt-in to those sockets.
-        ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False, configure_logging=False)
+        kwargs = {"num_cpus": workers, "include_dashboard": False}
+    # ray.init must run on this thread (a local instance's servers die with the thread that started
+    # them). While it connects, SIGINT/SIGTERM raise KeyboardInterrupt and a timer bounds the wait; both
+    # act as soon as Ray's Python code runs again between its connection attempts.
+    main = threading.current_thread() is threading.main_thread()
+    old: dict[int, Any] = {}
+    limit = RAY_CONNECT_S if address else 10 * RAY_CONNECT_S
+
+    def interrupt(signum: int, frame: Any) -> None:
+        if stop is not None:
+            stop.set()
+        raise KeyboardInterrupt
+
+    def too_long(signum: int, frame: Any) -> None:
+        raise _ConnectTimeout
+
+    if main:
+        old = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+        old[signal.SIGALRM] = signal.signal(signal.SIGALRM, too_long)
+        signal.setitimer(signal.ITIMER_REAL, limit)
+    where = f"--ray-address {address}" if address else "--backend ray (a local instance)"
+    try:
+        ray.init(log_to_driver=False, configure_logging=False, **kwargs)
+    except _ConnectTimeout:
+        raise FuzzyMujocoError(f"{where}: Ray did not connect within {limit:.0f} s") from None
+    except (KeyboardInterrupt, FuzzyMujocoError):
+        raise
+    except Exception as exc:  # noqa: BLE001 - Ray's many connection errors, as one line
+        raise FuzzyMujocoError(f"{where}: Ray could not connect: {one_line(str(exc))[:200]}") from None
+    finally:
+        if main:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            for sig, handler in old.items():
+                signal.signal(sig, handler)
     return True
+
+
+def stop_ray(started: bool) -> None:
+    """Shut down the Ray instance :func:`start_ray` started (nothing if it joined one)."""
+    if started:
+        import ray
+
+        ray.shutdown()
+
+
+def _ray_reason(exc: BaseException) -> str:
+    import ray.exceptions as rex
+
+    if isinstance(exc, rex.OutOfMemoryError):
+        return "out of memory (Ray's memory monitor killed its worker)"
+    if isinstance(exc, rex.NodeDiedError):
+        return "its Ray node died"
+    if isinstance(exc, rex.WorkerCrashedError):
+        return "its Ray worker process died (killed, out of memory, or a crash in native code)"
+    return f"Ray: {type(exc).__name__}: {one_line(str(exc))[:200]}"
 
 
 def run_ray(
     context: Context,
     runner_cls: type[Runner],
-    work: Iterator[list[int]],
+    work: Work,
     workers: int,
     stop: threading.Event,
     address: str | None = None,
 ) -> Iterator[list[dict[str, str]]]:
-    """Run the batches of ``work`` as Ray tasks (retried up to 3 times if a worker dies)."""
+    """Run the batches of ``work`` as Ray generator tasks; a worker's death costs one try of one run."""
     import ray
 
-    started = start_ray(address, workers)
+    started = start_ray(address, workers, stop)
     try:
-        remote = ray.remote(max_retries=3, retry_exceptions=False, num_cpus=1)(_ray_batch)
+        remote = ray.remote(max_retries=0, num_cpus=1)(_ray_batch)
         ctx_ref = ray.put(context)
         slots = max(workers, int(ray.cluster_resources().get("CPU", workers)))
-        pending: list[Any] = []
-        exhausted = False
+        pending: dict[Any, list[Any]] = {}  # generator → [batch, rows received]
         while True:
-            while not exhausted and not stop.is_set() and len(pending) < 2 * slots:
-                nxt = next(work, None)
-                if nxt is None:
-                    exhausted = True
-                    break
-                pending.append(remote.remote(ctx_ref, runner_cls, nxt))
+            while not stop.is_set() and len(pending) < 2 * slots and (batch := work.next()) is not None:
+                pending[remote.remote(ctx_ref, runner_cls, batch)] = [batch, 0]
             if not pending:
                 return
             if stop.is_set():
-                for ref in pending:
-                    ray.cancel(ref, force=False)
-                for ref in pending:
-                    try:
-                        yield ray.get(ref)
-                    except Exception:  # noqa: BLE001, S110 - a cancelled batch: its runs stay missing  # nosec B110  # a cancelled Ray batch; its runs stay missing and are reported
-                        pass
-                return
-            done, pending = ray.wait(pending, num_returns=1, timeout=POLL_S)
-            for ref in done:
-                yield ray.get(ref)
+                for gen in pending:
+                    ray.cancel(gen, force=False)
+                return  # the rows in flight are dropped; --resume runs them
+            ready, _ = ray.wait(list(pending), num_returns=1, timeout=POLL_S)
+            for gen in ready:
+                batch, got = pending[gen]
+                stream: Any = gen  # an ObjectRefGenerator
+                try:
+                    row: dict[str, str] = ray.get(next(stream))
+                except StopIteration:
+                    del pending[gen]
+                    continue
+                except ray.exceptions.RayError as exc:
+                    del pending[gen]
+                    yield work.crashed(batch, got, _ray_reason(exc))
+                    continue
+                pending[gen][1] = got + 1
+                yield [row]
     finally:
-        if started:
-            ray.shutdown()
+        stop_ray(started)

@@ -15,7 +15,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,8 +26,9 @@ from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
 from fuzzy_mujoco.io.safe_write import atomic_write_bytes
 from fuzzy_mujoco.study import backends
 from fuzzy_mujoco.study.expand import Plan
-from fuzzy_mujoco.study.results import SPEC_NAME, ResultsTable, load_sweep, read_table
-from fuzzy_mujoco.study.spec import Spec, check_spec, read_spec, set_spec_key
+from fuzzy_mujoco.study.pool import Work
+from fuzzy_mujoco.study.results import CSV_NAME, SPEC_NAME, ResultsTable, load_sweep, read_table
+from fuzzy_mujoco.study.spec import MAX_STORED_BYTES, Spec, check_spec, read_spec, set_spec_key
 from fuzzy_mujoco.study.worker import Context, Runner
 
 BACKENDS = ("local", "ray")
@@ -83,15 +84,16 @@ def _stored_spec(folder: Path) -> Spec:
     path = folder / SPEC_NAME
     if not path.is_file():
         raise FuzzyMujocoError(f"--resume {folder}: no {SPEC_NAME}; not a sweep folder")
-    return check_spec(read_spec(path), source=str(path), folder=folder)
+    return check_spec(read_spec(path, MAX_STORED_BYTES), source=str(path), folder=folder)
 
 
 def _spec_text(spec: Spec) -> str:
-    return yaml.safe_dump(spec.to_mapping(), sort_keys=False, default_flow_style=None)
+    # allow_unicode: UTF-8 as written, not \\u escapes (which could take a spec past the size limit)
+    return yaml.safe_dump(spec.to_mapping(), sort_keys=False, default_flow_style=None, allow_unicode=True)
 
 
-def _prepare(spec: Any, sets: Any, out: Any, resume: Any) -> tuple[Spec, Plan, Path, bool]:
-    """Check the spec and every run; create (or reopen) the folder. Nothing is written if a check fails."""
+def _prepare(spec: Any, sets: Any, resume: Any) -> tuple[Spec, Plan, Path | None]:
+    """Check the spec and every run (writing nothing); the folder to resume, or None for a new sweep."""
     if resume is not None:
         folder = Path(resume)
         stored = _stored_spec(folder)
@@ -105,18 +107,55 @@ def _prepare(spec: Any, sets: Any, out: Any, resume: Any) -> tuple[Spec, Plan, P
                     f"with; resume without SPEC, or start a new sweep"
                 )
         plan.validate()
-        return stored, plan, folder, True
+        return stored, plan, folder
     if spec is None:
         raise FuzzyMujocoError("a sweep needs SPEC.yaml (or --resume DIR)")
     checked = load_spec(spec, sets)
     plan = Plan(checked)
     plan.validate()
+    _check_storable(checked)
+    return checked, plan, None
+
+
+def _check_storable(checked: Spec) -> None:
+    """Refuse, before anything starts, a spec whose ``sweep.yaml`` ``--resume`` could not read back."""
+    from fuzzy_mujoco.config.bounded_yaml import parse_yaml
+
+    text = _spec_text(checked)
+    size = len(text.encode("utf-8"))
+    try:
+        if size > MAX_STORED_BYTES:
+            raise ConfigError(f"{size} bytes")
+        check_spec(parse_yaml(text, source=SPEC_NAME), source=SPEC_NAME)  # what --resume will do
+    except ConfigError as exc:
+        raise ConfigError(
+            f"its sweep.yaml (the spec with its base configs inline) could not be read back by --resume "
+            f"({exc.message}; at most {MAX_STORED_BYTES} bytes); split the sweep",
+            source=checked.source,
+        ) from None
+
+
+def _create(spec: Any, out: Any, checked: Spec) -> Path:
+    """The new sweep folder with its ``sweep.yaml``."""
     from fuzzy_mujoco.io.run_folder import new_run_dir
 
     name = Path(spec).stem if isinstance(spec, (str, Path)) else "sweep"
     folder = new_run_dir(out, name=name, root="sweeps")
     atomic_write_bytes(folder / SPEC_NAME, _spec_text(checked).encode("utf-8"))
-    return checked, plan, folder, False
+    return folder
+
+
+def _probe(plan: Plan, folder: Path, runner: type[Runner]) -> set[str]:
+    """The metric columns runs of ``plan`` write, from 2-step probes (one per kind of run when resuming).
+
+    The first probe also loads the compiled kernels here, so forked workers start warm.
+    """
+    resuming = (folder / CSV_NAME).is_file()
+    firsts = sorted(set(plan.shapes.values()) if resuming else set(list(plan.shapes.values())[:1]))
+    known: set[str] = set()
+    for run in firsts or ([0] if len(plan) else []):
+        known |= set(backends.probe(Context(plan, str(folder)), runner, run) or ())
+    return known
 
 
 class Progress:
@@ -185,6 +224,7 @@ def run_sweep(
     progress: bool = False,
     runner: type[Runner] = Runner,
     local_mode: str | None = None,
+    notice: Callable[[str], None] | None = None,
 ) -> Outcome:
     """Run a sweep (see the module docstring) and return its :class:`Outcome`.
 
@@ -197,38 +237,42 @@ def run_sweep(
         raise FuzzyMujocoError(f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise FuzzyMujocoError(f"--workers: expected an integer >= 1, got {workers!r}")
-    checked, plan, folder, _ = _prepare(spec, sets, out, resume)
+    checked, plan, folder = _prepare(spec, sets, resume)
     workers = workers or backends.default_workers()
-    table = ResultsTable(folder, checked.swept_keys)
-    todo = [i for i in range(len(plan)) if i not in table.done]
-    context = Context(plan, str(folder), checked.per_run_folders)
     stop = threading.Event()
     old = _install_stop(stop)
-    bar = Progress(len(plan), len(table.done), progress)
-    bad = 0
-    t0 = time.perf_counter()
+    started = False
     try:
-        work = backends.batches(todo, backends.batch_size(len(todo), workers))
-        if backend == "ray":
-            stream = backends.run_ray(context, runner, work, workers, stop, ray_address)
-        else:
-            mode = local_mode or backends.LOCAL_DEFAULT
-            if todo and workers > 1 and mode == "process":
-                backends.warm_up(context, runner, todo[0])
-            stream = backends.run_local(context, runner, work, workers, stop, mode)
-        ran = 0
-        for rows in stream:
-            for row in rows:
-                table.append(row)
-                ran += 1
-                bad += row["status"] != "completed"
-            bar.update(len(table.done), bad)
-        bar.update(len(table.done), bad, force=True)
+        if backend == "ray":  # before the folder: a cluster that cannot be reached leaves nothing behind
+            started = backends.start_ray(ray_address, workers, stop)
+        if folder is None:
+            folder = _create(spec, out, checked)
+        table = ResultsTable(folder, checked.swept_keys, plan=plan, known=_probe(plan, folder, runner), notice=notice)
+        todo = [i for i in range(len(plan)) if i not in table.done]
+        context = Context(plan, str(folder), checked.per_run_folders)
+        bar = Progress(len(plan), len(table.done), progress)
+        bad = ran = 0
+        t0 = time.perf_counter()
+        try:
+            work = Work(todo, backends.batch_size(len(todo), workers), context)
+            if backend == "ray":
+                stream = backends.run_ray(context, runner, work, workers, stop, ray_address)
+            else:
+                stream = backends.run_local(context, runner, work, workers, stop, local_mode or backends.LOCAL_DEFAULT)
+            for rows in stream:
+                for row in rows:
+                    table.append(row)
+                    ran += 1
+                    bad += row["status"] != "completed"
+                bar.update(len(table.done), bad)
+            bar.update(len(table.done), bad, force=True)
+        finally:
+            bar.close()
+            table.finalise()
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-        bar.close()
-        table.finalise()
+        backends.stop_ray(started)
     rows = table.rows()
     counts: dict[str, int] = {}
     for r in rows:

@@ -33,6 +33,7 @@ from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
 from fuzzy_mujoco.study.spec import Spec, parse_key
 
 KEEP_RESOLVED = 5000  # resolved configs validate() keeps for the runs (≈10 kB each)
+MAX_SHAPES = 16  # kinds of run (controller type, plant type) validate() notes for --resume's header check
 
 
 def run_seed(seed: int, run: int) -> int:
@@ -115,6 +116,7 @@ class Plan:
         for ref in refs:
             self._base(ref)
         self._cache: dict[int, dict[str, Any]] = {}
+        self.shapes: dict[str, int] = {}  # (controller type, plant type) → its first run, from validate()
 
     def __getstate__(self) -> dict[str, Any]:
         # resolved configs kept by validate() stay in this process (and in forked workers); Ray and
@@ -192,6 +194,8 @@ class Plan:
         count = 0
         for run in range(len(self)) if runs is None else runs:
             cfg = self.config(run)
+            if len(self.shapes) < MAX_SHAPES:
+                self.shapes.setdefault(f"{cfg['controller']['type']}/{cfg['plant']['type']}", run)
             if count < keep:
                 self._cache[run] = cfg
             count += 1

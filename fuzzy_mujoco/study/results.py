@@ -14,7 +14,8 @@ from __future__ import annotations
 import csv
 import io
 import os
-from collections.abc import Iterable
+import warnings
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,12 @@ from fuzzy_mujoco.study.worker import FINISHED, order_columns
 
 CSV_NAME, PARQUET_NAME, SPEC_NAME = "results.csv", "results.parquet", "sweep.yaml"
 MAX_CELL = 100_000  # characters of one CSV cell read back (csv's own limit is 131072)
+MAX_LINE = 1_000_000  # bytes of one line of results.csv read back; a longer one is damage
+DAMAGED_SUFFIX = ".damaged"
+
+
+def _warn(text: str) -> None:
+    warnings.warn(text, stacklevel=3)
 
 
 def _csv_text(columns: list[str], rows: Iterable[dict[str, str]]) -> str:
@@ -40,10 +47,13 @@ def read_rows(path: str | Path) -> tuple[list[str], list[dict[str, str]]]:
     path = Path(path)
     if not path.is_file():
         return [], []
-    with open(path, newline="", encoding="utf-8") as f:
-        reader = csv.DictReader(f)
-        rows = [r for r in reader if r.get("run", "").isdigit()]  # a torn last line has no valid run
-        return list(reader.fieldnames or []), rows
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            reader = csv.DictReader(f)
+            rows = [r for r in reader if r.get("run", "").isdigit()]  # a torn last line has no valid run
+            return list(reader.fieldnames or []), rows
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise FuzzyMujocoError(f"{path}: not a results table this package wrote ({exc})") from None
 
 
 class ResultsTable:
@@ -57,13 +67,24 @@ class ResultsTable:
         The swept keys (their columns follow ``run``).
     """
 
-    def __init__(self, folder: str | Path, swept: list[str]):
+    def __init__(
+        self,
+        folder: str | Path,
+        swept: list[str],
+        plan: Any = None,
+        known: set[str] | None = None,
+        notice: Callable[[str], None] | None = None,
+    ):
         self.folder = Path(folder)
         self.path = self.folder / CSV_NAME
         self.swept = list(swept)
         if self.path.is_symlink():
             raise FuzzyMujocoError(f"{self.path}: is a symlink; refusing to read or write through it")
-        header, rows = read_rows(self.path)
+        damaged = False
+        if plan is None:  # reading a finished table back (the summary)
+            header, rows = read_rows(self.path)
+        else:  # --resume: the file is untrusted input (see fuzzy_mujoco.study.resume)
+            header, rows, damaged = self._trusted(plan, known or set(), notice)
         # Only the indices of finished runs are held; rows live in the file and are re-read when it is
         # rewritten (a wider header, finalising), so memory does not grow with the rows' width.
         self.done: set[int] = set()
@@ -74,8 +95,26 @@ class ResultsTable:
                 keep.append(r)
         self.header = order_columns(set(header), self.swept) if header else []
         self._file: Any = None
-        if header and (len(keep) != len(rows) or header != self.header):
+        if header and (damaged or len(keep) != len(rows) or header != self.header):
             self._rewrite(keep)
+
+    def _trusted(
+        self, plan: Any, known: set[str], notice: Callable[[str], None] | None
+    ) -> tuple[list[str], list[dict[str, str]], bool]:
+        """The rows of the file that pass every check; the file kept as ``results.csv.damaged`` if any fails."""
+        from fuzzy_mujoco.study.resume import check_table
+
+        header, rows, problems = check_table(self.path, plan, self.swept, known)
+        if problems:
+            damaged = self.path.with_name(CSV_NAME + DAMAGED_SUFFIX)
+            os.replace(self.path, damaged)  # a rename: never follows a symlink planted as the target
+            text = (
+                f"{self.path}: {problems[0]}"
+                + (f" (and {len(problems) - 1} more problems)" if len(problems) > 1 else "")
+                + f"; those runs will run again, the file as it was is kept as {damaged.name}"
+            )
+            (notice or _warn)(text)
+        return header, rows, bool(problems)
 
     def rows(self) -> list[dict[str, str]]:
         """The finished rows now in the file, sorted by run (the first of any duplicate)."""

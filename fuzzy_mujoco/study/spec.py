@@ -31,12 +31,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from fuzzy_mujoco.config.bounded_yaml import MAX_CONFIG_BYTES
 from fuzzy_mujoco.config.loader import parse_override, read_yaml
 from fuzzy_mujoco.config.validator import count_nodes as config_count_nodes
 from fuzzy_mujoco.errors import ConfigError
 
 MAX_RUNS = 1_000_000  # a sweep larger than this is refused before anything runs
 MAX_SPEC_BYTES = 1_000_000  # a spec file larger than this is refused unread
+MAX_SPEC_CHARS = 1_000_000  # characters of text (keys and scalars) a parsed spec may hold, whatever made it
+MAX_STORED_BYTES = MAX_CONFIG_BYTES  # sweep.yaml (the spec, base configs inline): checked at start, read on resume
 MAX_NODES = 200_000  # YAML nodes (lists, mappings, scalars) a spec may hold; stops alias bombs
 MAX_LIST = 100_000  # entries of one grid list or choice list
 SPEC_KEYS = ("base", "bases", "overrides", "grid", "samples", "seed", "per_run_folders", "rank_by", "description")
@@ -134,15 +137,30 @@ def count_nodes(tree: Any, limit: int = MAX_NODES) -> int:
         raise ConfigError(f"the spec holds more than {limit} values; split the sweep") from None
 
 
-def read_spec(path: str | Path) -> dict[str, Any]:
-    """Read a spec file (bounded: :data:`MAX_SPEC_BYTES`, :data:`MAX_NODES`) with the config loader's reader.
+def text_size(tree: Any, limit: int = MAX_SPEC_CHARS) -> int:
+    """Characters of the keys and scalars of a parsed tree (counting stops just past ``limit``)."""
+    total, stack = 0, [tree]
+    while stack and total <= limit:
+        node = stack.pop()
+        if isinstance(node, dict):
+            stack.extend(node.keys())
+            stack.extend(node.values())
+        elif isinstance(node, (list, tuple)):
+            stack.extend(node)
+        else:
+            total += len(str(node)) if isinstance(node, str) else 8
+    return total
+
+
+def read_spec(path: str | Path, max_bytes: int = MAX_SPEC_BYTES) -> dict[str, Any]:
+    """Read a spec file (bounded: ``max_bytes``, :data:`MAX_NODES`) with the config loader's reader.
 
     ``path`` is a file, or a packaged spec name such as ``studies/gain_sensitivity`` (with or without
-    ``.yaml``); a file that exists wins.
+    ``.yaml``); a file that exists wins. ``sweep.yaml`` is read with :data:`MAX_STORED_BYTES`.
     """
     path = _packaged(Path(path))
-    if path.is_file() and path.stat().st_size > MAX_SPEC_BYTES:
-        raise ConfigError(f"file is larger than {MAX_SPEC_BYTES} bytes; a sweep spec is small", source=str(path))
+    if path.is_file() and path.stat().st_size > max_bytes:
+        raise ConfigError(f"file is larger than {max_bytes} bytes; a sweep spec is small", source=str(path))
     raw = read_yaml(path)
     try:
         count_nodes(raw)
@@ -266,6 +284,11 @@ def check_spec(raw: Mapping[str, Any], source: str = "<spec>", folder: Path | No
     if not isinstance(raw, dict):
         raise ConfigError(f"expected a mapping at the top level, got {type(raw).__name__}", source=source)
     count_nodes(raw)
+    own = {k: v for k, v in raw.items() if k != "bases"}  # bases: configs read back from sweep.yaml
+    if text_size(own) > MAX_SPEC_CHARS:
+        raise ConfigError(
+            f"the spec holds more than {MAX_SPEC_CHARS} characters of text; a sweep spec is small", source=source
+        )
     for k in raw:
         if k not in SPEC_KEYS:
             raise ConfigError(f"unknown key; expected one of {', '.join(SPEC_KEYS)}", key=str(k), source=source)

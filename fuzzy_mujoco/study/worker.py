@@ -14,11 +14,13 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import signal
 import time
 import traceback
 import uuid
 from collections import OrderedDict
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -254,17 +256,61 @@ class Runner:
         write_metrics(folder, result.metrics)
         write_timeseries(folder, result.series)
 
-    def run_batch(self, indices: list[int]) -> list[dict[str, str]]:
-        """Rows of ``indices`` in order, stopping early (fewer rows) when the sweep is stopped."""
-        rows = []
+    def iter_batch(self, indices: list[int]) -> Iterator[dict[str, str]]:
+        """Rows of ``indices`` in order, one as each run ends; stops early when the sweep is stopped."""
         for i in indices:
             if self.stop is not None and self.stop.set:
-                break
+                return
+            _test_crash(i, self.context.out_dir)
             row = self.run(i)
             if row is None:
-                break
-            rows.append(row)
-        return rows
+                return
+            yield row
+
+    def run_batch(self, indices: list[int]) -> list[dict[str, str]]:
+        """Rows of ``indices`` in order, stopping early (fewer rows) when the sweep is stopped."""
+        return list(self.iter_batch(indices))
+
+
+CRASH_ENV = "FUZZY_MUJOCO_TEST_CRASH"  # tests only: RUN[,RUN...][:kill|exit|raise][:once]; never read from configs
+
+
+def _test_crash(index: int, out_dir: str) -> None:
+    """Crash this worker on purpose before run ``index`` when the environment asks (tests and the demo).
+
+    ``kill`` sends SIGKILL to this process, ``exit`` ends it with status 7 (``os._exit``), ``raise`` raises
+    SystemExit (what a thread worker can meet); ``once`` only on the first try (a marker file in the sweep
+    folder). Only the environment of the process that runs the sweep can ask for it, never a config or a spec.
+    """
+    text = os.environ.get(CRASH_ENV)
+    if not text:
+        return
+    runs, _, rest = text.partition(":")
+    how, _, once = rest.partition(":")
+    if str(index) not in runs.split(","):
+        return
+    if once:
+        marker = Path(out_dir) / f".test-crash-{index}"
+        if marker.exists():
+            return
+        marker.touch()
+    if how == "raise":
+        raise SystemExit(7)
+    if how == "exit":
+        os._exit(7)
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def crash_row(plan: Plan, index: int, reason: str, tries: int) -> dict[str, str]:
+    """The ``failed`` row of run ``index`` whose worker died under it ``tries`` times (``reason``: how)."""
+    return {
+        "run": str(index),
+        **{k: cell(v) for k, v in plan.values(index).items()},
+        "status": "failed",
+        "t_end": cell(0.0),
+        "wall_time_s": "",
+        "message": one_line(f"the worker running it died {tries} times: {reason}"),
+    }
 
 
 RunnerFactory = Callable[[Context, Any], Runner]
