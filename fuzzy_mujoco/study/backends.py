@@ -138,7 +138,7 @@ def _ray_batch(context: Context, runner_cls: type[Runner], indices: list[int]) -
     yield from runner.iter_batch(indices)
 
 
-def _check_reachable(address: str) -> None:
+def check_reachable(address: str) -> None:
     """One TCP connection (2 s) to ``HOST:PORT`` or ``ray://HOST:PORT``; a one-line error naming it if none."""
     text = address[len("ray://") :] if address.startswith("ray://") else address
     host, sep, port = text.rpartition(":")
@@ -175,7 +175,7 @@ def start_ray(address: str | None, workers: int, stop: threading.Event | None = 
         return False
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     if address:
-        _check_reachable(address)
+        check_reachable(address)
         kwargs: dict[str, Any] = {"address": address}
     else:
         # A private instance for this sweep, without the dashboard. Ray's own gRPC servers still listen on

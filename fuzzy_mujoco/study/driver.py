@@ -237,6 +237,8 @@ def run_sweep(
         raise FuzzyMujocoError(f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise FuzzyMujocoError(f"--workers: expected an integer >= 1, got {workers!r}")
+    if backend == "ray" and ray_address:
+        backends.check_reachable(ray_address)  # first: an address where nothing listens fails in a second
     checked, plan, folder = _prepare(spec, sets, resume)
     workers = workers or backends.default_workers()
     stop = threading.Event()

@@ -33,6 +33,19 @@ def _warn(text: str) -> None:
     warnings.warn(text, stacklevel=3)
 
 
+def _ends_a_line(path: Path) -> bool:
+    """Whether ``path`` is missing, empty or ends with a newline (else a torn row is there to drop)."""
+    try:
+        with open(path, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            if f.tell() == 0:
+                return True
+            f.seek(-1, os.SEEK_END)
+            return f.read(1) == b"\n"
+    except OSError:
+        return True
+
+
 def _csv_text(columns: list[str], rows: Iterable[dict[str, str]]) -> str:
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n", extrasaction="raise")
@@ -114,7 +127,7 @@ class ResultsTable:
                 + f"; those runs will run again, the file as it was is kept as {damaged.name}"
             )
             (notice or _warn)(text)
-        return header, rows, bool(problems)
+        return header, rows, bool(problems) or not _ends_a_line(self.path)
 
     def rows(self) -> list[dict[str, str]]:
         """The finished rows now in the file, sorted by run (the first of any duplicate)."""

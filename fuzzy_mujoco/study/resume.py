@@ -42,6 +42,8 @@ def _record(raw: bytes, what: str, width: int | None) -> tuple[list[str] | None,
     try:
         records = list(csv.reader([text.rstrip("\r\n")]))
     except csv.Error as exc:
+        if "field limit" in str(exc):  # csv's own limit (131072) is above MAX_CELL
+            return None, f"{what} has a cell longer than {MAX_CELL} characters"
         return None, f"{what} is not a CSV record ({exc})"
     if len(records) != 1:
         return None, f"{what} is not one CSV record"
