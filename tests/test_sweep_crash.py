@@ -148,3 +148,21 @@ def test_an_unreachable_ray_address_ends_at_once_with_one_line_and_no_folder(tmp
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("fuzzy-mujoco: error: --ray-address 127.0.0.1:1: ")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]  # no folder, not even its parent
+
+
+def test_every_exit_code_is_in_the_documented_table_and_a_sweep_gives_0_and_2(tmp_path):
+    from fuzzy_mujoco.cli.main import EXIT_CODES, main
+
+    text = (Path(__file__).parents[1] / "docs" / "cli.md").read_text()
+    table = text[text.index("**Exit codes.**"):].split("\n\n")[1]
+    documented = [int(line.split("|")[1]) for line in table.splitlines()[2:]]
+    assert documented == list(EXIT_CODES)
+    spec = tmp_path / "s.yaml"
+    spec.write_text(yaml.safe_dump({**SPEC, "samples": {"n": 2, "seed": 1}}))
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "ok"), "--workers", "1", "--quiet"]) == 0
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump({**SPEC, "grid": {"controller.adaptation.sigma": [-1.0]}}))
+    assert main(["sweep", str(bad), "--out", str(tmp_path / "no"), "--workers", "1"]) == 2
+    assert not (tmp_path / "no").exists()
+    # 3: test_the_cli_reports_a_crashed_run_with_exit_3_and_its_folder; 4: test_sweep_run's signal test;
+    # 2 for Ray: test_an_unreachable_ray_address_ends_at_once_with_one_line_and_no_folder

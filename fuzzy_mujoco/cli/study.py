@@ -2,8 +2,9 @@
 
 ``sweep`` runs every grid point × sample of a spec (:mod:`fuzzy_mujoco.study.spec`) on all cores or on
 Ray, writes the sweep folder (``sweep.yaml``, ``results.csv``, ``results.parquet``) and prints a summary
-with the best and worst runs. Exit code: 0 every run completed, 3 some diverged or failed, 4 the sweep
-was stopped (SIGINT/SIGTERM; ``--resume DIR`` finishes it), 2 a bad spec or option.
+with the best and worst runs. Exit code: 0 every run completed, 3 finished with failures (some run diverged
+or failed, a run whose worker died twice included), 4 the sweep was stopped (SIGINT/SIGTERM;
+``--resume DIR`` finishes it), 2 a bad spec or option or an unreachable ``--ray-address``.
 ``compare`` writes overlay figures and a metrics table of runs, and metric-versus-parameter plots of sweeps.
 
 Wiring (in :mod:`fuzzy_mujoco.cli.main`): ``add_parsers(sub)`` after the other sub-commands, and

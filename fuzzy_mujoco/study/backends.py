@@ -1,19 +1,20 @@
 """Where a sweep's runs execute: worker processes or threads on this machine, or a Ray cluster.
 
-Every backend takes batches of run indices and yields, as each batch finishes, its rows. Only the
-indices travel; each worker holds the sweep's :class:`~fuzzy_mujoco.study.worker.Context` (sent once)
+Every backend takes batches of run indices from a :class:`~fuzzy_mujoco.study.pool.Work` and yields
+rows as runs end, with the ``failed`` row of a run whose worker died
+:data:`~fuzzy_mujoco.study.pool.MAX_TRIES` times. Only the indices travel; each worker holds the sweep's :class:`~fuzzy_mujoco.study.worker.Context` (sent once)
 and recomputes a run's values and config from its index, so results never depend on which worker ran
 what. A stop request (SIGINT/SIGTERM in the driver) reaches every run in flight through its ``stop``
 flag, which the engine checks every chunk of steps: in-flight runs end within milliseconds, their
 rows are dropped (``--resume`` runs them again) and the batches return what they finished.
 
-``local`` uses processes (forked after the driver loaded the compiled kernels, so a worker starts in
-milliseconds) or threads. The numba kernel is ``nogil``, but building a run, its sign report and its
-metrics hold the GIL: in a 20 s Example-1 run the kernel is about 38 ms of 58 ms, which caps threads at
-about 1.5× on 2 cores, and a 100-step run is almost all GIL-bound work. Processes have no such cap, so
-they are :data:`LOCAL_DEFAULT`. ``scripts/bench_sweep.py`` measures both: the CPU per run is the same
-within 5 % (the backend's own cost). On a loaded machine, where neither can scale, threads came out
-faster in wall time because they start nothing.
+``local`` uses processes (:mod:`fuzzy_mujoco.study.pool`: forked after the driver's probe run loaded the
+compiled kernels, so a worker starts warm, in milliseconds; a worker that dies costs one try of one run)
+or threads. The numba kernel is ``nogil``, but building a run, its sign report and its metrics hold the
+GIL: in a 20 s Example-1 run the kernel is about 38 ms of 58 ms, which caps threads at about 1.5× on 2
+cores, and a 100-step run is almost all GIL-bound work. Processes have no such cap, so they are
+:data:`LOCAL_DEFAULT`. ``scripts/bench_sweep.py`` measures both. ``ray`` runs generator tasks that
+stream their rows, without Ray's own retries (:class:`~fuzzy_mujoco.study.pool.Work` retries instead).
 """
 
 from __future__ import annotations
