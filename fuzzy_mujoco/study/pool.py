@@ -136,9 +136,14 @@ class _Slot:
         self.batch: list[int] | None = None
         self.done = 0
 
-    def give(self, batch: list[int]) -> None:
+    def give(self, batch: list[int]) -> bool:
+        """Send ``batch``; False if the worker is already gone (it died while idle)."""
+        try:
+            self.conn.send(batch)
+        except OSError:
+            return False
         self.batch, self.done = batch, 0
-        self.conn.send(batch)
+        return True
 
     def drain(self) -> Iterator[dict[str, str]]:
         """The rows waiting in the pipe; clears the batch at its ``done``."""
@@ -180,10 +185,14 @@ def run_processes(
                     if batch is not None:
                         if not slot.proc.is_alive():  # a worker that died: a new fork, as warm
                             slots[i] = slot = _Slot(ctx, context, runner_cls, event)
-                        slot.give(batch)
+                        if not slot.give(batch):  # it died just now, idle: no run's fault
+                            work.queue.appendleft(batch)
+                            slot.close()
             busy = [s for s in slots if s.batch is not None]
             if not busy:
-                return
+                if stop.is_set() or not work.queue:
+                    return
+                continue  # a batch went back to the queue: its worker is replaced on the next pass
             oom = _cgroup_oom_kills()
             ready = set(wait([s.conn for s in busy] + [s.proc.sentinel for s in busy], timeout=POLL_S))
             if stop.is_set():
