@@ -14,6 +14,7 @@ Wiring (in :mod:`fuzzy_mujoco.cli.main`): ``add_parsers(sub)`` after the other s
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from collections.abc import Callable
 
@@ -117,6 +118,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from fuzzy_mujoco.study.driver import run_sweep
 
     show = args.progress == "on" or (args.progress == "auto" and sys.stderr.isatty())
+    # SIGTERM before the sweep's own stop handler is in place (checking the runs, connecting to Ray)
+    # ends the command as Ctrl-C does: exit 4, never a bare signal status
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     outcome = run_sweep(
         args.spec,
         sets=args.sets,
