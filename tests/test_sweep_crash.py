@@ -166,3 +166,22 @@ def test_every_exit_code_is_in_the_documented_table_and_a_sweep_gives_0_and_2(tm
     assert not (tmp_path / "no").exists()
     # 3: test_the_cli_reports_a_crashed_run_with_exit_3_and_its_folder; 4: test_sweep_run's signal test;
     # 2 for Ray: test_an_unreachable_ray_address_ends_at_once_with_one_line_and_no_folder
+
+
+def test_work_requeues_the_rest_of_a_batch_and_retries_the_crashed_run_alone_last():
+    from fuzzy_mujoco.study.driver import load_spec
+    from fuzzy_mujoco.study.expand import Plan
+    from fuzzy_mujoco.study.pool import MAX_TRIES, Work, crash_reason
+    from fuzzy_mujoco.study.worker import Context
+
+    plan = Plan(load_spec(SPEC))
+    work = Work(list(range(10)), 4, Context(plan, "unused"))
+    assert work.next() == [0, 1, 2, 3]
+    assert work.crashed([0, 1, 2, 3], 1, "it was killed by SIGKILL") == []  # run 1 died; 0 was sent
+    assert list(work.queue) == [[2, 3], [4, 5, 6, 7], [8, 9], [1]]
+    assert [work.next() for _ in range(4)] == [[2, 3], [4, 5, 6, 7], [8, 9], [1]]
+    assert work.crashed([2, 3], 2, "x") == [] and work.next() is None  # it died after its last row: no run's fault
+    failed = work.crashed([1], 0, "it was killed by SIGKILL")  # the second death under run 1: final
+    assert failed[0]["message"] == f"the worker running it died {MAX_TRIES} times: it was killed by SIGKILL"
+    assert failed[0]["run"] == "1" and failed[0]["status"] == "failed" and work.next() is None
+    assert crash_reason(-signal.SIGSEGV) == "it was killed by SIGSEGV" and crash_reason(3) == "it exited with status 3"
