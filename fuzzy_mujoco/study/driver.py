@@ -145,16 +145,17 @@ def _create(spec: Any, out: Any, checked: Spec) -> Path:
     return folder
 
 
-def _probe(plan: Plan, folder: Path, runner: type[Runner]) -> set[str]:
+def _probe(plan: Plan, folder: Path) -> set[str]:
     """The metric columns runs of ``plan`` write, from 2-step probes (one per kind of run when resuming).
 
-    The first probe also loads the compiled kernels here, so forked workers start warm.
+    The first probe also loads the compiled kernels here, so forked workers start warm. Probes use the
+    package's own :class:`Runner`, not ``runner``: a custom runner sees only the sweep's runs.
     """
     resuming = (folder / CSV_NAME).is_file()
     firsts = sorted(set(plan.shapes.values()) if resuming else set(list(plan.shapes.values())[:1]))
     known: set[str] = set()
     for run in firsts or ([0] if len(plan) else []):
-        known |= set(backends.probe(Context(plan, str(folder)), runner, run) or ())
+        known |= set(backends.probe(Context(plan, str(folder)), Runner, run) or ())
     return known
 
 
@@ -249,7 +250,7 @@ def run_sweep(
             started = backends.start_ray(ray_address, workers, stop)
         if folder is None:
             folder = _create(spec, out, checked)
-        table = ResultsTable(folder, checked.swept_keys, plan=plan, known=_probe(plan, folder, runner), notice=notice)
+        table = ResultsTable(folder, checked.swept_keys, plan=plan, known=_probe(plan, folder), notice=notice)
         todo = [i for i in range(len(plan)) if i not in table.done]
         context = Context(plan, str(folder), checked.per_run_folders)
         bar = Progress(len(plan), len(table.done), progress)
