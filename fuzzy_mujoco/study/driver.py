@@ -232,7 +232,8 @@ def run_sweep(
     Raises
     ------
     ConfigError, FuzzyMujocoError
-        A bad spec, a bad run (naming it and the key), a bad option; raised before anything is written.
+        A bad spec, a bad run (naming it and the key), a bad option, an unreachable Ray address; raised
+        before anything is written. A run whose worker dies is a ``failed`` row, never an exception.
     """
     if backend not in BACKENDS:
         raise FuzzyMujocoError(f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
@@ -304,7 +305,8 @@ def sweep(spec: str | Path | Mapping[str, Any] | None = None, **kwargs: Any) -> 
         A spec YAML path or mapping (see :mod:`fuzzy_mujoco.study.spec`); None with ``resume=DIR``.
     **kwargs
         As :func:`run_sweep`: ``sets``, ``out``, ``workers``, ``backend`` (``local`` | ``ray``),
-        ``ray_address``, ``resume``, ``progress``, ``runner``.
+        ``ray_address``, ``resume``, ``progress``, ``runner``, ``notice`` (called with the one-line notice
+        of a damaged ``results.csv`` met by ``resume``; default: a :class:`UserWarning`).
     """
     outcome = run_sweep(spec, **kwargs)
     try:
