@@ -2,8 +2,9 @@
 
 ``sweep`` runs every grid point × sample of a spec (:mod:`fuzzy_mujoco.study.spec`) on all cores or on
 Ray, writes the sweep folder (``sweep.yaml``, ``results.csv``, ``results.parquet``) and prints a summary
-with the best and worst runs. Exit code: 0 every run completed, 3 some diverged or failed, 4 the sweep
-was stopped (SIGINT/SIGTERM; ``--resume DIR`` finishes it), 2 a bad spec or option.
+with the best and worst runs. Exit code: 0 every run completed, 3 finished with failures (some run diverged
+or failed, a run whose worker died twice included), 4 the sweep was stopped (SIGINT/SIGTERM;
+``--resume DIR`` finishes it), 2 a bad spec or option or an unreachable ``--ray-address``.
 ``compare`` writes overlay figures and a metrics table of runs, and metric-versus-parameter plots of sweeps.
 
 Wiring (in :mod:`fuzzy_mujoco.cli.main`): ``add_parsers(sub)`` after the other sub-commands, and
@@ -13,6 +14,7 @@ Wiring (in :mod:`fuzzy_mujoco.cli.main`): ``add_parsers(sub)`` after the other s
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from collections.abc import Callable
 
@@ -116,6 +118,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from fuzzy_mujoco.study.driver import run_sweep
 
     show = args.progress == "on" or (args.progress == "auto" and sys.stderr.isatty())
+    # SIGTERM before the sweep's own stop handler is in place (checking the runs, connecting to Ray)
+    # ends the command as Ctrl-C does: exit 4, never a bare signal status
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     outcome = run_sweep(
         args.spec,
         sets=args.sets,
@@ -126,6 +131,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         resume=args.resume,
         progress=show and not args.quiet,
         local_mode=args.local_mode,
+        notice=lambda text: print(f"fuzzy-mujoco: {text}", file=sys.stderr),
     )
     if not args.quiet:
         print("\n".join(_summary(outcome, args.rank_by or outcome.rank_by)))
