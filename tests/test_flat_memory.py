@@ -15,7 +15,7 @@ import pytest
 
 import fuzzy_mujoco as fm
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.io.metrics import TAIL_FRACTION, OnlineMetrics, compute_metrics
+from fuzzy_mujoco.io.metrics import TAIL_FRACTION, MetricsPlan, OnlineMetrics, compute_metrics
 from fuzzy_mujoco.io.series_store import (
     DiskSeries,
     SeriesSpool,
@@ -53,7 +53,7 @@ def test_online_metrics_are_the_whole_series_metrics_whatever_the_chunks(ex3):
     dt = cfg["sim"]["timestep"]
     n = len(series["t"])
     whole = compute_metrics(series, dt, status="completed", t_end=n * dt, torque_limit=np.array([20.0, 20.0]))
-    acc = OnlineMetrics(dt, (1 - TAIL_FRACTION) * n * dt, np.array([20.0, 20.0]))
+    acc = OnlineMetrics(MetricsPlan.make(dt, n, None, torque_limit=np.array([20.0, 20.0])))
     cuts = [0, 1, 7, 1000, 1001, 2500, 4999, n]  # a one-row chunk, the tail edge inside a chunk
     for lo, hi in itertools.pairwise(cuts):
         acc.update({k: v[lo:hi] for k, v in series.items()}, lo)

@@ -2,10 +2,11 @@
 
 :func:`run` does, in order: resolve and validate the config (every error before anything is made); check
 where rerun data would go (:mod:`fuzzy_mujoco.api.viewer`); make the run folder in a hidden staging place
-(:class:`fuzzy_mujoco.io.run_folder.RunFolder`); start the sinks; step the engine with MuJoCo's warnings
-captured (:mod:`fuzzy_mujoco.io.mujoco_warnings`) and SIGINT/SIGTERM turned into a clean stop; add the
-tracking verdict; write the files and move the folder into place. A run that fails to start leaves no
-folder behind.
+(:class:`fuzzy_mujoco.io.run_folder.RunFolder`); start the sinks; step the engine with SIGINT/SIGTERM
+turned into a clean stop (the engine finishes the run as it finishes every run, a sweep's included:
+metrics, verdict and MuJoCo's warnings from the run's own config, :mod:`fuzzy_mujoco.sim.run_finish`);
+write the files (:func:`fuzzy_mujoco.io.run_folder.write_run`) and move the folder into place. A run that
+fails to start leaves no folder behind.
 """
 
 from __future__ import annotations
@@ -128,12 +129,9 @@ def prepare(
 def build_experiment(cfg: Mapping[str, Any]) -> Any:
     """The engine's experiment objects (plant, controller, ...) for a resolved config; None if the engine
     has no such step. Asset and controller errors surface here, before any folder exists."""
-    try:
-        from fuzzy_mujoco.sim.experiment import Experiment
-    except ImportError:
-        return None
-    factory = getattr(Experiment, "from_config", None)
-    return factory(cfg) if callable(factory) else None
+    from fuzzy_mujoco.sim.experiment import Experiment
+
+    return Experiment.from_config(cfg)
 
 
 @contextlib.contextmanager
@@ -151,14 +149,6 @@ def _signals_to(stop: Any, enabled: bool) -> Iterator[None]:
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-
-
-def _make_stop() -> Any:
-    try:
-        from fuzzy_mujoco.sim.engine import StopFlag
-    except ImportError:  # pragma: no cover - the engine keeps StopFlag today
-        return None
-    return StopFlag()
 
 
 def _viewer_url(prep: Prepared, opts: RerunOptions, notice: Notice | None) -> str | None:
@@ -204,17 +194,6 @@ def _sinks(prep: Prepared, folder: Any, exp: Any, early: Any, opts: RerunOptions
     ]
 
 
-def _finish(result: RunResult, cfg: dict[str, Any], mj_messages: list[str]) -> None:
-    from fuzzy_mujoco.io.metrics import TRACKING_TOLERANCE, tracking_verdict
-
-    result.config = cfg
-    result.metrics["engine"] = result.extra.get("engine", result.metrics.get("engine", "reference"))
-    tol = (cfg.get("metrics") or {}).get("tracking_tolerance", TRACKING_TOLERANCE)
-    result.metrics.update(tracking_verdict(result.metrics, float(tol)))
-    if mj_messages:
-        result.metrics["mujoco_warnings"] = list(mj_messages)
-
-
 def _close_sinks(sinks: list[Any], notice: Notice | None) -> list[str]:
     problems = []
     for s in sinks:
@@ -226,10 +205,6 @@ def _close_sinks(sinks: list[Any], notice: Notice | None) -> list[str]:
         if notice is not None:
             notice(p)
     return problems
-
-
-def _engine_kwargs(engine_run: Callable[..., Any], exp: Any, notice: Notice | None) -> dict[str, Any]:
-    return {"experiment": exp, "notice": notice}
 
 
 def run(
@@ -347,19 +322,15 @@ def _step(
     progress: Callable[[float], None] | None,
     notice: Notice | None,
 ) -> RunResult:
-    from fuzzy_mujoco.io.mujoco_warnings import capture_mujoco_warnings
+    """Step and finish the run (:func:`fuzzy_mujoco.sim.engine.run`: metrics, verdict and MuJoCo's warnings
+    from the run's own config, as in a sweep), with SIGINT/SIGTERM turned into ``stop`` if asked."""
+    from fuzzy_mujoco.sim.engine import StopFlag
     from fuzzy_mujoco.sim.engine import run as engine_run
 
     if stop is None and catch_signals:
-        stop = _make_stop()
-    kwargs = _engine_kwargs(engine_run, exp, notice)
-    with capture_mujoco_warnings() as mjlog, _signals_to(stop, catch_signals):
-        result = engine_run(prep.cfg, sinks=tuple(sinks), stop=stop, progress=progress, **kwargs)
-    _finish(result, prep.cfg, mjlog.messages)
-    if notice is not None:
-        for m in mjlog.messages:
-            notice(f"MuJoCo: {m}")
-    return result
+        stop = StopFlag()
+    with _signals_to(stop, catch_signals):
+        return engine_run(prep.cfg, experiment=exp, sinks=tuple(sinks), stop=stop, progress=progress, notice=notice)
 
 
 def _save(result: RunResult, cfg: dict[str, Any], folder: Any, sinks: list[Any], notice: Notice | None) -> RunResult:
@@ -367,11 +338,10 @@ def _save(result: RunResult, cfg: dict[str, Any], folder: Any, sinks: list[Any],
     if folder is None:
         problems = _close_sinks(sinks, notice)
     else:
-        from fuzzy_mujoco.io.run_folder import write_metrics, write_timeseries
+        from fuzzy_mujoco.io.run_folder import write_run
 
         try:
-            write_timeseries(folder.path, result.series)
-            write_metrics(folder.path, result.metrics)
+            write_run(folder.path, result)
             problems = _close_sinks(sinks, notice)
             result.run_dir = folder.commit()
         except BaseException:

@@ -1,18 +1,137 @@
-"""Scalar figures of a run, computed from its time series (one entry per output)."""
+"""Scalar figures of a run, computed from its time series (one entry per output).
+
+The tail window (``rms_error_tail``, ``max_abs_error_tail``, the tracking verdict) is fixed before the
+run starts by a :class:`MetricsPlan`: for a periodic reference, the last whole periods of its fundamental
+that cover at least the last quarter of the run (:func:`whole_period_tail`); otherwise the last 25 %.
+A window that is not a whole number of periods misreads a periodic error: over 15-20 s (0.80 of sin t's
+2π period) a sinusoidal error's RMS reads about 10 % low or high depending on its phase.
+"""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from fractions import Fraction
 from typing import Any, Mapping
 
 import numpy as np
 
+from fuzzy_mujoco.io.step_response import StepSpec, StepTracker
 from fuzzy_mujoco.jit import kernel
 
-TAIL_FRACTION = 0.25  # "the last 25% of the run"
+TAIL_FRACTION = 0.25  # "the last 25% of the run", and the least a whole-period window covers
 TRACKING_TOLERANCE = 0.05
 """Default ``metrics.tracking_tolerance``: a run tracks when every output's tail RMS error is at most this
 (rad for the arm, the plant's own units otherwise). The paper's Figs. 2-7 settle to a few hundredths."""
+MAX_RATIO_DENOMINATOR = 1000
+"""Frequencies are commensurate when each ratio to the lowest is p/q with q <= this (to 1e-9 relative)."""
+
+
+def commensurate_period(frequencies: Sequence[float]) -> float | None:
+    """The fundamental period (s) of a sum of sinusoids of these angular frequencies (rad/s).
+
+    Parameters
+    ----------
+    frequencies
+        ω_k of the terms with a non-zero amplitude; zero frequencies (constants) are left out.
+
+    Returns
+    -------
+    float or None
+        2π / ω0 with ω0 the greatest common divisor of the ω_k (ω_k = n_k ω0, n_k integers), or None when
+        there is no term or the ratios are not rational with a denominator <= :data:`MAX_RATIO_DENOMINATOR`
+        (an incommensurate sum is not periodic).
+    """
+    ws = sorted({abs(float(w)) for w in frequencies if math.isfinite(w) and w != 0.0})
+    if not ws:
+        return None
+    base = ws[0]
+    ratios = [Fraction(w / base).limit_denominator(MAX_RATIO_DENOMINATOR) for w in ws]
+    if any(abs(float(r) - w / base) > 1e-9 * (w / base) for r, w in zip(ratios, ws, strict=True)):
+        return None
+    num = den = 0
+    for r in ratios:
+        num = math.gcd(num, r.numerator)
+        den = den * r.denominator // math.gcd(den, r.denominator) if den else r.denominator
+    return 2.0 * math.pi / (base * num / den)
+
+
+def whole_period_tail(n_steps: int, dt: float, period: float | None) -> int:
+    """The first row of the tail window of a run of ``n_steps`` rows (row k at t = k·dt).
+
+    Parameters
+    ----------
+    n_steps
+        Planned steps (rows 0 .. n_steps - 1; the rectangle sums cover [k0·dt, n_steps·dt]).
+    dt
+        Physics step (s).
+    period
+        The reference's fundamental period T (s), or None when it is not periodic.
+
+    Returns
+    -------
+    int
+        k0 such that rows k0 .. n_steps - 1 span m·T (to the nearest step), m = ⌈(duration/4) / T⌉ whole
+        periods, the fewest covering the last quarter; the last 25 % of the rows when ``period`` is None
+        or longer than the run.
+    """
+    duration = n_steps * dt
+    if period is not None and 0.0 < period <= duration * (1.0 + 1e-12):
+        m = max(1, math.ceil(TAIL_FRACTION * duration / period - 1e-9))
+        m = min(m, max(1, math.floor(duration / period + 1e-9)))
+        rows = int(round(m * period / dt))
+    else:
+        rows = int(round(TAIL_FRACTION * n_steps))
+    return max(0, n_steps - max(1, min(rows, n_steps)))
+
+
+@dataclass(frozen=True)
+class MetricsPlan:
+    """What a run's metrics are taken over, fixed from its config before it starts.
+
+    Attributes
+    ----------
+    dt
+        Physics step (s).
+    n_steps
+        Planned steps.
+    tail_start
+        First row of the tail window (:func:`whole_period_tail`).
+    tolerance
+        ``metrics.tracking_tolerance`` (output units).
+    torque_limit
+        ``sim.torque_limit`` per output, for ``saturated_fraction``.
+    step
+        The step a ``step`` reference makes, for the step-response figures.
+    """
+
+    dt: float
+    n_steps: int
+    tail_start: int
+    tolerance: float = TRACKING_TOLERANCE
+    torque_limit: np.ndarray | None = None
+    step: StepSpec | None = None
+
+    @classmethod
+    def make(
+        cls,
+        dt: float,
+        n_steps: int,
+        period: float | None = None,
+        tolerance: float = TRACKING_TOLERANCE,
+        torque_limit: np.ndarray | None = None,
+        step: StepSpec | None = None,
+    ) -> MetricsPlan:
+        """The plan of a run of ``n_steps`` steps of ``dt`` whose reference has fundamental ``period`` (s)."""
+        start = whole_period_tail(int(n_steps), float(dt), period)
+        return cls(float(dt), int(n_steps), start, float(tolerance), torque_limit, step)
+
+    @property
+    def tail_from(self) -> float:
+        """Rows with t ≥ this (s) are in the tail: half a step before row ``tail_start``, so that the
+        accumulated MuJoCo time (k·dt to rounding) selects exactly rows ≥ ``tail_start``."""
+        return (self.tail_start - 0.5) * self.dt
 
 
 def _per_output(a: np.ndarray) -> list[float]:
@@ -28,34 +147,42 @@ def compute_metrics(
     message: str = "",
     torque_limit: np.ndarray | None = None,
     tracking_tolerance: float = TRACKING_TOLERANCE,
+    plan: MetricsPlan | None = None,
 ) -> dict[str, Any]:
-    """Metrics of a run.
+    """Metrics of a whole recorded run (the engine takes the same figures online, :class:`OnlineMetrics`).
 
     Parameters
     ----------
     series
-        The recorded rows (``t``, ``e``, ``u``, ``theta_norm``, ...), one per physics step.
+        The recorded rows (``t``, ``e``, ``u``, ``y``, ``theta_norm``, ...), one per physics step.
     dt
         Physics step (s); integrals are rectangle sums over the steps (u is held over each step).
     status, t_end, message
         How the run ended and the simulated time reached (s).
+    torque_limit, tracking_tolerance
+        Used when ``plan`` is None (a plan over ``round(t_end / dt)`` steps, tail = last 25 %).
+    plan
+        The run's :class:`MetricsPlan` (its window, tolerance, torque limit and step).
 
     Returns
     -------
     dict
-        ``status``, ``t_end``, and per output: ``rms_error``, ``rms_error_tail`` (rows with
-        t ≥ t_end - 25 % of t_end), ``iae`` = ∫|e|dt, ``ise`` = ∫e²dt, ``max_abs_error_tail``,
-        ``max_abs_torque``, ``max_abs_torque_after_first_step`` (the peak once the t = 0 kick of
-        S(0) ≠ 0 is over), ``control_energy`` = ∫u²dt, ``theta_norm_max``,
-        ``theta_norm_final`` (when the controller has θ), ``zeta_final``,
-        ``nussbaum_max_abs`` (when it has ζ), ``k0_final`` (when k0 adapts), ``saturated_fraction``
-        (with a torque limit: the fraction of steps whose commanded |u_i| exceeded it), and the
-        verdict of :func:`tracking_verdict` (``tracking``, ``tracking_tolerance``).
+        ``status``, ``t_end``, ``tail_window`` [t0, t1] (s) and per output: ``rms_error``,
+        ``rms_error_tail`` and ``max_abs_error_tail`` (the rows of the tail window), ``iae`` = ∫|e|dt,
+        ``ise`` = ∫e²dt, ``max_abs_torque``, ``max_abs_torque_after_first_step`` (the peak once the t = 0
+        kick of S(0) ≠ 0 is over), ``control_energy`` = ∫u²dt, ``theta_norm_max``,
+        ``theta_norm_final`` (when the controller has θ), ``zeta_final``, ``nussbaum_max_abs`` (when it
+        has ζ), ``k0_final`` (when k0 adapts), ``saturated_fraction`` (with a torque limit: the fraction
+        of steps whose commanded |u_i| exceeded it), the step-response figures of
+        :mod:`fuzzy_mujoco.io.step_response` (with a step), and the verdict of :func:`tracking_verdict`
+        (``tracking``, ``tracking_tolerance``).
     """
-    with np.errstate(all="ignore"):  # a diverged run's huge values give inf, reported as such
-        out = _metrics(series, dt, status, t_end, message, torque_limit)
-    out.update(tracking_verdict(out, tracking_tolerance))
-    return out
+    if plan is None:
+        plan = MetricsPlan.make(dt, int(round(t_end / dt)), None, tracking_tolerance, torque_limit)
+    acc = OnlineMetrics(plan)
+    if len(series["t"]):
+        acc.update(series, 0)
+    return acc.result(status, t_end, message)
 
 
 def tracking_verdict(metrics: Mapping[str, Any], tolerance: float = TRACKING_TOLERANCE) -> dict[str, Any]:
@@ -82,20 +209,6 @@ def tracking_verdict(metrics: Mapping[str, Any], tolerance: float = TRACKING_TOL
         and all(v is not None and math.isfinite(v) and v <= tolerance for v in tail)
     )
     return {"tracking": bool(ok), "tracking_tolerance": float(tolerance)}
-
-
-def _metrics(
-    series: Mapping[str, np.ndarray],
-    dt: float,
-    status: str,
-    t_end: float,
-    message: str,
-    torque_limit: np.ndarray | None,
-) -> dict[str, Any]:
-    acc = OnlineMetrics(dt, tail_from=(1.0 - TAIL_FRACTION) * t_end, torque_limit=torque_limit)
-    if len(series["t"]):
-        acc.update(series, 0)
-    return acc.result(status, t_end, message)
 
 
 @kernel
@@ -143,21 +256,19 @@ class OnlineMetrics:
 
     Parameters
     ----------
-    dt
-        Physics step (s).
-    tail_from
-        The tail window starts here (s): rows with t ≥ ``tail_from``. A run knows it in advance, 75 % of
-        its planned duration; a run that stops early (diverged, interrupted) keeps the planned window, so
-        its tail is the part of that window it reached, or its last row if it never got there.
-    torque_limit
-        ``sim.torque_limit`` (per output), for ``saturated_fraction``.
+    plan
+        The run's :class:`MetricsPlan`. A run that stops early (diverged, interrupted) keeps the planned
+        tail window, so its tail is the part of that window it reached, or its last row if it never got
+        there; ``tail_window`` says which.
 
     Every sum is a per-chunk numpy sum added up across chunks, so the figures equal the whole-series
     ones to rounding (about 1e-15 relative).
     """
 
-    def __init__(self, dt: float, tail_from: float, torque_limit: np.ndarray | None = None):
-        self.dt, self.tail_from, self.limit = float(dt), float(tail_from), torque_limit
+    def __init__(self, plan: MetricsPlan):
+        self.plan = plan
+        self.dt, self.tail_from, self.limit = plan.dt, plan.tail_from, plan.torque_limit
+        self.step = StepTracker(plan.step) if plan.step is not None else None
         self.n = 0
         self.n_tail = 0
         self.sums: dict[str, np.ndarray] = {}
@@ -202,17 +313,35 @@ class OnlineMetrics:
                 self._max("abs_N", np.max(np.abs(chunk["N"])))
             if self.limit is not None and "u_cmd" in chunk:
                 self._add("saturated", np.sum(np.abs(chunk["u_cmd"]) > self.limit, axis=0))
+        if self.step is not None and "y" in chunk:
+            self.step.update(chunk["t"], chunk["y"])
         for key in ("e", "theta_norm", "zeta", "k0"):
             if key in chunk:
                 self.last[key] = np.array(chunk[key][-1], dtype=float)
         self.n += n
 
     def result(self, status: str, t_end: float, message: str = "") -> dict[str, Any]:
-        """The metrics (see :func:`compute_metrics`) of the rows taken so far."""
+        """The metrics (see :func:`compute_metrics`) of the rows taken so far, with the plan's verdict."""
+        out = self._figures(status, t_end, message)
+        if self.step is not None and self.n:
+            out.update(self.step.result(self.dt))
+        out.update(tracking_verdict(out, self.plan.tolerance))
+        return out
+
+    def tail_window(self) -> list[float]:
+        """[t0, t1] (s) of the rows the tail figures are taken over: the planned window, cut where the run
+        stopped; [t, t] of the last row when the run stopped before it."""
+        dt, start = self.dt, self.plan.tail_start
+        if self.n_tail:
+            return [start * dt, self.n * dt]
+        return [(self.n - 1) * dt, (self.n - 1) * dt]
+
+    def _figures(self, status: str, t_end: float, message: str) -> dict[str, Any]:
         out: dict[str, Any] = {"status": status, "message": message, "t_end": float(t_end)}
         n, dt, s, m = self.n, self.dt, self.sums, self.maxes
         if n == 0:
             return out
+        out["tail_window"] = self.tail_window()
         with np.errstate(all="ignore"):
             out["rms_error"] = _per_output(np.sqrt(s["e2"] / n))
             if self.n_tail:

@@ -32,9 +32,27 @@ class WarningLog:
             self.dropped += 1
 
 
+_active: dict[int, list[WarningLog]] = {}  # thread id → the captures open in that thread (innermost last)
+_previous: list[object] = []  # the handler before the first open capture
+
+
+def _dispatch(message: str) -> None:
+    """The installed handler: MuJoCo calls it in the thread whose mj_step warned; that thread's innermost
+    capture gets the message, and a thread without one falls back to the previous handler."""
+    logs = _active.get(threading.get_ident())
+    if logs:
+        logs[-1](message)
+    elif _previous and callable(_previous[0]):
+        _previous[0](message)
+
+
 @contextlib.contextmanager
 def capture_mujoco_warnings() -> Iterator[WarningLog]:
     """Collect MuJoCo's warnings while the block runs; no ``MUJOCO_LOG.TXT``, nothing on stdout.
+
+    MuJoCo's handler is process-global; one dispatcher is installed while any capture is open and hands
+    each warning to the capture of the thread that caused it, so runs in parallel threads (a sweep's
+    thread workers) keep their own warnings, and nested captures restore the handler in any order.
 
     Yields
     ------
@@ -44,11 +62,20 @@ def capture_mujoco_warnings() -> Iterator[WarningLog]:
     import mujoco
 
     log = WarningLog()
+    me = threading.get_ident()
     with _lock:
-        previous = mujoco.get_mju_user_warning()
-        mujoco.set_mju_user_warning(log)
+        if not _active:
+            _previous[:] = [mujoco.get_mju_user_warning()]
+            mujoco.set_mju_user_warning(_dispatch)
+        _active.setdefault(me, []).append(log)
     try:
         yield log
     finally:
         with _lock:
-            mujoco.set_mju_user_warning(previous)
+            logs = _active[me]
+            logs.remove(log)
+            if not logs:
+                del _active[me]
+            if not _active:
+                mujoco.set_mju_user_warning(_previous[0] if _previous else None)
+                _previous.clear()

@@ -31,13 +31,14 @@ class RunResult:
         ``zeta``, ``N``, ...), each of shape (n_rows, width). A run from the engine holds them on disk
         (:class:`fuzzy_mujoco.io.series_store.DiskSeries`) and reads each from its file when first used.
     metrics
-        The figures of :func:`fuzzy_mujoco.io.metrics.compute_metrics` plus ``tracking``, ``engine``, ...
+        The figures of :func:`fuzzy_mujoco.io.metrics.compute_metrics` (with ``tail_window`` and the
+        ``tracking`` verdict at the config's tolerance) plus ``engine``, the plant's sign report, ...
     wall_time
         Wall time of the stepping loop (s).
     extra
         Engine details (``engine``, ``timing``); not saved.
     config
-        The resolved config the run used (None when an engine built the result on its own).
+        The resolved config the run used (every run finished by the engine carries it).
     run_dir
         The run folder it was saved to, if any.
     """
@@ -71,9 +72,7 @@ class RunResult:
         """
         from fuzzy_mujoco.io.run_folder import save_run
 
-        if self.config is None:
-            raise FuzzyMujocoError("this result carries no config; run it through fuzzy_mujoco.run to save it")
-        self.run_dir = save_run(path, self.config, self.metrics, self.series)
+        self.run_dir = save_run(path, self)
         return self.run_dir
 
     def plot(self, out: str | Path | None = None) -> list[Path]:

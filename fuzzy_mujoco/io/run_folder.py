@@ -157,17 +157,30 @@ def write_timeseries(run_dir: str | Path, series: Mapping[str, np.ndarray], comp
     write_npz(Path(run_dir) / "timeseries.npz", series, compress)
 
 
-def save_run(
-    path: str | Path, config: Mapping[str, Any], metrics: Mapping[str, Any], series: Mapping[str, np.ndarray]
-) -> Path:
-    """Write a whole run folder at ``path`` (must not exist); returns it."""
+def write_run(run_dir: str | Path, result: Any) -> None:
+    """Write a finished run's files into ``run_dir``: ``config.yaml`` (its resolved config),
+    ``timeseries.npz`` and ``metrics.json``. The one writer of a run's files: the CLI, ``fm.run``,
+    :meth:`RunResult.save` and the sweep worker's per-run folders all call it.
+
+    Raises
+    ------
+    FuzzyMujocoError
+        If the result carries no config.
+    """
     from fuzzy_mujoco.config.loader import dump_config
 
+    if result.config is None:
+        raise FuzzyMujocoError("this result carries no config; run it through fuzzy_mujoco.run to save it")
+    write_config(run_dir, dump_config(result.config))
+    write_timeseries(run_dir, result.series)
+    write_metrics(run_dir, result.metrics)
+
+
+def save_run(path: str | Path, result: Any) -> Path:
+    """Write a whole run folder at ``path`` (must not exist) through a staging folder; returns it."""
     folder = RunFolder(path)
     try:
-        write_config(folder.path, dump_config(config))
-        write_timeseries(folder.path, series)
-        write_metrics(folder.path, metrics)
+        write_run(folder.path, result)
         return folder.commit()
     except BaseException:
         folder.discard()

@@ -16,18 +16,19 @@ stops the run after one step.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from typing import Any, Callable, Mapping, MutableMapping
 
 import numpy as np
 
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.io.metrics import TAIL_FRACTION, OnlineMetrics, tracking_verdict
+from fuzzy_mujoco.io.mujoco_warnings import capture_mujoco_warnings
 from fuzzy_mujoco.io.result import RunResult
 from fuzzy_mujoco.io.series_store import SeriesSpool, parse_stride
-from fuzzy_mujoco.io.sign_report import SignSampler, report_from_samples
 from fuzzy_mujoco.sim import chain as C
 from fuzzy_mujoco.sim.assemble import Assembled, assemble
 from fuzzy_mujoco.sim.experiment import Experiment
+from fuzzy_mujoco.sim.run_finish import Online, Outcome, finish_run, metrics_plan
 
 ENGINES = ("auto", "compiled", "interpreted", "reference")
 CHUNK = 8192
@@ -137,41 +138,6 @@ class Recorder:
             self.spool.discard()
 
 
-class Online:
-    """Figures taken as the run goes: the metrics (every step) and the plant's sign report (sampled)."""
-
-    def __init__(self, cfg: Mapping[str, Any], exp: Experiment, n_steps: int):
-        dt = float(cfg["sim"]["timestep"])
-        limit = cfg["sim"].get("torque_limit")
-        self.exp = exp
-        self.metrics = OnlineMetrics(
-            dt, (1.0 - TAIL_FRACTION) * n_steps * dt, None if limit is None else np.asarray(limit, float)
-        )
-        self.signs = SignSampler(n_steps, len(exp.info.state_names))
-        self.last_t = 0.0
-
-    def update(self, views: Mapping[str, np.ndarray], lo: int) -> None:
-        if len(views["t"]):
-            self.metrics.update(views, lo)
-            self.signs.update(views["x"], lo)
-            self.last_t = float(views["t"][-1])
-
-    def plant_metrics(self) -> dict[str, Any]:
-        """The plant's true sign structure along the run (Lemma 2, Assumption 2): ``true_D``,
-        ``D_constant``, ``min_abs_leading_minor``, ``G_definite``; from the sampled states."""
-        xs = self.signs.samples()
-        if len(xs) == 0:
-            return {}
-        plant = self.exp.plant
-        rep = report_from_samples(plant.gain_matrix, xs, getattr(plant, "gain_matrices", None))
-        return {
-            "true_D": rep["true_D"],
-            "D_constant": rep["D_constant"],
-            "min_abs_leading_minor": rep["min_abs_leading_minor"],
-            "G_definite": rep["definite"],
-        }
-
-
 def output_options(cfg: Mapping[str, Any]) -> tuple[int, bool]:
     """(stride, compress) of ``output.timeseries`` / ``output.compress`` (full / uncompressed if unset)."""
     out = cfg.get("output") or {}
@@ -255,6 +221,22 @@ def _message(rc: int, info: int, asm: Assembled, exp: Experiment, dt: float, bou
     return f"state {exp.info.state_names[info]} = {xn[info]:.6g} left the bound {bound:g} at t = {t_now:.6g} s"
 
 
+@dataclass
+class _Loop:
+    """One run's stepping machinery, built by :func:`_setup`."""
+
+    exp: Experiment
+    asm: Assembled
+    compiled: bool
+    n_steps: int
+    chunk: int
+    loop: Callable[..., Any]
+    args: tuple
+    rec: Recorder
+    online: Online
+    bound: float
+
+
 def run(
     cfg: Mapping[str, Any],
     *,
@@ -266,7 +248,8 @@ def run(
     notice: Callable[[str], None] | None = None,
     engine: str | None = None,
 ) -> RunResult:
-    """Run one experiment from a resolved config through the signal chain.
+    """Run one experiment from a resolved config through the signal chain, and finish it
+    (:func:`fuzzy_mujoco.sim.run_finish.finish_run`: metrics and verdict from ``cfg``).
 
     Parameters
     ----------
@@ -281,49 +264,85 @@ def run(
     progress
         Called with the completed fraction every ``chunk`` steps.
     notice
-        Called with one line before a cold numba compile, for a plain-Python controller, and for the
-        deprecated engine name.
+        Called with one line before a cold numba compile, for a plain-Python controller, for the
+        deprecated engine name, and for each MuJoCo warning (``MuJoCo: ...``).
     engine
         Overrides ``sim.engine``.
 
     Returns
     -------
     RunResult
-        ``extra["engine"]`` is ``compiled`` or ``interpreted``; ``extra["timing"]`` the phases (s).
+        With ``config`` = ``cfg``; ``extra["engine"]`` is ``compiled`` or ``interpreted``;
+        ``extra["timing"]`` the phases (s); MuJoCo's warnings in ``metrics["mujoco_warnings"]``.
     """
-    clock = time.perf_counter
-    t_start = clock()
+    t_start = time.perf_counter()
+    lp = _setup(cfg, experiment, bool(sinks), progress is not None, chunk, notice, engine)
+    with capture_mujoco_warnings() as mjlog:
+        outcome = _drive(lp, sinks, stop, progress, time.perf_counter() - t_start)
+    tm = time.perf_counter()
+    series = lp.rec.series()
+    name = "compiled" if lp.compiled else "interpreted"
+    result = finish_run(cfg, lp.online, series, lp.rec.rows, outcome, name, mjlog.messages)
+    outcome.timing.update(series_and_metrics_s=time.perf_counter() - tm, steps=lp.rec.rows)
+    if notice is not None:
+        for m in mjlog.messages:
+            notice(f"MuJoCo: {m}")
+    return result
+
+
+def _setup(
+    cfg: Mapping[str, Any],
+    experiment: Experiment | None,
+    in_memory: bool,
+    progress: bool,
+    chunk: int | None,
+    notice: Callable[[str], None] | None,
+    engine: str | None,
+) -> _Loop:
+    """Build the experiment, assemble the chain, pick the loop, open the recorder (in memory for sinks)
+    and the online figures."""
     exp = experiment or Experiment.from_config(cfg)
     compiled = _choose(cfg, exp, engine, notice)
     dt = float(cfg["sim"]["timestep"])
     n_steps = int(round(cfg["sim"]["duration"] / dt))
     if chunk is None:
-        chunk = CHUNK_WATCHED if (progress is not None or sinks) else CHUNK
-    chunk = max(1, int(chunk))
-    asm = assemble(exp, compiled=compiled, chunk=min(chunk, max(1, n_steps)))
-    chunk = len(asm.buffers.t)
-    loop = disp = C.compiled_loop(asm.chain) if compiled else C.interpreted_loop()
+        chunk = CHUNK_WATCHED if (progress or in_memory) else CHUNK
+    asm = assemble(exp, compiled=compiled, chunk=min(max(1, int(chunk)), max(1, n_steps)))
+    loop = C.compiled_loop(asm.chain) if compiled else C.interpreted_loop()
     args = (asm.chain, asm.params, asm.state, asm.scratch, asm.buffers)
     if compiled and notice is not None and _cold(loop, args + (0, 0)):
         notice(f"compiling the simulation kernels (once, ~{COMPILE_SECONDS} s)...")
     stride, compress = output_options(cfg)
-    rec = Recorder(n_steps, asm, stride, in_memory=bool(sinks), compress=compress)
-    online = Online(cfg, exp, n_steps)
+    rec = Recorder(n_steps, asm, stride, in_memory=in_memory, compress=compress)
+    online = Online(metrics_plan(cfg, asm.params.reference, n_steps), exp)
     bound = float(cfg["sim"]["divergence_bound"])
-    status, message = "completed", ""
+    return _Loop(exp, asm, compiled, n_steps, len(asm.buffers.t), loop, args, rec, online, bound)
+
+
+def _drive(
+    lp: _Loop,
+    sinks: tuple[Any, ...],
+    stop: StopFlag | None,
+    progress: Callable[[float], None] | None,
+    t_setup: float,
+) -> Outcome:
+    """Step the loop chunk by chunk to the end, a divergence or a stop; the rows go to the recorder, the
+    online figures and the sinks. The recorder's spool is discarded if anything raises."""
+    clock = time.perf_counter
+    loop, disp, args, n_steps, asm, exp = lp.loop, lp.loop, lp.args, lp.n_steps, lp.asm, lp.exp
+    out = Outcome()
     k = 0
     t_kernel = t_sinks = cpu_kernel = t_first = 0.0
     t0 = clock()
-    t_setup = t0 - t_start
     try:
         with np.errstate(all="ignore"):  # the interpreted path: non-finite values are detected and reported
             while k < n_steps:
-                hi = min(n_steps, k + chunk)
+                hi = min(n_steps, k + lp.chunk)
                 if stop is not None and stop.set:
                     hi = k + 1
                 tk, ck = clock(), time.thread_time()
                 rows, rc, info = loop(*args, k, hi)
-                if compiled and loop is disp:  # the first call loads (or compiles) the machine code
+                if lp.compiled and loop is disp:  # the first call loads (or compiles) the machine code
                     loop = _entry_point(disp, args + (k, hi))
                     t_first = clock() - tk
                 t_kernel += clock() - tk
@@ -331,59 +350,29 @@ def run(
                 lo, k = k, int(rows)
                 ts = clock()
                 if k > lo:
-                    online.update(rec.write(asm.buffers, lo, k), lo)
+                    lp.online.update(lp.rec.write(asm.buffers, lo, k), lo)
                     for s in sinks:
-                        s.write(rec.buf, lo, k)
+                        s.write(lp.rec.buf, lo, k)
                 t_sinks += clock() - ts
                 if rc != C.RC_OK:
-                    status, message = "diverged", _message(int(rc), int(info), asm, exp, dt, bound, online.last_t)
+                    dt = lp.online.metrics.dt
+                    out.status = "diverged"
+                    out.message = _message(int(rc), int(info), asm, exp, dt, lp.bound, lp.online.last_t)
                     break
                 if stop is not None and stop.set:
-                    status, message = "interrupted", f"{stop.reason} at t = {exp.plant.data.time:.6g} s"
+                    out.status, out.message = "interrupted", f"{stop.reason} at t = {exp.plant.data.time:.6g} s"
                     break
                 if progress is not None:
                     progress(k / n_steps)
     except BaseException:
-        rec.discard()
+        lp.rec.discard()
         raise
-    wall = clock() - t0
-    timing = {
+    out.wall = clock() - t0
+    out.timing = {
         "setup_s": t_setup,
         "first_call_s": t_first,
         "kernel_s": t_kernel,
         "kernel_cpu_s": cpu_kernel,
         "sinks_and_progress_s": t_sinks,
     }
-    return _result(cfg, exp, asm, rec, online, status, message, wall, timing, compiled)
-
-
-def _result(
-    cfg: Mapping[str, Any],
-    exp: Experiment,
-    asm: Assembled,
-    rec: Recorder,
-    online: Online,
-    status: str,
-    message: str,
-    wall: float,
-    timing: dict[str, Any],
-    compiled: bool,
-) -> RunResult:
-    """The RunResult: the recorded series, the metrics (and the plant's sign report), the timing."""
-    tm = time.perf_counter()
-    dt = float(cfg["sim"]["timestep"])
-    series = rec.series()
-    metrics = online.metrics.result(status, rec.rows * dt, message)
-    metrics.update(tracking_verdict(metrics))
-    metrics.update(online.plant_metrics())
-    metrics["n_steps"] = rec.rows
-    metrics["wall_time_s"] = wall
-    timing.update(series_and_metrics_s=time.perf_counter() - tm, steps=rec.rows)
-    return RunResult(
-        status,
-        message,
-        series,
-        metrics,
-        wall,
-        extra={"engine": "compiled" if compiled else "interpreted", "timing": timing},
-    )
+    return out

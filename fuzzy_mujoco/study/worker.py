@@ -31,6 +31,7 @@ from fuzzy_mujoco.study.expand import Plan
 METRIC_ORDER = (
     "rms_error",
     "rms_error_tail",
+    "tail_window",
     "iae",
     "ise",
     "max_abs_error_tail",
@@ -169,7 +170,9 @@ class Runner:
     def execute(self, cfg: Mapping[str, Any]) -> Any:
         """Run one resolved config; returns a :class:`fuzzy_mujoco.io.result.RunResult`. Override to swap.
 
-        The MuJoCo model is built once per structure and reused (see :meth:`experiment`).
+        The MuJoCo model is built once per structure and reused (see :meth:`experiment`). The engine
+        finishes the run as the CLI and ``fm.run`` do (:mod:`fuzzy_mujoco.sim.run_finish`): the row's
+        verdict is at the run's own ``metrics.tracking_tolerance``, MuJoCo's warnings are in its metrics.
         """
         from fuzzy_mujoco.sim.engine import run
 
@@ -241,18 +244,14 @@ class Runner:
         return self.context.plan.asks_series(index)  # output.timeseries arrives with the flat-memory chain
 
     def _write_folder(self, index: int, cfg: Mapping[str, Any], result: Any) -> None:
-        from fuzzy_mujoco.config.loader import dump_config
-        from fuzzy_mujoco.io.run_folder import (
-            write_config,
-            write_metrics,
-            write_timeseries,
-        )
+        """Run ``index``'s folder, written by the same writer as the CLI's (its config is ``cfg``)."""
+        from fuzzy_mujoco.io.run_folder import write_run
 
         folder = Path(self.context.out_dir) / run_folder_name(index)
         folder.mkdir(parents=True, exist_ok=True)
-        write_config(folder, dump_config(cfg))
-        write_metrics(folder, result.metrics)
-        write_timeseries(folder, result.series)
+        if result.config is None:  # a custom execute() that built its result on its own
+            result.config = dict(cfg)
+        write_run(folder, result)
 
     def run_batch(self, indices: list[int]) -> list[dict[str, str]]:
         """Rows of ``indices`` in order, stopping early (fewer rows) when the sweep is stopped."""
