@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import os
 import socket
 import subprocess
@@ -239,9 +240,10 @@ def test_exit_codes_are_documented():
         assert f"{code} " in main_mod.__doc__ and word in main_mod.__doc__
 
 
-def test_the_six_paper_experiments_track_at_the_default_tolerance():
-    """The golden metrics of Figs. 2-7 (tests/golden) all pass the documented verdict; the closest is Example 1
-    with controller 2 (tail RMS e1 = 0.045 rad against 0.05)."""
+def test_five_of_the_six_paper_experiments_track_at_the_default_tolerance():
+    """The golden metrics of Figs. 2-7 (tests/golden) against the documented verdict. Over a whole period of
+    y_d = sin t (issue 16's tail window, 13.72-20 s), Example 1 with controller 2 reads tail RMS e1 =
+    0.0558 rad > 0.05: it does not track (the 15-20 s window, 0.80 of a period, read 0.0448)."""
     from pathlib import Path
 
     from fuzzy_mujoco.io.metrics import TRACKING_TOLERANCE, tracking_verdict
@@ -250,4 +252,7 @@ def test_the_six_paper_experiments_track_at_the_default_tolerance():
     assert len(files) == 6
     for f in files:
         m = json.loads(f.read_text())
-        assert tracking_verdict(m, TRACKING_TOLERANCE)["tracking"], f.name
+        want = f.name != "ex1_controller2.metrics.json"
+        assert tracking_verdict(m, TRACKING_TOLERANCE)["tracking"] is want, f.name
+        assert m["tracking"] is want
+        assert m["tail_window"][1] == 20.0 and abs(m["tail_window"][0] - (20.0 - 2 * math.pi)) < 1e-3, f.name
