@@ -10,9 +10,9 @@ from fuzzy_mujoco.sim.engine import run
 from fuzzy_mujoco.io.resources import config_path
 
 SIX = ["ex1_controller1", "ex1_controller2", "ex1_controller3", "ex2_controller1", "ex2_controller2", "ex2_controller3"]
-# Tail RMS bounds (rad). Measured (scripts/reproduce_paper.py): e1 ≈ 0.033 / 0.045 for the arm's
-# controllers 1 and 2 (k0 = 0.2 is below the ±1 N·m disturbance, so a residual error stays), e2 ≈ 0.010
-# for Example 2's controllers 1 and 2, ≤ 0.001 for controller 3. The bounds leave ~1.5-10x room
+# Tail RMS bounds (rad), over one whole period of y_d (13.72-20 s). Measured (scripts/reproduce_paper.py):
+# e1 ≈ 0.035 / 0.056 for the arm's controllers 1 and 2 (k0 = 0.2 is below the ±1 N·m disturbance, so a
+# residual error stays), e2 ≈ 0.0094 for Example 2's controllers 1 and 2, ≤ 0.001 for controller 3. The bounds leave ~1.5-10x room
 # and fail for a controller that only keeps the error bounded (≈ 0.07-0.19 over the first 5 s).
 TAIL_BOUND = {"ex1_controller1": 0.05, "ex1_controller2": 0.06, "ex1_controller3": 0.01,
               "ex2_controller1": 0.02, "ex2_controller2": 0.02, "ex2_controller3": 0.01}
@@ -56,14 +56,15 @@ def test_controller3_nussbaum_gain_finds_the_sign(results):
 
 def test_controllers_1_and_2_on_the_arm_are_alike_but_not_the_same(results):
     """Section 5.3 says "the performances of controllers 1 and 2 are perfectly the same". Measured here they
-    are not: controller 2's tail RMS error of joint 1 is 38% above controller 1's (0.0448 vs 0.0325 rad);
-    joint 2 is within 10% (0.0055 vs 0.0059 rad). This test records the measured ratios (a regression
-    band around them, see docs/testing.md); it does not claim the paper's sentence holds."""
+    are not: over a whole period of y_d, controller 2's tail RMS error of joint 1 is 58% above controller
+    1's (0.0558 vs 0.0353 rad; over 15-20 s it read 38%); joint 2 is within 10% (0.0056 vs 0.0061 rad).
+    This test records the measured ratios (a regression band around them, see docs/testing.md); it does
+    not claim the paper's sentence holds."""
     a = np.asarray(results["ex1_controller1"].metrics["rms_error_tail"])
     b = np.asarray(results["ex1_controller2"].metrics["rms_error_tail"])
     ratio = b / a
-    assert 1.3 < ratio[0] < 1.45, ratio  # measured 1.377: 38% apart, not "perfectly the same"
-    assert 0.85 < ratio[1] < 1.0, ratio  # measured 0.919
+    assert 1.5 < ratio[0] < 1.65, ratio  # measured 1.581: 58% apart, not "perfectly the same"
+    assert 0.85 < ratio[1] < 1.0, ratio  # measured 0.923
 
 
 @pytest.mark.parametrize("name", ["ex1_controller1", "ex1_controller2", "ex2_controller1", "ex2_controller2"])
