@@ -47,7 +47,7 @@ def ct_tails():
 
 
 def test_computed_torque_tracks_to_the_integrators_accuracy(ct_tails):
-    # Measured 6.29e-5 rad at 1 ms: the floor of semi-implicit Euler with u held over the step.
+    # Measured 7.00e-5 rad at 1 ms over whole periods (6.29e-5 over 15-20 s): the floor of semi-implicit Euler.
     assert np.all(ct_tails[1e-3] <= 1e-4)
     assert np.all(ct_tails[1e-3] > 1e-6)  # not zero: the discretisation is what limits it
 

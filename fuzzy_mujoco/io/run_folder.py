@@ -15,13 +15,14 @@ import json
 import math
 import os
 import shutil
+import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from fuzzy_mujoco.errors import FuzzyMujocoError
+from fuzzy_mujoco.errors import FuzzyMujocoError, one_line
 from fuzzy_mujoco.io.safe_write import atomic_write_bytes
 from fuzzy_mujoco.io.series_store import write_npz
 
@@ -187,32 +188,113 @@ def save_run(path: str | Path, result: Any) -> Path:
         raise
 
 
-def _checked_file(run_dir: Path, name: str) -> Path:
+MAX_TEXT_BYTES = 1 << 20
+"""``config.yaml`` and ``metrics.json`` larger than this (1 MiB) are refused (a run writes a few kB)."""
+MAX_SERIES_BYTES = 4 << 30
+"""Uncompressed size (4 GiB) of the series read from one ``timeseries.npz`` beyond which it is refused:
+a deflated npz can expand without bound, so its members' sizes are checked before any is read."""
+MAX_SERIES_MEMBERS = 256  # a run writes about a dozen series
+
+
+def _checked_file(run_dir: Path, name: str, limit: int = MAX_RUN_FILE_BYTES) -> Path:
     path = run_dir / name
     if not path.is_file():
         raise FuzzyMujocoError(f"{path}: missing; is {run_dir} a run folder written by fuzzy-mujoco run?")
-    if path.stat().st_size > MAX_RUN_FILE_BYTES:
-        raise FuzzyMujocoError(f"{path}: larger than {MAX_RUN_FILE_BYTES} bytes; refusing to load it")
+    if path.stat().st_size > limit:
+        raise FuzzyMujocoError(f"{path}: larger than {limit} bytes; refusing to load it")
     return path
 
 
-def read_run(run_dir: str | Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
-    """(metrics, timeseries) of a finished run folder.
+def _folder(run_dir: str | Path) -> Path:
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise FuzzyMujocoError(f"{run_dir}: no such run folder")
+    return run_dir
+
+
+def read_metrics(run_dir: str | Path) -> dict[str, Any]:
+    """``metrics.json`` of a run folder as a dict (at most :data:`MAX_TEXT_BYTES`).
+
+    Raises
+    ------
+    FuzzyMujocoError
+        If it is missing, too large, not JSON or not an object (one line).
+    """
+    run_dir = _folder(run_dir)
+    path = _checked_file(run_dir, "metrics.json", MAX_TEXT_BYTES)
+    try:
+        metrics = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError, UnicodeDecodeError) as exc:  # json errors are ValueErrors
+        raise FuzzyMujocoError(f"{path}: cannot read: {exc.__class__.__name__}: {exc}") from None
+    if not isinstance(metrics, dict):
+        raise FuzzyMujocoError(f"{path}: expected a JSON object")
+    return metrics
+
+
+def read_config_tree(run_dir: str | Path) -> dict[str, Any]:
+    """``config.yaml`` of a run folder as a plain mapping (safe YAML, at most :data:`MAX_TEXT_BYTES`; not
+    validated: :func:`fuzzy_mujoco.load_run` validates it with the config loader)."""
+    import yaml
+
+    run_dir = _folder(run_dir)
+    path = _checked_file(run_dir, "config.yaml", MAX_TEXT_BYTES)
+    try:
+        tree = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise FuzzyMujocoError(f"{path}: cannot read: {exc.__class__.__name__}: {one_line(str(exc))}") from None
+    if not isinstance(tree, dict):
+        raise FuzzyMujocoError(f"{path}: expected a mapping of config sections")
+    return tree
+
+
+def read_series_file(
+    npz: str | Path, keys: tuple[str, ...] | None = None, limit: int | None = None
+) -> dict[str, np.ndarray]:
+    """The series ``keys`` (all when None) of an npz file, bounded: at most :data:`MAX_RUN_FILE_BYTES` on
+    disk, :data:`MAX_SERIES_MEMBERS` members and ``limit`` bytes uncompressed (None:
+    :data:`MAX_SERIES_BYTES`); no pickles.
+
+    Raises
+    ------
+    FuzzyMujocoError
+        If the file is missing, too large, not an npz, or holds object arrays (one line).
+    """
+    npz = Path(npz)
+    limit = MAX_SERIES_BYTES if limit is None else limit
+    _checked_file(npz.parent, npz.name)
+    try:
+        with zipfile.ZipFile(npz) as zf:
+            infos = zf.infolist()
+        wanted = [i for i in infos if keys is None or i.filename.removesuffix(".npy") in keys]
+        size = sum(i.file_size for i in wanted)
+        if len(infos) > MAX_SERIES_MEMBERS or size > limit:
+            raise FuzzyMujocoError(
+                f"{npz}: {len(infos)} arrays, {size / 2**30:.2f} GiB uncompressed; refusing more than "
+                f"{MAX_SERIES_MEMBERS} arrays or {limit / 2**30:.2f} GiB"
+            )
+        with np.load(npz, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files if keys is None or k in keys}
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        raise FuzzyMujocoError(f"{npz}: cannot read the series: {exc.__class__.__name__}: {exc}") from None
+
+
+def read_run(run_dir: str | Path, keys: tuple[str, ...] | None = None) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """(metrics, timeseries) of a finished run folder: the one bounded reader of :func:`fuzzy_mujoco.load_run`,
+    ``fuzzy-mujoco compare`` and ``plot``.
+
+    Parameters
+    ----------
+    run_dir
+        The run folder.
+    keys
+        The series to read (None: every one).
 
     Raises
     ------
     FuzzyMujocoError
         If the folder or a file is missing, too large, or not what a run writes.
     """
-    run_dir = Path(run_dir)
-    if not run_dir.is_dir():
-        raise FuzzyMujocoError(f"{run_dir}: no such run folder")
-    try:
-        metrics = json.loads(_checked_file(run_dir, "metrics.json").read_text(encoding="utf-8"))
-        with np.load(_checked_file(run_dir, "timeseries.npz"), allow_pickle=False) as z:
-            series = {k: z[k] for k in z.files}
-    except (OSError, ValueError, UnicodeDecodeError) as exc:  # json and npz errors are ValueErrors
-        raise FuzzyMujocoError(f"{run_dir}: cannot read the run: {exc.__class__.__name__}: {exc}") from None
-    if not isinstance(metrics, dict):
-        raise FuzzyMujocoError(f"{run_dir / 'metrics.json'}: expected a JSON object")
-    return metrics, series
+    run_dir = _folder(run_dir)
+    npz = _checked_file(run_dir, "timeseries.npz")
+    metrics = read_metrics(run_dir)
+    return metrics, read_series_file(npz, keys)

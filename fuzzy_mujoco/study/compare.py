@@ -43,21 +43,17 @@ def flatten(tree: Any, prefix: str = "") -> dict[str, Any]:
 
 
 def load_run(folder: Path) -> dict[str, Any]:
-    """One run folder: its flattened config, its metrics and (when present) its series."""
+    """One run folder: its flattened config, its metrics and (when present) its series, through the bounded
+    run-folder reader (:mod:`fuzzy_mujoco.io.run_folder`)."""
+    from fuzzy_mujoco.io.run_folder import read_config_tree, read_metrics, read_series_file
+
     if not (folder / "metrics.json").is_file():
         raise FuzzyMujocoError(f"{folder}: no metrics.json; expected a run folder or a sweep folder")
-    cfg_path = folder / "config.yaml"
-    cfg = yaml.safe_load(cfg_path.read_text()) if cfg_path.is_file() else {}
+    cfg = read_config_tree(folder) if (folder / "config.yaml").is_file() else {}
     series: dict[str, np.ndarray] = {}
     if (folder / "timeseries.npz").is_file():
-        with np.load(folder / "timeseries.npz", allow_pickle=False) as z:
-            series = {k: z[k] for k in z.files if k in ("t", "e", "u", "theta_norm", "N", "zeta")}
-    return {
-        "folder": folder,
-        "config": flatten(cfg or {}),
-        "metrics": json.loads((folder / "metrics.json").read_text()),
-        "series": series,
-    }
+        series = read_series_file(folder / "timeseries.npz", ("t", "e", "u", "theta_norm", "N", "zeta"))
+    return {"folder": folder, "config": flatten(cfg), "metrics": read_metrics(folder), "series": series}
 
 
 def labels(runs: list[dict[str, Any]], by: str | None) -> list[str]:

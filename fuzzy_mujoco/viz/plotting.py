@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import io
 import textwrap
-import zipfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -206,18 +205,11 @@ def output_paths(run_dir: Path, out: str | Path | None, overwrite: bool = False)
 
 
 def read_series(npz: Path) -> dict[str, np.ndarray]:
-    """The :data:`KEYS` of ``timeseries.npz`` (no pickles; bounded size); FuzzyMujocoError otherwise."""
-    try:
-        with zipfile.ZipFile(npz) as zf:
-            size = sum(info.file_size for info in zf.infolist())
-        if size > MAX_NPZ_BYTES:
-            raise FuzzyMujocoError(
-                f"{npz}: {size / 2**30:.1f} GiB uncompressed, more than the {MAX_NPZ_BYTES / 2**30:.0f} GiB plot reads"
-            )
-        with np.load(npz, allow_pickle=False) as z:
-            return {k: z[k] for k in KEYS if k in z.files}
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
-        raise FuzzyMujocoError(f"{npz}: cannot read: {exc}") from None
+    """The :data:`KEYS` of ``timeseries.npz`` (no pickles; bounded size); FuzzyMujocoError otherwise.
+    Read by the run-folder reader every command shares (:func:`fuzzy_mujoco.io.run_folder.read_series_file`)."""
+    from fuzzy_mujoco.io.run_folder import read_series_file
+
+    return read_series_file(npz, KEYS, MAX_NPZ_BYTES)
 
 
 def plot_run(run_dir: str | Path, out_dir: str | Path | None = None, *, overwrite: bool = False) -> list[Path]:
