@@ -228,13 +228,22 @@ class _Loop:
     exp: Experiment
     asm: Assembled
     compiled: bool
-    n_steps: int
-    chunk: int
     loop: Callable[..., Any]
+    disp: Callable[..., Any]
     args: tuple
     rec: Recorder
     online: Online
     bound: float
+
+    @property
+    def n_steps(self) -> int:
+        """Planned steps."""
+        return self.online.metrics.plan.n_steps
+
+    @property
+    def chunk(self) -> int:
+        """Steps per call of the loop (the buffers' rows)."""
+        return len(self.asm.buffers.t)
 
 
 def run(
@@ -316,7 +325,7 @@ def _setup(
     rec = Recorder(n_steps, asm, stride, in_memory=in_memory, compress=compress)
     online = Online(metrics_plan(cfg, asm.params.reference, n_steps), exp)
     bound = float(cfg["sim"]["divergence_bound"])
-    return _Loop(exp, asm, compiled, n_steps, len(asm.buffers.t), loop, args, rec, online, bound)
+    return _Loop(exp, asm, compiled, loop, loop, args, rec, online, bound)
 
 
 def _drive(
@@ -329,50 +338,53 @@ def _drive(
     """Step the loop chunk by chunk to the end, a divergence or a stop; the rows go to the recorder, the
     online figures and the sinks. The recorder's spool is discarded if anything raises."""
     clock = time.perf_counter
-    loop, disp, args, n_steps, asm, exp = lp.loop, lp.loop, lp.args, lp.n_steps, lp.asm, lp.exp
-    out = Outcome()
+    out = Outcome(timing={"setup_s": t_setup, "first_call_s": 0.0, "kernel_s": 0.0, "kernel_cpu_s": 0.0})
+    out.timing["sinks_and_progress_s"] = 0.0
     k = 0
-    t_kernel = t_sinks = cpu_kernel = t_first = 0.0
     t0 = clock()
     try:
         with np.errstate(all="ignore"):  # the interpreted path: non-finite values are detected and reported
-            while k < n_steps:
-                hi = min(n_steps, k + lp.chunk)
-                if stop is not None and stop.set:
-                    hi = k + 1
-                tk, ck = clock(), time.thread_time()
-                rows, rc, info = loop(*args, k, hi)
-                if lp.compiled and loop is disp:  # the first call loads (or compiles) the machine code
-                    loop = _entry_point(disp, args + (k, hi))
-                    t_first = clock() - tk
-                t_kernel += clock() - tk
-                cpu_kernel += time.thread_time() - ck
-                lo, k = k, int(rows)
+            while k < lp.n_steps:
+                hi = k + 1 if (stop is not None and stop.set) else min(lp.n_steps, k + lp.chunk)
+                lo, (k, rc, info) = k, _call(lp, k, hi, out.timing)
                 ts = clock()
                 if k > lo:
-                    lp.online.update(lp.rec.write(asm.buffers, lo, k), lo)
+                    lp.online.update(lp.rec.write(lp.asm.buffers, lo, k), lo)
                     for s in sinks:
                         s.write(lp.rec.buf, lo, k)
-                t_sinks += clock() - ts
-                if rc != C.RC_OK:
-                    dt = lp.online.metrics.dt
-                    out.status = "diverged"
-                    out.message = _message(int(rc), int(info), asm, exp, dt, lp.bound, lp.online.last_t)
-                    break
-                if stop is not None and stop.set:
-                    out.status, out.message = "interrupted", f"{stop.reason} at t = {exp.plant.data.time:.6g} s"
+                out.timing["sinks_and_progress_s"] += clock() - ts
+                if _ended(lp, out, rc, info, stop):
                     break
                 if progress is not None:
-                    progress(k / n_steps)
+                    progress(k / lp.n_steps)
     except BaseException:
         lp.rec.discard()
         raise
     out.wall = clock() - t0
-    out.timing = {
-        "setup_s": t_setup,
-        "first_call_s": t_first,
-        "kernel_s": t_kernel,
-        "kernel_cpu_s": cpu_kernel,
-        "sinks_and_progress_s": t_sinks,
-    }
     return out
+
+
+def _call(lp: _Loop, lo: int, hi: int, timing: dict[str, Any]) -> tuple[int, int, int]:
+    """One call of the loop over steps lo..hi-1, timed; the first compiled call swaps the dispatcher for
+    its machine code (:func:`_entry_point`)."""
+    tk, ck = time.perf_counter(), time.thread_time()
+    rows, rc, info = lp.loop(*lp.args, lo, hi)
+    if lp.compiled and lp.loop is lp.disp:  # the first call loads (or compiles) the machine code
+        lp.loop = _entry_point(lp.disp, lp.args + (lo, hi))
+        timing["first_call_s"] = time.perf_counter() - tk
+    timing["kernel_s"] += time.perf_counter() - tk
+    timing["kernel_cpu_s"] += time.thread_time() - ck
+    return int(rows), int(rc), int(info)
+
+
+def _ended(lp: _Loop, out: Outcome, rc: int, info: int, stop: StopFlag | None) -> bool:
+    """Whether the run ends after this chunk: diverged (``rc``) or interrupted (``stop``); sets ``out``."""
+    if rc != C.RC_OK:
+        dt = lp.online.metrics.dt
+        out.status = "diverged"
+        out.message = _message(rc, info, lp.asm, lp.exp, dt, lp.bound, lp.online.last_t)
+        return True
+    if stop is not None and stop.set:
+        out.status, out.message = "interrupted", f"{stop.reason} at t = {lp.exp.plant.data.time:.6g} s"
+        return True
+    return False
