@@ -40,6 +40,19 @@ def test_the_window_is_the_fewest_whole_periods_covering_the_last_quarter():
     assert whole_period_tail(10000, 1e-3, 1.0) == 7000  # 2.5 s of tail → 3 whole periods of 1 s
 
 
+@pytest.mark.parametrize(
+    ("sets", "period"),
+    [(["reference.frequency=[1.0, 2.0]"], TWO_PI), (["reference.amplitude=[1.0, 0.0]", "reference.frequency=[1.0, 0.3]"], TWO_PI),
+     (["reference.type=multisine", "reference.terms=[{amplitude: 1, frequency: 2}, {amplitude: 0.5, frequency: 3}]"], TWO_PI),
+     (["reference.type=multisine", "reference.terms=[{amplitude: 1, frequency: 1}, {amplitude: 0.5, frequency: 1.4142135}]"], None),
+     (["reference.type=step", "reference.steps=[{t: 1.0, value: 0.5}]"], None)],
+)
+def test_the_fundamental_is_read_from_the_run_s_reference_stage(sets, period):
+    cfg = fm.load_config(None, sets)
+    got = reference_period(reference_stage(cfg, 2, 2)[1])
+    assert got == pytest.approx(period, rel=1e-12) if period is not None else got is None
+
+
 def _pure_sine_error(n, dt, w, amp, phase):
     t = np.arange(n) * dt
     e = amp[None, :] * np.sin(w * t[:, None] + phase[None, :])
