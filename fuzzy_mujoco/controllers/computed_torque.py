@@ -1,11 +1,14 @@
 """The model-based oracle: computed torque through MuJoCo's own inverse dynamics (``controller.type: computed_torque``).
 
-Exact feedback linearisation with PD gains on the *true* model, the one being simulated:
+Feedback linearisation with PD gains on a model of the arm: with ``model: oracle`` (the default)
+the *true* model, the one being simulated; with ``model: nominal`` the paper's arm of eq. 76 with the
+parameters ``controller.nominal`` (default: Section 5.1's), compiled once, so a payload, a mass/inertia
+mismatch, joint damping or friction carried by the plant (or picked up by an event) is unknown to the law:
 
     u = M(q)(ÿ_d + K_d ė + K_p e) + C(q, q̇)q̇ + g(q)        (arm, divided by the gear ±1)
 
-evaluated by ``mj_inverse`` on a scratch ``MjData`` of the plant's own ``MjModel`` (so a parameter that
-an event changes mid-run is seen at once), called from the compiled stage through its C address
+evaluated by ``mj_inverse`` on a scratch ``MjData`` of the plant's own ``MjModel`` (``model: oracle``: a
+parameter that an event changes mid-run is seen at once) or of the nominal model (``model: nominal``), called from the compiled stage through its C address
 (:mod:`fuzzy_mujoco.controllers.baselines_math`). It knows the model exactly but not the disturbance d.
 With the law exact, the error obeys ``ë + K_d ė + K_p e = 0`` in continuous time; what is left is the
 discretisation: MuJoCo's semi-implicit Euler step (q̇ first, then q with the new q̇) leaves a position
@@ -17,7 +20,8 @@ nominal arm without disturbance, y_d = sin t, K_p = 100, K_d = 20: 1.26e-4 rad a
 Academic plant (eq. 79, ``ÿ = F(x) + c·G(x)u + d``): MuJoCo carries the state of two unit masses on
 slides, so ``mj_inverse`` gives the generalised force τ that produces ``qacc = ÿ_d + K_d ė + K_p e``;
 the command is ``u = G(x)⁻¹(τ − F(x)) / c`` with the plant's own F and G (eq. 79; G is invertible for
-every x: det G = (1 + x21²)(4 + cos x11) ≥ 3). Other plants are refused with a ConfigError.
+every x: det G = (1 + x21²)(4 + cos x11) ≥ 3). The academic plant has no physical parameters to
+mismatch, so ``model: nominal`` is the true model there. Other plants are refused with a ConfigError.
 
 ÿ_d is not among the chain's signals (they hold y_d only), so the run hands the controller the chain's
 reference rows (y_d, ẏ_d, ÿ_d, filled by the reference stage before the controller runs) through
@@ -43,7 +47,10 @@ from fuzzy_mujoco.controllers.fuzzy_terms import Vec
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import helper, stage
 from fuzzy_mujoco.plants.academic import AcademicPlant, F_eq79, G_eq79
-from fuzzy_mujoco.plants.arm import ArmPlant
+from fuzzy_mujoco.plants.arm import _INTEGRATORS, ArmParams, ArmPlant, build_arm_model
+
+NOMINAL_DEFAULTS = {f: float(getattr(ArmParams(), f)) for f in ArmParams.__dataclass_fields__}
+MODELS = ("oracle", "nominal")
 
 CTChainParams = namedtuple("CTChainParams", "law yd q qd qacc_out pos vel c")
 CTChainParams.__doc__ = """Parameters of the chain's computed-torque stages: ``law`` (CTParams over the scratch
@@ -88,12 +95,25 @@ class ComputedTorqueController(Controller):
 
     Config keys (below ``controller.``): ``kp`` K_p (1/s²) and ``kd`` K_d (1/s), per output, the gains of
     the error dynamics ë + K_d ė + K_p e = 0 (accelerations, not torques: the model supplies M);
-    ``lambda`` only sets the logged S of eq. 7 (the law does not use it).
+    ``lambda`` only sets the logged S of eq. 7 (the law does not use it); ``model`` ``oracle`` (the simulated
+    model) or ``nominal`` (the arm of eq. 76 with ``nominal.*``, as ``plant.params``; the arm only).
     """
 
     name = "computed_torque"
-    DEFAULTS = {"lambda": Vec(2.0), "kp": Vec(100.0), "kd": Vec(20.0)}
-    CONSTRAINTS = {"lambda": "positive", "kp": "nonnegative", "kd": "nonnegative"}
+    DEFAULTS = {
+        "lambda": Vec(2.0),
+        "kp": Vec(100.0),
+        "kd": Vec(20.0),
+        "model": "oracle",
+        "nominal": dict(NOMINAL_DEFAULTS),
+    }
+    CONSTRAINTS = {
+        "lambda": "positive",
+        "kp": "nonnegative",
+        "kd": "nonnegative",
+        "model": MODELS,
+        **{f"nominal.{k}": "positive" for k in NOMINAL_DEFAULTS if k != "delta_e_deg"},
+    }
     RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
     MAX_STABLE_TIMESTEP = {"arm": 5e-2, "academic": 5e-2}  # the largest step tried (60 s): all held
 
@@ -104,6 +124,10 @@ class ComputedTorqueController(Controller):
                 "computed_torque needs the plant's inverse dynamics; it supports plant.type arm and academic only",
                 key="controller.type",
             )
+        try:
+            ArmParams(**cfg["nominal"]).validate()
+        except ConfigError as exc:  # the same checks as plant.params, named under controller.nominal
+            raise ConfigError(exc.message, key=str(exc.key).replace("plant.params.", "controller.nominal.")) from None
         return cfg
 
     def bind_run(self, plant: Any, yd: np.ndarray) -> None:
@@ -120,7 +144,13 @@ class ComputedTorqueController(Controller):
             raise RuntimeError("computed_torque needs the run's plant: build() is called by the run, after bind_run()")
         academic = isinstance(plant, AcademicPlant)
         gear = 1.0 if academic else float(plant.control_direction)
-        law, self._scratch = make_computed_torque(plant.model, self.cfg["kp"], self.cfg["kd"], gear)
+        model = plant.model
+        if self.cfg["model"] == "nominal" and not academic:
+            opt = plant.model.opt  # the same step and integrator as the plant: only the parameters differ
+            integrator = next(k for k, v in _INTEGRATORS.items() if int(v) == int(opt.integrator))
+            model = build_arm_model(ArmParams(**self.cfg["nominal"]), int(gear), float(opt.timestep), integrator)
+        self._model = model  # mj_inverse reads it through its address: keep it alive with the params
+        law, self._scratch = make_computed_torque(model, self.cfg["kp"], self.cfg["kd"], gear)
         info, p = self.info, self.info.p
         params = CTChainParams(
             law,

@@ -15,6 +15,14 @@ eq. 1 for r_i = 2: ``x = [y_1, ẏ_1, ..., y_p, ẏ_p]``):
   ``q_s,−1 = q_s,0``; a real drive does not know the initial velocity either (the paper's x(0) has ẏ = 0).
   Velocity noise is not used in this mode.
 
+  This is the continuous-time estimator ``V(s) = ω_c/(s + ω_c) · s Q(s)`` (ω_c = 2π f_c) discretised exactly
+  for a position that moves linearly over each period (ramp-invariant), so its DC gain is 1 at every T and
+  the cutoff is a physical fact in Hz, not a number of steps. One encoder count (a step of ``res`` in q_s)
+  gives ``v_k = res·(β/T)·(1 − β)^(k−1)``: its area is ``res`` exactly and its energy
+  ``Σ v_k² T = (res² ω_c / 2)·tanh(a/2)/(a/2)`` with a = ω_c T (:func:`count_energy`), which moves by less
+  than 3.3 % for a ≤ 0.63 (f_c T ≤ 0.1), whereas the raw difference's ``res²/T`` scales with 1/T
+  (tests/test_benchmark_conditions.py).
+
 Each noise draw is ``normal(seed, STREAM_SENSOR + j, k)`` for state entry j at call k, which is the
 physics step index when the chain calls the stage once per step (:mod:`fuzzy_mujoco.sim.rng`). So the
 sensed series is a pure function of (seed, step), whatever the chunking. The stage allocates nothing;
@@ -92,6 +100,24 @@ def sense(p, x, out):
             out[jv] = p.v_filt[i]
     p.primed[0] = 1
     p.k[0] = k + 1
+
+
+def count_energy(res: float, cutoff_hz: float | None, period: float) -> float:
+    """Closed form of ``Σ_k v_k² T`` (rad²/s) for the difference estimator's response to one encoder count.
+
+    Parameters
+    ----------
+    res : float
+        One count (rad).
+    cutoff_hz : float or None
+        f_c (Hz) of the low-pass; None: the raw difference (energy ``res²/T``).
+    period : float
+        T, the sampling period (s).
+    """
+    if cutoff_hz is None:
+        return res * res / period
+    a = 2.0 * math.pi * cutoff_hz * period
+    return res * res * math.pi * cutoff_hz * math.tanh(a / 2.0) / (a / 2.0)
 
 
 def _per_entry(value: Any, n: int, key: str, what: str) -> np.ndarray:
