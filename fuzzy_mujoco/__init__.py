@@ -33,7 +33,7 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         run,
     )
     from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
-    from fuzzy_mujoco.study import compare, load_sweep, sweep
+    from fuzzy_mujoco.study import benchmark, compare, load_sweep, sweep
 
 _API = (
     "ConfigInfo",
@@ -50,7 +50,7 @@ _API = (
     "run",
 )
 _ERRORS = ("ConfigError", "FuzzyMujocoError")
-_STUDY = ("compare", "load_sweep", "sweep")
+_STUDY = ("benchmark", "compare", "load_sweep", "sweep")
 
 __all__ = [
     "ConfigError",
@@ -62,6 +62,7 @@ __all__ = [
     "RunResult",
     "UnsuitableEnvironment",
     "__version__",
+    "benchmark",
     "compare",
     "controllers",
     "list_configs",

@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
 from fuzzy_mujoco import __version__
+from fuzzy_mujoco.cli import benchmark as benchmark_cli
 from fuzzy_mujoco.cli.inspect import add_parsers as add_inspect_parsers
 from fuzzy_mujoco.cli.inspect import handlers as inspect_handlers
 from fuzzy_mujoco.cli.study import add_parsers as add_study_parsers
@@ -117,6 +118,7 @@ def _parser() -> argparse.ArgumentParser:
     sub.add_parser("controllers", help="list the available controllers")
     add_inspect_parsers(sub)
     add_study_parsers(sub)
+    benchmark_cli.add_parsers(sub)
     return ap
 
 
@@ -337,6 +339,7 @@ def _handlers() -> dict[str, Callable[[argparse.Namespace], int]]:
         "controllers": cmd_controllers,
         **inspect_handlers(),
         **study_handlers(),
+        **benchmark_cli.handlers(),
     }
 
 

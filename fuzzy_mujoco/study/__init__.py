@@ -1,5 +1,5 @@
 """Studies: sweeps and Monte-Carlo over configs (:func:`sweep`), their tables (:func:`load_sweep`) and
-side-by-side comparison of runs and sweeps (:func:`compare`)."""
+side-by-side comparison of runs and sweeps (:func:`compare`), the benchmark (:func:`benchmark`)."""
 
 from __future__ import annotations
 
@@ -20,6 +20,13 @@ def load_sweep(folder: Any) -> Any:
     return _load(folder)
 
 
+def benchmark(controllers: Any = (), **kwargs: Any) -> Any:
+    """Score controllers on the benchmark (see :func:`fuzzy_mujoco.study.benchmark.benchmark`)."""
+    from fuzzy_mujoco.study.benchmark import benchmark as _benchmark
+
+    return _benchmark(controllers, **kwargs)
+
+
 def compare(paths: Any, **kwargs: Any) -> Any:
     """Overlay figures and a summary table of runs or sweeps (see :func:`fuzzy_mujoco.study.compare.compare`)."""
     from fuzzy_mujoco.study.compare import compare as _compare
@@ -27,4 +34,4 @@ def compare(paths: Any, **kwargs: Any) -> Any:
     return _compare(paths, **kwargs)
 
 
-__all__ = ["compare", "load_sweep", "sweep"]
+__all__ = ["benchmark", "compare", "load_sweep", "sweep"]

@@ -385,13 +385,8 @@ def condition_rows(lib: Library) -> list[dict[str, Any]]:
             if fact in facts:
                 FACTS[fact](tree, facts[fact], ctx)
         after = _flat(tree)
-        keys = {k: v for k, v in after.items() if before.get(k) != v and k not in ("controller.period",)}
-        words = "; ".join(
-            f"{(FACTS[f].__doc__ or f).split(' (')[0].strip().rstrip('.')} [{f} = {facts[f]}]"
-            for f in FACT_ORDER
-            if f in facts
-        )
-        rows.append({"name": c["name"], "label": c.get("label", c["name"]), "facts": words or "none", "keys": keys})
+        keys = {k: v for k, v in after.items() if before.get(k) != v}
+        rows.append({"name": c["name"], "label": c.get("label", c["name"]), "facts": describe(facts), "keys": keys})
     return rows
 
 
