@@ -60,7 +60,7 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
 
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
-    from fuzzy_mujoco.study.benchmark import benchmark
+    from fuzzy_mujoco.study.benchmark_suite import benchmark
 
     def log(text: str) -> None:
         if not args.quiet:

@@ -21,8 +21,8 @@ def load_sweep(folder: Any) -> Any:
 
 
 def benchmark(controllers: Any = (), **kwargs: Any) -> Any:
-    """Score controllers on the benchmark (see :func:`fuzzy_mujoco.study.benchmark.benchmark`)."""
-    from fuzzy_mujoco.study.benchmark import benchmark as _benchmark
+    """Score controllers on the benchmark (see :func:`fuzzy_mujoco.study.benchmark_suite.benchmark`)."""
+    from fuzzy_mujoco.study.benchmark_suite import benchmark as _benchmark
 
     return _benchmark(controllers, **kwargs)
 

@@ -1,6 +1,6 @@
 """The benchmark's report folder: results.csv, margins.csv, margin_runs.csv, report.md and its figures.
 
-Everything here is made from the records of :mod:`fuzzy_mujoco.study.benchmark` and the condition
+Everything here is made from the records of :mod:`fuzzy_mujoco.study.benchmark_suite` and the condition
 library; the text of "What breaks each controller first" is measured numbers only (readings belong in
 docs/robustness.md, marked as such).
 """
@@ -39,7 +39,7 @@ MARGIN_COLUMNS = ["controller", "label", "axis", "unit", "margin", "fails_at", "
 
 @dataclass
 class BenchmarkReport:
-    """What :func:`fuzzy_mujoco.study.benchmark.benchmark` returns: the library, one result per controller
+    """What :func:`fuzzy_mujoco.study.benchmark_suite.benchmark` returns: the library, one result per controller
     (``entry``, ``suite`` records, ``margins`` rows, ``margin_runs``, ``cached``), the folder, the wall time."""
 
     library: Library
