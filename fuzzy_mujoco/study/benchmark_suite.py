@@ -169,8 +169,18 @@ def entry_key(lib: Library, entry: Mapping[str, Any]) -> str:
     """The cache key of a controller's results: library text, entry, overrides, class source, version."""
     from fuzzy_mujoco import __version__
 
+    from fuzzy_mujoco.study.conditions import controller_section
+
+    tasks = sorted({str((c.get("facts") or {}).get("task", "arm")) for c in lib.conditions} | {"arm"})
+    sections = [controller_section(entry, t) for t in tasks]  # what a config reference holds, not its name
     blob = json.dumps(
-        [lib.digest, {k: entry[k] for k in sorted(entry) if k != "label"}, _class_digest(entry, lib), __version__],
+        [
+            lib.digest,
+            {k: entry[k] for k in sorted(entry) if k != "label"},
+            sections,
+            _class_digest(entry, lib),
+            __version__,
+        ],
         sort_keys=True,
         default=repr,
     )

@@ -58,7 +58,7 @@ controllers:
     label: controller 3 (paper)
     config: {arm: paper/ex1_controller3, academic: paper/ex2_controller3}
   - name: nussbaum_robust
-    label: controller 3 (dead zone 0.02)
+    label: controller 3 (dead zone 0.07)
     config: {arm: robust/ex1_controller3_encoder, academic: paper/ex2_controller3}
   - name: computed_torque
     label: computed torque (oracle)
