@@ -10,7 +10,7 @@ from __future__ import annotations
 import csv
 import io
 import statistics
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
@@ -185,7 +185,7 @@ def breaks_first(rep: BenchmarkReport) -> list[str]:
     return out
 
 
-def _csv(columns: list[str], rows: list[Mapping[str, Any]]) -> bytes:
+def _csv(columns: list[str], rows: Sequence[Mapping[str, Any]]) -> bytes:
     buf = io.StringIO()
     w = csv.DictWriter(buf, columns, extrasaction="ignore", lineterminator="\n")
     w.writeheader()
