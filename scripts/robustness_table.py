@@ -1,8 +1,11 @@
 #!/usr/bin/env python
-"""docs/robustness.md from a sweep of fuzzy_mujoco/configs/studies/robustness.yaml.
+"""A table of a sweep of fuzzy_mujoco/configs/studies/robustness.yaml (the plain robustness sweep).
+
+The published benchmark is docs/benchmark.md (``fuzzy-mujoco benchmark``, scripts/benchmark_docs.py);
+docs/robustness.md reads it. This script tabulates the older plain sweep:
 
     fuzzy-mujoco sweep fuzzy_mujoco/configs/studies/robustness.yaml --out sweeps/robustness
-    python scripts/robustness_table.py sweeps/robustness [--out docs/robustness.md] [--figure docs/robustness.png]
+    python scripts/robustness_table.py sweeps/robustness [--out docs/studies/robustness_sweep.md]
 
 Runs are numbered point·n + sample, the grid's last axis (the conditions) varying fastest, so a run's
 controller is run // (n·conditions) and its condition (run // n) % conditions. Per controller and
@@ -128,8 +131,8 @@ def figure(cs: dict[tuple[int, int], dict[str, Any]], n: int, path: Path) -> Non
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("sweep", help="the sweep folder (with sweep.yaml and results.csv)")
-    ap.add_argument("--out", default="docs/robustness.md", help="the Markdown table to write")
-    ap.add_argument("--figure", default="docs/robustness.png", help="the heat map to write (needs matplotlib)")
+    ap.add_argument("--out", default="docs/studies/robustness_sweep.md", help="the Markdown table to write")
+    ap.add_argument("--figure", default="docs/studies/robustness_sweep.png", help="the heat map to write (needs matplotlib)")
     args = ap.parse_args()
     folder = Path(args.sweep)
     spec = yaml.safe_load((folder / "sweep.yaml").read_text())

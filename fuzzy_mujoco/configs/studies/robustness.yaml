@@ -1,4 +1,10 @@
-# The robustness benchmark (issue 11): every controller under each real-world condition, 5 seeds each.
+# The first robustness study (issue 11), kept as a plain sweep. The benchmark proper is now
+# `fuzzy-mujoco benchmark` (issue 16; docs/benchmark.md): its conditions are physical facts from
+# fuzzy_mujoco/configs/benchmark/conditions.yaml, its seeds draw x(0) and the disturbance phase, and it
+# measures margins. Here the encoder cell uses the benchmark's estimator (a 20 Hz low-pass of the
+# difference, defined in continuous time, so one count weighs the same at 0.2 ms and 1 ms), not the raw
+# difference at each controller's own step that it used before.
+# Every controller under each real-world condition, 5 seeds each.
 # 7 controllers × 8 conditions × 5 seeds = 280 runs of Example 1 (the arm, 20 s, the paper's square
 # disturbance and sin t references). Each controller runs at its recommended step (sim.timestep: null),
 # except in the "1 kHz controller over a 0.1 ms step" condition. The seeds feed the sensor noise streams
@@ -20,6 +26,7 @@ grid:
     sensor.noise.std: [0.0, 1.0e-3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     sensor.quantization: [null, null, 3.8349519697141e-4, null, null, null, null, null]
     sensor.velocity: [measured, measured, difference, measured, measured, measured, measured, measured]
+    sensor.velocity_cutoff: [null, null, 20.0, null, null, null, null, null]
     sim.timestep: [null, null, null, 1.0e-4, null, null, null, null]
     controller.period: [null, null, null, 1.0e-3, null, null, null, null]
     actuator.delay: [0.0, 0.0, 0.0, 0.0, 2.0e-3, 0.0, 0.0, 0.0]
