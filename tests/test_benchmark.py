@@ -67,7 +67,8 @@ def test_a_new_controller_costs_only_its_own_runs(tmp_path):
     first = B.benchmark(out=tmp_path / "a", library=path, cache=cache, workers=1, figures=False)
     assert [r["cached"] for r in first.results] == [False]
     per_controller = first.runs
-    assert per_controller == 2 + 2 * first.results[0]["margins"][0]["evaluations"]  # suite 2 seeds + 2 per value
+    # suite: 2 seeds; margins: one seed decides a value when 1 of 2 must track
+    assert per_controller == 2 + first.results[0]["margins"][0]["evaluations"]
     second = B.benchmark(["smc"], out=tmp_path / "b", library=path, cache=cache, workers=1, figures=False)
     assert [(r["entry"]["name"], r["cached"]) for r in second.results] == [("pd", True), ("smc", False)]
     assert second.runs == per_controller  # only smc ran
@@ -122,3 +123,29 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "no_such" in err and "Traceback" not in err
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+@pytest.mark.parametrize(
+    "k,done,verdict", [(4, 4, True), (2, 4, False), (3, 4, None), (3, 5, False), (4, 5, True), (0, 2, False)]
+)
+def test_a_value_is_decided_as_all_seeds_would_decide_it(k, done, verdict):
+    assert B.decided(k, done, 5, 4) is verdict
+
+
+def test_a_docstring_edit_keeps_the_cache_a_code_edit_does_not(lib, monkeypatch):
+    import inspect
+
+    entry = {"name": "pd", "controller": {"type": "pd"}, "sets": []}
+    key = B.entry_key(lib, entry)
+    real = inspect.getsource
+
+    def edited(obj, code=False):
+        text = real(obj)
+        return (
+            text.replace('"""', '"""Edited. ', 1) if not code else text.replace("return", "return  ", 1) + "\nX = 1\n"
+        )
+
+    monkeypatch.setattr(inspect, "getsource", lambda obj: edited(obj))
+    assert B.entry_key(lib, entry) == key
+    monkeypatch.setattr(inspect, "getsource", lambda obj: edited(obj, code=True))
+    assert B.entry_key(lib, entry) != key

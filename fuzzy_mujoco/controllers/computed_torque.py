@@ -12,10 +12,10 @@ parameter that an event changes mid-run is seen at once) or of the nominal model
 (:mod:`fuzzy_mujoco.controllers.baselines_math`). It knows the model exactly but not the disturbance d.
 With the law exact, the error obeys ``ë + K_d ė + K_p e = 0`` in continuous time; what is left is the
 discretisation: MuJoCo's semi-implicit Euler step (q̇ first, then q with the new q̇) leaves a position
-defect of about h²/2·q̈ per step, and u is computed at t_k and held over the step while M(q), C(q, q̇)
-and y_d move. Both are first order in the step h, so the tail RMS error halves with h (measured on the
-nominal arm without disturbance, y_d = sin t, K_p = 100, K_d = 20: 1.26e-4 rad at 2 ms, 6.3e-5 at 1 ms,
-3.1e-5 at 0.5 ms). That figure is the testbed's floor, not the law's.
+defect of about h²/2·q̈ per step, first order in the step h (issue 16: over whole periods of y_d = sin t,
+K_p = 100, K_d = 20, the tail RMS error is 0.0700·h, 7.00e-5 rad at 1 ms, the defect's analytic value).
+Holding u over the step adds nothing with Euler: the step integrates the forces of t_k, which are the
+ones u was computed for. That figure is the testbed's floor, not the law's.
 
 Academic plant (eq. 79, ``ÿ = F(x) + c·G(x)u + d``): MuJoCo carries the state of two unit masses on
 slides, so ``mj_inverse`` gives the generalised force τ that produces ``qacc = ÿ_d + K_d ė + K_p e``;

@@ -18,106 +18,21 @@ of its class and the package version: scoring a new plugin runs only the plugin.
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import inspect
 import json
-import math
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
 from fuzzy_mujoco.io.safe_write import atomic_write_bytes
+from fuzzy_mujoco.study.benchmark_margins import Margin, decided, next_value, record
 from fuzzy_mujoco.study.conditions import Library, load_library, run_config
 
 DEFAULT_CACHE = Path("sweeps") / "benchmark-cache"
-RATIO_TOL = 1.05  # bisection stops when hi/lo <= this (5 %)
-
-
-@dataclass
-class Margin:
-    """One bisection: the axis, the bracket (``good`` holds, ``bad`` does not) and every value's k of n."""
-
-    controller: str
-    axis: dict[str, Any]
-    good: float | None = None
-    bad: float | None = None
-    tried: dict[str, list[int]] = field(default_factory=dict)  # repr(value) → [k tracking, n]
-    done: bool = False
-
-    @property
-    def harder_down(self) -> bool:
-        return bool(self.axis.get("fewer_is_harder"))
-
-    @property
-    def easy(self) -> float:
-        return float(self.axis["hi"] if self.harder_down else self.axis["lo"])
-
-    @property
-    def hard(self) -> float:
-        return float(self.axis["lo"] if self.harder_down else self.axis["hi"])
-
-    def to_row(self) -> dict[str, Any]:
-        """``margin``: the value that holds (None: not even the easy end); ``bound``: ``>=``/``<=`` when
-        the hard end holds (the margin is beyond the searched range), ``<`` when the easy end fails."""
-        bound = ""
-        if self.good is None:
-            bound = "fails at easiest"
-        elif self.bad is None:
-            bound = "holds at hardest"
-        return {
-            "controller": self.controller,
-            "axis": self.axis["name"],
-            "unit": self.axis.get("unit", ""),
-            "margin": self.good,
-            "fails_at": self.bad,
-            "bound": bound,
-            "evaluations": len(self.tried),
-        }
-
-
-def _snap(m: Margin, v: float, lib: Library) -> float:
-    if m.axis.get("integer"):
-        return float(round(v))
-    if m.axis["name"] in ("actuator_delay", "control_period"):
-        return max(lib.fine_step, round(v / lib.fine_step) * lib.fine_step)
-    return float(v)
-
-
-def next_value(m: Margin, lib: Library) -> float | None:
-    """The next value to try, or None when the bracket is converged (the margin is ``m.good``)."""
-    if m.done:
-        return None
-    if repr(m.easy) not in m.tried:
-        return m.easy
-    if m.good is None:
-        return None
-    if repr(m.hard) not in m.tried:
-        return m.hard
-    if m.bad is None:
-        return None
-    lo, hi = sorted((m.good, m.bad))
-    if m.axis.get("integer"):
-        if hi - lo <= 1:
-            return None
-        return float((lo + hi) // 2)
-    if hi / lo <= RATIO_TOL:
-        return None
-    mid = _snap(m, math.sqrt(lo * hi), lib)
-    return None if mid in (lo, hi) else mid
-
-
-def record(m: Margin, value: float, k: int, n: int, passing: int) -> None:
-    """Enter a value's verdict (k of n seeds track) and narrow the bracket."""
-    m.tried[repr(value)] = [k, n]
-    if k >= passing:
-        m.good = value
-    else:
-        m.bad = value
-        if value == m.easy:
-            m.good = None
 
 
 # ---- controllers, keys, cache -----------------------------------------------------------------------------
@@ -154,21 +69,27 @@ def entries(lib: Library, extra: Sequence[str] = (), sets: Sequence[str] = (), b
 
 
 def _class_digest(entry: Mapping[str, Any], lib: Library) -> str:
+    """sha256 of the code of the module defining the entry's controller class, docstrings and comments left
+    out (its AST), so editing the documentation does not throw away cached results but a change of code does."""
     from fuzzy_mujoco.controllers.controller import get_controller_class
     from fuzzy_mujoco.study.conditions import controller_section
 
     kind = controller_section(entry, "arm")[0].get("type", "direct")
     try:
-        text = inspect.getsource(inspect.getmodule(get_controller_class(kind)))  # type: ignore[arg-type]
-    except (OSError, TypeError):
-        text = kind
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+        tree = ast.parse(inspect.getsource(inspect.getmodule(get_controller_class(kind))))  # type: ignore[arg-type]
+    except (OSError, TypeError, SyntaxError):
+        return hashlib.sha256(kind.encode("utf-8")).hexdigest()
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        first = body[0] if isinstance(body, list) and body else None
+        if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+            body[0] = ast.Pass()  # type: ignore[index]
+    return hashlib.sha256(ast.dump(tree).encode("utf-8")).hexdigest()
 
 
 def entry_key(lib: Library, entry: Mapping[str, Any]) -> str:
     """The cache key of a controller's results: library text, entry, overrides, class source, version."""
     from fuzzy_mujoco import __version__
-
     from fuzzy_mujoco.study.conditions import controller_section
 
     tasks = sorted({str((c.get("facts") or {}).get("task", "arm")) for c in lib.conditions} | {"arm"})
@@ -277,40 +198,43 @@ def _suite_jobs(lib: Library, entry: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def _margins(lib: Library, todo: list[dict[str, Any]], out: Path, opts: Mapping[str, Any], log: Any) -> dict[str, Any]:
-    """Bisect every axis of every entry in ``todo`` together; {entry name: (margin rows, evaluation records)}."""
+    """Bisect every axis of every entry in ``todo`` together; {entry name: (margin rows, evaluation records)}.
+
+    A value first runs ``seeds.pass`` seeds; the remaining ones run only when those leave it undecided
+    (with 4 of 5: when exactly 3 of the first 4 track), so the verdict is the one all n seeds would give.
+    """
     bis = {(e["name"], a["name"]): (e, Margin(e["name"], a)) for e in todo for a in lib.axes}
+    pending: dict[tuple[str, str], tuple[float, list[bool]]] = {}  # a value under way and its seeds' verdicts
     evals: dict[str, list[dict[str, Any]]] = {e["name"]: [] for e in todo}
+    n, passing = lib.n_seeds, lib.passing
     rnd = 0
     while True:
         jobs = []
         for (name, axis), (entry, m) in bis.items():
-            v = next_value(m, lib)
-            if v is None:
-                m.done = True
-                continue
-            for s in range(lib.n_seeds):
-                jobs.append(
-                    {
-                        "entry": entry,
-                        "facts": {axis: v},
-                        "seed": s,
-                        "axis": axis,
-                        "value": v,
-                        "tag": f"{name}|{axis}={v!r}|{s}",
-                    }
-                )
+            if (name, axis) in pending:
+                v, seen = pending[(name, axis)]
+                seeds = range(len(seen), n)
+            else:
+                nv = next_value(m, lib)
+                if nv is None:
+                    m.done = True
+                    continue
+                v, seeds = nv, range(min(passing, n))
+                pending[(name, axis)] = (v, [])
+            for s in seeds:
+                tag = f"{name}|{axis}={v!r}|{s}"
+                jobs.append({"entry": entry, "facts": {axis: v}, "seed": s, "axis": axis, "value": v, "tag": tag})
         if not jobs:
             break
         log(f"margins, round {rnd}: {len(jobs)} runs")
-        recs = run_batch(lib, jobs, out / f"margins-{rnd:02d}", opts)
-        counts: dict[tuple[str, str, float], list[int]] = {}
-        for r in recs:
-            c = counts.setdefault((r["controller"], r["axis"], r["value"]), [0, 0])
-            c[0] += int(r["tracks"])
-            c[1] += 1
+        for r in run_batch(lib, jobs, out / f"margins-{rnd:02d}", opts):
+            pending[(r["controller"], r["axis"])][1].append(bool(r["tracks"]))
             evals[r["controller"]].append(r)
-        for (name, axis, v), (k, n) in counts.items():
-            record(bis[(name, axis)][1], v, k, n, lib.passing)
+        for key, (v, seen) in list(pending.items()):
+            verdict = decided(sum(seen), len(seen), n, passing)
+            if verdict is not None or len(seen) >= n:
+                record(bis[key][1], v, sum(seen), len(seen), passing)
+                del pending[key]
         rnd += 1
     return {name: ([m.to_row() for (n2, _), (_, m) in bis.items() if n2 == name], evals[name]) for name in evals}
 
@@ -397,4 +321,4 @@ def benchmark(
     return report
 
 
-__all__ = ["Margin", "benchmark", "entries", "entry_key", "next_value", "record"]
+__all__ = ["Margin", "benchmark", "decided", "entries", "entry_key", "next_value", "record"]
