@@ -1,7 +1,7 @@
 # Example 1 (arm) with controller 3 under real sensing (issue 16): 14-bit encoders (2π/2^14 rad per count),
 # the velocity by the benchmark's estimator (a first-order low-pass of the difference quotient, 20 Hz
 # cutoff, exactly discretised for the 0.2 ms period), and the opt-in dead zone on S in the Nussbaum update
-# with δ = 0.07 rad/s, twice the RMS noise of the sensed S on this cell (0.035 rad/s: S_sensed − S_true over
+# with δ = 0.07 rad/s, about twice the RMS noise of the sensed S on this cell (0.031 rad/s: S_sensed − S_true over
 # the last 25 % of 20 s, measured by scripts/controller3_sensing.py; docs/controller3_sensing.txt).
 # chosen, all three; see docs/robustness.md "Controller 3 under real sensing" for what each one does:
 # without the dead zone the same sensing diverges (t = 62.3 s at the paper's x(0)); with a 50 Hz cutoff
@@ -53,7 +53,7 @@ controller:
     function: N3
     zeta0: 0.0                  # chosen: the paper prints no ζ(0)
     modification: dead_zone     # chosen: ζ̇ = 0 while every |S_i| <= δ (not the paper's eq. 69)
-    dead_zone_width: 0.07       # chosen: δ in rad/s, twice the RMS noise of the sensed S here (0.035)
+    dead_zone_width: 0.07       # chosen: δ in rad/s, about twice the RMS noise of the sensed S here (0.031)
   adaptation:
     gamma0: 200.0               # printed: γ01 = γ02 = 200
     gamma1: 200.0               # printed: γ11 = γ12 = 200
@@ -69,6 +69,6 @@ controller:
     universes:
       u2: {lo: -25.0, hi: 25.0, n_sets: 3, kind: triangular}    # printed: u2 on [-25, 25]
 sensor:
-  quantization: 3.8349519697141e-4   # 2π / 2^14 rad per count (14-bit encoders)
+  quantization: 0.0003834951969714103   # 2π / 2^14 rad per count (14-bit encoders)
   velocity: difference
   velocity_cutoff: 20.0              # Hz, the benchmark's estimator
