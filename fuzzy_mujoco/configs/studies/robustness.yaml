@@ -10,7 +10,7 @@
 # except in the "1 kHz controller over a 0.1 ms step" condition. The seeds feed the sensor noise streams
 # (sim.seed per run, from the sweep's seed and run index); conditions without noise repeat bit for bit.
 #   fuzzy-mujoco sweep fuzzy_mujoco/configs/studies/robustness.yaml --out sweeps/robustness
-#   python scripts/robustness_table.py sweeps/robustness --out docs/robustness.md
+#   python scripts/robustness_table.py sweeps/robustness --out docs/studies/robustness_sweep.md
 description: robustness benchmark, 7 controllers x 8 conditions x 5 seeds on Example 1
 grid:
   base:                                       # the controllers
