@@ -67,7 +67,9 @@ def main(argv: list[str] | None = None) -> int:
     publish(folder, f"fuzzy-mujoco benchmark --workers {args.workers}")
     if args.plugin:
         load0, t0 = _load(), time.perf_counter()
-        rep = benchmark([args.plugin], out=args.out + "-" + args.plugin, cache=args.cache, workers=args.workers, log=print)
+        rep = benchmark(
+            [args.plugin], out=args.out + "-" + args.plugin, cache=args.cache, workers=args.workers, log=print
+        )
         cached = sum(bool(r["cached"]) for r in rep.results)
         timing.append(
             f"+ {args.plugin}, built-ins cached ({cached} reused): {rep.runs} runs, "

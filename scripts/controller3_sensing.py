@@ -74,7 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     lines = [
         f"controller 3 on the benchmark's encoder14 cell (cutoff {lib.cutoff_hz:g} Hz), {args.duration:g} s per seed"
     ]
-    lines.append(f"noise floor of the sensed S (RMS of S_sensed - S_true, last 25 % of 20 s, worst output):")
+    lines.append("noise floor of the sensed S (RMS of S_sensed - S_true, last 25 % of 20 s, worst output):")
     for name in ("nussbaum", "nussbaum_robust"):
         lines.append(f"  {name}: {s_noise(lib, entries[name], facts):.4g} rad/s")
     for name in ("nussbaum", "nussbaum_robust"):
