@@ -27,7 +27,7 @@ def test_runs_are_labelled_by_what_differs(swept):
     from fuzzy_mujoco.study.compare import load_run
 
     runs = [load_run(swept / "runs" / f"{i:06d}") for i in (0, 2)]
-    assert labels(runs, None) == ["controller.k0=[0.1, 0.1]", "controller.k0=[0.2, 0.2]"]
+    assert labels(runs, None) == ["direct, controller.k0=0.1", "direct, controller.k0=0.2"]
     assert labels(runs, "plant.params.me")[0].startswith("plant.params.me=")
     assert entity("controller.k0=[0.1, 0.1]", 3) == "/run_03_controller.k0_0.1_0.1"
 

@@ -25,6 +25,7 @@ import yaml
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
 from fuzzy_mujoco.io.safe_write import atomic_write_bytes
+from fuzzy_mujoco.study.labels import plant_units, run_labels
 from fuzzy_mujoco.study.results import CSV_NAME, SPEC_NAME, read_table
 from fuzzy_mujoco.study.worker import metric_cells, metric_sort_key
 
@@ -61,20 +62,19 @@ def load_run(folder: Path) -> dict[str, Any]:
 
 
 def labels(runs: list[dict[str, Any]], by: str | None) -> list[str]:
-    """A legend entry per run: ``KEY=value`` for ``by``, else the config keys whose values differ."""
+    """A legend entry per run: ``KEY=value`` for ``by``, else its controller type and the keys that differ
+    (:func:`fuzzy_mujoco.study.labels.run_labels`)."""
     if by is not None:
         missing = [str(r["folder"]) for r in runs if by not in r["config"]]
         if missing:
             raise FuzzyMujocoError(f"--by {by}: not a config key of {missing[0]}")
         return [f"{by}={r['config'][by]}" for r in runs]
-    keys = sorted({k for r in runs for k in r["config"]})
-    differ = [k for k in keys if len({json.dumps(r["config"].get(k), sort_keys=True) for r in runs}) > 1]
-    differ = [k for k in differ if not k.startswith("sim.seed")] or differ
-    if not differ:
-        return [r["folder"].name for r in runs]
-    return [
-        ", ".join(f"{k}={r['config'].get(k)}" for k in differ[:3]) + (" …" if len(differ) > 3 else "") for r in runs
-    ]
+    return run_labels([r["config"] for r in runs], [r["folder"].name for r in runs])
+
+
+def run_units(runs: list[dict[str, Any]]) -> tuple[str, str]:
+    """(output unit, input unit) of the runs' plants (``rad``, ``N·m`` for the arm)."""
+    return plant_units([str(r["config"].get("plant.type", "arm")) for r in runs])
 
 
 def _table_files(out: Path, stem: str, columns: list[str], rows: list[dict[str, Any]]) -> list[Path]:
@@ -125,9 +125,9 @@ def compare_runs(runs: list[dict[str, Any]], out: Path, by: str | None, rerun: s
     with_series = [(n, r["series"]) for n, r in zip(names, runs) if r["series"]][:MAX_RUNS_OVERLAID]
     if with_series:
         if have_matplotlib():
-            from fuzzy_mujoco.study.figures import overlay_figure
+            from fuzzy_mujoco.study.overlay import overlay_figure
 
-            written += overlay_figure(with_series, out)
+            written += overlay_figure(with_series, out, run_units(runs))
         if rerun == "save":
             written.append(save_rrd(with_series, out / "compare.rrd"))
     return written
@@ -161,12 +161,53 @@ def save_rrd(runs: list[tuple[str, Mapping[str, np.ndarray]]], path: Path) -> Pa
 
 def _sweep_spec(folder: Path) -> dict[str, Any]:
     spec = yaml.safe_load((folder / SPEC_NAME).read_text()) if (folder / SPEC_NAME).is_file() else {}
+    spec = spec if isinstance(spec, dict) else {}
     grid = spec.get("grid") or {}
     grid_keys = []
     for k, v in grid.items():  # in the order of the axes; a zip block is one axis, named by its first key
-        grid_keys += [next(iter(b)) for b in v] if k == "zip" else [k]
+        if k != "zip":
+            grid_keys.append(k)
+            continue
+        blocks = v if isinstance(v, list) else [v]
+        grid_keys += [next(iter(b)) for b in blocks if isinstance(b, dict) and b]
     sampled = [k for k in (spec.get("samples") or {}) if k not in ("n", "seed")]
-    return {"grid": grid_keys, "sampled": sampled, "n": (spec.get("samples") or {}).get("n", 1)}
+    return {"grid": grid_keys, "sampled": sampled, "n": (spec.get("samples") or {}).get("n", 1), "spec": spec}
+
+
+def sweep_context(spec: Mapping[str, Any], table: list[dict[str, Any]]) -> Any:
+    """The words of a sweep's figures: units, plant and controller of its base config(s), the tolerance."""
+    from fuzzy_mujoco.study.figures import Context
+
+    refs = [spec["base"]] if isinstance(spec.get("base"), str) else []
+    refs += [b for b in ((spec.get("grid") or {}).get("base") or []) if isinstance(b, str)]
+    cfgs = [c for c in (_base_config(spec, ref) for ref in dict.fromkeys(refs or [None])) if c is not None]
+    plants = [str(c["plant"]["type"]) for c in cfgs] or ["arm"]
+    tols = {float(c["metrics"]["tracking_tolerance"]) for c in cfgs if "metrics" in c}
+    column = {str(r.get("tracking_tolerance")) for r in table} - {"None", ""}
+    if len(column) == 1:
+        tols = {float(column.pop())}
+    return Context(
+        units=plant_units(plants),
+        plant=plants[0],
+        controller=str(cfgs[0]["controller"]["type"]) if cfgs else "direct",
+        tolerance=next(iter(tols)) if len(tols) == 1 else None,
+    )
+
+
+def _base_config(spec: Mapping[str, Any], ref: str | None) -> dict[str, Any] | None:
+    """The resolved base config ``ref`` of a stored spec (with its overrides); None when it cannot be read."""
+    import contextlib
+    import warnings
+
+    from fuzzy_mujoco.api.configs import load_config
+
+    trees = spec.get("bases") or {}
+    with contextlib.suppress(FuzzyMujocoError), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        tree = trees.get(ref) if isinstance(trees, dict) and ref is not None else None
+        overrides = [o for o in (spec.get("overrides") or []) if isinstance(o, str)]
+        return load_config(tree if isinstance(tree, dict) else ref, overrides)
+    return None
 
 
 def point_rows(table: list[dict[str, Any]], grid: list[str], metric: str) -> list[dict[str, Any]]:
@@ -216,7 +257,7 @@ def compare_sweep(folder: Path, out: Path, by: str | None, metric: str) -> list[
     if have_matplotlib():
         from fuzzy_mujoco.study.figures import sweep_figures
 
-        written += sweep_figures(table, grid, info["sampled"], metric, out, stem)
+        written += sweep_figures(table, grid, info["sampled"], metric, out, stem, sweep_context(info["spec"], table))
     return written
 
 
