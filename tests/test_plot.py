@@ -79,7 +79,7 @@ def test_every_y_axis_of_the_arm_names_its_unit():
     assert "$u$ (N·m)" in labels and r"$\|\theta\|$ (N·m)" in labels and "$y_1$ (rad)" in labels
     assert r"$N(\zeta)$ (–)" in labels and r"$\zeta$ (–)" in labels
     # every strip has a labelled axis (the rest-of-run axis of a split strip shares its label's unit)
-    assert all(ax.get_ylabel() for ax in fig.axes if ax.get_gid() in ("transient", "full"))
+    assert all(ax.get_ylabel() for ax in fig.axes if ax.get_gid() in ("zoom", "full"))
     assert all("(" in lab and lab.endswith(")") for lab in labels)
 
 
@@ -129,24 +129,60 @@ def test_e_and_e_dot_are_on_separate_axes():
     assert e_ax[0].get_ylim() != ed_ax[0].get_ylim()
 
 
-def test_the_rest_of_the_run_starts_at_2_s_on_a_scale_the_kick_does_not_flatten():
+def test_each_strip_is_one_continuous_axis_over_the_run_with_a_zoom_on_the_first_2_s():
+    s = fake_series()
+    fig = plotting.make_figure(s)
+    run = [ax for ax in fig.axes if ax.get_gid() == "run"]
+    zoom = [ax for ax in fig.axes if ax.get_gid() == "zoom"]
+    assert len(run) == len(zoom) == 2 * 2 + 4  # two strips in (a), (b); one in (c)-(f)
+    t0, t1 = s["t"][0], s["t"][-1]
+    for ax in run:  # the whole run, from just before t0 (a value at t0 clears the spine) to the end
+        lo, hi = ax.get_xlim()
+        assert lo < t0 and hi == pytest.approx(t1)
+        assert all(line.get_xdata()[0] == t0 for line in ax.get_lines() if line.get_label().startswith("$"))
+    for ax in zoom:
+        lo, hi = ax.get_xlim()
+        assert lo < t0 and hi == plotting.ZOOM_FROM == 2.0
+    u_run = next(ax for ax in run if "u_1" in str(ax.get_legend_handles_labels()))
+    u_zoom = next(ax for ax in zoom if ax.get_ylabel() == "$u$ (N·m)")
+    assert u_zoom.get_ylim()[1] >= 68.0  # the kick, drawn from its own sample (not a bin mean), is in the zoom
+    u1 = next(line for line in u_zoom.get_lines() if line.get_label() == "$u_1$")
+    assert u1.get_ydata()[0] == pytest.approx(68.0)
+    assert u_run.get_ylim()[1] < 20.0  # and does not set the whole run's scale (|u| ≤ 15 after 2 s)...
+    notes = [t.get_text() for t in u_run.texts]  # ...which says what it leaves off scale and marks it
+    assert any(n.startswith("off scale before t = 2 s: up to 68") for n in notes), notes
+    assert any(line.get_marker() == "^" for line in u_run.get_lines())
+
+
+def test_a_whole_run_axis_keeps_its_full_scale_when_nothing_dwarfs_it():
+    s = fake_series()
+    s["u"] = np.c_[np.sin(s["t"]), np.cos(s["t"])]  # no kick
+    fig = plotting.make_figure(s)
+    u_run = next(ax for ax in fig.axes if ax.get_gid() == "run" and "u_1" in str(ax.get_legend_handles_labels()))
+    assert not u_run.texts and u_run.get_ylim()[1] >= 1.0
+
+
+def test_a_colour_means_one_output_in_the_whole_figure():
     fig = plotting.make_figure(fake_series())
-    rest = [ax for ax in fig.axes if ax.get_gid() == "rest"]
-    transient = [ax for ax in fig.axes if ax.get_gid() == "transient"]
-    assert len(rest) == len(transient) == 2 * 2 + 4  # two strips in (a), (b); one in (c)-(f)
-    assert all(ax.get_xlim()[0] == plotting.ZOOM_FROM == 2.0 for ax in rest)
-    assert all(ax.get_xlim() == (0.0, 2.0) for ax in transient)
-    u_rest = next(ax for ax in rest if ax.get_ylabel() == "" and "u_1" in str(ax.get_legend_handles_labels()))
-    u_kick = next(ax for ax in transient if ax.get_ylabel() == "$u$ (N·m)")
-    assert u_kick.get_ylim()[1] >= 68.0  # the kick is on the transient axis
-    assert u_rest.get_ylim()[1] < 20.0  # and does not set the scale of the rest (|u| ≤ 15 there)
+    by_label = {}
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            by_label.setdefault(line.get_label(), set()).add(line.get_color())
+    e1 = {line.get_color() for ax in fig.axes if ax.get_ylabel() in ("$e_1$ (rad)", r"$\dot e_1$ (rad/s)")
+          for line in ax.get_lines()[:1]}
+    e2 = {line.get_color() for ax in fig.axes if ax.get_ylabel() in ("$e_2$ (rad)", r"$\dot e_2$ (rad/s)")
+          for line in ax.get_lines()[:1]}
+    assert e1 == by_label["$u_1$"] == by_label[r"$\|\theta_1\|$"] == by_label["$y_1$"] == {plot_lines.BLUE}
+    assert e2 == by_label["$u_2$"] == by_label[r"$\|\theta_2\|$"] == by_label["$y_2$"] == {plot_lines.VERMILLION}
+    nz = [ax for ax in fig.axes if ax.get_ylabel() in (r"$N(\zeta)$ (–)", r"$\zeta$ (–)")]
+    assert nz and all(ax.get_lines()[0].get_color() == "k" for ax in nz)  # of no one output: black
 
 
 def test_short_runs_are_not_split():
     fig = plotting.make_figure(fake_series(n=240))  # 2.39 s < SPLIT_MIN_DURATION
     assert {ax.get_gid() for ax in fig.axes} == {"full"}
-    fig = plotting.make_figure(fake_series(n=300))  # 2.99 s: the rest of the run is 2-2.99 s
-    assert {ax.get_xlim()[0] for ax in fig.axes if ax.get_gid() == "rest"} == {2.0}
+    fig = plotting.make_figure(fake_series(n=300))  # 2.99 s: a zoom on 0-2 s beside the whole 2.99 s
+    assert {ax.get_xlim()[1] for ax in fig.axes if ax.get_gid() == "zoom"} == {2.0}
 
 
 def test_legends_sit_above_the_data():
@@ -160,16 +196,17 @@ def test_legends_sit_above_the_data():
 
 def test_u1_and_u2_keep_the_paper_styles_and_a_chattering_u_becomes_a_band():
     fig = plotting.make_figure(fake_series(n=20_000, dt=0.001, chatter=True))
-    u_rest = next(ax for ax in fig.axes if ax.get_gid() == "rest" and "u_1" in str(ax.get_legend_handles_labels()))
+    u_rest = next(ax for ax in fig.axes if ax.get_gid() == "run" and "u_1" in str(ax.get_legend_handles_labels()))
     lines = {line.get_label(): line for line in u_rest.get_lines()}
     u1, u2 = lines["$u_1$"], lines["$u_2$"]
     assert u1.get_linestyle() == ":" and u2.get_linestyle() == "-"  # the paper: u1 dotted, u2 solid
     assert u1.get_color() != u2.get_color()
-    assert len(u2.get_xdata()) <= plot_axes.BINS["rest"] + 1  # decimated: 18 000 samples, one point per bin
+    assert len(u2.get_xdata()) <= plot_axes.BINS["run"] + 1  # decimated: 20 000 samples, one point per bin
     # u2's min-max band is filled, u1's outlined (two thin edges in u1's colour), so overlaps stay apart
     assert len(u_rest.collections) == 1 and tuple(u_rest.collections[0].get_facecolor()[0][:3]) == \
         matplotlib.colors.to_rgb(u2.get_color())
-    edges = [ln for ln in u_rest.get_lines() if ln.get_color() == u1.get_color() and ln is not u1]
+    edges = [ln for ln in u_rest.get_lines() if ln.get_color() == u1.get_color() and ln is not u1
+             and ln.get_marker() in ("None", "", None)]  # not the off-scale mark of the kick
     assert len(edges) == 2 and all(ln.get_linewidth() < u1.get_linewidth() for ln in edges)
 
 
@@ -198,7 +235,7 @@ def test_a_torque_limit_is_drawn_on_the_input_panel():
 
 
 def test_a_diverging_tail_gets_a_symlog_axis_and_an_ordinary_run_does_not():
-    for n, kind in ((200, "full"), (400, "rest")):  # one axis (2 s), or split (4 s): the tail is on the right
+    for n, kind in ((200, "full"), (400, "run")):  # one axis (2 s), or zoom + whole run (4 s)
         s = fake_series(n=n, nussbaum=False)
         s["u"][-5:] *= 1e5
         fig = plotting.make_figure(s, end_mark=True)

@@ -1,8 +1,9 @@
 """Lines of a figure: the paper's line styles in colour, and a min/max envelope for chattering signals.
 
-The paper draws the first signal of each panel dotted (e1, u1, ‖θ1‖) and the second solid (ė1, u2,
-‖θ2‖). Here the dotted one is also blue and the solid one vermillion (Okabe-Ito, readable by
-colour-blind readers), so a panel reads the same printed in grey or on screen.
+A colour means one thing in the whole figure: the output (link) a signal belongs to, blue for output
+1 and vermillion for output 2 (Okabe-Ito, readable by colour-blind readers); black for a signal of no
+one output (N(ζ), ζ). Where two outputs share an axis (u, ‖θ‖) output 1 is also dotted and output 2
+solid, as the paper draws them, so the panel reads the same printed in grey.
 
 A sliding-mode term (K0 Sign(S), controller 3 especially) makes u switch at the step rate: drawn sample
 by sample, 10^5 points fill the panel with ink and u1 hides u2. Each series is cut into bins of equal
@@ -23,6 +24,17 @@ FIRST: dict[str, Any] = {"color": BLUE, "ls": ":", "lw": 1.6, "band": "edges"}
 """The paper's dotted line (e_i, u1, ‖θ1‖); its min-max band is outlined, not filled."""
 SECOND: dict[str, Any] = {"color": VERMILLION, "ls": "-", "lw": 1.1, "band": "fill"}
 """The paper's solid line (ė_i, u2, ‖θ2‖, N(ζ), ζ); its min-max band is filled."""
+OUTPUT_COLOURS = (BLUE, VERMILLION)
+SCALAR: dict[str, Any] = {"color": "k", "ls": "-", "lw": 1.1, "band": "fill"}
+"""A signal of no one output (N(ζ), ζ)."""
+
+
+def output_style(i: int) -> dict[str, Any]:
+    """Output ``i``'s colour, solid, band filled (a signal alone on its axis, e.g. e_i or ė_i)."""
+    colour = OUTPUT_COLOURS[i] if i < len(OUTPUT_COLOURS) else f"C{i}"
+    return {"color": colour, "ls": "-", "lw": 1.1, "band": "fill"}
+
+
 REFERENCE: dict[str, Any] = {"color": "k", "ls": "--", "lw": 0.9}
 """The reference y_d, under the output it is tracked by."""
 BAND_ALPHA = 0.18
@@ -66,6 +78,9 @@ def envelope(t: np.ndarray, y: np.ndarray, bins: int) -> tuple[np.ndarray, np.nd
 def draw(ax: Any, t: np.ndarray, y: np.ndarray, style: dict[str, Any], label: str | None, bins: int) -> None:
     """Draw ``y(t)`` on ``ax``: band + mean line when long, markers when very short."""
     tm, lo, mean, hi = envelope(t, y, bins)
+    if 0 < tm.size < t.size:  # the line starts at the first sample itself: a kick at t0 is not averaged away
+        y0 = finite(y[:1])
+        tm, lo, mean, hi = (np.concatenate([a, b]) for a, b in ((t[:1], tm), (y0, lo), (y0, mean), (y0, hi)))
     kw = dict(style)
     band = kw.pop("band", "fill")
     if t.size < MARKERS_BELOW:

@@ -103,7 +103,7 @@ def build_panels(
     if "y" in series and "yd" in series:
         y, yd = _columns(series["y"], n), _columns(series["yd"], n)
         for i in range(p):
-            style = {"color": (pl.BLUE, pl.VERMILLION)[i % 2], "ls": "-", "lw": 1.4}
+            style = {**pl.output_style(i), "lw": 1.4}
             panels.append(
                 Panel(
                     f"{who[i]}: output and reference",
@@ -122,8 +122,8 @@ def build_panels(
             Panel(
                 f"tracking errors of {who[i]}",
                 [
-                    Strip(f"$e_{i + 1}$ ({out_u[i]})", [Line(e[:, i], pl.FIRST)]),
-                    Strip(rf"$\dot e_{i + 1}$ ({ptx.rate_unit(out_u[i])})", [Line(ed[:, i], pl.SECOND)]),
+                    Strip(f"$e_{i + 1}$ ({out_u[i]})", [Line(e[:, i], pl.output_style(i))]),
+                    Strip(rf"$\dot e_{i + 1}$ ({ptx.rate_unit(out_u[i])})", [Line(ed[:, i], pl.output_style(i))]),
                 ],
             )
         )
@@ -147,12 +147,12 @@ def build_panels(
         lettered.append(
             Panel(
                 r"evolution of $N(\zeta)$",
-                [Strip(r"$N(\zeta)$ (–)", [Line(_columns(series["N"], n)[:, 0], pl.SECOND)])],
+                [Strip(r"$N(\zeta)$ (–)", [Line(_columns(series["N"], n)[:, 0], pl.SCALAR)])],
             )
         )
         lettered.append(
             Panel(
-                r"evolution of $\zeta$", [Strip(r"$\zeta$ (–)", [Line(_columns(series["zeta"], n)[:, 0], pl.SECOND)])]
+                r"evolution of $\zeta$", [Strip(r"$\zeta$ (–)", [Line(_columns(series["zeta"], n)[:, 0], pl.SCALAR)])]
             )
         )
     for k, panel in enumerate(lettered):

@@ -6,9 +6,12 @@ axis), (c) u1 (dotted) and u2 (solid), (d) ‖θ1‖ (dotted) and ‖θ2‖ (sol
 (when the run recorded ``zeta`` and ``N``) (e) N(ζ) and (f) ζ.
 
 The first 2 s of the paper's runs hold a kick (u of tens of N·m) that, on one linear axis, flattens the
-rest of the run (|u| ≤ 15 N·m after t = 2 s). Each lettered panel of a run of 2.5 s or more is
-therefore split: t ∈ [0, 2] s on a narrow axis with its scale on the left, t ≥ 2 s on a wide axis with
-its own scale on the right. Every y axis names its quantity and unit (the plant's ``OUTPUT_UNITS`` /
+rest of the run (|u| ≤ 15 N·m after t = 2 s). Each strip of a lettered panel of a run of 2.5 s or more
+therefore has a narrow zoom on t ∈ [0, 2] s (scale on the left) beside one continuous axis over the
+whole run (scale on the right), which is scaled to t ≥ 2 s only when the kick dwarfs the rest, and
+then says so and marks where the curve leaves the axis (:mod:`~fuzzy_mujoco.viz.plot_axes`). A colour
+means one output in the whole figure (blue output 1, vermillion output 2, black neither).
+Every y axis names its quantity and unit (the plant's ``OUTPUT_UNITS`` /
 ``INPUT_UNITS``, see :mod:`fuzzy_mujoco.viz.plot_text`); legends sit above the axes, never on the
 data; the title states the experiment, how the run ended, and the config keys that differ from the
 nearest packaged config. matplotlib is an optional extra: ``pip install fuzzy-mujoco[plot]``.
@@ -48,9 +51,9 @@ DPI = 100
 FIGURE_NAME = "figure"
 """``figure.png`` and ``figure.pdf`` in the output folder."""
 ZOOM_FROM = 2.0
-"""s: split point of each lettered panel (the kick before, the rest of the run after)."""
+"""s: end of the zoom on the transient beside each whole-run axis."""
 SPLIT_MIN_DURATION = 2.5
-"""s: runs shorter than this are drawn on one axis per strip (too little "rest of the run" to show)."""
+"""s: runs shorter than this are drawn on one axis per strip, without a zoom."""
 FORMATS = (".png", ".pdf", ".svg")
 """File name endings ``--out`` takes as one figure file; anything else names a folder."""
 MAX_NPZ_BYTES = 4 << 30
@@ -116,7 +119,7 @@ def make_figure(
     plant_type
         ``plant.type``: names the panels (links of the arm) and picks the units.
     end_mark
-        Mark the last sample on every rest-of-run axis (a diverged or interrupted run).
+        Mark the last sample on every whole-run axis (a diverged or interrupted run).
     u_limit
         ``sim.torque_limit`` (one per input, or None): drawn as ±limit lines on the input panel.
     """
