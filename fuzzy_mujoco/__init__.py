@@ -21,50 +21,61 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
     from fuzzy_mujoco.api import (
         ConfigInfo,
         ConfigLike,
+        ConfigWarning,
         OverridesLike,
         RerunOptions,
         RunResult,
+        SweepResult,
         UnsuitableEnvironment,
         controllers,
         list_configs,
+        list_studies,
         load_config,
         load_run,
         plants,
         run,
+        sweep,
     )
     from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
-    from fuzzy_mujoco.study import compare, load_sweep, sweep
+    from fuzzy_mujoco.study import compare, load_sweep
 
 _API = (
     "ConfigInfo",
     "ConfigLike",
+    "ConfigWarning",
     "OverridesLike",
     "RerunOptions",
     "RunResult",
+    "SweepResult",
     "UnsuitableEnvironment",
     "controllers",
     "list_configs",
+    "list_studies",
     "load_config",
     "load_run",
     "plants",
     "run",
+    "sweep",
 )
 _ERRORS = ("ConfigError", "FuzzyMujocoError")
-_STUDY = ("compare", "load_sweep", "sweep")
+_STUDY = ("compare", "load_sweep")
 
 __all__ = [
     "ConfigError",
     "ConfigInfo",
     "ConfigLike",
+    "ConfigWarning",
     "FuzzyMujocoError",
     "OverridesLike",
     "RerunOptions",
     "RunResult",
+    "SweepResult",
     "UnsuitableEnvironment",
     "__version__",
     "compare",
     "controllers",
     "list_configs",
+    "list_studies",
     "load_config",
     "load_run",
     "load_sweep",
@@ -114,8 +125,9 @@ def __getattr__(name: str) -> Any:
         value = getattr(importlib.import_module("fuzzy_mujoco.api"), name)
     elif name in _ERRORS:
         value = getattr(importlib.import_module("fuzzy_mujoco.errors"), name)
-    elif name in _STUDY:
-        value = getattr(importlib.import_module("fuzzy_mujoco.study"), name)
+    elif name in _STUDY:  # their errors speak the API's words too (out=, by=)
+        words = importlib.import_module("fuzzy_mujoco.api.words")
+        value = words.speaks_api(getattr(importlib.import_module("fuzzy_mujoco.study"), name))
     else:
         raise AttributeError(f"module 'fuzzy_mujoco' has no attribute {name!r}")
     globals()[name] = value

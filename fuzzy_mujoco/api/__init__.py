@@ -13,13 +13,25 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from fuzzy_mujoco.api import configs as _configs
+from fuzzy_mujoco.api import running as _running
+from fuzzy_mujoco.api import sweeping as _sweeping
 from fuzzy_mujoco.api.catalog import ConfigInfo, controllers, list_configs, plants
-from fuzzy_mujoco.api.configs import ConfigLike, OverridesLike, load_config
-from fuzzy_mujoco.api.running import RerunOptions, run
+from fuzzy_mujoco.api.configs import ConfigLike, OverridesLike, list_studies
+from fuzzy_mujoco.api.running import RerunOptions
+from fuzzy_mujoco.api.sweeping import SweepResult
 from fuzzy_mujoco.api.viewer import UnsuitableEnvironment
+from fuzzy_mujoco.api.words import speaks_api
+from fuzzy_mujoco.config.loader import ConfigWarning
 from fuzzy_mujoco.io.result import RunResult
 
+# errors raised through these speak the API's words (overrides=, out=), not the CLI's (--set, --out)
+run = speaks_api(_running.run)
+load_config = speaks_api(_configs.load_config)
+sweep = speaks_api(_sweeping.sweep)
 
+
+@speaks_api
 def load_run(path: str | Path) -> RunResult:
     """A run folder read back: its resolved config, metrics and time series.
 
@@ -60,14 +72,18 @@ def load_run(path: str | Path) -> RunResult:
 __all__ = [
     "ConfigInfo",
     "ConfigLike",
+    "ConfigWarning",
     "OverridesLike",
     "RerunOptions",
     "RunResult",
+    "SweepResult",
     "UnsuitableEnvironment",
     "controllers",
     "list_configs",
+    "list_studies",
     "load_config",
     "load_run",
     "plants",
     "run",
+    "sweep",
 ]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import os
+import sys
 import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any, Union
@@ -124,6 +125,39 @@ def load(config: ConfigLike = None, overrides: OverridesLike = None) -> tuple[di
     return cfg, found
 
 
+PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def warn_config(found: Sequence[str]) -> None:
+    """Send config warnings through :mod:`warnings` as ``ConfigWarning``, attributed to the caller's line
+    (the first frame outside this package, so a filter on the user's module applies)."""
+    from fuzzy_mujoco.config.loader import ConfigWarning
+
+    level, frame = 2, sys._getframe(1)  # stacklevel 2 is the caller of warn_config
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(PACKAGE_DIR + os.sep):
+        level, frame = level + 1, frame.f_back  # type: ignore[assignment]
+    for text in found:
+        warnings.warn(text, ConfigWarning, stacklevel=level)
+
+
+def list_studies() -> list[tuple[str, str]]:
+    """(name, description) of the packaged sweep specs, e.g. ``("studies/timestep", "the six ...")``.
+
+    A name works as ``fm.sweep(name)`` and ``fuzzy-mujoco sweep NAME`` from any folder.
+    """
+    from fuzzy_mujoco.api.catalog import CONFIGS_DIR
+
+    out = []
+    for path in sorted((CONFIGS_DIR / "studies").glob("*.yaml")):
+        try:
+            raw = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+        except (OSError, yaml.YAMLError):
+            raw = {}
+        desc = raw.get("description", "") if isinstance(raw, dict) else ""
+        out.append((f"studies/{path.stem}", str(desc)))
+    return out
+
+
 def load_config(config: ConfigLike = None, overrides: OverridesLike = None) -> dict[str, Any]:
     """The resolved config of a path, a packaged name, a dict or a loaded config, with overrides.
 
@@ -145,5 +179,12 @@ def load_config(config: ConfigLike = None, overrides: OverridesLike = None) -> d
     ------
     ConfigError
         One line naming the file, the key and what was expected.
+
+    Warns
+    -----
+    ConfigWarning
+        A config that runs but probably not as meant (a step above the controller's stable one).
     """
-    return load(config, overrides)[0]
+    cfg, found = load(config, overrides)
+    warn_config(found)
+    return cfg

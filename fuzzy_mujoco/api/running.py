@@ -25,6 +25,7 @@ from fuzzy_mujoco.api.configs import (
     load,
     override_keys,
     override_strings,
+    warn_config,
 )
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, one_line
 from fuzzy_mujoco.io.result import RunResult
@@ -290,8 +291,10 @@ def run(
     folder = None
     try:
         prep = prepare(config, overrides, opts, notice)
-        for w in prep.warnings:
-            if notice is not None:
+        if notice is None:  # no one to tell: Python's warnings, as ConfigWarning
+            warn_config(prep.warnings)
+        else:
+            for w in prep.warnings:
                 notice(f"warning: {w}")
         exp = build_experiment(prep.cfg)
         if out is not None or runs_root is not None:

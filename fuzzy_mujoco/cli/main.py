@@ -113,7 +113,10 @@ def _parser() -> argparse.ArgumentParser:
     val.add_argument(
         "--set", dest="sets", action="append", default=[], metavar="KEY=VALUE", help="override a dotted key, as for run"
     )
-    sub.add_parser("configs", help="list the packaged experiments (paper figure, plant, controller, timestep)")
+    cfgs = sub.add_parser("configs", help="list the packaged experiments (paper figure, plant, controller, timestep)")
+    cfgs.add_argument(
+        "--studies", action="store_true", help="list the packaged sweep specs instead (fuzzy-mujoco sweep NAME)"
+    )
     sub.add_parser("controllers", help="list the available controllers")
     add_inspect_parsers(sub)
     add_study_parsers(sub)
@@ -276,6 +279,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         _print_profile(result, profiler)
     if not args.quiet:
         print(summary_line(result))
+    elif result.run_dir is not None:  # quiet still says where the run went (a script reads it)
+        print(result.run_dir)
     return STATUS_EXIT[result.status]
 
 
@@ -313,12 +318,46 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_configs(args: argparse.Namespace) -> int:
-    """``fuzzy-mujoco configs``: one line per packaged experiment."""
-    from fuzzy_mujoco.api import list_configs
+    """``fuzzy-mujoco configs``: one line per packaged experiment (``--studies``: per packaged sweep spec)."""
+    from fuzzy_mujoco.api import list_configs, list_studies
 
+    if getattr(args, "studies", False):
+        studies = list_studies()
+        width = max((len(n) for n, _ in studies), default=0)
+        for name, desc in studies:
+            print(f"{name:<{width}}  {desc}".rstrip())
+        return EXIT_OK
     for info in list_configs():
         print(info.line())
     return EXIT_OK
+
+
+def split_value_hint(argv: Sequence[str]) -> str | None:
+    """A hint when a ``--set`` value was cut at a space by the shell (``--set k=[0.5, 0.5]``), else None.
+
+    The cut shows as brackets or braces that do not close; the hint quotes the value put back together.
+    """
+    for i, arg in enumerate(argv[:-1]):
+        if arg != "--set" or "=" not in argv[i + 1]:
+            continue
+        value = argv[i + 1]
+        if _balance(value) <= 0:
+            continue
+        parts, j = [value], i + 2
+        while j < len(argv) and _balance(" ".join(parts)) > 0 and not argv[j].startswith("--"):
+            parts.append(argv[j])
+            j += 1
+        joined = " ".join(parts)
+        fix = f"--set '{joined}'" if _balance(joined) == 0 else f"--set '{value} ...'"
+        return (
+            f"--set {value}: the value does not close its brackets; the shell split it at a space. "
+            f"Quote it: {fix} (or write it without spaces)"
+        )
+    return None
+
+
+def _balance(text: str) -> int:
+    return text.count("[") - text.count("]") + text.count("{") - text.count("}")
 
 
 def cmd_controllers(args: argparse.Namespace) -> int:
@@ -342,8 +381,13 @@ def _handlers() -> dict[str, Callable[[argparse.Namespace], int]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``fuzzy-mujoco`` console script; returns the exit code (:data:`EXIT_CODES`)."""
+    from fuzzy_mujoco.api.words import cli_words
     from fuzzy_mujoco.errors import FuzzyMujocoError, one_line
 
+    hint = split_value_hint(list(sys.argv[1:] if argv is None else argv))
+    if hint is not None:
+        print(f"fuzzy-mujoco: error: {one_line(hint)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         args = _parser().parse_args(argv)
     except SystemExit as exc:  # --help, --version and argparse errors
@@ -352,7 +396,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         _parser().print_help()
         return EXIT_BAD_INPUT
     try:
-        return _handlers()[args.command](args)
+        with cli_words():  # errors keep the flags' names (--set, --out), not the API's
+            return _handlers()[args.command](args)
     except FuzzyMujocoError as exc:
         from fuzzy_mujoco.api.viewer import UnsuitableEnvironment
 

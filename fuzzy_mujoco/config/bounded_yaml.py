@@ -78,13 +78,38 @@ def parse_yaml(text: str, source: str, key: str | None = None) -> Any:
             loader.dispose()
 
 
+def packaged_hint(path: Path) -> str:
+    """``"; the packaged study studies/timestep has that name: ..."`` when a packaged file is called so.
+
+    A packaged name works from any folder; a path into the source tree only from the repository's root.
+    """
+    from fuzzy_mujoco.io.resources import config_path
+
+    try:
+        root = config_path("paper/ex1_controller1.yaml").parent.parent
+    except Exception:  # noqa: BLE001  # nosec B110  # no packaged configs: no hint
+        return ""
+    name = path.name if path.suffix in (".yaml", ".yml") else path.name + ".yaml"
+    for folder, what, lister in (
+        ("studies", "study", "fuzzy-mujoco configs --studies"),
+        ("paper", "experiment", "fuzzy-mujoco configs"),
+        ("robust", "experiment", "fuzzy-mujoco configs"),
+    ):
+        if (root / folder / name).is_file():
+            packaged = f"{folder}/{Path(name).stem}"
+            return (
+                f"; the packaged {what} {packaged} has that name: use {packaged} (from any folder; {lister} lists them)"
+            )
+    return ""
+
+
 def read_yaml(path: str | Path) -> dict[str, Any]:
     """Read one YAML mapping from a file, bounded in size and expansion (see the module docstring)."""
     path = Path(path)
     src = str(path)
     if not path.exists():
         hint = f"; to override a key, write --set {src}" if "=" in src and not src.startswith("=") else ""
-        raise ConfigError(f"file not found{hint}", source=src)
+        raise ConfigError(f"file not found{hint or packaged_hint(path)}", source=src)
     if path.is_dir():
         raise ConfigError("is a folder, expected a YAML file", source=src)
     try:

@@ -337,6 +337,8 @@ def load_config(
         if exc.key and any(
             exc.key == k or exc.key.startswith((k + ".", k + "[")) or k.startswith(exc.key + ".") for k in set_keys
         ):
+            if exc.source not in (None, source, "--set"):  # a file the value names (reference.file): keep it
+                exc.message = f"{exc.message} (tried {exc.source})"
             exc.source = "--set"
             exc.args = (str(exc),)
         raise

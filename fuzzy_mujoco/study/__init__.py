@@ -6,11 +6,12 @@ from __future__ import annotations
 from typing import Any
 
 
-def sweep(spec: Any = None, **kwargs: Any) -> Any:
-    """Run a sweep and return its table (see :func:`fuzzy_mujoco.study.driver.sweep`)."""
-    from fuzzy_mujoco.study.driver import sweep as _sweep
+def sweep(spec: Any = None, overrides: Any = None, **kwargs: Any) -> Any:
+    """Run a sweep and return its :class:`~fuzzy_mujoco.api.sweeping.SweepResult` (see
+    :func:`fuzzy_mujoco.api.sweeping.sweep`, which is ``fuzzy_mujoco.sweep``)."""
+    from fuzzy_mujoco.api.sweeping import sweep as _sweep
 
-    return _sweep(spec, **kwargs)
+    return _sweep(spec, overrides, **kwargs)
 
 
 def load_sweep(folder: Any) -> Any:

@@ -223,6 +223,25 @@ def read_series(npz: Path) -> dict[str, np.ndarray]:
         raise FuzzyMujocoError(f"{npz}: cannot read: {exc}") from None
 
 
+def _missing_series(run_dir: Path) -> str:
+    """Why a folder has no ``timeseries.npz``, and what to do: a sweep folder, a run without series, or neither."""
+    npz = run_dir / "timeseries.npz"
+    if (run_dir / "results.csv").is_file():
+        runs = sorted(d.name for d in (run_dir / "runs").glob("*") if (d / "timeseries.npz").is_file())[:1]
+        one = f", or plot one of its runs: fuzzy-mujoco plot {run_dir / 'runs' / runs[0]}" if runs else ""
+        return f"{run_dir}: is a sweep folder, not a run; compare it: fuzzy-mujoco compare {run_dir}{one}"
+    if _series_off(run_dir):
+        return (
+            f"{npz}: holds no series: the run was made with output.timeseries: off; run it again with "
+            f"--set output.timeseries=full to plot it (its metrics.json has the metrics)"
+        )
+    return f"{npz}: missing; expected a run folder written by fuzzy-mujoco run"
+
+
+def _series_off(run_dir: Path) -> bool:
+    return ptx.config_value(ptx.read_config(run_dir), "output.timeseries", str) == "off"
+
+
 def plot_run(run_dir: str | Path, out_dir: str | Path | None = None, *, overwrite: bool = False) -> list[Path]:
     """Figures of a run folder (``timeseries.npz``; ``config.yaml`` and ``metrics.json`` for the title).
 
@@ -247,10 +266,12 @@ def plot_run(run_dir: str | Path, out_dir: str | Path | None = None, *, overwrit
         raise FuzzyMujocoError(f"{run_dir}: no such run folder")
     npz = run_dir / "timeseries.npz"
     if not npz.is_file():
-        raise FuzzyMujocoError(f"{npz}: missing; expected a run folder written by fuzzy-mujoco run")
+        raise FuzzyMujocoError(_missing_series(run_dir))
     paths, replace = output_paths(run_dir, out_dir, overwrite)
     _pyplot()  # the missing-matplotlib message before any work
     series = read_series(npz)
+    if "t" not in series and _series_off(run_dir):
+        raise FuzzyMujocoError(_missing_series(run_dir))
     check_series(series, str(npz))
     cfg, metrics = ptx.read_config(run_dir), ptx.read_metrics(run_dir)
     t = np.asarray(series["t"], float).reshape(-1)
