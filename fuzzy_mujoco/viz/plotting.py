@@ -6,9 +6,12 @@ axis), (c) u1 (dotted) and u2 (solid), (d) ‖θ1‖ (dotted) and ‖θ2‖ (sol
 (when the run recorded ``zeta`` and ``N``) (e) N(ζ) and (f) ζ.
 
 The first 2 s of the paper's runs hold a kick (u of tens of N·m) that, on one linear axis, flattens the
-rest of the run (|u| ≤ 15 N·m after t = 2 s). Each lettered panel of a run of 2.5 s or more is
-therefore split: t ∈ [0, 2] s on a narrow axis with its scale on the left, t ≥ 2 s on a wide axis with
-its own scale on the right. Every y axis names its quantity and unit (the plant's ``OUTPUT_UNITS`` /
+rest of the run (|u| ≤ 15 N·m after t = 2 s). Each strip of a lettered panel of a run of 2.5 s or more
+therefore has a narrow zoom on t ∈ [0, 2] s (scale on the left) beside one continuous axis over the
+whole run (scale on the right), which is scaled to t ≥ 2 s only when the kick dwarfs the rest, and
+then says so and marks where the curve leaves the axis (:mod:`~fuzzy_mujoco.viz.plot_axes`). A colour
+means one output in the whole figure (blue output 1, vermillion output 2, black neither).
+Every y axis names its quantity and unit (the plant's ``OUTPUT_UNITS`` /
 ``INPUT_UNITS``, see :mod:`fuzzy_mujoco.viz.plot_text`); legends sit above the axes, never on the
 data; the title states the experiment, how the run ended, and the config keys that differ from the
 nearest packaged config. matplotlib is an optional extra: ``pip install fuzzy-mujoco[plot]``.
@@ -47,9 +50,9 @@ DPI = 100
 FIGURE_NAME = "figure"
 """``figure.png`` and ``figure.pdf`` in the output folder."""
 ZOOM_FROM = 2.0
-"""s: split point of each lettered panel (the kick before, the rest of the run after)."""
+"""s: end of the zoom on the transient beside each whole-run axis."""
 SPLIT_MIN_DURATION = 2.5
-"""s: runs shorter than this are drawn on one axis per strip (too little "rest of the run" to show)."""
+"""s: runs shorter than this are drawn on one axis per strip, without a zoom."""
 FORMATS = (".png", ".pdf", ".svg")
 """File name endings ``--out`` takes as one figure file; anything else names a folder."""
 MAX_NPZ_BYTES = 4 << 30
@@ -115,7 +118,7 @@ def make_figure(
     plant_type
         ``plant.type``: names the panels (links of the arm) and picks the units.
     end_mark
-        Mark the last sample on every rest-of-run axis (a diverged or interrupted run).
+        Mark the last sample on every whole-run axis (a diverged or interrupted run).
     u_limit
         ``sim.torque_limit`` (one per input, or None): drawn as ±limit lines on the input panel.
     """
@@ -212,6 +215,25 @@ def read_series(npz: Path) -> dict[str, np.ndarray]:
     return read_series_file(npz, KEYS, MAX_NPZ_BYTES)
 
 
+def _missing_series(run_dir: Path) -> str:
+    """Why a folder has no ``timeseries.npz``, and what to do: a sweep folder, a run without series, or neither."""
+    npz = run_dir / "timeseries.npz"
+    if (run_dir / "results.csv").is_file():
+        runs = sorted(d.name for d in (run_dir / "runs").glob("*") if (d / "timeseries.npz").is_file())[:1]
+        one = f", or plot one of its runs: fuzzy-mujoco plot {run_dir / 'runs' / runs[0]}" if runs else ""
+        return f"{run_dir}: is a sweep folder, not a run; compare it: fuzzy-mujoco compare {run_dir}{one}"
+    if _series_off(run_dir):
+        return (
+            f"{npz}: holds no series: the run was made with output.timeseries: off; run it again with "
+            f"--set output.timeseries=full to plot it (its metrics.json has the metrics)"
+        )
+    return f"{npz}: missing; expected a run folder written by fuzzy-mujoco run"
+
+
+def _series_off(run_dir: Path) -> bool:
+    return ptx.config_value(ptx.read_config(run_dir), "output.timeseries", str) == "off"
+
+
 def plot_run(run_dir: str | Path, out_dir: str | Path | None = None, *, overwrite: bool = False) -> list[Path]:
     """Figures of a run folder (``timeseries.npz``; ``config.yaml`` and ``metrics.json`` for the title).
 
@@ -236,10 +258,12 @@ def plot_run(run_dir: str | Path, out_dir: str | Path | None = None, *, overwrit
         raise FuzzyMujocoError(f"{run_dir}: no such run folder")
     npz = run_dir / "timeseries.npz"
     if not npz.is_file():
-        raise FuzzyMujocoError(f"{npz}: missing; expected a run folder written by fuzzy-mujoco run")
+        raise FuzzyMujocoError(_missing_series(run_dir))
     paths, replace = output_paths(run_dir, out_dir, overwrite)
     _pyplot()  # the missing-matplotlib message before any work
     series = read_series(npz)
+    if "t" not in series and _series_off(run_dir):
+        raise FuzzyMujocoError(_missing_series(run_dir))
     check_series(series, str(npz))
     cfg, metrics = ptx.read_config(run_dir), ptx.read_metrics(run_dir)
     t = np.asarray(series["t"], float).reshape(-1)
