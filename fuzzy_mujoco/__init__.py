@@ -37,7 +37,7 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         sweep,
     )
     from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
-    from fuzzy_mujoco.study import benchmark, compare, load_sweep
+    from fuzzy_mujoco.study import benchmark, compare, load_sweep  # type: ignore[no-redef]  # mypy sees the submodule too
 
 _API = (
     "ConfigInfo",

@@ -19,7 +19,7 @@ def _plt() -> Any:
 
 
 def _save(fig: Any, path: Path) -> Path:
-    from fuzzy_mujoco.study.figures import _save as save_
+    from fuzzy_mujoco.study.figures import save as save_
 
     return save_(fig, path)
 
