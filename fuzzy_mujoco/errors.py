@@ -64,3 +64,63 @@ class ConfigError(FuzzyMujocoError, ValueError):
 
 class AssetError(FuzzyMujocoError):
     """An MJCF asset is missing or does not compile."""
+
+
+class PluginError(FuzzyMujocoError):
+    """A fault in a plugin's code (a third-party controller or plant), reported as the plugin's, not ours.
+
+    One line: the plugin, its entry point and package, the stage, what went wrong and what was expected.
+
+    Parameters
+    ----------
+    message
+        What went wrong (the plugin's exception, a shape, a signature).
+    plugin
+        The name it is registered as (``controller.type`` / ``plant.type``), e.g. ``my_pd``.
+    kind
+        ``controller`` or ``plant``.
+    entry_point
+        ``module:Class`` of its entry point (``None`` for a class registered in code).
+    package
+        The distribution that declares the entry point (``None`` when unknown).
+    stage
+        Where it failed: ``import``, ``register``, ``build``, ``torque``, ``advance``, ``forces``, ...
+    expected
+        What the project expected there (e.g. the stage's signature).
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        plugin: str | None = None,
+        kind: str = "controller",
+        entry_point: str | None = None,
+        package: str | None = None,
+        stage: str | None = None,
+        expected: str | None = None,
+    ):
+        self.message, self.plugin, self.kind = message, plugin, kind
+        self.entry_point, self.package, self.stage, self.expected = entry_point, package, stage, expected
+        super().__init__(self.__str__())
+
+    def where(self) -> str:
+        """``controller plugin 'x' (entry point m:C of package p), stage torque``."""
+        origin = ", ".join(
+            part
+            for part in (
+                f"entry point {self.entry_point}" if self.entry_point else "",
+                f"package {self.package}" if self.package else "",
+            )
+            if part
+        )
+        text = f"{self.kind} plugin {self.plugin!r}" if self.plugin else f"{self.kind} plugin"
+        text += f" ({origin})" if origin else ""
+        return text + (f", stage {self.stage}" if self.stage else "")
+
+    def __str__(self) -> str:
+        message = self.message if len(self.message) <= MAX_MESSAGE else self.message[:MAX_MESSAGE] + "..."
+        text = f"{self.where()}: {message}"
+        if self.expected:
+            text += f"; expected {self.expected}"
+        return one_line(text)

@@ -9,7 +9,7 @@ from typing import Any
 
 import yaml
 
-from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, PluginError, one_line, short_repr
 
 CONFIGS_DIR = Path(__file__).resolve().parent.parent / "configs"
 MAX_CATALOG_BYTES = 1_000_000  # a packaged experiment is a few kB
@@ -124,3 +124,170 @@ def plants() -> list[str]:
     if callable(lister):
         return list(lister())
     return sorted(getattr(registry, "_PLANTS", {}))
+
+
+# ---- plugins: where a controller or plant class came from, loading it, and blaming it for its faults ----
+
+GROUPS = {"controller": "fuzzy_mujoco.controllers", "plant": "fuzzy_mujoco.plants"}
+"""The entry-point group of each kind of plugin."""
+
+
+@dataclass(frozen=True)
+class PluginOrigin:
+    """Where a plugin class came from, as its errors name it.
+
+    Attributes
+    ----------
+    name
+        ``controller.type`` / ``plant.type``.
+    kind
+        ``controller`` or ``plant``.
+    entry_point
+        ``module:Class`` (None for a class registered in code).
+    package
+        The distribution declaring the entry point (``fuzzy-mujoco`` for a built-in), None if unknown.
+    """
+
+    name: str
+    kind: str
+    entry_point: str | None = None
+    package: str | None = None
+
+    def error(self, message: str, stage: str | None = None, expected: str | None = None) -> PluginError:
+        """A :class:`PluginError` naming this plugin."""
+        return PluginError(
+            message,
+            plugin=self.name,
+            kind=self.kind,
+            entry_point=self.entry_point,
+            package=self.package,
+            stage=stage,
+            expected=expected,
+        )
+
+
+_ORIGINS: dict[tuple[str, str], PluginOrigin] = {}
+
+
+def note_origin(kind: str, cls: Any) -> None:
+    """Remember where a class registered in code came from (a third party's: its module, no package)."""
+    if not is_builtin(cls) and (kind, cls.name) not in _ORIGINS:
+        _ORIGINS[(kind, cls.name)] = PluginOrigin(cls.name, kind, f"{cls.__module__}:{cls.__qualname__}", None)
+
+
+def origin_of(kind: str, cls_or_name: Any) -> PluginOrigin:
+    """The :class:`PluginOrigin` of a registered class or name (built-ins: package ``fuzzy-mujoco``)."""
+    name = cls_or_name if isinstance(cls_or_name, str) else str(getattr(cls_or_name, "name", "") or cls_or_name)
+    found = _ORIGINS.get((kind, name))
+    if found is not None:
+        return found
+    module = "" if isinstance(cls_or_name, str) else str(getattr(cls_or_name, "__module__", ""))
+    is_ours = module == "fuzzy_mujoco" or module.startswith("fuzzy_mujoco.")
+    where = f"{module}:{getattr(cls_or_name, '__qualname__', '')}" if module else None
+    return PluginOrigin(name, kind, None if is_ours else where, "fuzzy-mujoco" if is_ours else None)
+
+
+def is_builtin(cls: Any) -> bool:
+    """Whether ``cls`` is one of this package's own classes (not a third party's)."""
+    module = str(getattr(cls, "__module__", ""))
+    return module == "fuzzy_mujoco" or module.startswith("fuzzy_mujoco.")
+
+
+def _error_text(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {one_line(str(exc)).strip() or 'no message'}"
+
+
+def load_entry_point(ep: Any, kind: str, base: type, check: Any = None) -> type:
+    """The class an entry point names, or a one-line :class:`PluginError` naming it and its package.
+
+    Parameters
+    ----------
+    ep
+        An ``importlib.metadata.EntryPoint`` of the group :data:`GROUPS` ``[kind]``.
+    kind
+        ``controller`` or ``plant``.
+    base
+        The class it must subclass.
+    check
+        Called with (class, origin); returns a list of problems (e.g. undeclared constraint keys).
+    """
+    dist = getattr(ep, "dist", None)
+    package = getattr(dist, "name", None) or (dist.metadata["Name"] if dist is not None else None)
+    origin = PluginOrigin(ep.name, kind, ep.value, package)
+    expected = f"{ep.value} to name a {base.__module__}.{base.__qualname__} subclass"
+    try:
+        obj = ep.load()
+    except Exception as exc:  # noqa: BLE001 - any fault of a plugin's import is the plugin's
+        raise origin.error(f"does not load: {_error_text(exc)}", "import", expected) from None
+    if not (isinstance(obj, type) and issubclass(obj, base)):
+        raise origin.error(f"names {short_repr(obj)}", "register", expected)
+    if getattr(obj, "name", None) != ep.name:
+        obj.name = ep.name  # the entry point's name is the one configs use
+    problems = list(check(obj)) if check is not None else []
+    if problems:
+        raise origin.error("; ".join(problems), "register")
+    _ORIGINS[(kind, ep.name)] = origin
+    return obj
+
+
+@dataclass(frozen=True)
+class PluginStatus:
+    """One line of ``fuzzy-mujoco controllers``: a name and, for an entry point that does not load, why."""
+
+    name: str
+    origin: PluginOrigin
+    problem: str = ""
+
+    def line(self) -> str:
+        """``name`` or ``name  (does not load: ...)``, with the package for a plugin."""
+        pkg = f"  [{self.origin.package}]" if self.origin.package and self.origin.package != "fuzzy-mujoco" else ""
+        return f"{self.name}{pkg}" + (f"  (does not load: {self.problem})" if self.problem else "")
+
+
+def plugin_status(kind: str = "controller") -> list[PluginStatus]:
+    """Every name ``controller.type`` (or ``plant.type``) may take, each loaded to show those that do not."""
+    names = controllers() if kind == "controller" else plants()
+    out = []
+    for name in names:
+        try:
+            if kind == "controller":
+                from fuzzy_mujoco.controllers import get_controller_class
+
+                cls: Any = get_controller_class(name)
+            else:
+                from fuzzy_mujoco.plants.plant import get_plant_class
+
+                cls = get_plant_class(name)
+            out.append(PluginStatus(name, origin_of(kind, cls)))
+        except FuzzyMujocoError as exc:
+            msg = exc.message if isinstance(exc, PluginError) else str(exc)
+            out.append(PluginStatus(name, PluginOrigin(name, kind), msg.removeprefix("does not load: ")))
+        except Exception as exc:  # noqa: BLE001 - a plant registry that does not wrap its plugins' faults yet
+            out.append(PluginStatus(name, PluginOrigin(name, kind), _error_text(exc)))
+    return out
+
+
+def blame(exc: BaseException, default_stage: str | None = None) -> PluginError | None:
+    """A :class:`PluginError` for ``exc`` when its innermost frames are in a plugin's module, else None.
+
+    The frames of the traceback are matched against the source files of the plugins loaded in this
+    process (entry points, and classes registered from outside this package), innermost first; the
+    stage is the plugin function that raised.
+    """
+    import sys
+    import traceback
+
+    roots: list[tuple[str, PluginOrigin]] = []
+    for org in list(_ORIGINS.values()):
+        top = sys.modules.get((org.entry_point or "").split(":")[0].split(".")[0])
+        path = getattr(top, "__file__", None)
+        if path:  # a package: every file under its folder; a module: its file
+            p = Path(path).resolve()
+            roots.append((str(p.parent) + "/" if p.name == "__init__.py" else str(p), org))
+    for frame in reversed(traceback.extract_tb(exc.__traceback__)):
+        f = str(Path(frame.filename).resolve())
+        org = next((o for root, o in roots if f == root or (root.endswith("/") and f.startswith(root))), None)
+        if org is not None:
+            where = f"{frame.name} (line {frame.lineno})"
+            return org.error(f"raised {_error_text(exc)}", where if default_stage is None else default_stage)
+    return None

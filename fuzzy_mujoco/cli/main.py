@@ -16,6 +16,8 @@ from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
 from fuzzy_mujoco import __version__
+from fuzzy_mujoco.cli.check import add_parser as add_check_parser
+from fuzzy_mujoco.cli.check import cmd_check
 from fuzzy_mujoco.cli.inspect import add_parsers as add_inspect_parsers
 from fuzzy_mujoco.cli.inspect import handlers as inspect_handlers
 from fuzzy_mujoco.cli.study import add_parsers as add_study_parsers
@@ -23,7 +25,8 @@ from fuzzy_mujoco.cli.study import handlers as study_handlers
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_ENVIRONMENT = 0, 1, 2, 3, 4, 5
 EXIT_CODES = (EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_ENVIRONMENT)
-STATUS_EXIT = {"completed": EXIT_OK, "diverged": EXIT_DIVERGED, "interrupted": EXIT_INTERRUPTED}
+STATUS_EXIT = {"completed": EXIT_OK, "diverged": EXIT_DIVERGED, "interrupted": EXIT_INTERRUPTED, "failed": EXIT_BAD_INPUT}
+"""A ``failed`` run: a plugin's stage raised mid-run (the rows so far are kept); the plugin's fault, so exit 2."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -114,7 +117,8 @@ def _parser() -> argparse.ArgumentParser:
         "--set", dest="sets", action="append", default=[], metavar="KEY=VALUE", help="override a dotted key, as for run"
     )
     sub.add_parser("configs", help="list the packaged experiments (paper figure, plant, controller, timestep)")
-    sub.add_parser("controllers", help="list the available controllers")
+    sub.add_parser("controllers", help="list the available controllers (and plugins that do not load)")
+    add_check_parser(sub)
     add_inspect_parsers(sub)
     add_study_parsers(sub)
     return ap
@@ -323,9 +327,9 @@ def cmd_configs(args: argparse.Namespace) -> int:
 
 def cmd_controllers(args: argparse.Namespace) -> int:
     """``fuzzy-mujoco controllers``: the names ``controller.type`` accepts."""
-    from fuzzy_mujoco.api import controllers
+    from fuzzy_mujoco.api.catalog import plugin_status
 
-    print("\n".join(controllers()))
+    print("\n".join(s.line() for s in plugin_status("controller")))
     return EXIT_OK
 
 
@@ -335,6 +339,7 @@ def _handlers() -> dict[str, Callable[[argparse.Namespace], int]]:
         "validate": cmd_validate,
         "configs": cmd_configs,
         "controllers": cmd_controllers,
+        "check": cmd_check,
         **inspect_handlers(),
         **study_handlers(),
     }
@@ -364,6 +369,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # a bug: one line, the traceback only on request
         if os.environ.get("FUZZY_MUJOCO_DEBUG"):
             raise
+        from fuzzy_mujoco.api.catalog import blame
+
+        culprit = blame(exc)  # raised in a plugin's code: the plugin's fault, not ours
+        if culprit is not None:
+            print(f"fuzzy-mujoco: error: {culprit}", file=sys.stderr)
+            return EXIT_BAD_INPUT
         print(
             f"fuzzy-mujoco: internal error: {exc.__class__.__name__}: {one_line(str(exc))[:300]} "
             "(rerun with FUZZY_MUJOCO_DEBUG=1 for the traceback, and please report it)",

@@ -17,7 +17,8 @@ Kinds (inferred from the default when not given): ``number`` (a finite float), `
 (free-form, checked by its consumer), ``any`` (checked by its consumer), ``map_of`` (NAME → a partial copy
 of a sibling section, marked by :class:`MapOf`), ``state`` (one number per state entry), ``per_state``
 (a number broadcast to every state entry, or one per entry), ``stride`` (``auto`` or an integer >= 1),
-``timeseries`` (``full``, ``every:K`` or ``off``), ``url`` (a rerun URL). Rules: ``"positive"``, ``"nonnegative"``,
+``timeseries`` (``full``, ``every:K`` or ``off``), ``url`` (a rerun URL), ``list`` (a typed list:
+:class:`List`, or a plugin's list default). Rules: ``"positive"``, ``"nonnegative"``,
 ``"int>=N"`` or a tuple of allowed values.
 """
 
@@ -38,6 +39,36 @@ REFERENCE_KINDS = tuple(REFERENCE_TYPES)
 
 class Vec(float):
     """Marks a per-output default in ``DEFAULTS``: a scalar broadcast to a list of length p."""
+
+
+class List:
+    """Marks a typed list default in ``DEFAULTS``: ``List(float, 4)`` is four numbers (default zeros),
+    ``List(float, 3, [1.0, 2.0, 3.0])`` gives the default, ``List(str)`` any number of strings.
+
+    Parameters
+    ----------
+    item
+        ``float``, ``int``, ``str`` or ``bool``: the type of every entry.
+    n
+        The required length; None: any length.
+    default
+        The default list (zeros / empty when omitted); None makes the key nullable with a null default.
+    """
+
+    ITEMS = (float, int, str, bool)
+
+    def __init__(self, item: type = float, n: int | None = None, default: Any = ()):
+        if item not in self.ITEMS:
+            raise TypeError(f"List item must be one of float, int, str, bool, got {item!r}")
+        if n is not None and (not isinstance(n, int) or isinstance(n, bool) or n < 0):
+            raise TypeError(f"List length must be a non-negative integer or None, got {n!r}")
+        self.item, self.n = item, n
+        if default == ():
+            default = [item()] * (n or 0)
+        self.value = None if default is None else list(default)
+
+    def __repr__(self) -> str:
+        return f"List({self.item.__name__}, {self.n!r}, {self.value!r})"
 
 
 class MapOf(dict):
@@ -87,6 +118,8 @@ class Key:
         Deprecated value → the value it resolves to, with a deprecation notice.
     template
         For ``map_of``: the dotted key of the section each entry partially copies.
+    items
+        For ``list``: (entry type, required length or None), from :class:`List` or a list default.
     """
 
     path: str
@@ -98,6 +131,7 @@ class Key:
     nullable: bool = False
     aliases: Mapping[str, str] = field(default_factory=dict)
     template: str = ""
+    items: tuple[type, int | None] | None = None  # kind "list": (entry type, length or None)
 
     def __post_init__(self):
         if not self.kind:
@@ -488,59 +522,17 @@ BUILTIN_DOCS: dict[str, dict[str, tuple[str, str]]] = {
 BUILTIN_TEMPLATES = {"controller.fuzzy.universes": "controller.fuzzy.universe"}
 
 
-def _flatten(tree: Mapping[str, Any], prefix: str = "") -> Iterable[tuple[str, Any]]:
-    for k, v in tree.items():
-        rel = f"{prefix}.{k}" if prefix else str(k)
-        if isinstance(v, dict) and v and not isinstance(v, MapOf):
-            yield from _flatten(v, rel)
-        else:
-            yield rel, v
-
-
-def plugin_keys(
-    prefix: str,
-    defaults: Mapping[str, Any],
-    constraints: Mapping[str, Any],
-    docs: Mapping[str, str] | None = None,
-    units: Mapping[str, str] | None = None,
-) -> list[Key]:
-    """The :class:`Key` entries of a plugin's defaults below ``prefix`` (``controller`` or ``plant.params``)."""
-    docs, units = dict(docs or {}), dict(units or {})
-    fallback = BUILTIN_DOCS.get(prefix, {})
-    keys = []
-    for rel, default in _flatten(defaults):
-        path = f"{prefix}.{rel}"
-        doc, unit = fallback.get(rel, ("", ""))
-        template = default.template if isinstance(default, MapOf) else BUILTIN_TEMPLATES.get(path, "")
-        if isinstance(default, MapOf):
-            template = path.rsplit(".", 1)[0] + "." + template
-        keys.append(
-            Key(
-                path,
-                default,
-                docs.get(rel, doc),
-                unit=units.get(rel, unit),
-                rule=constraints.get(rel),
-                kind="map_of" if template else "",
-                template=template,
-            )
-        )
-    return keys
-
-
 def controller_keys(ctrl_cls: Any) -> list[Key]:
-    """The keys below ``controller.`` of a controller class (beside ``controller.type``)."""
-    return plugin_keys(
-        "controller",
-        ctrl_cls.DEFAULTS,
-        getattr(ctrl_cls, "CONSTRAINTS", {}),
-        getattr(ctrl_cls, "DOCS", None),
-        getattr(ctrl_cls, "UNITS", None),
-    )
+    """The keys below ``controller.`` of a controller class (:func:`fuzzy_mujoco.config.plugin_keys.controller_keys`)."""
+    from fuzzy_mujoco.config.plugin_keys import controller_keys as keys_of
+
+    return keys_of(ctrl_cls)
 
 
 def plant_keys(plant_cls: Any) -> list[Key]:
     """The keys below ``plant.params.`` of a plant class; a plant without parameters has one free-form key."""
+    from fuzzy_mujoco.config.plugin_keys import plugin_keys
+
     if not plant_cls.PARAM_DEFAULTS:
         return [Key("plant.params", {}, "the plant's physical parameters (this plant has none)", kind="mapping")]
     return plugin_keys(

@@ -108,6 +108,49 @@ def _vec(value: Any, key: Key, ctx: Context) -> list[float]:
     return out
 
 
+_ITEM_WORDS = {float: "number", int: "integer", str: "string", bool: "true/false"}
+
+
+def _item(v: Any, typ: type) -> Any:
+    """``v`` as an entry of type ``typ`` (a finite float, an int, a str, a bool), or raise ValueError."""
+    if typ is float:
+        v = numeric_text(v)
+        if is_number(v) and math.isfinite(v):
+            return float(v)
+    elif typ is int:
+        if isinstance(v, int) and not isinstance(v, bool):
+            return v
+    elif isinstance(v, typ):
+        return v
+    raise ValueError(v)
+
+
+def _list(value: Any, key: Key, ctx: Context) -> list[Any]:
+    """A typed list (a plugin's ``List(float, n)`` or list default): every entry of its type, n of them."""
+    typ, n = key.items or (float, None)
+    what = f"a list of {n if n is not None else 'any number of'} {_ITEM_WORDS[typ]}s"
+    if not isinstance(value, list):
+        raise ConfigError(f"expected {what}, got {short_repr(value)}", key=key.path)
+    if n is not None and len(value) != n:
+        raise ConfigError(f"expected {what}, got {len(value)} entries", key=key.path)
+    try:
+        return [_item(v, typ) for v in value]
+    except ValueError as exc:
+        raise ConfigError(f"expected {what}, got the entry {short_repr(exc.args[0])}", key=key.path) from None
+
+
+def _optional(value: Any, key: Key, ctx: Context) -> float | list[float]:
+    """A plugin key whose default is None: null, a finite number or a list of finite numbers."""
+    value = [numeric_text(v) for v in value] if isinstance(value, list) else numeric_text(value)
+    if is_number(value) and math.isfinite(value):
+        return float(value)
+    if isinstance(value, list) and all(is_number(v) and math.isfinite(v) for v in value):
+        return [float(v) for v in value]
+    raise ConfigError(
+        f"expected null, a finite number or a list of finite numbers, got {short_repr(value)}", key=key.path
+    )
+
+
 def _state(value: Any, key: Key, ctx: Context) -> list[float]:
     n = ctx.n_state
     if not (isinstance(value, list) and len(value) == n and all(is_number(v) and math.isfinite(v) for v in value)):
@@ -205,6 +248,8 @@ _KINDS: dict[str, Callable[[Any, Key, Context], Any]] = {
     "bool": _bool,
     "string": _string,
     "vec": _vec,
+    "list": _list,
+    "optional": _optional,
     "state": _state,
     "per_state": _per_state,
     "stride": _stride,
@@ -220,9 +265,10 @@ def check_rule(value: Any, rule: Any, path: str) -> None:
     """Raise ConfigError unless ``value`` (a number, a list of numbers or a choice) obeys ``rule``."""
     vals = value if isinstance(value, list) else [value]
     if isinstance(rule, tuple):
-        if value not in rule:
-            hint = suggest(value, [str(r) for r in rule]) if isinstance(value, str) else ""
-            raise ConfigError(f"expected one of {', '.join(map(str, rule))}, got {short_repr(value)}{hint}", key=path)
+        for v in vals:  # a list's every entry (a typed list of choices), else the value itself
+            if v not in rule:
+                hint = suggest(v, [str(r) for r in rule]) if isinstance(v, str) else ""
+                raise ConfigError(f"expected one of {', '.join(map(str, rule))}, got {short_repr(v)}{hint}", key=path)
     elif rule == "positive":
         if not all(v > 0 for v in vals):
             raise ConfigError(f"expected a positive finite number, got {short_repr(value)}", key=path)

@@ -7,11 +7,14 @@ from fuzzy_mujoco.controllers.controller import (
     ControllerStages,
     Observation,
     PlantInfo,
+    SignalOffsets,
     available_controllers,
     get_controller_class,
     no_advance,
     register_controller,
 )
+from fuzzy_mujoco.config.schema import List, Vec
+from fuzzy_mujoco.jit import stage
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -19,9 +22,13 @@ __all__ = [
     "Controller",
     "ControllerStages",
     "Observation",
+    "List",
     "PlantInfo",
+    "SignalOffsets",
+    "Vec",
     "available_controllers",
     "get_controller_class",
     "no_advance",
     "register_controller",
+    "stage",
 ]

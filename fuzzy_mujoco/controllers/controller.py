@@ -57,12 +57,20 @@ from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
-from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, short_repr
 from fuzzy_mujoco.jit import interpreted, stage
 
 ENTRY_POINT_GROUP = "fuzzy_mujoco.controllers"
-SIGNALS = ("x", "e", "e_dot", "S", "v", "yd", "u")
-"""Blocks of the signal vector, in order: x has the state's size, every other block p entries."""
+SIGNALS = ("x", "e", "e_dot", "S", "v", "yd", "u", "yd_dot", "yd_ddot")
+"""Blocks of the signal vector, in order: x has the state's size, every other block p entries
+(``u``: the slots the sequential synthesis of eq. 61 fills; ``yd_dot``, ``yd_ddot``: ẏ_d and ÿ_d)."""
+
+SignalOffsets = namedtuple("SignalOffsets", SIGNALS)
+"""Where each block of the signal vector starts (:attr:`PlantInfo.at`): in a compiled stage,
+``sig[cp.at.e + i]`` is e_i; ``sig[cp.at.x + j]`` is x_j."""
+
+TORQUE_SIGNATURE = "torque(params, state, t, sig, u, diag)"
+ADVANCE_SIGNATURE = "advance(params, state, sig, dt)"
 
 ControllerStages = namedtuple("ControllerStages", "torque advance params state diagnostics")
 """What :meth:`Controller.build` returns (see the module docstring)."""
@@ -94,9 +102,19 @@ class PlantInfo:
         return i if block == "x" else nx + (SIGNALS.index(block) - 1) * self.p + i
 
     @property
+    def at(self) -> SignalOffsets:
+        """The start of every block of the signal vector, by name (put it in a stage's params)."""
+        return SignalOffsets(*(self.signal_index(b, 0) for b in SIGNALS))
+
+    @property
     def n_signals(self) -> int:
         """Length of the signal vector."""
-        return len(self.state_names) + 6 * self.p
+        return len(self.state_names) + (len(SIGNALS) - 1) * self.p
+
+    def views(self, sig: np.ndarray) -> dict[str, np.ndarray]:
+        """Each block of ``sig`` by name, as a view (x: the state's size, the others p entries)."""
+        nx = len(self.state_names)
+        return {b: sig[o : o + (nx if b == "x" else self.p)] for b, o in zip(SIGNALS, self.at)}
 
 
 @dataclass
@@ -110,9 +128,10 @@ class Observation:
     x : (r,) state, eq. 1.
     e, e_dot : (p,) tracking error e = y_d - y (eq. 3) and its derivative.
     E : (r,) the stacked [E_1; ...; E_p] of eq. 12.
-    S : (p,) filtered error, eq. 7.
-    v : (p,) eq. 27.
-    yd : (p,) desired outputs.
+    S : (p,) filtered error S = ė + λe for relative degree 2 (eq. 7).
+    v : (p,) v = ÿ_d + λė for relative degree 2 (eq. 27; in general C_rᵀE + y_d^(r)).
+    yd, yd_dot, yd_ddot : (p,) desired outputs y_d and their first two derivatives ẏ_d, ÿ_d
+        (ÿ_d is 0 on a plant whose outputs all have relative degree 1).
     """
 
     t: float
@@ -123,6 +142,8 @@ class Observation:
     S: np.ndarray
     v: np.ndarray
     yd: np.ndarray
+    yd_dot: np.ndarray | None = None
+    yd_ddot: np.ndarray | None = None
 
 
 @stage
@@ -159,19 +180,24 @@ class Controller:
         return cfg
 
     def build(self) -> ControllerStages | None:
-        """The compiled stages; None (this default) makes the controller plain Python."""
+        """The compiled stages; None (this default) makes the controller plain Python.
+
+        A plain-Python controller overrides ``torque(obs)`` (u from an :class:`Observation`, read-only),
+        ``advance(dt)`` or ``advance(dt, obs)`` and ``diagnostics()`` instead, and runs interpreted.
+        """
         return None
 
     # ---- the plain-Python interface; for a built controller, its stages run interpreted ----
 
     def _stages(self) -> ControllerStages:
-        st = getattr(self, "_built", None)
+        st = stages_of(self)
         if st is None:
-            st = self._built = self.build()
-            if st is None:
-                raise TypeError(
-                    f"{type(self).__name__}.build() returned None; a plain-Python controller overrides torque()"
-                )
+            raise origin(self).error(
+                "build() returned None, so the controller is plain Python, but it does not override torque(obs)",
+                "torque",
+                "a torque(obs) method returning u (p,)",
+            )
+        if getattr(self, "_diag", None) is None:
             n = sum(int(np.prod(s)) for _, s in st.diagnostics)
             self._diag = np.zeros(n)
             self._sig = np.full(self.info.n_signals, np.nan)
@@ -181,10 +207,11 @@ class Controller:
         """u for this observation (read-only)."""
         st = self._stages()
         info, sig = self.info, self._sig
-        for block in SIGNALS[:-1]:
-            vals = np.asarray(getattr(obs, block), float)
-            for i, v in enumerate(vals):
-                sig[info.signal_index(block, i)] = v
+        views = info.views(sig)
+        for block in SIGNALS:
+            val = getattr(obs, block, None)
+            if val is not None and block != "u":
+                views[block][:] = np.asarray(val, float)
         u = np.zeros(info.p)
         interpreted(st.torque)(st.params, st.state, float(obs.t), sig, u, self._diag)
         return u
@@ -204,21 +231,97 @@ class Controller:
         return _flatten(st.diagnostics, self._diag)
 
 
+_UNBUILT = object()
+
+
+def stages_of(ctrl: Controller, fresh: bool = False) -> ControllerStages | None:
+    """``ctrl.build()`` (None: plain Python), once per object unless ``fresh`` (a run builds its own);
+    a fault of a plugin's build is its PluginError."""
+    st = ctrl.__dict__.get("_built", _UNBUILT)
+    if st is not _UNBUILT and not fresh:
+        return st  # type: ignore[return-value]
+    if type(ctrl).build is Controller.build:
+        st = None
+    else:
+        try:
+            st = ctrl.build()
+        except FuzzyMujocoError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - a plugin's build() that raises is the plugin's fault
+            if is_builtin(type(ctrl)):
+                raise
+            raise origin(ctrl).error(f"raised {type(exc).__name__}: {exc}", "build", BUILD_EXPECTED) from None
+        if st is not None and not isinstance(st, ControllerStages):
+            raise origin(ctrl).error(f"returned {short_repr(st)}", "build", BUILD_EXPECTED)
+    ctrl.__dict__["_built"] = st
+    return st
+
+
+BUILD_EXPECTED = "ControllerStages(torque, advance, params, state, diagnostics), or None for plain Python"
+
+
 def is_plain_python(ctrl: Controller) -> bool:
-    """Whether ``ctrl`` has no compiled stages (it did not override :meth:`Controller.build`)."""
+    """Whether ``ctrl`` has no compiled stages: it does not override :meth:`Controller.build`, or its
+    ``build()`` returned None (known once it has been built, see :func:`stages_of`)."""
     build = getattr(type(ctrl), "build", None)
-    return build is None or build is Controller.build
+    if build is None or build is Controller.build:
+        return True
+    return ctrl.__dict__.get("_built", _UNBUILT) is None
+
+
+def origin(ctrl: Any) -> Any:
+    """The :class:`~fuzzy_mujoco.api.catalog.PluginOrigin` of a controller object or class."""
+    from fuzzy_mujoco.api.catalog import origin_of
+
+    return origin_of("controller", ctrl if isinstance(ctrl, type) else type(ctrl))
+
+
+def is_builtin(cls: type) -> bool:
+    from fuzzy_mujoco.api.catalog import is_builtin as builtin
+
+    return builtin(cls)
 
 
 _REGISTRY: dict[str, type[Controller]] = {}
 
 
+def class_problems(cls: type[Controller]) -> list[str]:
+    """What is wrong with a controller class as registered: its name, DEFAULTS and CONSTRAINTS."""
+    from fuzzy_mujoco.config.plugin_keys import TRACKER_LAMBDA, plugin_key_problems
+
+    if not isinstance(getattr(cls, "name", None), str) or not cls.name:
+        return [f"{cls.__qualname__} has no name (a non-empty class attribute name)"]
+    return plugin_key_problems(cls.DEFAULTS, getattr(cls, "CONSTRAINTS", {}), (TRACKER_LAMBDA,))
+
+
 def register_controller(cls: type[Controller]) -> type[Controller]:
-    """Class decorator: make ``cls`` available as ``controller.type: <cls.name>``."""
-    if not cls.name:
-        raise ValueError(f"{cls.__qualname__} has no name")
+    """Class decorator: make ``cls`` available as ``controller.type: <cls.name>``.
+
+    Raises
+    ------
+    PluginError
+        If its name, ``DEFAULTS`` or ``CONSTRAINTS`` are unsound (e.g. a constraint on an undeclared key).
+    """
+    from fuzzy_mujoco.api.catalog import note_origin
+
+    problems = class_problems(cls)
+    if problems:
+        raise origin(cls).error("; ".join(problems), "register")
+    note_origin("controller", cls)
     _REGISTRY[cls.name] = cls
     return cls
+
+
+def make_controller(cls: type[Controller], cfg: Mapping[str, Any], info: PlantInfo) -> Controller:
+    """``cls(cfg, info)``; an exception in a plugin's ``__init__`` is its :class:`PluginError`."""
+    try:
+        return cls(cfg, info)
+    except FuzzyMujocoError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a plugin's constructor that raises is the plugin's fault
+        if is_builtin(cls):
+            raise
+        raise origin(cls).error(f"raised {type(exc).__name__}: {exc}", "__init__", "__init__(self, cfg, info)") from None
 
 
 def _plugins() -> dict[str, Any]:
@@ -239,7 +342,10 @@ def get_controller_class(name: str) -> type[Controller]:
     ------
     ConfigError
         If no controller has that name (the message lists those that exist).
+    PluginError
+        If its entry point does not load, does not name a Controller subclass, or declares unsound keys.
     """
+    from fuzzy_mujoco.api.catalog import load_entry_point
     from fuzzy_mujoco.controllers import builtin  # noqa: F401
 
     if not isinstance(name, str):
@@ -248,12 +354,7 @@ def get_controller_class(name: str) -> type[Controller]:
         return _REGISTRY[name]
     eps = _plugins()
     if name in eps:
-        cls = eps[name].load()
-        if not (isinstance(cls, type) and issubclass(cls, Controller)):
-            raise ConfigError(
-                f"entry point {name!r} must be a fuzzy_mujoco.controllers.Controller subclass",
-                key="controller.type",
-            )
+        cls = load_entry_point(eps[name], "controller", Controller, class_problems)
         _REGISTRY[name] = cls
         return cls
     raise ConfigError(

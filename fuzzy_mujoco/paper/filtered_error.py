@@ -53,9 +53,9 @@ def tracker_params(lam: np.ndarray, degrees: tuple[int, ...], nx: int) -> Tracke
 def track(tp, x, yd, sig):
     """e = y_d - y (eq. 3), ė, S_i = C_iᵀE_i (eq. 7) and v_i = C_riᵀE_i + y_di^(r_i) (eq. 27).
 
-    ``yd`` (r_max + 1, p) holds y_d and its derivatives; writes e, ė, S, v and y_d into ``sig`` after
-    the nx entries of x (the layout of :class:`fuzzy_mujoco.controllers.controller.PlantInfo`); ė is 0
-    for an output of relative degree 1.
+    ``yd`` (r_max + 1, p) holds y_d and its derivatives; writes e, ė, S, v, y_d, ẏ_d and ÿ_d into ``sig``
+    after the nx entries of x (the layout of :class:`fuzzy_mujoco.controllers.controller.PlantInfo`); ė is
+    0 for an output of relative degree 1, and ÿ_d is 0 when every output has relative degree 1.
     """
     nx, p = tp.nx, tp.p
     for j in range(nx):
@@ -74,3 +74,6 @@ def track(tp, x, yd, sig):
         sig[nx + 2 * p + i] = s
         sig[nx + 3 * p + i] = v + yd[r, i]
         sig[nx + 4 * p + i] = yd[0, i]
+        # after the controller's u slots (nx + 5p): ẏ_d and ÿ_d, for controllers that use them
+        sig[nx + 6 * p + i] = yd[1, i]
+        sig[nx + 7 * p + i] = yd[2, i] if yd.shape[0] > 2 else 0.0

@@ -8,23 +8,30 @@ run only interpreted.
 
 from __future__ import annotations
 
+import copy
 import ctypes
 import glob
+import inspect
 import os
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 import mujoco
 import numpy as np
 
+from fuzzy_mujoco.api.catalog import is_builtin, origin_of
 from fuzzy_mujoco.controllers.controller import (
+    Controller,
     ControllerStages,
     Observation,
     is_plain_python,
+    stages_of,
 )
+from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import interpreted
-from fuzzy_mujoco.paper.filtered_error import tracker_params
+from fuzzy_mujoco.paper.filtered_error import track, tracker_params
 from fuzzy_mujoco.sim import chain as C
+from fuzzy_mujoco.sim.plugin_check import bounds_checked, verify_controller
 from fuzzy_mujoco.sim.stage_config import (
     actuator_stage,
     disturbance_stage,
@@ -33,6 +40,9 @@ from fuzzy_mujoco.sim.stage_config import (
     sensor_stage,
 )
 
+BOUNDSCHECK = True
+"""Compile a third party's stages with numba's bounds checks (``scripts/bench.py --controller`` measures
+the cost; built-in stages are never recompiled)."""
 _MJ_STEP: int | None = None
 _TIME_OFFSET: int | None = None
 
@@ -84,30 +94,59 @@ def time_view(data: mujoco.MjData) -> np.ndarray:
     return view
 
 
+def _accepts_obs(method: Any) -> bool:
+    """Whether a plain-Python ``advance`` takes the observation too: ``advance(dt, obs)``."""
+    try:
+        inspect.signature(method).bind(0.0, None)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
 def python_controller_stages(exp: Any, yd: np.ndarray) -> ControllerStages:
-    """Stages around a plain-Python controller object (interpreted path only)."""
+    """Stages around a plain-Python controller object (interpreted path only).
+
+    ``torque(obs)`` gets the :class:`Observation` of the step; ``advance(dt)`` (or ``advance(dt, obs)``,
+    with the observation ``torque`` saw) advances its state; ``diagnostics()`` (a dict) is recorded.
+    """
     ctrl, info = exp.controller, exp.info
-    template = {k: np.asarray(v, float) for k, v in dict(ctrl.diagnostics()).items()}
+    org = origin_of("controller", type(ctrl))
+    try:
+        template = {k: np.asarray(v, float) for k, v in dict(ctrl.diagnostics()).items()}
+    except Exception as exc:  # noqa: BLE001 - the plugin's diagnostics() before the run
+        raise org.error(f"raised {type(exc).__name__}: {exc}", "diagnostics", "a dict of name: number or array") from None
     diagnostics = tuple((k, v.shape) for k, v in template.items())
+    n_diag = sum(v.size for v in template.values())
     nx, p = len(info.state_names), info.p
     offsets = exp.tracker.offsets
+    with_obs = _accepts_obs(ctrl.advance)
+    seen: list[Observation] = []
 
     def torque(cp, cs, t, sig, u, diag):
         x = sig[:nx].copy()
         E = np.empty(nx)
         for i, r in enumerate(info.degrees):
             E[offsets[i] : offsets[i] + r] = yd[:r, i] - x[offsets[i] : offsets[i] + r]
-        blocks = [sig[nx + b * p : nx + (b + 1) * p].copy() for b in range(5)]
-        obs = Observation(t, x, blocks[0], blocks[1], E, blocks[2], blocks[3], blocks[4])
-        u[:] = np.asarray(ctrl.torque(obs), float).reshape(p)
+        v = {k: a.copy() for k, a in info.views(sig).items() if k not in ("x", "u")}
+        obs = Observation(t, x, E=E, **v)
+        seen[:] = [obs]
+        out = np.asarray(ctrl.torque(obs), float)
+        if out.size != p:
+            raise org.error(f"returned {out.size} values", "torque", f"u with p = {p} entries")
+        u[:] = out.reshape(p)
+        vals = [np.asarray(val, float).ravel() for val in dict(ctrl.diagnostics()).values()]
+        if sum(v.size for v in vals) != n_diag:
+            raise org.error("changed the number of its diagnostics", "diagnostics", f"{n_diag} values every step")
         k = 0
-        for val in dict(ctrl.diagnostics()).values():
-            v = np.asarray(val, float).ravel()
-            diag[k : k + v.size] = v
-            k += v.size
+        for val in vals:
+            diag[k : k + val.size] = val
+            k += val.size
 
     def advance(cp, cs, sig, dt):
-        ctrl.advance(dt)
+        if with_obs:
+            ctrl.advance(dt, seen[0] if seen else None)
+        else:
+            ctrl.advance(dt)
 
     return ControllerStages(torque, advance, None, None, diagnostics)
 
@@ -132,24 +171,64 @@ def _controller_stages(exp: Any, yd: np.ndarray) -> tuple[ControllerStages, bool
     bind = getattr(exp.controller, "bind_run", None)
     if callable(bind):  # a model-based controller (computed_torque): the true plant and the y_d rows
         bind(exp.plant, yd)
-    st = exp.controller.build()
-    if not isinstance(st, ControllerStages):
-        raise TypeError(f"{type(exp.controller).__name__}.build() must return a ControllerStages")
+    st = stages_of(exp.controller, fresh=True)
+    if st is None:  # build() returned None: plain Python, as documented
+        return python_controller_stages(exp, yd), True
     return st, False
 
 
-def assemble(exp: Any, *, compiled: bool, chunk: int) -> Assembled:
-    """The chain of one run (compiled stages, or their interpreted twins when ``compiled`` is false)."""
+def _first_signals(exp: Any, ref_fn: Any, ref_p: Any, tracker: Any, yd: np.ndarray) -> np.ndarray:
+    """The signal vector of step 0 (x from the plant, y_d from a copy of the reference stage's state)."""
+    sig0 = np.zeros(exp.info.n_signals)
+    yd0 = yd.copy()
+    interpreted(ref_fn)(copy.deepcopy(ref_p), float(exp.plant.data.time), yd0)
+    interpreted(track)(tracker, np.asarray(exp.plant.state(), float), yd0, sig0)
+    return sig0
+
+
+def _engine(exp: Any, cst: ControllerStages, plain: bool, compiled: bool, fallback: bool, sig0: Any, notice: Any) -> bool:
+    """Whether to run compiled, once the controller is built (and a plugin's stages checked)."""
+    name = exp.cfg["controller"]["type"]
+    if plain and is_plain_python(exp.controller) and type(exp.controller).build is not Controller.build:
+        if compiled and not fallback:  # build() returned None under sim.engine: compiled
+            raise ConfigError(
+                f"the compiled engine does not support this run: controller {name!r} is plain Python "
+                "(its build() returned None); use sim.engine: auto or interpreted",
+                key="sim.engine",
+            )
+        if compiled and notice is not None:
+            notice(f"controller {name!r} is plain Python (build() returned None): running the interpreted chain")
+        return False
+    if plain or is_builtin(type(exp.controller)):
+        return compiled
+    verdict = verify_controller(exp, cst, sig0(), compiled=compiled, fallback=fallback)
+    if verdict.notice and notice is not None:
+        notice(verdict.notice)
+    return verdict.compiled
+
+
+def assemble(
+    exp: Any, *, compiled: bool, chunk: int, fallback: bool = False, notice: Callable[[str], None] | None = None
+) -> Assembled:
+    """The chain of one run (compiled stages, or their interpreted twins when ``compiled`` is false).
+
+    A third-party controller is checked first (:func:`~fuzzy_mujoco.sim.plugin_check.verify_controller`);
+    ``fallback`` (``sim.engine: auto``) runs it interpreted, with a ``notice``, when a stage cannot
+    compile. ``Assembled.compiled`` says which chain was built.
+    """
     cfg, info, plant = exp.cfg, exp.info, exp.plant
     sim = cfg["sim"]
     p, nx = info.p, len(info.state_names)
     rmax = max(info.degrees)
     yd = np.zeros((rmax + 1, p))
     cst, plain = _controller_stages(exp, yd)
+    ref_fn, ref_p = reference_stage(cfg, rmax, p)
+    tracker = tracker_params(np.asarray(cfg["controller"]["lambda"], float), info.degrees, nx)
+    sig0 = lambda: _first_signals(exp, ref_fn, ref_p, tracker, yd)  # noqa: E731 - only for a plugin's check
+    compiled = _engine(exp, cst, plain, compiled, fallback, sig0, notice)
     n_diag = sum(int(np.prod(s, dtype=int)) for _, s in cst.diagnostics)
     forces, plant_params = plant.forces()
     step = C.mj_step_compiled if compiled else C.mj_step_python
-    ref_fn, ref_p = reference_stage(cfg, rmax, p)
     act_fn, act = actuator_stage(cfg, p)
     every = int(act.period)
     sen_fn, sen_p, sensed = sensor_stage(cfg, info.degrees, nx, every)
@@ -158,6 +237,8 @@ def assemble(exp: Any, *, compiled: bool, chunk: int) -> Assembled:
     stages = [ev_fn, ref_fn, sen_fn, cst.torque, cst.advance, act_fn, dist_fn, forces]
     if not compiled:
         stages = [interpreted(s) for s in stages]
+    elif BOUNDSCHECK:  # a third party's compiled stages raise IndexError instead of writing out of bounds
+        stages = [bounds_checked(s) for s in stages]
     chain = C.Chain(*stages, step)  # type: ignore[call-arg]  # 8 stages + step: mypy cannot count a list
     m, d = plant.model, plant.data
     xsrc, xidx = plant.layout()
@@ -187,7 +268,7 @@ def assemble(exp: Any, *, compiled: bool, chunk: int) -> Assembled:
         ev_p,
         ref_p,
         sen_p,
-        tracker_params(np.asarray(cfg["controller"]["lambda"], float), info.degrees, nx),
+        tracker,
         cst.params,
         act,
         dist_p,

@@ -28,6 +28,7 @@ from fuzzy_mujoco.io.sign_report import SignSampler, report_from_samples
 from fuzzy_mujoco.sim import chain as C
 from fuzzy_mujoco.sim.assemble import Assembled, assemble
 from fuzzy_mujoco.sim.experiment import Experiment
+from fuzzy_mujoco.sim.plugin_check import fault_of
 
 ENGINES = ("auto", "compiled", "interpreted", "reference")
 CHUNK = 8192
@@ -300,8 +301,9 @@ def run(
     if chunk is None:
         chunk = CHUNK_WATCHED if (progress is not None or sinks) else CHUNK
     chunk = max(1, int(chunk))
-    asm = assemble(exp, compiled=compiled, chunk=min(chunk, max(1, n_steps)))
-    chunk = len(asm.buffers.t)
+    auto = (engine or cfg["sim"].get("engine", "auto")) == "auto"
+    asm = assemble(exp, compiled=compiled, chunk=min(chunk, max(1, n_steps)), fallback=auto, notice=notice)
+    compiled, chunk = asm.compiled, len(asm.buffers.t)
     loop = disp = C.compiled_loop(asm.chain) if compiled else C.interpreted_loop()
     args = (asm.chain, asm.params, asm.state, asm.scratch, asm.buffers)
     if compiled and notice is not None and _cold(loop, args + (0, 0)):
@@ -322,7 +324,12 @@ def run(
                 if stop is not None and stop.set:
                     hi = k + 1
                 tk, ck = clock(), time.thread_time()
-                rows, rc, info = loop(*args, k, hi)
+                t_lo, fault = float(exp.plant.data.time), None
+                try:
+                    rows, rc, info = loop(*args, k, hi)
+                except Exception as exc:  # a plugin's stage raised: a failed run that keeps its rows
+                    fault = fault_of(exc, exp, k, hi, t_lo, dt, compiled)
+                    rows, rc, info = fault.rows, C.RC_OK, 0
                 if compiled and loop is disp:  # the first call loads (or compiles) the machine code
                     loop = _entry_point(disp, args + (k, hi))
                     t_first = clock() - tk
@@ -335,6 +342,9 @@ def run(
                     for s in sinks:
                         s.write(rec.buf, lo, k)
                 t_sinks += clock() - ts
+                if fault is not None:
+                    status, message = "failed", fault.message
+                    break
                 if rc != C.RC_OK:
                     status, message = "diverged", _message(int(rc), int(info), asm, exp, dt, bound, online.last_t)
                     break

@@ -15,6 +15,9 @@ from fuzzy_mujoco.controllers import (
     PlantInfo,
     get_controller_class,
 )
+from fuzzy_mujoco.controllers.controller import (
+    make_controller,
+)
 from fuzzy_mujoco.jit import interpreted
 from fuzzy_mujoco.paper.filtered_error import track, tracker_params
 from fuzzy_mujoco.plants.plant import Plant, build_plant
@@ -113,7 +116,7 @@ class Tracker:
             E[k : k + r] = yd[:r, i] - x[k : k + r]
         blk = {
             b: sig[info.signal_index(b, 0) : info.signal_index(b, 0) + info.p].copy()
-            for b in ("e", "e_dot", "S", "v", "yd")
+            for b in ("e", "e_dot", "S", "v", "yd", "yd_dot", "yd_ddot")
         }
         return Observation(t=t, x=x, E=E, **blk)
 
@@ -136,6 +139,6 @@ class Experiment:
         if plant is None or cfg.get("events"):  # events change the model they run on: never reuse one
             plant = build_plant(cfg)
             realise(plant, cfg)  # damping, friction, armature, payload: the arm's model from its MjSpec
-        ctrl = get_controller_class(cfg["controller"]["type"])(cfg["controller"], info)
+        ctrl = make_controller(get_controller_class(cfg["controller"]["type"]), cfg["controller"], info)
         tracker = Tracker(info, np.asarray(cfg["controller"]["lambda"], float), build_reference(cfg))
         return cls(cfg, info, plant, ctrl, tracker, build_disturbance(cfg))
