@@ -32,7 +32,7 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         plants,
         run,
     )
-    from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
+    from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, PluginError
     from fuzzy_mujoco.study import compare, load_sweep, sweep
 
 _API = (
@@ -49,7 +49,7 @@ _API = (
     "plants",
     "run",
 )
-_ERRORS = ("ConfigError", "FuzzyMujocoError")
+_ERRORS = ("ConfigError", "FuzzyMujocoError", "PluginError")
 _STUDY = ("compare", "load_sweep", "sweep")
 
 __all__ = [
@@ -58,6 +58,7 @@ __all__ = [
     "ConfigLike",
     "FuzzyMujocoError",
     "OverridesLike",
+    "PluginError",
     "RerunOptions",
     "RunResult",
     "UnsuitableEnvironment",

@@ -267,18 +267,20 @@ def plugin_status(kind: str = "controller") -> list[PluginStatus]:
     return out
 
 
-def blame(exc: BaseException, default_stage: str | None = None) -> PluginError | None:
+def blame(
+    exc: BaseException, default_stage: str | None = None, candidates: list[PluginOrigin] | None = None
+) -> PluginError | None:
     """A :class:`PluginError` for ``exc`` when its innermost frames are in a plugin's module, else None.
 
     The frames of the traceback are matched against the source files of the plugins loaded in this
     process (entry points, and classes registered from outside this package), innermost first; the
-    stage is the plugin function that raised.
+    stage is the plugin function that raised. ``candidates`` (e.g. the run's own plugins) are tried first.
     """
     import sys
     import traceback
 
     roots: list[tuple[str, PluginOrigin]] = []
-    for org in list(_ORIGINS.values()):
+    for org in list(candidates or []) + list(_ORIGINS.values()):
         top = sys.modules.get((org.entry_point or "").split(":")[0].split(".")[0])
         path = getattr(top, "__file__", None)
         if path:  # a package: every file under its folder; a module: its file

@@ -173,6 +173,12 @@ def _controller_stages(exp: Any, yd: np.ndarray) -> tuple[ControllerStages, bool
         bind(exp.plant, yd)
     st = stages_of(exp.controller, fresh=True)
     if st is None:  # build() returned None: plain Python, as documented
+        if type(exp.controller).torque is Controller.torque:
+            raise origin_of("controller", type(exp.controller)).error(
+                "build() returned None, so the controller is plain Python, but it does not override torque(obs)",
+                "torque",
+                "a torque(obs) method returning u (p,)",
+            )
         return python_controller_stages(exp, yd), True
     return st, False
 

@@ -61,6 +61,7 @@ def source_hash(cls: type, stages: ControllerStages, sizes: tuple[int, ...]) -> 
     files = set()
     for obj in (cls, stages.torque, stages.advance):
         fn = getattr(obj, "py_func", obj)
+        h.update(f"{getattr(fn, '__module__', '')}.{getattr(fn, '__qualname__', '')}".encode())
         try:
             files.add(inspect.getfile(fn))
         except TypeError:
@@ -240,7 +241,7 @@ def bounds_checked(fn: Any) -> Any:
     for name, val in list(g.items()):
         if isinstance(val, Dispatcher) and name in py.__code__.co_names:
             g[name] = bounds_checked(val)
-    opts = dict(fn.targetoptions)
+    opts = {k: v for k, v in fn.targetoptions.items() if k != "nopython"}
     opts.update(boundscheck=True, cache=True, **_FAST, **_INLINE)
     out = stabilise(njit(**opts)(twin))
     _BC[id(fn)] = out
@@ -261,13 +262,13 @@ def fault_of(exc: Exception, exp: Any, lo: int, hi: int, t_lo: float, dt: float,
     The steps done are read from the simulated time (each ``mj_step`` advances it by dt): the loop
     records a step's row just before its ``mj_step``, so exactly those rows are in the chunk buffers.
     """
-    err = exc if isinstance(exc, PluginError) else blame(exc)
+    third = [
+        origin_of(kind, type(obj))
+        for kind, obj in (("controller", exp.controller), ("plant", exp.plant))
+        if not is_builtin(type(obj))
+    ]
+    err = exc if isinstance(exc, PluginError) else blame(exc, candidates=third)
     if err is None:
-        third = [
-            origin_of(kind, type(obj))
-            for kind, obj in (("controller", exp.controller), ("plant", exp.plant))
-            if not is_builtin(type(obj))
-        ]
         if not third or not compiled:
             raise exc
         what = "a compiled stage" + (" (rerun with sim.engine: interpreted to see its line)" if compiled else "")
