@@ -97,9 +97,10 @@ def test_a_plugin_declares_its_keys_through_the_schema(plugin):
     assert keys["controller.gain"].kind == "vec" and keys["controller.gain"].unit == "N·m/rad"
     assert keys["controller.inner.steps"].rule == "int>=1" and keys["controller.mode"].doc == "a or b"
     cfg = load_config(overrides=[f"controller.type={plugin.name}", "controller.gain=[1, 2]"])
-    # controller.period is the chain's (every controller has it), the rest the plugin's own
-    assert cfg["controller"] == {"type": plugin.name, "period": None, "gain": [1.0, 2.0], "mode": "a",
-                                 "inner": {"steps": 4}}
+    # controller.period is the chain's (every controller has it), and so is lambda (eq. 7, 27: S and v are
+    # computed for every controller) when the plugin does not declare it; the rest the plugin's own
+    assert cfg["controller"] == {"type": plugin.name, "period": None, "lambda": [1.0, 1.0], "gain": [1.0, 2.0],
+                                 "mode": "a", "inner": {"steps": 4}}
 
 
 @pytest.mark.parametrize("override, fragment", [

@@ -222,7 +222,7 @@ def load_entry_point(ep: Any, kind: str, base: type, check: Any = None) -> type:
     if not (isinstance(obj, type) and issubclass(obj, base)):
         raise origin.error(f"names {short_repr(obj)}", "register", expected)
     if getattr(obj, "name", None) != ep.name:
-        obj.name = ep.name  # the entry point's name is the one configs use
+        obj.name = ep.name  # type: ignore[attr-defined]  # the entry point's name is the one configs use
     problems = list(check(obj)) if check is not None else []
     if problems:
         raise origin.error("; ".join(problems), "register")
@@ -288,8 +288,8 @@ def blame(
             roots.append((str(p.parent) + "/" if p.name == "__init__.py" else str(p), org))
     for frame in reversed(traceback.extract_tb(exc.__traceback__)):
         f = str(Path(frame.filename).resolve())
-        org = next((o for root, o in roots if f == root or (root.endswith("/") and f.startswith(root))), None)
-        if org is not None:
+        hit = next((o for root, o in roots if f == root or (root.endswith("/") and f.startswith(root))), None)
+        if hit is not None:
             where = f"{frame.name} (line {frame.lineno})"
-            return org.error(f"raised {_error_text(exc)}", where if default_stage is None else default_stage)
+            return hit.error(f"raised {_error_text(exc)}", where if default_stage is None else default_stage)
     return None

@@ -17,6 +17,7 @@ from typing import Any
 
 from fuzzy_mujoco.config.schema import BUILTIN_DOCS, BUILTIN_TEMPLATES, Key, List, MapOf, Vec
 
+
 def _flatten(tree: Mapping[str, Any], prefix: str = "") -> Iterable[tuple[str, Any]]:
     for k, v in tree.items():
         rel = f"{prefix}.{k}" if prefix else str(k)
@@ -106,7 +107,7 @@ def plugin_key_problems(defaults: Any, constraints: Any, implicit: tuple[str, ..
         d = flat.get(rel)
         numeric = isinstance(d, (int, float)) and not isinstance(d, bool)
         numeric = numeric or (isinstance(d, List) and d.item in (int, float)) or d is None or rel in implicit
-        numeric = numeric or (isinstance(d, list) and _list_items(d) is not None and _list_items(d)[0] is float)
+        numeric = numeric or (isinstance(d, list) and (_list_items(d) or (str, None))[0] is float)
         if isinstance(rule, str) and not numeric:
             problems.append(f"CONSTRAINTS[{rel!r}] = {rule!r} applies to numbers; {rel!r} defaults to {d!r}")
     return problems

@@ -1,5 +1,6 @@
 """Controller plugins: the interface, the registry and the built-in controllers."""
 
+from fuzzy_mujoco.config.schema import List, Vec
 from fuzzy_mujoco.controllers.controller import (
     ENTRY_POINT_GROUP,
     SIGNALS,
@@ -13,7 +14,6 @@ from fuzzy_mujoco.controllers.controller import (
     no_advance,
     register_controller,
 )
-from fuzzy_mujoco.config.schema import List, Vec
 from fuzzy_mujoco.jit import stage
 
 __all__ = [

@@ -65,7 +65,7 @@ SIGNALS = ("x", "e", "e_dot", "S", "v", "yd", "u", "yd_dot", "yd_ddot")
 """Blocks of the signal vector, in order: x has the state's size, every other block p entries
 (``u``: the slots the sequential synthesis of eq. 61 fills; ``yd_dot``, ``yd_ddot``: ẏ_d and ÿ_d)."""
 
-SignalOffsets = namedtuple("SignalOffsets", SIGNALS)
+SignalOffsets = namedtuple("SignalOffsets", ["x", "e", "e_dot", "S", "v", "yd", "u", "yd_dot", "yd_ddot"])
 """Where each block of the signal vector starts (:attr:`PlantInfo.at`): in a compiled stage,
 ``sig[cp.at.e + i]`` is e_i; ``sig[cp.at.x + j]`` is x_j."""
 
@@ -114,7 +114,8 @@ class PlantInfo:
     def views(self, sig: np.ndarray) -> dict[str, np.ndarray]:
         """Each block of ``sig`` by name, as a view (x: the state's size, the others p entries)."""
         nx = len(self.state_names)
-        return {b: sig[o : o + (nx if b == "x" else self.p)] for b, o in zip(SIGNALS, self.at)}
+        starts: tuple[int, ...] = tuple(self.at)
+        return {b: sig[o : o + (nx if b == "x" else self.p)] for b, o in zip(SIGNALS, starts)}
 
 
 @dataclass
@@ -321,7 +322,9 @@ def make_controller(cls: type[Controller], cfg: Mapping[str, Any], info: PlantIn
     except Exception as exc:  # noqa: BLE001 - a plugin's constructor that raises is the plugin's fault
         if is_builtin(cls):
             raise
-        raise origin(cls).error(f"raised {type(exc).__name__}: {exc}", "__init__", "__init__(self, cfg, info)") from None
+        raise origin(cls).error(
+            f"raised {type(exc).__name__}: {exc}", "__init__", "__init__(self, cfg, info)"
+        ) from None
 
 
 def _plugins() -> dict[str, Any]:

@@ -114,7 +114,9 @@ def python_controller_stages(exp: Any, yd: np.ndarray) -> ControllerStages:
     try:
         template = {k: np.asarray(v, float) for k, v in dict(ctrl.diagnostics()).items()}
     except Exception as exc:  # noqa: BLE001 - the plugin's diagnostics() before the run
-        raise org.error(f"raised {type(exc).__name__}: {exc}", "diagnostics", "a dict of name: number or array") from None
+        raise org.error(
+            f"raised {type(exc).__name__}: {exc}", "diagnostics", "a dict of name: number or array"
+        ) from None
     diagnostics = tuple((k, v.shape) for k, v in template.items())
     n_diag = sum(v.size for v in template.values())
     nx, p = len(info.state_names), info.p
@@ -192,7 +194,9 @@ def _first_signals(exp: Any, ref_fn: Any, ref_p: Any, tracker: Any, yd: np.ndarr
     return sig0
 
 
-def _engine(exp: Any, cst: ControllerStages, plain: bool, compiled: bool, fallback: bool, sig0: Any, notice: Any) -> bool:
+def _engine(
+    exp: Any, cst: ControllerStages, plain: bool, compiled: bool, fallback: bool, sig0: Any, notice: Any
+) -> bool:
     """Whether to run compiled, once the controller is built (and a plugin's stages checked)."""
     name = exp.cfg["controller"]["type"]
     if plain and is_plain_python(exp.controller) and type(exp.controller).build is not Controller.build:

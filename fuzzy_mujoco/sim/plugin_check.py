@@ -105,7 +105,7 @@ def _trial(ctrl: Any, st: ControllerStages, sig0: np.ndarray, n_diag: int, org: 
     params, state = st.params, copy.deepcopy(st.state)
     sig = sig0.copy()
     for k in range(TRIAL_STEPS):
-        t = 0.0
+        t = k * 1e-3
         outs = []
         for _ in range(2):  # twice: the same u, the state untouched (torque is read-only)
             u, diag = np.zeros(p), np.zeros(n_diag)
@@ -115,7 +115,9 @@ def _trial(ctrl: Any, st: ControllerStages, sig0: np.ndarray, n_diag: int, org: 
             except Exception as exc:  # noqa: BLE001 - the plugin's fault, reported as its own
                 raise org.error(_raised(exc), "torque", _torque_expected(p, n_diag)) from None
             if not _same(before, state):
-                raise org.error("changed the adaptive state", "torque", "torque to read the state only (advance updates it)")
+                raise org.error(
+                    "changed the adaptive state", "torque", "torque to read the state only (advance updates it)"
+                )
             outs.append((u, diag))
         (u, diag), (u2, _) = outs
         if not np.all(np.isfinite(u)):
@@ -125,7 +127,7 @@ def _trial(ctrl: Any, st: ControllerStages, sig0: np.ndarray, n_diag: int, org: 
         if not np.array_equal(u, u2):
             raise org.error("gave two different u for the same inputs", "torque", "a read-only torque")
         try:
-            advance(params, state, sig.copy(), 1e-3)
+            advance(params, state, sig.copy(), 1e-3)  # as the chain does, by a step of 1 ms
         except Exception as exc:  # noqa: BLE001
             raise org.error(_raised(exc), "advance", ADVANCE_SIGNATURE) from None
 
