@@ -30,6 +30,7 @@ Usage::
     python scripts/bench.py [--steps 50000] [--repeats 7] [--json [bench.json]]   (--json alone: stdout)
     python scripts/bench.py --stages [--steps 50000] [--repeats 7]             (the realism rows only)
     python scripts/bench.py --memory [--long 6000] [--e2e-duration 300] [--no-sweep]   (issue 10's figures)
+    python scripts/bench.py --controller NAME [--plant arm]   (one controller; bounds checks on vs off)
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ import mujoco  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "scripts"))
 
 from fuzzy_mujoco.config.loader import load_config  # noqa: E402
 from fuzzy_mujoco.sim import engine  # noqa: E402
@@ -223,7 +225,15 @@ def main(argv=None) -> int:
                          "run, fixed cost per run in a sweep, peak RSS 20 s vs 6000 s, sweep throughput); "
                          "ARGS go to it, e.g. --memory --long 600 --no-sweep")
     ap.add_argument("--stages", action="store_true", help="only the realism stage rows (and the nominal one)")
+    ap.add_argument("--controller", help="instead: this controller alone, bounds checks on and off "
+                    "(scripts/bench_plugin.py)")
+    ap.add_argument("--plant", default="arm", help="with --controller: the plant (default arm)")
     args = ap.parse_args(argv)
+    if args.controller:
+        import bench_plugin
+
+        return bench_plugin.main(["--controller", args.controller, "--plant", args.plant, "--steps", str(args.steps),
+                                  "--repeats", str(args.repeats)])
     if args.memory is not None:
         sys.path.insert(0, str(ROOT / "scripts"))
         import bench_memory

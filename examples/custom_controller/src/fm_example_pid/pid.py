@@ -8,7 +8,8 @@ controller has (see ``fuzzy_mujoco.controllers.controller``):
 1. the schema: ``name``, ``DEFAULTS``, ``CONSTRAINTS`` (validated by the config loader, with the same
    one-line errors as the built-ins);
 2. the stages, numba-compatible functions over named tuples: ``torque`` computes u from the signals at
-   the start of a step, ``advance`` updates the state once per controller update;
+   the start of a step (``sig[cp.at.e + i]`` is e_i: ``info.at`` names where each signal starts),
+   ``advance`` updates the state once per controller update;
 3. ``build()``, which hands the stages, their parameters and state, and the diagnostics to the chain.
 """
 
@@ -18,11 +19,9 @@ from collections import namedtuple
 
 import numpy as np
 
-from fuzzy_mujoco.controllers import Controller, ControllerStages
-from fuzzy_mujoco.controllers.fuzzy_terms import Vec
-from fuzzy_mujoco.jit import stage
+from fuzzy_mujoco.controllers import Controller, ControllerStages, Vec, stage
 
-PIDParams = namedtuple("PIDParams", "kp kd ki e_off ed_off")
+PIDParams = namedtuple("PIDParams", "kp kd ki at")  # at: where each signal starts in sig (PlantInfo.at)
 PIDState = namedtuple("PIDState", "integral")
 
 
@@ -30,8 +29,8 @@ PIDState = namedtuple("PIDState", "integral")
 def pid_torque(cp, cs, t, sig, u, diag):
     """u_i = kp_i e_i + kd_i ė_i + ki_i ∫e_i; the diagnostics are ∫e_i."""
     for i in range(u.shape[0]):
-        e = sig[cp.e_off + i]
-        u[i] = cp.kp[i] * e + cp.kd[i] * sig[cp.ed_off + i] + cp.ki[i] * cs.integral[i]
+        e = sig[cp.at.e + i]
+        u[i] = cp.kp[i] * e + cp.kd[i] * sig[cp.at.e_dot + i] + cp.ki[i] * cs.integral[i]
         diag[i] = cs.integral[i]
 
 
@@ -39,21 +38,19 @@ def pid_torque(cp, cs, t, sig, u, diag):
 def pid_advance(cp, cs, sig, dt):
     """∫e_i += dt·e_i (explicit Euler, once per controller update)."""
     for i in range(cs.integral.shape[0]):
-        cs.integral[i] += dt * sig[cp.e_off + i]
+        cs.integral[i] += dt * sig[cp.at.e + i]
 
 
 class PIDController(Controller):
     """u = Kp e + Kd ė + Ki ∫e (N·m for the arm)."""
 
     name = "example_pid"
-    DEFAULTS = {"lambda": Vec(2.0), "kp": Vec(100.0), "kd": Vec(20.0), "ki": Vec(10.0)}
-    CONSTRAINTS = {"lambda": "positive", "kp": "nonnegative", "kd": "nonnegative", "ki": "nonnegative"}
-    RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
-    MAX_STABLE_TIMESTEP = {"arm": None, "academic": None}
+    DEFAULTS = {"kp": Vec(100.0), "kd": Vec(20.0), "ki": Vec(10.0)}  # Vec: one number per output
+    CONSTRAINTS = {"kp": "nonnegative", "kd": "nonnegative", "ki": "nonnegative"}
 
     def build(self) -> ControllerStages:
         info, cfg = self.info, self.cfg
         params = PIDParams(np.asarray(cfg["kp"], float), np.asarray(cfg["kd"], float), np.asarray(cfg["ki"], float),
-                           info.signal_index("e", 0), info.signal_index("e_dot", 0))
+                           info.at)
         self.state = PIDState(np.zeros(info.p))
         return ControllerStages(pid_torque, pid_advance, params, self.state, (("integral", (info.p,)),))
