@@ -157,7 +157,6 @@ def test_stage_without_at_stage(broken, tmp_path):
 def test_build_none_is_plain_python_and_advance_gets_the_observation(broken):
     c = cfg("build_none", duration=0.05)
     assert c["controller"]["lambda"] == [1.0, 1.0]  # not declared by the plugin: the schema declares it
-    exp = fm.sim.experiment.Experiment.from_config(c) if hasattr(fm, "sim") else None
     from fuzzy_mujoco.sim.experiment import Experiment
 
     exp = Experiment.from_config(c)
@@ -166,12 +165,16 @@ def test_build_none_is_plain_python_and_advance_gets_the_observation(broken):
     assert res.status == "completed" and res.extra["engine"] == "interpreted"
     assert any("plain Python" in n for n in notes)
     s = res.series
-    np.testing.assert_allclose(s["u"], 5.0 * s["e_dot"] + np.array([t for t, _, _ in exp.controller.seen])[:, None] * 0
-                               + np.array([a for _, a, _ in exp.controller.seen])[:, None], rtol=1e-12)
+    np.testing.assert_allclose(s["u"][:, 0], 5.0 * s["e_dot"][:, 0] + [a for _, a, _ in exp.controller.seen], rtol=1e-12)
     # v = ÿ_d + λė (eq. 27, r = 2): the observation advance got is the one torque saw
+    t = np.array([t for t, _, _ in exp.controller.seen])
     v = np.array([b for _, _, b in exp.controller.seen])
     yd_ddot = np.array([a for _, a, _ in exp.controller.seen])
+    np.testing.assert_allclose(t, s["t"], rtol=0, atol=1e-12)
     np.testing.assert_allclose(v, yd_ddot + 1.0 * s["e_dot"][:, 0], rtol=1e-12, atol=1e-12)
+    r = c["reference"]  # ÿ_d of y_d = A sin(ωt + φ) + c, in closed form
+    a, w, ph = (np.asarray(r[k], float)[0] for k in ("amplitude", "frequency", "phase"))
+    np.testing.assert_allclose(yd_ddot, -a * w**2 * np.sin(w * t + ph), rtol=1e-12, atol=1e-12)
     assert s["steps"][-1] == len(s["t"]) - 1
     with pytest.raises(ConfigError, match="build\\(\\) returned None"):
         run(c, engine="compiled")

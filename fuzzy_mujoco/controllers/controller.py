@@ -4,11 +4,14 @@ Writing a controller (built-in or third-party: the same interface, there is no p
 --------------------------------------------------------------------------------------------------
 A controller is a :class:`Controller` subclass with
 
-- ``name`` (the ``controller.type`` it answers to), ``DEFAULTS`` (its config keys with default values;
-  a :class:`~fuzzy_mujoco.controllers.fuzzy_terms.Vec` is a per-output scalar broadcast to p entries) and
-  ``CONSTRAINTS`` (dotted key below ``controller`` → ``"positive"``, ``"nonnegative"``, ``"int>=2"`` or a
-  tuple of allowed values). The config loader validates ``controller.*`` with them, then calls the
-  classmethod ``resolve(cfg, info)`` to fill plant-dependent values;
+- ``name`` (the ``controller.type`` it answers to; for an entry point, the entry point's name),
+  ``DEFAULTS`` (its config keys with default values: a :class:`~fuzzy_mujoco.config.schema.Vec` is a
+  per-output scalar broadcast to p entries, a :class:`~fuzzy_mujoco.config.schema.List` a typed list;
+  :mod:`fuzzy_mujoco.config.plugin_keys`) and ``CONSTRAINTS`` (dotted key below ``controller`` →
+  ``"positive"``, ``"nonnegative"``, ``"int>=2"`` or a tuple of allowed values), both checked when the
+  class registers. ``controller.lambda`` (λ of S and v, eq. 7 and 27) is declared by the schema for a
+  controller that does not declare it. The config loader validates ``controller.*`` with them, then calls
+  the classmethod ``resolve(cfg, info)`` to fill plant-dependent values;
 - ``RECOMMENDED_TIMESTEP`` and ``MAX_STABLE_TIMESTEP``: per plant name, the step (s) to use and the largest
   step that held in the timestep study (``None``: unknown);
 - ``__init__(cfg, info)``, which builds the controller's constants and its adaptive state as numpy arrays;
@@ -19,9 +22,10 @@ A controller is a :class:`Controller` subclass with
 - ``build()``, returning :class:`ControllerStages`:
 
   ``torque(params, state, t, sig, u, diag)``
-      an ``@stage`` (numba) function: u (p,) from the signals ``sig`` at the start of the step (layout:
-      :meth:`PlantInfo.signal_index`; x, e, ė, S, v, y_d, and the slots u_1..u_p that the sequential
-      synthesis of eq. 61 fills as it goes) and t (s). Writes its diagnostics into ``diag`` (flat, in the
+      an ``@stage`` (numba) function: u (p,) from the signals ``sig`` at the start of the step and t (s).
+      ``sig[info.at.e + i]`` is e_i (:attr:`PlantInfo.at` names where each block of :data:`SIGNALS`
+      starts: x, e, ė, S, v = ÿ_d + λė (eq. 27, r = 2), y_d, the slots u_1..u_p that the sequential
+      synthesis of eq. 61 fills as it goes, ẏ_d, ÿ_d). Writes its diagnostics into ``diag`` (flat, in the
       order of ``diagnostics``). Read-only on the adaptive state: the same inputs give the same u.
   ``advance(params, state, sig, dt)``
       an ``@stage`` function: the one update of the adaptive state per controller update, by dt (s), with
@@ -42,9 +46,14 @@ A controller is a :class:`Controller` subclass with
 So a new controller is one new file plus its registration (``controllers/builtin.py`` for a built-in,
 an entry point for a plugin); see ``examples/custom_controller/``.
 
-A controller that does not override ``build()`` is *plain Python*: it implements ``torque(obs)`` (u from
-an :class:`Observation`, read-only), ``advance(dt)`` and ``diagnostics()`` (a dict of arrays/floats). It
-runs on the interpreted path, with a one-line notice. A built controller also offers these three methods
+A controller that does not override ``build()``, or whose ``build()`` returns None, is *plain Python*: it
+implements ``torque(obs)`` (u from an :class:`Observation`, read-only), ``advance(dt)`` or
+``advance(dt, obs)`` and ``diagnostics()`` (a dict of arrays/floats). It runs on the interpreted path,
+with a one-line notice.
+
+A third party's stages are checked before their first compiled run and compiled with bounds checks; a
+fault in its code is a :class:`~fuzzy_mujoco.errors.PluginError` naming it (:mod:`fuzzy_mujoco.sim.plugin_check`,
+docs/plugins.md). A built controller also offers these three methods
 (through its stages, interpreted), for tests and notebooks.
 """
 
