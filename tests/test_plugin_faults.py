@@ -37,6 +37,7 @@ ENTRY_POINTS = {
     "undeclared": "Undeclared",
     "list_keys": "ListKeys",
     "init_raises": "InitRaises",
+    "needs_python": "NeedsPython",
 }
 
 
@@ -50,7 +51,8 @@ def broken(tmp_path_factory):
     (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: fm-broken\nVersion: 0.1\n")
     lines = [f"{name} = fm_broken:{cls}" for name, cls in ENTRY_POINTS.items()]
     lines.append("missing_module = fm_no_such_module:Controller")
-    (dist / "entry_points.txt").write_text("[fuzzy_mujoco.controllers]\n" + "\n".join(lines) + "\n")
+    plants = "[fuzzy_mujoco.plants]\nmissing_plant = fm_no_such_plant:Plant\n"
+    (dist / "entry_points.txt").write_text("[fuzzy_mujoco.controllers]\n" + "\n".join(lines) + "\n" + plants)
     sys.path.insert(0, str(root))
     yield root
     sys.path.remove(str(root))
@@ -152,6 +154,21 @@ def test_stage_without_at_stage(broken, tmp_path):
     res = run(cfg("no_stage"), notice=notes.append)  # auto: falls back to the interpreted chain, with a notice
     assert res.status == "completed" and res.extra["engine"] == "interpreted"
     assert any("not an @stage" in n and "interpreted" in n for n in notes)
+
+
+def test_a_stage_numba_cannot_compile(broken):
+    with pytest.raises(PluginError, match=r"'needs_python'.*stage torque: does not compile: TypingError: .*_python_gain"):
+        run(cfg("needs_python"), engine="compiled")
+    notes = []
+    res = run(cfg("needs_python", duration=0.05), notice=notes.append)  # auto: interpreted, with a notice
+    assert res.status == "completed" and res.extra["engine"] == "interpreted"
+    assert len(notes) == 1 and "does not compile" in notes[0] and "running the interpreted chain" in notes[0]
+    np.testing.assert_allclose(res.series["u"], 50.0 * res.series["e"], rtol=1e-12)
+
+
+def test_plant_entry_points_that_do_not_load_are_marked(broken):
+    marked = {s.name: s.problem for s in fm.api.catalog.plugin_status("plant")}
+    assert "ModuleNotFoundError" in marked["missing_plant"] and marked["arm"] == ""
 
 
 def test_build_none_is_plain_python_and_advance_gets_the_observation(broken):

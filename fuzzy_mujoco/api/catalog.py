@@ -267,6 +267,21 @@ def plugin_status(kind: str = "controller") -> list[PluginStatus]:
     return out
 
 
+def _loaded_entry_points() -> list[PluginOrigin]:
+    """Origins of the installed entry points whose module is imported (a plant registry that loads its
+    plugins itself, without :func:`load_entry_point`, still gets its faults named)."""
+    import sys
+    from importlib.metadata import entry_points
+
+    out = []
+    for kind, group in GROUPS.items():
+        for ep in entry_points(group=group):
+            if ep.value.split(":")[0] in sys.modules:
+                dist = getattr(ep, "dist", None)
+                out.append(PluginOrigin(ep.name, kind, ep.value, getattr(dist, "name", None)))
+    return out
+
+
 def blame(
     exc: BaseException, default_stage: str | None = None, candidates: list[PluginOrigin] | None = None
 ) -> PluginError | None:
@@ -280,7 +295,7 @@ def blame(
     import traceback
 
     roots: list[tuple[str, PluginOrigin]] = []
-    for org in list(candidates or []) + list(_ORIGINS.values()):
+    for org in list(candidates or []) + list(_ORIGINS.values()) + _loaded_entry_points():
         top = sys.modules.get((org.entry_point or "").split(":")[0].split(".")[0])
         path = getattr(top, "__file__", None)
         if path:  # a package: every file under its folder; a module: its file

@@ -153,3 +153,21 @@ class InitRaises(Faulty):
     def __init__(self, cfg, info):
         super().__init__(cfg, info)
         raise KeyError("gains_file")
+
+
+def _python_gain(t):
+    return 50.0  # plain Python: fine interpreted, unknown to numba
+
+
+@stage
+def needs_python_torque(cp, cs, t, sig, u, diag):
+    for i in range(u.shape[0]):
+        u[i] = _python_gain(t) * sig[cp.e + i]
+    diag[0] = cs.count[0]
+
+
+class NeedsPython(Faulty):
+    """A stage that runs in CPython but does not compile (it calls a plain Python function)."""
+
+    def build(self):
+        return super().build()._replace(torque=needs_python_torque)
