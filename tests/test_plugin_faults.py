@@ -123,9 +123,29 @@ def test_exception_mid_run_fails_at_its_time_and_keeps_the_rows(broken, tmp_path
     assert '"status": "failed"' in metrics and "gain schedule exhausted" in metrics
 
 
-def test_out_of_bounds_u_is_refused_before_it_runs_compiled(broken):
+def test_out_of_bounds_u_is_refused_before_it_runs_compiled(broken, tmp_path):
     with pytest.raises(PluginError, match=r"'writes_u2'.*stage torque: raised IndexError.*expected .*u\[0\.\.1\]"):
         run(cfg("writes_u2"), engine="compiled")
+    with pytest.raises(fm.PluginError, match="'writes_u2'"):  # the API: the same error, nothing written
+        fm.run(None, {"controller.type": "writes_u2", "sim.engine": "compiled"}, out=tmp_path / "r")
+    assert not (tmp_path / "r").exists()
+
+
+def test_the_verdict_is_cached_by_source(broken, monkeypatch, tmp_path):
+    from fuzzy_mujoco.sim import plugin_check
+
+    trials = []
+    real = plugin_check._trial
+    monkeypatch.setattr(plugin_check, "_trial", lambda *a: trials.append(1) or real(*a))
+    monkeypatch.setattr(plugin_check, "_VERDICTS", {})
+    monkeypatch.setattr(plugin_check, "_verdict_dir", lambda: tmp_path / "verdicts")
+    c = cfg("faulty", duration=0.01)
+    run(c, engine="interpreted")
+    run(c, engine="interpreted")  # the same source and sizes: no second trial
+    assert trials == [1] and list(plugin_check._verdict_dir().glob("*.ok"))
+    plugin_check._VERDICTS.clear()
+    run(c, engine="interpreted")  # a new process would read the marker on disk: still no trial
+    assert trials == [1]
 
 
 def test_too_many_diagnostics_is_refused_not_sigabrt(broken):
