@@ -99,37 +99,45 @@ class Verdict:
 
 
 def _trial(ctrl: Any, st: ControllerStages, sig0: np.ndarray, n_diag: int, org: Any) -> None:
-    """:data:`TRIAL_STEPS` interpreted updates on copies of the state; PluginError at the first fault."""
+    """:data:`TRIAL_STEPS` interpreted updates on copies of the state; PluginError at the first fault.
+
+    Read-only is checked by what it does, not by the bytes: a stage may keep scratch memory in its state
+    (the built-ins do), but torque twice then advance must give the same u and the same state as torque
+    once then advance.
+    """
     p = ctrl.info.p
     torque, advance = interpreted(st.torque), interpreted(st.advance)
     params, state = st.params, copy.deepcopy(st.state)
-    sig = sig0.copy()
-    for k in range(TRIAL_STEPS):
-        t = k * 1e-3
-        outs = []
-        for _ in range(2):  # twice: the same u, the state untouched (torque is read-only)
+
+    def step(s: Any, t: float, calls: int) -> tuple[np.ndarray, np.ndarray]:
+        for _ in range(calls):
             u, diag = np.zeros(p), np.zeros(n_diag)
-            before = copy.deepcopy(state)
             try:
-                torque(params, state, t, sig.copy(), u, diag)
+                torque(params, s, t, sig0.copy(), u, diag)
             except Exception as exc:  # noqa: BLE001 - the plugin's fault, reported as its own
                 raise org.error(_raised(exc), "torque", _torque_expected(p, n_diag)) from None
-            if not _same(before, state):
-                raise org.error(
-                    "changed the adaptive state", "torque", "torque to read the state only (advance updates it)"
-                )
-            outs.append((u, diag))
-        (u, diag), (u2, _) = outs
-        if not np.all(np.isfinite(u)):
-            raise org.error(f"u = {np.array2string(u, precision=4)} is not finite at the first step", "torque")
-        if not np.all(np.isfinite(diag)):
-            raise org.error("a diagnostic is not finite at the first step", "torque")
-        if not np.array_equal(u, u2):
-            raise org.error("gave two different u for the same inputs", "torque", "a read-only torque")
         try:
-            advance(params, state, sig.copy(), 1e-3)  # as the chain does, by a step of 1 ms
+            advance(params, s, sig0.copy(), 1e-3)  # as the chain does, by a step of 1 ms
         except Exception as exc:  # noqa: BLE001
             raise org.error(_raised(exc), "advance", ADVANCE_SIGNATURE) from None
+        return u, diag
+
+    for k in range(TRIAL_STEPS):
+        t = k * 1e-3
+        once, twice = copy.deepcopy(state), copy.deepcopy(state)
+        u, diag = step(once, t, 1)
+        u2, _ = step(twice, t, 2)
+        if not np.all(np.isfinite(u)):
+            raise org.error(f"u = {np.array2string(u, precision=4)} is not finite at t = {t:g} s", "torque")
+        if not np.all(np.isfinite(diag)):
+            raise org.error(f"a diagnostic is not finite at t = {t:g} s", "torque")
+        if not (np.array_equal(u, u2) and _same(once, twice)):
+            raise org.error(
+                "changed the adaptive state (torque twice then advance differs from torque once then advance)",
+                "torque",
+                "torque to read the state only (advance updates it)",
+            )
+        state = once
 
 
 def _torque_expected(p: int, n_diag: int) -> str:
@@ -196,7 +204,7 @@ def verify_controller(exp: Any, st: ControllerStages, sig0: np.ndarray, *, compi
     marker = _verdict_dir() / f"{key}.ok"
     if not (_VERDICTS.get(key) or marker.exists()):
         _trial(ctrl, st, sig0, n_diag, org)
-    if compiled:
+    if compiled and not all(is_builtin(getattr(f, "py_func", f)) for f in (st.torque, st.advance)):
         u, diag = np.zeros(ctrl.info.p), np.zeros(n_diag)
         for stage, fn, args in (
             ("torque", st.torque, (st.params, st.state, 0.0, sig0, u, diag)),
