@@ -133,3 +133,29 @@ def test_third_party_plant_found_by_entry_point(tmp_path, monkeypatch):
     b = simulate(load_config(overrides=["plant.type=academic", "sim.duration=0.3"]))
     assert a.extra["engine"] == "compiled" and np.array_equal(a.series["x"], b.series["x"])
     monkeypatch.delitem(base._PLANTS, "mirrored_academic")
+
+
+def test_every_builtin_declares_sound_keys():
+    from fuzzy_mujoco.controllers.controller import class_problems
+
+    for name in ("computed_torque", "direct", "indirect", "nussbaum", "pd", "smc"):
+        assert class_problems(get_controller_class(name)) == [], name
+
+
+def test_register_controller_refuses_unsound_keys():
+    from fuzzy_mujoco.controllers import Controller, List, register_controller
+    from fuzzy_mujoco.errors import PluginError
+
+    class Typo(Controller):
+        name = "typo_ctrl"
+        DEFAULTS = {"kp": 1.0, "names": List(str, 2, ["a", "b"]), "mixed": [1.0, "a"], "arr": np.zeros(2)}
+        CONSTRAINTS = {"kp": "int>=x", "names": "positive", "kq": "positive"}
+
+    with pytest.raises(PluginError) as info:
+        register_controller(Typo)
+    text = str(info.value)
+    assert "controller plugin 'typo_ctrl'" in text and "stage register" in text and "\n" not in text
+    for fragment in ("unknown constraint 'int>=x'", "'positive' applies to numbers", "'kq', which DEFAULTS",
+                     "'mixed' mixes types", "'arr' is a ndarray"):
+        assert fragment in text, fragment
+    assert "typo_ctrl" not in available_controllers()

@@ -199,7 +199,7 @@ def _engine(
 ) -> bool:
     """Whether to run compiled, once the controller is built (and a plugin's stages checked)."""
     name = exp.cfg["controller"]["type"]
-    if plain and is_plain_python(exp.controller) and type(exp.controller).build is not Controller.build:
+    if plain and getattr(type(exp.controller), "build", Controller.build) is not Controller.build:
         if compiled and not fallback:  # build() returned None under sim.engine: compiled
             raise ConfigError(
                 f"the compiled engine does not support this run: controller {name!r} is plain Python "
