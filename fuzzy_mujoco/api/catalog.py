@@ -259,9 +259,11 @@ def plugin_status(kind: str = "controller") -> list[PluginStatus]:
 
                 cls = get_plant_class(name)
             out.append(PluginStatus(name, origin_of(kind, cls)))
+        except PluginError as exc:
+            org = PluginOrigin(name, kind, exc.entry_point, exc.package)
+            out.append(PluginStatus(name, org, f"{exc.stage}: {exc.message.removeprefix('does not load: ')}"))
         except FuzzyMujocoError as exc:
-            msg = exc.message if isinstance(exc, PluginError) else str(exc)
-            out.append(PluginStatus(name, PluginOrigin(name, kind), msg.removeprefix("does not load: ")))
+            out.append(PluginStatus(name, PluginOrigin(name, kind), str(exc)))
         except Exception as exc:  # noqa: BLE001 - a plant registry that does not wrap its plugins' faults yet
             out.append(PluginStatus(name, PluginOrigin(name, kind), _error_text(exc)))
     return out
