@@ -2,8 +2,10 @@
 
 :func:`assemble` turns an :class:`~fuzzy_mujoco.sim.experiment.Experiment` into the arguments of
 :func:`fuzzy_mujoco.sim.chain.run_chain`, compiled or interpreted. A plain-Python controller (one without
-``build()``) gets Python stages that call its ``torque(obs)`` / ``advance(dt)`` / ``diagnostics()``; they
-run only interpreted.
+``build()``, or whose ``build()`` returns None) gets Python stages that call its ``torque(obs)`` /
+``advance(dt)`` (or ``advance(dt, obs)``) / ``diagnostics()``; they run only interpreted. A third party's
+compiled controller is checked first and its stages compiled with bounds checks
+(:mod:`fuzzy_mujoco.sim.plugin_check`).
 """
 
 from __future__ import annotations

@@ -28,11 +28,10 @@ import copy
 import hashlib
 import inspect
 import os
-import sys
 import types as pytypes
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -286,8 +285,3 @@ def fault_of(exc: Exception, exp: Any, lo: int, hi: int, t_lo: float, dt: float,
     rows = lo + int(round((float(exp.plant.data.time) - t_lo) / dt))
     rows = min(max(rows, lo), hi)
     return Fault(rows, f"{err} at t = {float(exp.plant.data.time):.6g} s")
-
-
-def module_of(fn: Callable[..., Any]) -> Any:
-    """The module a function was defined in (for tests and ``fuzzy-mujoco check``)."""
-    return sys.modules.get(getattr(getattr(fn, "py_func", fn), "__module__", ""))
