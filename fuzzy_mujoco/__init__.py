@@ -36,7 +36,7 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         run,
         sweep,
     )
-    from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
+    from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, PluginError
     from fuzzy_mujoco.study import benchmark, compare, load_sweep  # type: ignore[no-redef]  # mypy sees the submodule too
 
 _API = (
@@ -57,7 +57,7 @@ _API = (
     "run",
     "sweep",
 )
-_ERRORS = ("ConfigError", "FuzzyMujocoError")
+_ERRORS = ("ConfigError", "FuzzyMujocoError", "PluginError")
 _STUDY = ("benchmark", "compare", "load_sweep")
 
 __all__ = [
@@ -67,6 +67,7 @@ __all__ = [
     "ConfigWarning",
     "FuzzyMujocoError",
     "OverridesLike",
+    "PluginError",
     "RerunOptions",
     "RunResult",
     "SweepResult",

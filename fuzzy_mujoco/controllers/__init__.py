@@ -1,5 +1,6 @@
 """Controller plugins: the interface, the registry and the built-in controllers."""
 
+from fuzzy_mujoco.config.schema import List, Vec
 from fuzzy_mujoco.controllers.controller import (
     ENTRY_POINT_GROUP,
     SIGNALS,
@@ -7,11 +8,13 @@ from fuzzy_mujoco.controllers.controller import (
     ControllerStages,
     Observation,
     PlantInfo,
+    SignalOffsets,
     available_controllers,
     get_controller_class,
     no_advance,
     register_controller,
 )
+from fuzzy_mujoco.jit import stage
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -19,9 +22,13 @@ __all__ = [
     "Controller",
     "ControllerStages",
     "Observation",
+    "List",
     "PlantInfo",
+    "SignalOffsets",
+    "Vec",
     "available_controllers",
     "get_controller_class",
     "no_advance",
     "register_controller",
+    "stage",
 ]

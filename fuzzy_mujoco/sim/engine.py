@@ -28,6 +28,7 @@ from fuzzy_mujoco.io.series_store import SeriesSpool, parse_stride
 from fuzzy_mujoco.sim import chain as C
 from fuzzy_mujoco.sim.assemble import Assembled, assemble
 from fuzzy_mujoco.sim.experiment import Experiment
+from fuzzy_mujoco.sim.plugin_check import fault_of
 from fuzzy_mujoco.sim.run_finish import Online, Outcome, finish_run, metrics_plan
 
 ENGINES = ("auto", "compiled", "interpreted", "reference")
@@ -316,7 +317,10 @@ def _setup(
     n_steps = int(round(cfg["sim"]["duration"] / dt))
     if chunk is None:
         chunk = CHUNK_WATCHED if (progress or in_memory) else CHUNK
-    asm = assemble(exp, compiled=compiled, chunk=min(max(1, int(chunk)), max(1, n_steps)))
+    auto = (engine or cfg["sim"].get("engine", "auto")) == "auto"
+    chunk = min(max(1, int(chunk)), max(1, n_steps))
+    asm = assemble(exp, compiled=compiled, chunk=chunk, fallback=auto, notice=notice)
+    compiled = asm.compiled  # a plugin stage that cannot compile falls back under `auto`
     loop = C.compiled_loop(asm.chain) if compiled else C.interpreted_loop()
     args = (asm.chain, asm.params, asm.state, asm.scratch, asm.buffers)
     if compiled and notice is not None and _cold(loop, args + (0, 0)):
@@ -346,13 +350,16 @@ def _drive(
         with np.errstate(all="ignore"):  # the interpreted path: non-finite values are detected and reported
             while k < lp.n_steps:
                 hi = k + 1 if (stop is not None and stop.set) else min(lp.n_steps, k + lp.chunk)
-                lo, (k, rc, info) = k, _call(lp, k, hi, out.timing)
+                lo, (k, rc, info, fault) = k, _call(lp, k, hi, out.timing)
                 ts = clock()
                 if k > lo:
                     lp.online.update(lp.rec.write(lp.asm.buffers, lo, k), lo)
                     for s in sinks:
                         s.write(lp.rec.buf, lo, k)
                 out.timing["sinks_and_progress_s"] += clock() - ts
+                if fault is not None:  # a plugin's stage raised: a failed run that keeps its rows
+                    out.status, out.message = "failed", fault.message
+                    break
                 if _ended(lp, out, rc, info, stop):
                     break
                 if progress is not None:
@@ -364,17 +371,23 @@ def _drive(
     return out
 
 
-def _call(lp: _Loop, lo: int, hi: int, timing: dict[str, Any]) -> tuple[int, int, int]:
+def _call(lp: _Loop, lo: int, hi: int, timing: dict[str, Any]) -> tuple[int, int, int, Any]:
     """One call of the loop over steps lo..hi-1, timed; the first compiled call swaps the dispatcher for
-    its machine code (:func:`_entry_point`)."""
+    its machine code (:func:`_entry_point`). An exception from a plugin's stage becomes its
+    :class:`~fuzzy_mujoco.sim.plugin_check.Fault` (the rows done before it are kept); any other re-raises."""
     tk, ck = time.perf_counter(), time.thread_time()
-    rows, rc, info = lp.loop(*lp.args, lo, hi)
+    t_lo, fault = float(lp.exp.plant.data.time), None
+    try:
+        rows, rc, info = lp.loop(*lp.args, lo, hi)
+    except Exception as exc:  # noqa: BLE001  # fault_of re-raises what is not a plugin's
+        fault = fault_of(exc, lp.exp, lo, hi, t_lo, lp.online.metrics.dt, lp.compiled)
+        rows, rc, info = fault.rows, C.RC_OK, 0
     if lp.compiled and lp.loop is lp.disp:  # the first call loads (or compiles) the machine code
         lp.loop = _entry_point(lp.disp, lp.args + (lo, hi))
         timing["first_call_s"] = time.perf_counter() - tk
     timing["kernel_s"] += time.perf_counter() - tk
     timing["kernel_cpu_s"] += time.thread_time() - ck
-    return int(rows), int(rc), int(info)
+    return int(rows), int(rc), int(info), fault
 
 
 def _ended(lp: _Loop, out: Outcome, rc: int, info: int, stop: StopFlag | None) -> bool:
