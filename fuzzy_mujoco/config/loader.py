@@ -173,7 +173,9 @@ def _resolve_timestep(cfg: dict, plant_cls: Any, ctrl_cls: Any) -> None:
     """``sim.timestep: null`` → the controller's recommended step for the plant; at least one step per run."""
     sim = cfg["sim"]
     if sim["timestep"] is None:
-        recommended = getattr(ctrl_cls, "RECOMMENDED_TIMESTEP", {}).get(cfg["plant"]["type"])
+        from fuzzy_mujoco.plants.plant import timestep_advice
+
+        recommended = timestep_advice(plant_cls, ctrl_cls)[0]
         sim["timestep"] = float(recommended) if recommended else schema.FALLBACK_TIMESTEP
     if sim["duration"] < sim["timestep"]:
         raise ConfigError(
@@ -224,6 +226,7 @@ def resolve_config(
         count_nodes(raw)  # bounded before any copy or walk of a shared or self-containing structure
         raw = copy.deepcopy(dict(raw))
         plant_cls, ctrl_cls = _plugins(raw)
+        plant_cls = plant_cls.for_config(raw.get("plant") or {}, base_dir)  # its shape may depend on its keys
         keys = schema.key_tree(schema.config_keys(plant_cls, ctrl_cls))
         ctx = Context(p=plant_cls.P, n_state=len(plant_cls.STATE_NAMES), tree=keys)
         ctx.hint = lambda path: _owner_hint(path, ctrl_cls.name, plant_cls.name)
@@ -234,6 +237,7 @@ def resolve_config(
         if terms is not None:
             cfg["disturbance"] = check_disturbance_list(terms, keys, ctx)
         plant_cls.validate_params(cfg["plant"]["params"])
+        plant_cls.resolve(cfg["plant"])
         _resolve_timestep(cfg, plant_cls, ctrl_cls)
         resolve_reference_file(cfg, base_dir)
         check_stages(cfg, tuple(plant_cls.DEGREES))
@@ -273,12 +277,14 @@ def config_warnings(cfg: Mapping[str, Any]) -> list[str]:
 
     Pure: the same resolved config (e.g. a run folder's ``config.yaml``) gives the same notices.
     """
+    from fuzzy_mujoco.plants.plant import get_plant_class, timestep_advice
+
     ctrl_cls = get_controller_class(cfg["controller"]["type"])
     plant, dt = cfg["plant"]["type"], cfg["sim"]["timestep"]
-    stable = getattr(ctrl_cls, "MAX_STABLE_TIMESTEP", {}).get(plant)
+    recommended, stable = timestep_advice(get_plant_class(plant), ctrl_cls)
     if stable is None or dt <= stable:
         return []
-    safe = getattr(ctrl_cls, "RECOMMENDED_TIMESTEP", {}).get(plant) or stable
+    safe = recommended or stable
     return [
         (
             f"sim.timestep: {dt:g} s is above the largest stable step of controller {ctrl_cls.name} on the "
@@ -354,10 +360,10 @@ def rerun_stride(cfg: Mapping[str, Any]) -> int:
 
 def plant_info(cfg: Mapping[str, Any]) -> PlantInfo:
     """The PlantInfo a controller is built with, from a resolved config."""
-    from fuzzy_mujoco.plants.plant import get_plant_class
+    from fuzzy_mujoco.plants.plant import plant_class
 
-    cls = get_plant_class(cfg["plant"]["type"])
-    return PlantInfo(p=cls.P, degrees=cls.DEGREES, state_names=cls.STATE_NAMES)
+    cls = plant_class(cfg["plant"])
+    return PlantInfo(p=cls.P, degrees=tuple(cls.DEGREES), state_names=tuple(cls.STATE_NAMES), plant=cls.name)
 
 
 def dump_config(cfg: Mapping[str, Any]) -> str:

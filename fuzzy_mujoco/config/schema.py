@@ -557,7 +557,8 @@ def config_keys(plant_cls: Any, ctrl_cls: Any) -> list[Key]:
     base = list(BASE_KEYS)
     ct = next(i for i, k in enumerate(base) if k.path == "controller.type") + 1
     x0 = [Key("plant.x0", [float(v) for v in plant_cls.X0_DEFAULT], base[2].doc, base[2].unit, kind="state")]
-    return base[:2] + x0 + plant_keys(plant_cls) + base[3:ct] + controller_keys(ctrl_cls) + base[ct:]
+    own = list(getattr(plant_cls, "KEYS", ()))  # plant-level keys of a plant (plant.model of mjcf)
+    return base[:2] + x0 + own + plant_keys(plant_cls) + base[3:ct] + controller_keys(ctrl_cls) + base[ct:]
 
 
 def key_tree(keys: Iterable[Key]) -> dict[str, Any]:

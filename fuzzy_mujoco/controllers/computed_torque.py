@@ -17,7 +17,10 @@ nominal arm without disturbance, y_d = sin t, K_p = 100, K_d = 20: 1.26e-4 rad a
 Academic plant (eq. 79, ``ÿ = F(x) + c·G(x)u + d``): MuJoCo carries the state of two unit masses on
 slides, so ``mj_inverse`` gives the generalised force τ that produces ``qacc = ÿ_d + K_d ė + K_p e``;
 the command is ``u = G(x)⁻¹(τ − F(x)) / c`` with the plant's own F and G (eq. 79; G is invertible for
-every x: det G = (1 + x21²)(4 + cos x11) ≥ 3). Other plants are refused with a ConfigError.
+every x: det G = (1 + x21²)(4 + cos x11) ≥ 3). The controller asks the plant which model it has
+(``KNOWN_MODEL`` of its class): ``eq76`` (the arm) and ``mj_inverse`` (an ``mjcf`` plant whose outputs
+are all its dofs) take the ``mj_inverse`` path, ``eq79`` the academic one; other plants are refused with
+a ConfigError.
 
 ÿ_d is not among the chain's signals (they hold y_d only), so the run hands the controller the chain's
 reference rows (y_d, ẏ_d, ÿ_d, filled by the reference stage before the controller runs) through
@@ -42,8 +45,8 @@ from fuzzy_mujoco.controllers.controller import (
 from fuzzy_mujoco.controllers.fuzzy_terms import Vec
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import helper, stage
-from fuzzy_mujoco.plants.academic import AcademicPlant, F_eq79, G_eq79
-from fuzzy_mujoco.plants.arm import ArmPlant
+from fuzzy_mujoco.plants.academic import F_eq79, G_eq79
+from fuzzy_mujoco.plants.plant import get_plant_class
 
 CTChainParams = namedtuple("CTChainParams", "law yd q qd qacc_out pos vel c")
 CTChainParams.__doc__ = """Parameters of the chain's computed-torque stages: ``law`` (CTParams over the scratch
@@ -51,8 +54,13 @@ MjData), ``yd`` (r+1, p) the chain's reference rows (a view, filled each step), 
 (p,), indices ``pos``, ``vel`` (int64, p) of each output and its rate in the signal vector, and ``c`` the
 control direction (±1; used by the academic plant, whose gear is in G)."""
 
-ARM_STATE = ArmPlant.STATE_NAMES
-ACADEMIC_STATE = AcademicPlant.STATE_NAMES
+INVERSE_MODELS = ("eq76", "mj_inverse")
+"""``KNOWN_MODEL`` values whose u is the joint force that ``mj_inverse`` returns (divided by the gear)."""
+
+
+def known_model(plant: Any) -> str | None:
+    """The plant's ``KNOWN_MODEL`` (a class or an instance; None for a plant that declares none)."""
+    return getattr(plant, "KNOWN_MODEL", None)
 
 
 @helper
@@ -94,23 +102,24 @@ class ComputedTorqueController(Controller):
     name = "computed_torque"
     DEFAULTS = {"lambda": Vec(2.0), "kp": Vec(100.0), "kd": Vec(20.0)}
     CONSTRAINTS = {"lambda": "positive", "kp": "nonnegative", "kd": "nonnegative"}
-    RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
-    MAX_STABLE_TIMESTEP = {"arm": 5e-2, "academic": 5e-2}  # the largest step tried (60 s): all held
 
     @classmethod
     def resolve(cls, cfg: dict[str, Any], info: PlantInfo) -> dict[str, Any]:
-        if tuple(info.state_names) not in (ARM_STATE, ACADEMIC_STATE):
+        model = known_model(get_plant_class(info.plant)) if info.plant else None
+        if info.plant and model not in (*INVERSE_MODELS, "eq79"):
             raise ConfigError(
-                "computed_torque needs the plant's inverse dynamics; it supports plant.type arm and academic only",
+                f"computed_torque needs the plant's inverse dynamics, which plant.type {info.plant} does not "
+                "declare (KNOWN_MODEL); an mjcf plant has it when plant.joints are all its dofs",
                 key="controller.type",
             )
         return cfg
 
     def bind_run(self, plant: Any, yd: np.ndarray) -> None:
         """Called by the run before :meth:`build`: the true plant and the chain's reference rows (r+1, p)."""
-        if not isinstance(plant, (ArmPlant, AcademicPlant)):
+        if known_model(plant) not in (*INVERSE_MODELS, "eq79"):
             raise ConfigError(
-                f"computed_torque supports plant.type arm and academic, not {plant.name!r}", key="controller.type"
+                f"computed_torque needs the plant's inverse dynamics; plant {plant.name!r} declares none (KNOWN_MODEL)",
+                key="controller.type",
             )
         self._plant, self._yd = plant, yd
 
@@ -118,7 +127,7 @@ class ComputedTorqueController(Controller):
         plant = getattr(self, "_plant", None)
         if plant is None:
             raise RuntimeError("computed_torque needs the run's plant: build() is called by the run, after bind_run()")
-        academic = isinstance(plant, AcademicPlant)
+        academic = known_model(plant) == "eq79"
         gear = 1.0 if academic else float(plant.control_direction)
         law, self._scratch = make_computed_torque(plant.model, self.cfg["kp"], self.cfg["kd"], gear)
         info, p = self.info, self.info.p

@@ -80,11 +80,15 @@ class PlantInfo:
         Relative degrees (r_1, ..., r_p) of eq. 1.
     state_names
         Names of the entries of x (e.g. ``q1, qd1, q2, qd2`` for the arm).
+    plant
+        The ``plant.type`` (a controller may ask :func:`fuzzy_mujoco.plants.plant.get_plant_class` what the
+        plant declares; "" when unknown).
     """
 
     p: int
     degrees: tuple[int, ...]
     state_names: tuple[str, ...]
+    plant: str = ""
 
     def signal_index(self, block: str, i: int) -> int:
         """Index in the signal vector ``sig`` of entry i (0-based) of a block of :data:`SIGNALS`."""

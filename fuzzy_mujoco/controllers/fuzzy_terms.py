@@ -288,8 +288,6 @@ class FuzzyPIController(Controller):
     CONSTRAINTS = FUZZY_CONSTRAINTS
     DOCS = FUZZY_DOCS
     UNITS = FUZZY_UNITS
-    RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
-    MAX_STABLE_TIMESTEP = {"arm": 5e-3, "academic": 1e-2}
     allow_u: bool = False  # whether z_i may contain u_{i+1}..u_p (eq. 61)
     TORQUE: Any = None
 

@@ -162,8 +162,6 @@ class NussbaumController(FuzzyPIController):
     }
     UNITS = {**FUZZY_UNITS, "nussbaum.dead_zone_width": "S's units (rad/s for the arm)", "nussbaum.leakage_rate": "1/s"}
 
-    RECOMMENDED_TIMESTEP = {"arm": 2e-4, "academic": 5e-4}
-    MAX_STABLE_TIMESTEP = {"arm": 3e-4, "academic": 2e-3}
     TORQUE = nussbaum_torque
 
     def _nussbaum(self) -> tuple[int, float, float]:

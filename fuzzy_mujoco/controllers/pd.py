@@ -55,8 +55,6 @@ class PDController(Controller):
     name = "pd"
     DEFAULTS = {"lambda": Vec(2.0), "kp": Vec(100.0), "kd": Vec(20.0)}
     CONSTRAINTS = {"lambda": "positive", "kp": "nonnegative", "kd": "nonnegative"}
-    RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
-    MAX_STABLE_TIMESTEP = {"arm": 1e-2, "academic": 2e-2}  # 60 s, Section 5 disturbance: 2e-2 / 5e-2 diverge
 
     def build(self) -> ControllerStages:
         info = self.info

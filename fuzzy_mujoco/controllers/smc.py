@@ -28,6 +28,15 @@ and G as the model (that plant has no parameters; ``nominal.*`` applies to the a
 
 so that Ṡ = −K sat(S/Φ) − d: Δ = −d, and ``bound`` is a bound on |d_i| (plant units).
 
+Any MuJoCo arm whose outputs are all its dofs (``KNOWN_MODEL: mj_inverse``, an ``mjcf`` plant): the
+model is the plant's own MuJoCo model, through ``mj_inverse`` with qacc = q̈_r,
+
+    u = [M(q) q̈_r + C(q, q̇) q̇ + g(q) − τ_passive + K sat(S/Φ)] / gear,
+
+the exact-model form with C(q, q̇)q̇ in place of C(q, q̇)q̇_r (they differ by C(q, q̇)S, inside the
+boundary layer a term of order Φ; ``nominal.*`` does not apply). The controller asks the plant
+(``KNOWN_MODEL`` of its class: ``eq76``, ``eq79`` or ``mj_inverse``); other plants are refused.
+
 Diagnostics: ``s_over_phi`` (p,) = S_i/Φ_i, within [−1, 1] inside the layer.
 """
 
@@ -38,7 +47,7 @@ from typing import Any
 
 import numpy as np
 
-from fuzzy_mujoco.controllers.baselines_math import make_smc, smc_stage
+from fuzzy_mujoco.controllers.baselines_math import computed_torque_stage, make_computed_torque, make_smc, smc_stage
 from fuzzy_mujoco.controllers.controller import (
     Controller,
     ControllerStages,
@@ -49,8 +58,12 @@ from fuzzy_mujoco.controllers.controller import (
 from fuzzy_mujoco.controllers.fuzzy_terms import Vec
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import stage
-from fuzzy_mujoco.plants.academic import AcademicPlant, F_eq79, G_eq79
-from fuzzy_mujoco.plants.arm import ArmParams, ArmPlant
+from fuzzy_mujoco.plants.academic import F_eq79, G_eq79
+from fuzzy_mujoco.plants.arm import ArmParams
+from fuzzy_mujoco.plants.plant import get_plant_class
+
+SMC_MODELS = ("eq76", "eq79", "mj_inverse")
+"""``KNOWN_MODEL`` values smc has a law for (see the module docstring)."""
 
 SMCChainParams = namedtuple("SMCChainParams", "law yd q qd pos vel s_off")
 SMCChainParams.__doc__ = """Parameters of :func:`smc_torque`: ``law`` (SMCParams), ``yd`` (3, 2) the chain's
@@ -88,6 +101,25 @@ def smc_academic_torque(cp, cs, t, sig, u, diag):
     u[1] = (g00 * r1 - g10 * r0) / det
 
 
+SMCMjParams = namedtuple("SMCMjParams", "ct yd q qd pos vel s_off k phi gear")
+SMCMjParams.__doc__ = """Parameters of :func:`smc_mj_torque`: ``ct`` (CTParams with K_p = 0, K_d = λ, so that
+mj_inverse gets qacc = q̈_r), the reference rows, scratch q, q̇, the indices of the joints' angles and rates
+and of S_1, K and Φ (p,) and the gear (±1)."""
+
+
+@stage
+def smc_mj_torque(cp, cs, t, sig, u, diag):
+    """u = [mj_inverse(q, q̇, q̈_r) + K sat(S/Φ)] / gear on the sensed state; diag = S/Φ per joint."""
+    for i in range(cp.q.shape[0]):
+        cp.q[i] = sig[cp.pos[i]]
+        cp.qd[i] = sig[cp.vel[i]]
+    computed_torque_stage(cp.ct, cp.q, cp.qd, cp.yd, u)
+    for i in range(cp.q.shape[0]):
+        s = sig[cp.s_off + i] / cp.phi[i]
+        u[i] += cp.k[i] * min(1.0, max(-1.0, s)) / cp.gear
+        diag[i] = s
+
+
 @register_controller
 class SMCController(Controller):
     """Sliding mode with a boundary layer on a nominal eq. 76 (arm) or the eq. 79 (academic) model.
@@ -113,14 +145,13 @@ class SMCController(Controller):
         "phi": "positive",
         **{f"nominal.{k}": "positive" for k in NOMINAL_DEFAULTS if k != "delta_e_deg"},
     }
-    RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
-    MAX_STABLE_TIMESTEP = {"arm": 2e-2, "academic": 5e-2}  # 60 s: arm held at 2e-2 (chatters above 5e-3)
 
     @classmethod
     def resolve(cls, cfg: dict[str, Any], info: PlantInfo) -> dict[str, Any]:
-        if tuple(info.state_names) not in (ArmPlant.STATE_NAMES, AcademicPlant.STATE_NAMES):
+        if info.plant and getattr(get_plant_class(info.plant), "KNOWN_MODEL", None) not in SMC_MODELS:
             raise ConfigError(
-                "smc needs a model of the plant; it supports plant.type arm and academic only", key="controller.type"
+                f"smc needs a model of the plant, which plant.type {info.plant} does not declare (KNOWN_MODEL)",
+                key="controller.type",
             )
         try:
             ArmParams(**cfg["nominal"]).validate()
@@ -130,12 +161,13 @@ class SMCController(Controller):
 
     def bind_run(self, plant: Any, yd: np.ndarray) -> None:
         """Called by the run before :meth:`build`: the plant (for its gear only) and the reference rows."""
-        if not isinstance(plant, (ArmPlant, AcademicPlant)):
+        model = getattr(plant, "KNOWN_MODEL", None)
+        if model not in SMC_MODELS:
             raise ConfigError(
-                f"smc supports plant.type arm and academic only, not {plant.name!r}", key="controller.type"
+                f"smc needs a model of the plant; plant {plant.name!r} declares none (KNOWN_MODEL)",
+                key="controller.type",
             )
-        self._gear, self._yd = float(plant.control_direction), yd
-        self._academic = isinstance(plant, AcademicPlant)
+        self._gear, self._yd, self._model, self._plant = float(plant.control_direction), yd, model, plant
 
     def build(self) -> ControllerStages:
         yd = getattr(self, "_yd", None)
@@ -143,6 +175,8 @@ class SMCController(Controller):
             raise RuntimeError("smc needs the run's reference rows: build() is called by the run, after bind_run()")
         c = self.cfg
         k = np.asarray(c["bound"], float) + np.asarray(c["eta"], float)
+        if self._model == "mj_inverse":
+            return self._build_mj(k)
         law = make_smc(ArmParams(**c["nominal"]), c["lambda"], k, c["phi"], self._gear)
         info = self.info
         params = SMCChainParams(
@@ -154,5 +188,23 @@ class SMCController(Controller):
             np.array([info.signal_index("x", 1), info.signal_index("x", 3)], np.int64),
             info.signal_index("S", 0),
         )
-        torque = smc_academic_torque if self._academic else smc_torque
+        torque = smc_academic_torque if self._model == "eq79" else smc_torque
         return ControllerStages(torque, no_advance, params, np.zeros(1), (("s_over_phi", (2,)),))
+
+    def _build_mj(self, k: np.ndarray) -> ControllerStages:
+        """The ``mj_inverse`` form for p joints (module docstring)."""
+        info, p, c = self.info, self.info.p, self.cfg
+        ct, self._scratch = make_computed_torque(self._plant.model, np.zeros(p), c["lambda"], self._gear)
+        params = SMCMjParams(
+            ct,
+            self._yd,
+            np.zeros(p),
+            np.zeros(p),
+            np.array([info.signal_index("x", 2 * i) for i in range(p)], np.int64),
+            np.array([info.signal_index("x", 2 * i + 1) for i in range(p)], np.int64),
+            info.signal_index("S", 0),
+            k,
+            np.asarray(c["phi"], float),
+            self._gear,
+        )
+        return ControllerStages(smc_mj_torque, no_advance, params, np.zeros(1), (("s_over_phi", (p,)),))

@@ -142,6 +142,20 @@ class AcademicPlant(Plant):
     OUTPUT_NAMES = ("y1", "y2")
     OUTPUT_UNITS = ("a.u.", "a.u.")  # arbitrary units: eq. 78 is dimensionless
     INPUT_UNITS = ("a.u.", "a.u.")
+    LABELS = ("output 1", "output 2")
+    EXPERIMENT = "Example 2 (academic plant)"
+    CAMERA = ((0.0, -1.3, 2.0), (0.0, 0.0, 0.0))
+    END_SITE = None
+    # (recommended, largest step that held over 60 s with the Section 5 disturbance), s: docs/timesteps.md
+    KNOWN_MODEL = "eq79"  # what computed_torque and smc may use
+    TIMESTEPS: ClassVar[dict[str, tuple[float | None, float | None]]] = {
+        "direct": (1e-3, 1e-2),
+        "indirect": (1e-3, 1e-2),
+        "nussbaum": (5e-4, 2e-3),
+        "pd": (1e-3, 2e-2),
+        "smc": (1e-3, 5e-2),
+        "computed_torque": (1e-3, 5e-2),
+    }
     PARAM_DEFAULTS: ClassVar[dict[str, Any]] = {}
     PARAM_CONSTRAINTS: ClassVar[dict[str, Any]] = {}
     X0_DEFAULT = paper.EX2_X0

@@ -324,6 +324,20 @@ class ArmPlant(Plant):
     OUTPUT_NAMES = ("q1", "q2")
     OUTPUT_UNITS = ("rad", "rad")
     INPUT_UNITS = ("N·m", "N·m")
+    LABELS = ("link 1", "link 2")
+    EXPERIMENT = "Example 1 (two-link arm)"
+    CAMERA = ((0.0, -2.4, 4.6), (0.0, 0.2, 0.0))  # the arm reaches 2 m around the shoulder
+    END_SITE = "end_point"
+    # (recommended, largest step that held over 60 s with the Section 5 disturbance), s: docs/timesteps.md
+    KNOWN_MODEL = "eq76"  # what computed_torque and smc may use
+    TIMESTEPS: ClassVar[dict[str, tuple[float | None, float | None]]] = {
+        "direct": (1e-3, 5e-3),
+        "indirect": (1e-3, 5e-3),
+        "nussbaum": (2e-4, 3e-4),
+        "pd": (1e-3, 1e-2),
+        "smc": (1e-3, 2e-2),  # held at 2e-2, chatters above 5e-3
+        "computed_torque": (1e-3, 5e-2),  # the largest step tried: all held
+    }
     PARAM_DEFAULTS: ClassVar[dict[str, Any]] = {
         **{f.name: float(f.default) for f in fields(ArmParams)},  # type: ignore[arg-type]
         **{k: Vec(0.0) for k in UNMODELLED_PARAMS},

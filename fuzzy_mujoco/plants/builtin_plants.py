@@ -3,4 +3,5 @@
 from fuzzy_mujoco.plants import (
     academic,  # noqa: F401
     arm,  # noqa: F401
+    mjcf,  # noqa: F401
 )

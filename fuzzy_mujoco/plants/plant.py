@@ -1,33 +1,63 @@
 """The plant plugin interface and the registry: thin shells over a compiled MuJoCo model.
 
-A plant class declares, as data:
+A plant class declares, once, as data, everything the rest of the package asks it (viz, CLI, config
+loader, baselines, controllers):
 
 - its shape: ``P`` inputs/outputs, relative ``DEGREES``, ``STATE_NAMES`` and ``STATE_LAYOUT`` (which
-  ``qpos``/``qvel`` entry each x_j reads, e.g. ``(("qpos", 0), ("qvel", 0), ...)``), ``OUTPUT_NAMES``,
-  ``OUTPUT_UNITS`` and ``INPUT_UNITS``;
+  ``qpos``/``qvel`` entry each x_j reads, e.g. ``(("qpos", 0), ("qvel", 0), ...)``), ``OUTPUT_NAMES``;
+- what it means: ``OUTPUT_UNITS`` and ``INPUT_UNITS`` (a string or one per output), ``LABELS`` (what a
+  figure calls output i, e.g. ``link 1``), ``EXPERIMENT`` (a figure's title), ``CAMERA`` (the 3D view's
+  (eye, target), m), ``END_SITE`` (the MJCF site whose path the 3D view draws; None: none);
+- ``TIMESTEPS``: per controller name, (recommended step, largest step that held) in s, either None;
+- ``KNOWN_MODEL``: the model the model-based baselines may use: ``eq76`` (the arm), ``eq79`` (the
+  academic plant), ``mj_inverse`` (u_i is joint i's force and the outputs are all the model's dofs, so
+  ``mj_inverse`` of ``model`` is the inverse dynamics), None: none (computed_torque and smc refuse it);
 - its physical parameters (``PARAM_DEFAULTS``, ``PARAM_CONSTRAINTS``) and ``X0_DEFAULT``;
-- its MJCF, compiled in ``__init__(params, control_direction, timestep, integrator)`` into ``model``;
+- its MJCF, compiled in ``__init__(params, control_direction, timestep, integrator)`` into ``model``
+  and ``data``, with ``params`` and ``control_direction`` kept as attributes;
 - ``forces()``: the compiled stage ``forces(params, x, u, d, ctrl, qfrc)`` that writes the generalised
   forces of the step (MuJoCo's ``ctrl`` and ``qfrc_applied``) from the state x at its start, the applied
   input u and the disturbance d, with its named-tuple params;
-- ``gain_matrix(x)``: the true G(x) of ÿ = F(x) + G(x)u, for the sign report only (controllers never see it).
+- ``gain_matrix(x)``: the true G(x) of ÿ = F(x) + G(x)u, (P, P), for the sign report only (controllers
+  never see it). It is called once at x0 when the plant is built, so a bug in it stops the run at start.
 
-The chain (:mod:`fuzzy_mujoco.sim.chain`) alone calls ``mj_step``. Plants register with
-:func:`register_plant`, or through the entry-point group ``fuzzy_mujoco.plants``.
+A plant whose shape depends on its config (``plant.type: mjcf``) overrides the classmethod
+``for_config(plant_cfg, base_dir)`` to return a class of the right shape. The chain
+(:mod:`fuzzy_mujoco.sim.chain`) alone calls ``mj_step``. Plants register with :func:`register_plant`, or
+through the entry-point group ``fuzzy_mujoco.plants``; either way :func:`check_plant_class` checks the
+declared attributes first (docs/plants.md).
 """
 
 from __future__ import annotations
 
 from importlib.metadata import entry_points
+from pathlib import Path
 from typing import Any, ClassVar, Mapping, cast
 
 import mujoco
 import numpy as np
 
-from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, one_line
 from fuzzy_mujoco.jit import interpreted
 
 ENTRY_POINT_GROUP = "fuzzy_mujoco.plants"
+
+REQUIRED = (
+    "name (str)",
+    "P (int >= 1)",
+    "DEGREES (P ints >= 1)",
+    "STATE_NAMES (sum(DEGREES) strings)",
+    "STATE_LAYOUT (one ('qpos'|'qvel', index) per state)",
+    "X0_DEFAULT (one number per state)",
+    "forces()",
+    "gain_matrix(x)",
+    "and, once built, model, data, params, control_direction",
+)
+"""What :func:`check_plant_class` and :func:`check_plant` require, as their messages list it."""
+
+
+class PlantError(FuzzyMujocoError):
+    """A plant class or a built plant breaks the plant interface (the message names the plant)."""
 
 
 class Plant:
@@ -39,18 +69,45 @@ class Plant:
     STATE_NAMES: ClassVar[tuple[str, ...]] = ()
     STATE_LAYOUT: ClassVar[tuple[tuple[str, int], ...]] = (("qpos", 0), ("qvel", 0), ("qpos", 1), ("qvel", 1))
     OUTPUT_NAMES: ClassVar[tuple[str, ...]] = ()
-    OUTPUT_UNITS: ClassVar[tuple[str, ...]] = ()
-    INPUT_UNITS: ClassVar[tuple[str, ...]] = ()
+    OUTPUT_UNITS: ClassVar[str | tuple[str, ...]] = "a.u."
+    INPUT_UNITS: ClassVar[str | tuple[str, ...]] = "a.u."
+    LABELS: ClassVar[tuple[str, ...]] = ()
+    EXPERIMENT: ClassVar[str] = ""
+    CAMERA: ClassVar[tuple[tuple[float, float, float], tuple[float, float, float]] | None] = None
+    END_SITE: ClassVar[str | None] = "end_point"
+    TIMESTEPS: ClassVar[dict[str, tuple[float | None, float | None]]] = {}
+    KNOWN_MODEL: ClassVar[str | None] = None
     PARAM_DEFAULTS: ClassVar[dict[str, Any]] = {}
     PARAM_CONSTRAINTS: ClassVar[dict[str, Any]] = {}
     X0_DEFAULT: ClassVar[tuple[float, ...]] = ()
 
     model: mujoco.MjModel
     data: mujoco.MjData
+    params: Any
+    control_direction: int
+
+    @classmethod
+    def for_config(cls, plant_cfg: Mapping[str, Any], base_dir: str | Path | None = None) -> type[Plant]:
+        """The class of this plant for a ``plant`` section (a plant of fixed shape: ``cls`` itself)."""
+        return cls
+
+    @classmethod
+    def resolve(cls, plant_cfg: dict[str, Any]) -> None:
+        """Make the resolved ``plant`` section explicit (e.g. an absolute model path); default: nothing."""
 
     @classmethod
     def validate_params(cls, params: Mapping[str, Any]) -> None:
         """Raise ConfigError for physically meaningless parameters."""
+
+    @classmethod
+    def label(cls, i: int) -> str:
+        """What a figure calls output i (0-based): ``LABELS[i]``, else ``output i+1``."""
+        return cls.LABELS[i] if i < len(cls.LABELS) else f"output {i + 1}"
+
+    @classmethod
+    def units(cls) -> tuple[list[str], list[str]]:
+        """(output units, input units), one per output."""
+        return _per_output(cls.OUTPUT_UNITS, cls.P), _per_output(cls.INPUT_UNITS, cls.P)
 
     def forces(self) -> tuple[Any, Any]:  # pragma: no cover - interface
         """(stage, params) of the generalised forces (see the module docstring)."""
@@ -88,13 +145,75 @@ class Plant:
         interpreted(fn)(params, self.state(), u, d, self.data.ctrl, self.data.qfrc_applied)
 
 
+def _per_output(value: Any, p: int) -> list[str]:
+    if isinstance(value, str):
+        return [value] * p
+    return [str(v) for v in value][:p] + ["a.u."] * (p - len(value))
+
+
+def _fail(cls: Any, what: str) -> PlantError:
+    who = getattr(cls, "name", "") or getattr(cls, "__qualname__", repr(cls))
+    where = getattr(cls, "__module__", "?")
+    return PlantError(one_line(f"plant {who!r} ({where}): {what}; a plant declares {', '.join(REQUIRED)}")[:900])
+
+
+def check_plant_class(cls: Any) -> None:
+    """PlantError naming the plant and listing :data:`REQUIRED` if ``cls`` breaks the declared shape."""
+    if not (isinstance(cls, type) and issubclass(cls, Plant)):
+        raise _fail(cls, "is not a fuzzy_mujoco.plants.plant.Plant subclass")
+    if not isinstance(cls.name, str) or not cls.name:
+        raise _fail(cls, "has no name")
+    p, deg = cls.P, cls.DEGREES
+    if isinstance(p, bool) or not isinstance(p, int) or p < 1:
+        raise _fail(cls, f"P is {p!r}, expected an int >= 1")
+    if not isinstance(deg, tuple) or len(deg) != p or not all(isinstance(r, int) and r >= 1 for r in deg):
+        raise _fail(cls, f"DEGREES is {deg!r}, expected {p} ints >= 1")
+    n = sum(deg)
+    for attr in ("STATE_NAMES", "STATE_LAYOUT", "X0_DEFAULT"):
+        value = getattr(cls, attr, None)
+        if not isinstance(value, (tuple, list)) or len(value) != n:
+            raise _fail(cls, f"{attr} is {value!r:.80}, expected {n} entries (sum of DEGREES)")
+    if not all(
+        isinstance(e, tuple) and len(e) == 2 and e[0] in ("qpos", "qvel") and isinstance(e[1], int)
+        for e in cls.STATE_LAYOUT
+    ):
+        raise _fail(cls, "STATE_LAYOUT entries must be ('qpos' or 'qvel', int)")
+    for method in ("forces", "gain_matrix"):
+        if getattr(cls, method) is getattr(Plant, method):
+            raise _fail(cls, f"does not define {method}()")
+
+
+def check_plant(plant: Plant) -> None:
+    """After ``__init__`` and ``reset``: the built plant's attributes, its end site and G(x0) (P, P) finite."""
+    cls = type(plant)
+    for attr in ("model", "data", "params", "control_direction"):
+        if not hasattr(plant, attr):
+            raise _fail(cls, f"has no attribute {attr!r} after __init__")
+    if not isinstance(plant.model, mujoco.MjModel) or not isinstance(plant.data, mujoco.MjData):
+        raise _fail(cls, "model and data must be a mujoco.MjModel and its mujoco.MjData")
+    site = cls.END_SITE
+    if site is not None and mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_SITE, site) < 0:
+        raise _fail(cls, f"END_SITE {site!r} is not a site of its model (set END_SITE = None for none)")
+    x = plant.state()
+    try:
+        G = np.asarray(plant.gain_matrix(x), float)
+    except Exception as exc:  # someone else's code: name it, one line
+        raise _fail(cls, f"gain_matrix(x0) raised {type(exc).__name__}: {exc}") from None
+    if G.shape != (cls.P, cls.P) or not np.all(np.isfinite(G)):
+        raise _fail(
+            cls,
+            f"gain_matrix(x0) returned shape {G.shape} {'finite' if np.all(np.isfinite(G)) else 'non-finite'}, expected ({cls.P}, {cls.P}) finite",
+        )
+
+
 _PLANTS: dict[str, type[Plant]] = {}
 
 
 def register_plant(cls: type[Plant]) -> type[Plant]:
-    """Class decorator: make ``cls`` available as ``plant.type: <cls.name>``."""
-    if not cls.name:
+    """Class decorator: make ``cls`` available as ``plant.type: <cls.name>`` (checked first)."""
+    if not getattr(cls, "name", ""):
         raise ValueError(f"{cls.__qualname__} has no name")
+    check_plant_class(cls)
     _PLANTS[cls.name] = cls
     return cls
 
@@ -117,22 +236,51 @@ def get_plant_class(name: Any) -> type[Plant]:
     if isinstance(name, str) and name not in _PLANTS:
         eps = _plugins()
         if name in eps:
-            cls = eps[name].load()
-            if not (isinstance(cls, type) and issubclass(cls, Plant)):
-                raise ConfigError(
-                    f"entry point {name!r} must be a fuzzy_mujoco.plants.plant.Plant subclass", key="plant.type"
-                )
+            try:
+                cls = eps[name].load()
+            except Exception as exc:  # someone else's package: name it, one line
+                dist = getattr(eps[name].dist, "name", "?")
+                raise PlantError(
+                    one_line(
+                        f"plant entry point {name!r} = {eps[name].value!r} (package {dist}) does not load: "
+                        f"{type(exc).__name__}: {exc}"
+                    )[:500]
+                ) from None
+            check_plant_class(cls)
             _PLANTS[name] = cls
     if not isinstance(name, str) or name not in _PLANTS:
         raise ConfigError(f"unknown plant {name!r}; expected one of {', '.join(available_plants())}", key="plant.type")
     return _PLANTS[name]
 
 
+def plant_class(plant_cfg: Mapping[str, Any], base_dir: str | Path | None = None) -> type[Plant]:
+    """The class that simulates a ``plant`` section: its type's class, shaped by ``for_config``."""
+    cls = get_plant_class(plant_cfg.get("type", "arm"))
+    shaped = cls.for_config(plant_cfg, base_dir)
+    if shaped is not cls:
+        check_plant_class(shaped)
+    return shaped
+
+
+def timestep_advice(plant_cls: Any, ctrl_cls: Any) -> tuple[float | None, float | None]:
+    """(recommended, largest stable) step in s of a controller on a plant.
+
+    A controller's own ``RECOMMENDED_TIMESTEP`` / ``MAX_STABLE_TIMESTEP`` entry for the plant's name wins
+    (a plugin controller may know a plant); otherwise the plant's ``TIMESTEPS`` entry for the controller.
+    """
+    name = getattr(plant_cls, "name", "")
+    own = getattr(plant_cls, "TIMESTEPS", {}).get(getattr(ctrl_cls, "name", ""), (None, None))
+    rec = getattr(ctrl_cls, "RECOMMENDED_TIMESTEP", {}).get(name, own[0])
+    stable = getattr(ctrl_cls, "MAX_STABLE_TIMESTEP", {}).get(name, own[1])
+    return rec, stable
+
+
 def build_plant(cfg: Mapping[str, Any]) -> Plant:
-    """Build and reset the plant of a resolved config."""
+    """Build and reset the plant of a resolved config, checked (:func:`check_plant`)."""
     pc, sc = cfg["plant"], cfg["sim"]
-    cls = get_plant_class(pc["type"])
+    cls = plant_class(pc)
     # the registry holds concrete plants, whose __init__ takes (params, control_direction, timestep, integrator)
     plant = cast(Any, cls)(pc["params"], pc["control_direction"], sc["timestep"], sc["integrator"])
     plant.reset(np.asarray(pc["x0"], float))
+    check_plant(plant)
     return plant
