@@ -12,15 +12,19 @@ diagnostics and the update of the adaptive state (the PI law, Remark 9(b)'s k0).
 from __future__ import annotations
 
 import math
-import re
 from collections import namedtuple
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
 from fuzzy_mujoco.config.schema import MapOf, Vec  # the markers live with the schema; Vec is re-exported
-from fuzzy_mujoco.controllers.controller import Controller, ControllerStages, PlantInfo
-from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.controllers.controller import Controller, ControllerStages
+from fuzzy_mujoco.controllers.fuzzy_inputs import (  # noqa: F401  (re-exported: the fuzzy controllers import them here)
+    FUZZY_FORMS,
+    build_basis,
+    resolve_fuzzy,
+    signal_getter,
+)
 from fuzzy_mujoco.jit import helper, interpreted, stage
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.paper.adaptation_law import (
@@ -35,18 +39,9 @@ from fuzzy_mujoco.paper.adaptation_law import (
     pi_eval,
     pi_start_whole,
 )
-from fuzzy_mujoco.paper.fuzzy_basis import (
-    MEMBERSHIP_KINDS,
-    FuzzyBasis,
-    InputUniverse,
-    active_rules,
-)
+from fuzzy_mujoco.paper.fuzzy_basis import MEMBERSHIP_KINDS, active_rules
 from fuzzy_mujoco.paper.robust_terms import ROBUST_KINDS, robust_value
-from fuzzy_mujoco.paper.section5 import N_SETS, STATE_UNIVERSE, U_UNIVERSE
-
-_OBS_SIGNALS = {"e": "e", "ed": "e_dot", "S": "S", "v": "v", "yd": "yd"}
-_NAME = re.compile(r"^(e|ed|S|v|yd|u|x)([1-9][0-9]*)$")
-
+from fuzzy_mujoco.paper.section5 import N_SETS, STATE_UNIVERSE
 
 FUZZY_DEFAULTS: dict[str, Any] = {
     "lambda": Vec(paper.EX1_C1_LAMBDA),  # λ_i of eq. 5
@@ -62,7 +57,7 @@ FUZZY_DEFAULTS: dict[str, Any] = {
         "theta0_mode": "integral",
     },
     "fuzzy": {
-        "inputs": None,  # None: the controller's default (Section 5.1)
+        "inputs": None,  # None or "full": the controller's default (Section 5.1); "joint": decentralised
         "universe": {"lo": STATE_UNIVERSE[0], "hi": STATE_UNIVERSE[1], "n_sets": N_SETS, "kind": "triangular"},
         "universes": MapOf("universe"),  # per input name, overriding ``universe``
     },
@@ -89,6 +84,12 @@ FUZZY_CONSTRAINTS: dict[str, Any] = {
 
 
 FUZZY_DOCS: dict[str, str] = {
+    "fuzzy.inputs": (
+        "`full` (or null): the controller's default inputs (Section 5.1: every state, for controllers 2-3 also "
+        "u_{i+1..p}; n_sets^(2p) rules or more per output); `joint`: output i reads only its own q_i, q̇_i "
+        "(decentralised, outside the paper's analysis: docs/mjcf.md); or one list of input names per output "
+        "(state names, `e1`, `ed1`, `S1`, `v1`, `yd1`, for the indirect schemes `u2..up`)"
+    ),
     "adaptation.theta0": "initial value of every entry of θ: of its integral part (`theta0_mode: integral`) or "
     "of the whole θ (`whole`)",
     "adaptation.theta0_mode": (
@@ -99,94 +100,6 @@ FUZZY_DOCS: dict[str, str] = {
 }
 """One-line docs of the shared keys that the schema's built-in table does not carry."""
 FUZZY_UNITS: dict[str, str] = {}
-
-
-def signal_getter(name: str, info: PlantInfo, allow_u: Sequence[int] = ()) -> tuple[str, int]:
-    """Where the fuzzy input ``name`` comes from: (``"x"``/obs field/``"u"``, index).
-
-    Raises
-    ------
-    ConfigError
-        For a name that is not a signal of this plant (or a u_j not allowed here).
-    """
-    if name in info.state_names:
-        return "x", info.state_names.index(name)
-    m = _NAME.match(name)
-    if m:
-        kind, idx = m.group(1), int(m.group(2)) - 1
-        if kind == "x" and idx < len(info.state_names):
-            return "x", idx
-        if kind in _OBS_SIGNALS and idx < info.p:
-            return _OBS_SIGNALS[kind], idx
-        if kind == "u" and idx in allow_u:
-            return "u", idx
-    allowed = list(info.state_names) + [f"{k}{i + 1}" for k in _OBS_SIGNALS for i in range(info.p)]
-    allowed += [f"u{j + 1}" for j in allow_u]
-    raise ConfigError(
-        f"unknown fuzzy input {name!r}; expected one of {', '.join(allowed)}", key="controller.fuzzy.inputs"
-    )
-
-
-def resolve_fuzzy(
-    cfg: dict[str, Any], default_inputs: list[list[str]], info: PlantInfo, allow_u: bool = False
-) -> dict[str, Any]:
-    """Make ``fuzzy.inputs`` and the universe of every used input explicit, and check them.
-
-    ``allow_u``: z_i may contain u_{i+1}..u_p (the sequential synthesis of eq. 61).
-    """
-    fz = cfg["fuzzy"]
-    inputs = fz["inputs"] if fz["inputs"] is not None else default_inputs
-    if not isinstance(inputs, list) or not all(isinstance(z, list) and z for z in inputs):
-        raise ConfigError("expected a list of non-empty lists of input names", key="controller.fuzzy.inputs")
-    if len(inputs) != len(default_inputs):
-        raise ConfigError(
-            f"expected one input list per output ({len(default_inputs)}), got {len(inputs)}",
-            key="controller.fuzzy.inputs",
-        )
-    universes = {}
-    for z in inputs:
-        for name in z:
-            if not isinstance(name, str):
-                raise ConfigError(f"input names must be strings, got {name!r}", key="controller.fuzzy.inputs")
-            base = dict(fz["universe"])
-            if name.startswith("u") and name[1:].isdigit():
-                base.update(lo=U_UNIVERSE[0], hi=U_UNIVERSE[1])  # Section 5.1(b): u2 on [-25, 25]
-            over = fz["universes"].get(name, {})
-            if not isinstance(over, dict):
-                raise ConfigError(
-                    "expected a mapping with lo, hi, n_sets, kind", key=f"controller.fuzzy.universes.{name}"
-                )
-            unknown = set(over) - set(base)
-            if unknown:
-                raise ConfigError(
-                    f"unknown key {sorted(unknown)[0]!r}; expected lo, hi, n_sets, kind",
-                    key=f"controller.fuzzy.universes.{name}",
-                )
-            base.update(over)
-            universes[name] = base
-    for name in fz["universes"]:
-        if name not in universes:
-            raise ConfigError(
-                "universe given for an input no fuzzy system uses", key=f"controller.fuzzy.universes.{name}"
-            )
-    for i, z in enumerate(inputs):
-        for name in z:
-            signal_getter(name, info, allow_u=range(i + 1, info.p) if allow_u else ())
-    for name in universes:
-        build_basis([name], universes)  # validates lo < hi, n_sets, kind
-    cfg["fuzzy"] = {"inputs": inputs, "universe": fz["universe"], "universes": universes}
-    return cfg
-
-
-def build_basis(names: Sequence[str], universes: dict[str, dict[str, Any]]) -> FuzzyBasis:
-    """The FuzzyBasis of one fuzzy system from its input names and their universes."""
-    us = []
-    for name in names:
-        u = universes[name]
-        iu = InputUniverse(lo=float(u["lo"]), hi=float(u["hi"]), n_sets=int(u["n_sets"]), kind=str(u["kind"]))
-        iu.validate(f"controller.fuzzy.universes.{name}")
-        us.append(iu)
-    return FuzzyBasis(us)
 
 
 FuzzyParams = namedtuple(
