@@ -18,6 +18,8 @@ from typing import Any, NoReturn
 from fuzzy_mujoco import __version__
 from fuzzy_mujoco.cli.inspect import add_parsers as add_inspect_parsers
 from fuzzy_mujoco.cli.inspect import handlers as inspect_handlers
+from fuzzy_mujoco.cli.plants import add_parsers as add_plants_parsers
+from fuzzy_mujoco.cli.plants import handlers as plants_handlers
 from fuzzy_mujoco.cli.study import add_parsers as add_study_parsers
 from fuzzy_mujoco.cli.study import handlers as study_handlers
 
@@ -117,6 +119,7 @@ def _parser() -> argparse.ArgumentParser:
     sub.add_parser("controllers", help="list the available controllers")
     add_inspect_parsers(sub)
     add_study_parsers(sub)
+    add_plants_parsers(sub)
     return ap
 
 
@@ -182,24 +185,14 @@ def _fmt(values: Any) -> str:
 
 
 def _units(plant_type: str) -> tuple[str, str]:
-    """(output units, input units) of a plant: ``OUTPUT_UNITS``/``INPUT_UNITS`` of its class when declared."""
+    """(output units, input units) of a plant, as its class declares them (``Plant.units``)."""
     try:
         from fuzzy_mujoco.plants.plant import get_plant_class
 
-        cls = get_plant_class(plant_type)
+        ys, us = get_plant_class(plant_type).units()
     except Exception:  # a plugin plant that cannot be looked up: generic units
-        cls = None
-    fallback = ("rad", "N·m") if plant_type == "arm" else ("a.u.", "a.u.")
-    out = []
-    for attr, default in zip(("OUTPUT_UNITS", "INPUT_UNITS"), fallback, strict=True):
-        value = getattr(cls, attr, None)
-        if isinstance(value, str):
-            out.append(value)
-        elif isinstance(value, (list, tuple)) and value and all(isinstance(v, str) for v in value):
-            out.append(value[0] if len(set(value)) == 1 else "/".join(value))
-        else:
-            out.append(default)
-    return out[0], out[1]
+        return "a.u.", "a.u."
+    return "/".join(dict.fromkeys(ys)), "/".join(dict.fromkeys(us))
 
 
 def summary_line(result: Any) -> str:
@@ -337,6 +330,7 @@ def _handlers() -> dict[str, Callable[[argparse.Namespace], int]]:
         "controllers": cmd_controllers,
         **inspect_handlers(),
         **study_handlers(),
+        **plants_handlers(),
     }
 
 

@@ -87,10 +87,12 @@ def check_stages(cfg: dict[str, Any], degrees: tuple[int, ...]) -> None:
 
 def _check_unmodelled(cfg: dict[str, Any]) -> None:
     """Payload, joint terms and events: the arm only; the events scheduled on the model they will change."""
-    if cfg["plant"]["type"] != "arm":
+    from fuzzy_mujoco.plants.plant import known_plant
+
+    if not getattr(known_plant(cfg["plant"]["type"]), "UNMODELLED", False):  # the plant says what it supports
         which = "events" if cfg.get("events") else "plant.payload.mass"
         raise ConfigError(
-            f"unmodelled dynamics and events are available for plant.type arm only, not "
+            f"unmodelled dynamics and events need a plant that declares UNMODELLED (of the built-ins, the arm only), not "
             f"{short_repr(cfg['plant']['type'])}",
             key=which,
         )

@@ -194,7 +194,7 @@ class SMCController(Controller):
     def _build_mj(self, k: np.ndarray) -> ControllerStages:
         """The ``mj_inverse`` form for p joints (module docstring)."""
         info, p, c = self.info, self.info.p, self.cfg
-        ct, self._scratch = make_computed_torque(self._plant.model, np.zeros(p), c["lambda"], self._gear)
+        ct, self._scratch = make_computed_torque(self._plant.model, [0.0] * p, c["lambda"], self._gear)
         params = SMCMjParams(
             ct,
             self._yd,

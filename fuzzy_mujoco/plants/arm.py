@@ -330,6 +330,7 @@ class ArmPlant(Plant):
     END_SITE = "end_point"
     # (recommended, largest step that held over 60 s with the Section 5 disturbance), s: docs/timesteps.md
     KNOWN_MODEL = "eq76"  # what computed_torque and smc may use
+    UNMODELLED = True  # plant.payload, damping/friction/armature and events: plants/unmodelled.py
     TIMESTEPS: ClassVar[dict[str, tuple[float | None, float | None]]] = {
         "direct": (1e-3, 5e-3),
         "indirect": (1e-3, 5e-3),

@@ -194,8 +194,8 @@ class MjcfPlant(Plant):
     STATE_NAMES = ("q", "qd")
     STATE_LAYOUT = (("qpos", 0), ("qvel", 0))
     X0_DEFAULT = (0.0, 0.0)
-    OUTPUT_UNITS: ClassVar[str | tuple[str, ...]] = "rad"
-    INPUT_UNITS: ClassVar[str | tuple[str, ...]] = "N·m"
+    OUTPUT_UNITS: ClassVar[str | tuple[str, ...]] = "rad or m"  # per joint once shaped: hinge or slide
+    INPUT_UNITS: ClassVar[str | tuple[str, ...]] = "N·m or N"
     EXPERIMENT = "MJCF arm"
     END_SITE = None
     KNOWN_MODEL: ClassVar[str | None] = "mj_inverse"

@@ -12,6 +12,7 @@ loader, baselines, controllers):
 - ``KNOWN_MODEL``: the model the model-based baselines may use: ``eq76`` (the arm), ``eq79`` (the
   academic plant), ``mj_inverse`` (u_i is joint i's force and the outputs are all the model's dofs, so
   ``mj_inverse`` of ``model`` is the inverse dynamics), None: none (computed_torque and smc refuse it);
+- ``UNMODELLED``: whether ``plant.payload`` and ``events`` apply (:mod:`fuzzy_mujoco.plants.unmodelled`);
 - its physical parameters (``PARAM_DEFAULTS``, ``PARAM_CONSTRAINTS``) and ``X0_DEFAULT``;
 - its MJCF, compiled in ``__init__(params, control_direction, timestep, integrator)`` into ``model``
   and ``data``, with ``params`` and ``control_direction`` kept as attributes;
@@ -77,6 +78,7 @@ class Plant:
     END_SITE: ClassVar[str | None] = "end_point"
     TIMESTEPS: ClassVar[dict[str, tuple[float | None, float | None]]] = {}
     KNOWN_MODEL: ClassVar[str | None] = None
+    UNMODELLED: ClassVar[bool] = False
     PARAM_DEFAULTS: ClassVar[dict[str, Any]] = {}
     PARAM_CONSTRAINTS: ClassVar[dict[str, Any]] = {}
     X0_DEFAULT: ClassVar[tuple[float, ...]] = ()
@@ -251,6 +253,15 @@ def get_plant_class(name: Any) -> type[Plant]:
     if not isinstance(name, str) or name not in _PLANTS:
         raise ConfigError(f"unknown plant {name!r}; expected one of {', '.join(available_plants())}", key="plant.type")
     return _PLANTS[name]
+
+
+def known_plant(name: Any) -> type[Plant] | None:
+    """The class of ``name`` for what it declares (labels, units, camera), None if it cannot be loaded
+    (a plugin not installed here, e.g. when reading someone else's run folder)."""
+    try:
+        return get_plant_class(name)
+    except Exception:  # someone else's package or a missing one: the caller falls back to generic words
+        return None
 
 
 def plant_class(plant_cfg: Mapping[str, Any], base_dir: str | Path | None = None) -> type[Plant]:

@@ -97,7 +97,7 @@ def build_panels(
     """
     n, p = len(series["t"]), _outputs(series)
     out_u, in_u = ptx.plant_units(plant_type, p)
-    who = [f"link {i + 1}" if plant_type == "arm" else f"output {i + 1}" for i in range(p)]
+    who = [ptx.output_label(plant_type, i) for i in range(p)]
     e, ed = _columns(series["e"], n), _columns(series["e_dot"], n)
     panels: list[Panel] = []
     if "y" in series and "yd" in series:

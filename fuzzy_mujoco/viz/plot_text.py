@@ -18,16 +18,10 @@ from typing import Any, Callable
 
 import yaml
 
-FALLBACK_UNITS: dict[str, tuple[str, str]] = {"arm": ("rad", "N·m"), "academic": ("a.u.", "a.u.")}
-"""(output unit, input unit) per ``plant.type`` when the plant class declares none.
-
-The arm's outputs are joint angles and its inputs joint torques; the academic plant of eq. 78 is
-dimensionless in the paper, so its figures say "a.u." (arbitrary units) rather than borrow "rad".
-"""
 DEFAULT_UNITS = ("a.u.", "a.u.")
-"""Units of a plant (e.g. a plug-in) that declares none and is not in :data:`FALLBACK_UNITS`."""
+"""Units of a plant that cannot be loaded here (a plug-in not installed): arbitrary units. Every plant
+declares its own (``OUTPUT_UNITS`` / ``INPUT_UNITS`` of :class:`fuzzy_mujoco.plants.plant.Plant`)."""
 
-EXPERIMENTS = {"arm": "Example 1 (two-link arm)", "academic": "Example 2 (academic plant)"}
 CONTROLLERS = {"direct": "controller 1", "indirect": "controller 2", "nussbaum": "controller 3"}
 PAPER_CONFIGS = tuple(f"paper/ex{e}_controller{c}.yaml" for e in (1, 2) for c in (1, 2, 3))
 """The packaged configs a run is compared with, for the title's list of overrides."""
@@ -50,21 +44,32 @@ def _per_output(value: Any, p: int, fallback: str) -> list[str]:
 def plant_units(plant_type: str, p: int) -> tuple[list[str], list[str]]:
     """(output units, input units), one string per output, for a ``plant.type``.
 
-    The plant class's ``OUTPUT_UNITS`` / ``INPUT_UNITS`` (a string, or one per output) win; otherwise
-    :data:`FALLBACK_UNITS`, then :data:`DEFAULT_UNITS`.
+    The plant class's ``OUTPUT_UNITS`` / ``INPUT_UNITS`` (a string, or one per output); :data:`DEFAULT_UNITS`
+    for a plant that cannot be loaded here.
     """
-    out_fb, in_fb = FALLBACK_UNITS.get(plant_type, DEFAULT_UNITS)
-    from fuzzy_mujoco.errors import FuzzyMujocoError
-    from fuzzy_mujoco.plants.plant import get_plant_class
+    from fuzzy_mujoco.plants.plant import known_plant
 
-    try:
-        cls: Any = get_plant_class(plant_type)
-    except FuzzyMujocoError:  # a plug-in plant not installed here: the fallback table still labels the axes
-        cls = None
+    cls: Any = known_plant(plant_type)
     return (
-        _per_output(getattr(cls, "OUTPUT_UNITS", None), p, out_fb),
-        _per_output(getattr(cls, "INPUT_UNITS", None), p, in_fb),
+        _per_output(getattr(cls, "OUTPUT_UNITS", None), p, DEFAULT_UNITS[0]),
+        _per_output(getattr(cls, "INPUT_UNITS", None), p, DEFAULT_UNITS[1]),
     )
+
+
+def experiment_title(plant_type: Any) -> str:
+    """The plant's ``EXPERIMENT`` (``Example 1 (two-link arm)``), else its type as written."""
+    from fuzzy_mujoco.plants.plant import known_plant
+
+    cls = known_plant(plant_type)
+    return (getattr(cls, "EXPERIMENT", "") if cls is not None else "") or str(plant_type)
+
+
+def output_label(plant_type: Any, i: int) -> str:
+    """What a figure calls output i (0-based): the plant's ``label(i)`` (``link 1``), else ``output i+1``."""
+    from fuzzy_mujoco.plants.plant import known_plant
+
+    cls = known_plant(plant_type)
+    return cls.label(i) if cls is not None else f"output {i + 1}"
 
 
 def rate_unit(unit: str) -> str:
@@ -270,7 +275,7 @@ def experiment_name(cfg: Mapping[str, Any] | None) -> str:
         return "run without a readable config.yaml"
     plant = (cfg.get("plant") or {}).get("type", "?") if isinstance(cfg.get("plant"), dict) else "?"
     ctrl = (cfg.get("controller") or {}).get("type", "?") if isinstance(cfg.get("controller"), dict) else "?"
-    return f"{EXPERIMENTS.get(plant, str(plant))}, {CONTROLLERS.get(ctrl, str(ctrl))}"
+    return f"{experiment_title(plant)}, {CONTROLLERS.get(ctrl, str(ctrl))}"
 
 
 def figure_title(

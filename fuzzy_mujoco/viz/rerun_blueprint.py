@@ -7,7 +7,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from fuzzy_mujoco.viz.rerun_scene import CAMERAS, E_COLOR, E_DOT_COLOR, TRAIL_SECONDS, Scene3D
+from fuzzy_mujoco.viz.plot_text import output_label
+from fuzzy_mujoco.viz.rerun_scene import E_COLOR, E_DOT_COLOR, TRAIL_SECONDS, Scene3D, plant_camera
 
 
 def _visible(width: int, i: int) -> list[bool]:
@@ -39,7 +40,7 @@ def build_blueprint(
     legend = rrb.PlotLegend(corner="RightTop", visible=True)
     panels = []
     for i in range(p):
-        who = f"link {i + 1}" if plant_name == "arm" else f"output {i + 1}"
+        who = output_label(plant_name, i)
         panels.append(
             rrb.TimeSeriesView(
                 name=f"({letters[i]}) e{i + 1} and ė{i + 1}, {who}",
@@ -90,7 +91,7 @@ def build_blueprint(
     ]
     side: list[Any] = []
     if scene:
-        eye, target = CAMERAS.get(plant_name, CAMERAS["arm"])
+        eye, target = plant_camera(plant_name)
         trail_range = rrb.VisibleTimeRanges(
             timeline="sim_time",
             start=rrb.TimeRangeBoundary.cursor_relative(seconds=-TRAIL_SECONDS),

@@ -26,8 +26,16 @@ GHOST_SCALE = 1.6  # the ghost's radii and half-sizes, × the model's: a sheath 
 TRAIL_COLOR, TRAIL_DESIRED_COLOR = (230, 60, 60), (60, 200, 90, 120)
 TRAIL_RADII = {"actual": 0.008, "desired": 0.025}
 TRAIL_Z = {"actual": 0.01, "desired": -0.01}
-# Initial 3D camera per plant: (eye position, look target), m. The arm reaches 2 m around the shoulder.
-CAMERAS = {"arm": ([0.0, -2.4, 4.6], [0.0, 0.2, 0.0]), "academic": ([0.0, -1.3, 2.0], [0.0, 0.0, 0.0])}
+DEFAULT_CAMERA = ([0.0, -2.4, 4.6], [0.0, 0.2, 0.0])
+"""(eye, target), m, of a plant that declares no ``CAMERA`` (or cannot be loaded here)."""
+
+
+def plant_camera(plant_name: str) -> tuple[list[float], list[float]]:
+    """The initial 3D camera (eye position, look target), m: the plant's ``CAMERA``, else the default."""
+    from fuzzy_mujoco.plants.plant import known_plant
+
+    cam = getattr(known_plant(plant_name), "CAMERA", None)
+    return (list(cam[0]), list(cam[1])) if cam else DEFAULT_CAMERA
 
 
 def _colors(width: int, light: bool = False) -> list[tuple[int, int, int]]:
