@@ -152,10 +152,12 @@ def test_smc_on_the_academic_plant_reaches_its_layer_and_inverts_eq79():
 
 @pytest.mark.parametrize("cls", [ComputedTorqueController, SMCController])
 def test_model_based_baselines_refuse_plants_they_cannot_model(cls):
-    other = PlantInfo(2, (2, 2), ("a", "ad", "b", "bd"))
+    other = PlantInfo(2, (2, 2), ("a", "ad", "b", "bd"))  # a plant this controller cannot know
     with pytest.raises(ConfigError) as exc:
         cls.resolve(dict(cls.DEFAULTS), other)
-    assert exc.value.key == "controller.type" and "arm and academic only" in str(exc.value)
+    assert exc.value.key == "controller.type" and "KNOWN_MODEL" in str(exc.value)
+    for plant in ("arm", "academic", "mjcf"):  # the plant says which model it has: each of these declares one
+        cls.resolve(dict(cls.DEFAULTS), PlantInfo(2, (2, 2), ("a", "ad", "b", "bd"), plant=plant))
 
 
 def test_smc_keys_are_in_the_schema_and_checked():

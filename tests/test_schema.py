@@ -14,6 +14,7 @@ from fuzzy_mujoco.controllers import Controller
 from fuzzy_mujoco.errors import ConfigError
 
 README = Path(__file__).resolve().parents[1] / "README.md"
+MJCF_ARM = Path(__file__).resolve().parents[1] / "examples" / "mjcf_arm" / "six_joint_arm.xml"
 
 
 def _leaves(tree, prefix=""):
@@ -35,7 +36,8 @@ def test_readme_key_table_is_the_generated_one():
 @pytest.mark.parametrize("plant", sorted(builtin_plugins()[0]))
 def test_every_resolved_key_is_in_the_table_with_a_doc(plant, ctrl):
     table = markdown()
-    cfg = load_config(overrides=[f"plant.type={plant}", f"controller.type={ctrl}"])
+    extra = [f"plant.model={MJCF_ARM}"] if plant == "mjcf" else []  # an mjcf plant is shaped by its model
+    cfg = load_config(overrides=[f"plant.type={plant}", f"controller.type={ctrl}", *extra])
     for path in _leaves(cfg):
         shown = path + ".NAME" if path.endswith("universes") else path
         if path == "plant.params" and not cfg["plant"]["params"]:

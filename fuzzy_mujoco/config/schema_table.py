@@ -77,8 +77,14 @@ def rows() -> list[tuple[str, str, str, str]]:
 
     for key in schema.BASE_KEYS:
         if key.path == "plant.x0":
-            default = "; ".join(f"{n}: {fmt(list(c.X0_DEFAULT))}" for n, c in plants.items())
+            # a plant shaped by its config (mjcf) starts at its model's qpos0
+            default = "; ".join(
+                f"{n}: {'the model' if getattr(c, 'KEYS', ()) else fmt(list(c.X0_DEFAULT))}" for n, c in plants.items()
+            )
             out.append((f"`{key.path}`", default, key.unit, key.doc))
+            for n, c in plants.items():  # plant-level keys of a plant (plant.model of mjcf)
+                for k in getattr(c, "KEYS", ()):
+                    add(k, fmt(k.default), [n], plants, "plant.type")
             for k, owners, d in plant_rows:
                 add(k, d, owners, plants, "plant.type")
             continue

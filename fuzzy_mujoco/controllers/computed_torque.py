@@ -106,10 +106,10 @@ class ComputedTorqueController(Controller):
     @classmethod
     def resolve(cls, cfg: dict[str, Any], info: PlantInfo) -> dict[str, Any]:
         model = known_model(get_plant_class(info.plant)) if info.plant else None
-        if info.plant and model not in (*INVERSE_MODELS, "eq79"):
+        if model not in (*INVERSE_MODELS, "eq79"):
             raise ConfigError(
-                f"computed_torque needs the plant's inverse dynamics, which plant.type {info.plant} does not "
-                "declare (KNOWN_MODEL); an mjcf plant has it when plant.joints are all its dofs",
+                f"computed_torque needs the plant's inverse dynamics, which plant.type {info.plant or '?'} does "
+                "not declare (KNOWN_MODEL); an mjcf plant has it when plant.joints are all its dofs",
                 key="controller.type",
             )
         return cfg

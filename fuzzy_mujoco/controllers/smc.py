@@ -148,9 +148,10 @@ class SMCController(Controller):
 
     @classmethod
     def resolve(cls, cfg: dict[str, Any], info: PlantInfo) -> dict[str, Any]:
-        if info.plant and getattr(get_plant_class(info.plant), "KNOWN_MODEL", None) not in SMC_MODELS:
+        model = getattr(get_plant_class(info.plant), "KNOWN_MODEL", None) if info.plant else None
+        if model not in SMC_MODELS:
             raise ConfigError(
-                f"smc needs a model of the plant, which plant.type {info.plant} does not declare (KNOWN_MODEL)",
+                f"smc needs a model of the plant, which plant.type {info.plant or '?'} does not declare (KNOWN_MODEL)",
                 key="controller.type",
             )
         try:

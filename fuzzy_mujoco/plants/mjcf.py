@@ -45,11 +45,11 @@ _FILE_ATTR = re.compile(r"""\b(file|meshdir|texturedir|assetdir|filename)\s*=\s*
 _JOINT_KINDS = {int(mujoco.mjtJoint.mjJNT_HINGE): ("rad", "N·m"), int(mujoco.mjtJoint.mjJNT_SLIDE): ("m", "N")}
 
 MJCF_KEYS = (
-    Key("plant.model", None, "(mjcf) the MJCF file of the arm, relative to the config's folder", kind="any"),
+    Key("plant.model", None, "the MJCF file of the arm, relative to the config's folder", kind="any"),
     Key(
         "plant.joints",
         None,
-        "(mjcf) the joints that are the outputs, in order; null: every hinge and slide joint",
+        "the joints that are the outputs, in order; null: every hinge and slide joint",
         kind="any",
     ),
 )
