@@ -32,6 +32,7 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         plants,
         run,
     )
+    from fuzzy_mujoco.api.env import make_env
     from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
     from fuzzy_mujoco.study import compare, load_sweep, sweep
 
@@ -68,6 +69,7 @@ __all__ = [
     "load_config",
     "load_run",
     "load_sweep",
+    "make_env",
     "plants",
     "run",
     "sweep",
@@ -114,6 +116,8 @@ def __getattr__(name: str) -> Any:
         value = getattr(importlib.import_module("fuzzy_mujoco.api"), name)
     elif name in _ERRORS:
         value = getattr(importlib.import_module("fuzzy_mujoco.errors"), name)
+    elif name == "make_env":  # the Gymnasium environment (the gym extra)
+        value = importlib.import_module("fuzzy_mujoco.api.env").make_env
     elif name in _STUDY:
         value = getattr(importlib.import_module("fuzzy_mujoco.study"), name)
     else:
