@@ -18,7 +18,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 def _roll(env, actions):
     obs, _ = env.reset(seed=0)
-    us, obs_list, done = [], [obs], False
+    us, obs_list = [], [obs]
     for a in actions:
         obs, r, term, trunc, info = env.step(a)
         us.append(info["u"])

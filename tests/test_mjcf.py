@@ -33,9 +33,9 @@ def test_the_shape_comes_from_the_model_and_its_joints():
     assert cfg["plant"]["joints"] == JOINTS and cfg["plant"]["model"] == str(ARM6)  # recorded, absolute
     assert len(cfg["reference"]["amplitude"]) == 6 and len(cfg["plant"]["x0"]) == 12  # per joint
     m = mujoco.MjModel.from_xml_path(str(ARM6))
-    assert cls.STATE_LAYOUT == tuple(
+    assert tuple(
         e for j in range(6) for e in (("qpos", int(m.jnt_qposadr[j])), ("qvel", int(m.jnt_dofadr[j])))
-    )
+    ) == cls.STATE_LAYOUT
     sub = plant_class({"type": "mjcf", "model": str(ARM6), "joints": ["elbow", "shoulder_pan"]})
     assert sub.P == 2 and sub.STATE_NAMES == ("q_elbow", "qd_elbow", "q_shoulder_pan", "qd_shoulder_pan")
     assert sub.KNOWN_MODEL is None and cls.KNOWN_MODEL == "mj_inverse"  # mj_inverse needs every dof

@@ -43,7 +43,7 @@ def installed(tmp_path_factory):
 def test_no_file_of_this_package_names_the_plugin():
     hits = [p for p in (ROOT / "fuzzy_mujoco").rglob("*") if p.is_file() and b"example_three_link" in p.read_bytes()]
     assert hits == []
-    files = [p for p in (EXAMPLE / "src").rglob("*.py")]
+    files = list((EXAMPLE / "src").rglob("*.py"))
     assert len(files) == 1  # one file
     assert (EXAMPLE / "pyproject.toml").read_text().count('= "fm_example_three_link:') == 1  # one entry point
 
