@@ -11,7 +11,11 @@ physics step, median over ``--repeats``:
    back to back;
 3. controller 1 on p = 2, 3, 6 joints of the same arm (``plant.joints``), in both forms: rules per output,
    the bytes of the controller's arrays (parameters and adaptive state), µs per step. With 3 sets per
-   input, ``full`` has 3^(2p) rules per output: 81, 729, 531,441.
+   input, ``full`` has 3^(2p) rules per output: 81, 729, 531,441;
+4. the Gymnasium environment (``fm.make_env``, needs the gym extra): CPU time per physics step of
+   ``env.step`` with a zero residual on controller 1 (the arm, Example 1) against the chain's own run of the
+   same config, with one physics step per controller update (K = 1) and with ``controller.period`` 10 ms
+   (K = 10 steps per env step).
 
 Usage::
 
@@ -85,6 +89,43 @@ def arm6(name: str, steps: int, extra: list[str]):
     return cfg
 
 
+def env_rows(steps: int, repeats: int) -> list[str]:
+    try:
+        import fuzzy_mujoco as fm
+    except ImportError:  # pragma: no cover
+        return []
+    rows = ["## fm.make_env (residual 0 on controller 1, the arm): env.step vs the chain, CPU time per physics step"]
+    for period in (None, 0.01):
+        over = {"sim.duration": steps * 1e-3}
+        if period:
+            over["controller.period"] = period
+        cfg = load_config(overrides=[f"{k}={v}" for k, v in over.items()])
+        env = fm.make_env(cfg, action="residual")
+        zero = np.zeros(2)
+        k = round((period or 1e-3) / 1e-3)
+        ratios, env_us, chain_us = [], [], []
+        for _ in range(repeats + 1):
+            env.reset()
+            env.step(zero)  # loads the kernel
+            t, n = time.thread_time(), 0
+            while True:
+                _, _, term, trunc, _ = env.step(zero)
+                n += 1
+                if term or trunc:
+                    break
+            e = (time.thread_time() - t) / (n * k) * 1e6
+            c, _ = _chain(cfg)
+            env_us.append(e)
+            chain_us.append(c)
+            ratios.append(e / c)
+        rows.append(
+            f"K = {k:<3} env {statistics.median(env_us[1:]):7.2f} us/physics step  chain "
+            f"{statistics.median(chain_us[1:]):6.2f} us  ratio {statistics.median(ratios[1:]):6.2f}"
+        )
+        print(rows[-1], flush=True)
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=5000)
@@ -119,6 +160,7 @@ def main(argv=None) -> int:
                 f"{c:10.2f} us/step  ratio to floor {r:8.2f}  build {build_s:5.2f} s  ({st}, {steps} steps)"
             )
             print(out[-1], flush=True)
+    out += env_rows(args.steps, args.repeats)
     out.append(f"# load at the end {os.getloadavg()[0]:.1f}")
     if args.out:
         Path(args.out).write_text("\n".join(out) + "\n", encoding="utf-8")
