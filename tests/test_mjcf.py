@@ -126,3 +126,12 @@ def test_computed_torque_on_the_mjcf_arm_follows_its_error_dynamics():
     free = run(dict(cfg, controller=dict(cfg["controller"], type="pd", kp=[0.0] * 6, kd=[0.0] * 6)),
                engine="interpreted")
     assert np.abs(free.series["e"]).max() > 1e-2  # u = 0: the arm falls under gravity; the test can fail
+
+
+def test_mjcf_keys_on_another_plant_name_their_owner():
+    with pytest.raises(ConfigError) as err:
+        load_config(overrides=["plant.model=arm.xml"])
+    assert err.value.key == "plant.model" and "belongs to plant.type mjcf" in str(err.value)
+    with pytest.raises(ConfigError) as err:
+        load_config(overrides=["plant.type=mjcf"])  # mjcf without a model
+    assert err.value.key == "plant.model" and "MJCF file" in str(err.value)

@@ -131,6 +131,12 @@ def _owner_hint(path: str, ctrl_type: str, plant_type: str) -> str:
         owners = [n for n in available_plants() if n != plant_type and param in get_plant_class(n).PARAM_DEFAULTS]
         if owners:
             return f"; it belongs to plant.type {' or '.join(owners)}, this config has plant.type {plant_type}"
+    elif path.startswith("plant."):  # a plant-level key of another plant (plant.model of mjcf)
+        from fuzzy_mujoco.plants.plant import available_plants, known_plant
+
+        owners = [n for n in available_plants() if path in {k.path for k in getattr(known_plant(n), "KEYS", ())}]
+        if owners:
+            return f"; it belongs to plant.type {' or '.join(owners)}, this config has plant.type {plant_type}"
     return ""
 
 
