@@ -36,6 +36,7 @@ if TYPE_CHECKING:  # the names below, for type checkers and IDEs
         run,
         sweep,
     )
+    from fuzzy_mujoco.api.env import make_env
     from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, PluginError
     from fuzzy_mujoco.study import benchmark, compare, load_sweep  # type: ignore[no-redef]  # mypy sees the submodule too
 
@@ -81,6 +82,7 @@ __all__ = [
     "load_config",
     "load_run",
     "load_sweep",
+    "make_env",
     "plants",
     "run",
     "sweep",
@@ -127,6 +129,8 @@ def __getattr__(name: str) -> Any:
         value = getattr(importlib.import_module("fuzzy_mujoco.api"), name)
     elif name in _ERRORS:
         value = getattr(importlib.import_module("fuzzy_mujoco.errors"), name)
+    elif name == "make_env":  # the Gymnasium environment (the gym extra)
+        value = importlib.import_module("fuzzy_mujoco.api.env").make_env
     elif name in _STUDY:  # their errors speak the API's words too (out=, by=)
         words = importlib.import_module("fuzzy_mujoco.api.words")
         value = words.speaks_api(getattr(importlib.import_module("fuzzy_mujoco.study"), name))

@@ -20,8 +20,11 @@ ones u was computed for. That figure is the testbed's floor, not the law's.
 Academic plant (eq. 79, ``ÿ = F(x) + c·G(x)u + d``): MuJoCo carries the state of two unit masses on
 slides, so ``mj_inverse`` gives the generalised force τ that produces ``qacc = ÿ_d + K_d ė + K_p e``;
 the command is ``u = G(x)⁻¹(τ − F(x)) / c`` with the plant's own F and G (eq. 79; G is invertible for
-every x: det G = (1 + x21²)(4 + cos x11) ≥ 3). The academic plant has no physical parameters to
-mismatch, so ``model: nominal`` is the true model there. Other plants are refused with a ConfigError.
+every x: det G = (1 + x21²)(4 + cos x11) ≥ 3). The controller asks the plant which model it has
+(``KNOWN_MODEL`` of its class): ``eq76`` (the arm) and ``mj_inverse`` (an ``mjcf`` plant whose outputs
+are all its dofs) take the ``mj_inverse`` path, ``eq79`` the academic one; other plants are refused with
+a ConfigError. The academic plant has no physical parameters to mismatch, so ``model: nominal`` is the
+true model there; on an ``mjcf`` plant ``nominal`` is refused (its nominal model would be the file itself).
 
 ÿ_d is not among the chain's signals (they hold y_d only), so the run hands the controller the chain's
 reference rows (y_d, ẏ_d, ÿ_d, filled by the reference stage before the controller runs) through
@@ -46,8 +49,9 @@ from fuzzy_mujoco.controllers.controller import (
 from fuzzy_mujoco.controllers.fuzzy_terms import Vec
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import helper, stage
-from fuzzy_mujoco.plants.academic import AcademicPlant, F_eq79, G_eq79
-from fuzzy_mujoco.plants.arm import _INTEGRATORS, ArmParams, ArmPlant, build_arm_model
+from fuzzy_mujoco.plants.academic import F_eq79, G_eq79
+from fuzzy_mujoco.plants.arm import _INTEGRATORS, ArmParams, build_arm_model
+from fuzzy_mujoco.plants.plant import get_plant_class
 
 NOMINAL_DEFAULTS = {f: float(getattr(ArmParams(), f)) for f in ArmParams.__dataclass_fields__}
 MODELS = ("oracle", "nominal")
@@ -58,8 +62,13 @@ MjData), ``yd`` (r+1, p) the chain's reference rows (a view, filled each step), 
 (p,), indices ``pos``, ``vel`` (int64, p) of each output and its rate in the signal vector, and ``c`` the
 control direction (±1; used by the academic plant, whose gear is in G)."""
 
-ARM_STATE = ArmPlant.STATE_NAMES
-ACADEMIC_STATE = AcademicPlant.STATE_NAMES
+INVERSE_MODELS = ("eq76", "mj_inverse")
+"""``KNOWN_MODEL`` values whose u is the joint force that ``mj_inverse`` returns (divided by the gear)."""
+
+
+def known_model(plant: Any) -> str | None:
+    """The plant's ``KNOWN_MODEL`` (a class or an instance; None for a plant that declares none)."""
+    return getattr(plant, "KNOWN_MODEL", None)
 
 
 @helper
@@ -114,14 +123,14 @@ class ComputedTorqueController(Controller):
         "model": MODELS,
         **{f"nominal.{k}": "positive" for k in NOMINAL_DEFAULTS if k != "delta_e_deg"},
     }
-    RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
-    MAX_STABLE_TIMESTEP = {"arm": 5e-2, "academic": 5e-2}  # the largest step tried (60 s): all held
 
     @classmethod
     def resolve(cls, cfg: dict[str, Any], info: PlantInfo) -> dict[str, Any]:
-        if tuple(info.state_names) not in (ARM_STATE, ACADEMIC_STATE):
+        model = known_model(get_plant_class(info.plant)) if info.plant else None
+        if model not in (*INVERSE_MODELS, "eq79"):
             raise ConfigError(
-                "computed_torque needs the plant's inverse dynamics; it supports plant.type arm and academic only",
+                f"computed_torque needs the plant's inverse dynamics, which plant.type {info.plant or '?'} does "
+                "not declare (KNOWN_MODEL); an mjcf plant has it when plant.joints are all its dofs",
                 key="controller.type",
             )
         try:
@@ -132,9 +141,10 @@ class ComputedTorqueController(Controller):
 
     def bind_run(self, plant: Any, yd: np.ndarray) -> None:
         """Called by the run before :meth:`build`: the true plant and the chain's reference rows (r+1, p)."""
-        if not isinstance(plant, (ArmPlant, AcademicPlant)):
+        if known_model(plant) not in (*INVERSE_MODELS, "eq79"):
             raise ConfigError(
-                f"computed_torque supports plant.type arm and academic, not {plant.name!r}", key="controller.type"
+                f"computed_torque needs the plant's inverse dynamics; plant {plant.name!r} declares none (KNOWN_MODEL)",
+                key="controller.type",
             )
         self._plant, self._yd = plant, yd
 
@@ -142,9 +152,11 @@ class ComputedTorqueController(Controller):
         plant = getattr(self, "_plant", None)
         if plant is None:
             raise RuntimeError("computed_torque needs the run's plant: build() is called by the run, after bind_run()")
-        academic = isinstance(plant, AcademicPlant)
+        academic = known_model(plant) == "eq79"
         gear = 1.0 if academic else float(plant.control_direction)
         model = plant.model
+        if self.cfg["model"] == "nominal" and known_model(plant) == "mj_inverse":
+            raise ConfigError("model: nominal needs the paper's arm (plant.type arm)", key="controller.model")
         if self.cfg["model"] == "nominal" and not academic:
             opt = plant.model.opt  # the same step and integrator as the plant: only the parameters differ
             integrator = next(k for k, v in _INTEGRATORS.items() if int(v) == int(opt.integrator))
