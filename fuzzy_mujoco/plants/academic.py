@@ -145,6 +145,7 @@ class AcademicPlant(Plant):
     PARAM_DEFAULTS: ClassVar[dict[str, Any]] = {}
     PARAM_CONSTRAINTS: ClassVar[dict[str, Any]] = {}
     X0_DEFAULT = paper.EX2_X0
+    UNUSED_MJ_STAGES: ClassVar[tuple[str, ...]] = ("contact", "constraint")  # no colliding geom, no limit
 
     def __init__(self, params: Mapping[str, Any], control_direction: int, timestep: float, integrator: str):
         self.validate_params(params)

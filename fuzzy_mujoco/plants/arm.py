@@ -330,6 +330,7 @@ class ArmPlant(Plant):
     }
     PARAM_CONSTRAINTS: ClassVar[dict[str, Any]] = dict.fromkeys(UNMODELLED_PARAMS, "nonnegative")
     X0_DEFAULT = paper.EX1_X0
+    UNUSED_MJ_STAGES: ClassVar[tuple[str, ...]] = ("contact", "constraint")  # no colliding geom, no limit
 
     def __init__(self, params: Mapping[str, Any], control_direction: int, timestep: float, integrator: str):
         self.params = ArmParams(**rigid_params(params))

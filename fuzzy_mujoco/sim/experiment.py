@@ -19,6 +19,7 @@ from fuzzy_mujoco.jit import interpreted
 from fuzzy_mujoco.paper.filtered_error import track, tracker_params
 from fuzzy_mujoco.plants.plant import Plant, build_plant
 from fuzzy_mujoco.plants.unmodelled import realise
+from fuzzy_mujoco.sim.mj_stages import disable_unused
 from fuzzy_mujoco.sim.references import Disturbance, SinusoidReference
 from fuzzy_mujoco.sim.stage_config import (
     LEGACY_DISTURBANCES,
@@ -136,6 +137,7 @@ class Experiment:
         if plant is None or cfg.get("events"):  # events change the model they run on: never reuse one
             plant = build_plant(cfg)
             realise(plant, cfg)  # damping, friction, armature, payload: the arm's model from its MjSpec
+            disable_unused(plant, cfg)  # MuJoCo stages the plant declares unused and its model leaves idle
         ctrl = get_controller_class(cfg["controller"]["type"])(cfg["controller"], info)
         tracker = Tracker(info, np.asarray(cfg["controller"]["lambda"], float), build_reference(cfg))
         return cls(cfg, info, plant, ctrl, tracker, build_disturbance(cfg))
