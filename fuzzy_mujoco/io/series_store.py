@@ -18,6 +18,7 @@ import os
 import tempfile
 import weakref
 import zipfile
+import zlib
 from collections.abc import Iterator, Mapping, MutableMapping
 from pathlib import Path
 from typing import Any
@@ -25,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
+from fuzzy_mujoco.io.npz_layout import NpzLayout, copy_file, finish_zip
 
 BLOCK_BYTES = 1024 * 1024  # copy size when streaming a series into the .npz (bounded memory)
 COMPRESS_LEVEL = 1  # zlib level of output.compress: most of the size gain of level 6 at ~4x the speed
@@ -100,6 +102,8 @@ class DiskSeries(MutableMapping):
         self.rows = int(rows)
         self.compress = bool(compress)
         self._finalizer = weakref.finalize(self, _close, self._fd)
+        self._npz: tuple[NpzLayout, dict[str, int]] | None = None  # the file is laid out as the .npz
+        self._npz_size = 0  # its size once finish_zip has written the directory
 
     def shape(self, key: str) -> tuple[int, ...]:
         """The full shape of series ``key`` without reading it."""
@@ -137,12 +141,14 @@ class DiskSeries(MutableMapping):
         return self._loaded[key]
 
     def __setitem__(self, key: str, value: Any) -> None:
+        self._npz = None  # the file no longer holds the series as they are
         self._loaded[key] = np.asarray(value)
         self._shapes.setdefault(key, tuple(np.shape(value)[1:]))
 
     def __delitem__(self, key: str) -> None:
         if key not in self._segments and key not in self._loaded:
             raise KeyError(key)
+        self._npz = None
         self._loaded.pop(key, None)
         self._shapes.pop(key, None)
         self._segments.pop(key, None)
@@ -152,6 +158,17 @@ class DiskSeries(MutableMapping):
 
     def __len__(self) -> int:
         return len(set(self._segments) | set(self._loaded))
+
+    def laid_out(self) -> bool:
+        """Whether the spool file is this run's ``.npz`` as it stands (:func:`write_npz` then copies it)."""
+        return self._npz is not None and bool(self._fd) and set(self._npz[0].members) == set(self._segments)
+
+    def npz_size(self) -> int:
+        """Finish the laid-out file as a zip (once) and return its size in bytes."""
+        if not self._npz_size:
+            layout, crcs = self._npz  # type: ignore[misc]
+            self._npz_size = finish_zip(self._fd[0], layout, self.rows, crcs)
+        return self._npz_size
 
     def close(self) -> None:
         """Close the spool file (series already loaded stay usable; the others are gone)."""
@@ -178,6 +195,10 @@ class SeriesSpool:
         Carried to the :class:`DiskSeries` (``output.compress``).
     folder
         Where the file is made before it is unlinked (default: the temporary folder).
+    capacity
+        The most rows that will be kept (the run's planned ones): the file is then laid out as the final
+        ``timeseries.npz`` (:class:`~fuzzy_mujoco.io.npz_layout.NpzLayout`), each row written once at its
+        place, and :func:`write_npz` copies it whole. None: one block per chunk, streamed into the zip.
     """
 
     def __init__(
@@ -186,6 +207,7 @@ class SeriesSpool:
         stride: int = 1,
         compress: bool = False,
         folder: str | Path | None = None,
+        capacity: int | None = None,
     ):
         if stride < 1:
             raise ValueError(f"stride = {stride}; expected >= 1")
@@ -201,6 +223,8 @@ class SeriesSpool:
             raise FuzzyMujocoError(f"cannot create the series spool file: {exc.strerror or exc}") from None
         self._fd = [fd]
         self._finalizer = weakref.finalize(self, _close, self._fd)
+        self.layout = NpzLayout(self.shapes, capacity) if capacity is not None and not compress else None
+        self.crcs = {k: self.layout.initial_crc(k) for k in self.shapes} if self.layout else {}
         try:
             os.unlink(path)  # anonymous: removed with its descriptor, whatever happens
         except OSError:
@@ -218,18 +242,40 @@ class SeriesSpool:
             if n == 0:
                 continue
             mv = np.ascontiguousarray(block, dtype=np.float64).reshape(-1).view(np.uint8).data
+            if self.layout is not None:
+                self._place(key, mv, n)
+                continue
             self.segments[key].append((self.offset, len(mv)))
             self.offset += len(mv)
             while len(mv):
                 mv = mv[os.write(fd, mv) :]
         self.rows += n
 
+    def _place(self, key: str, mv: memoryview, n: int) -> None:
+        """Write a chunk's rows of ``key`` at their final place in the laid-out file, continuing its CRC."""
+        m = self.layout.members[key]  # type: ignore[union-attr]
+        if self.rows + n > self.layout.capacity:  # type: ignore[union-attr]
+            raise FuzzyMujocoError(f"series {key}: more rows than the {self.layout.capacity} planned")  # type: ignore[union-attr]
+        off = m.data_offset + self.rows * m.row_bytes
+        segs = self.segments[key]
+        if segs and segs[-1][0] + segs[-1][1] == off:  # one segment per series: contiguous rows
+            segs[-1] = (segs[-1][0], segs[-1][1] + len(mv))
+        else:
+            segs.append((off, len(mv)))
+        self.crcs[key] = zlib.crc32(mv, self.crcs[key])
+        while len(mv):
+            w = os.pwrite(self._fd[0], mv, off)
+            mv, off = mv[w:], off + w
+
     def finish(self) -> DiskSeries:
         """The series written so far; the file now belongs to the returned mapping."""
         self._finalizer.detach()
         fd = self._fd[0] if self._fd else None
         self._fd = []
-        return DiskSeries(fd, self.segments, self.shapes, self.rows, self.compress)
+        ds = DiskSeries(fd, self.segments, self.shapes, self.rows, self.compress)
+        if self.layout is not None:
+            ds._npz = (self.layout, dict(self.crcs))
+        return ds
 
     def discard(self) -> None:
         self._finalizer()
@@ -276,8 +322,17 @@ def write_npz(path: str | Path, series: Mapping[str, Any], compress: bool | None
         compress = bool(getattr(series, "compress", False))
     method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    disk = series if isinstance(series, DiskSeries) and not compress and series.laid_out() else None
     try:
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o644)
+        if disk is not None:  # the spool is the .npz already: one copy in the kernel
+            try:
+                copy_file(disk._fd[0], fd, disk.npz_size())
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+            os.replace(tmp, path)
+            return path
         with os.fdopen(fd, "wb") as raw:
             with zipfile.ZipFile(
                 raw, "w", compression=method, allowZip64=True, compresslevel=COMPRESS_LEVEL if compress else None

@@ -97,7 +97,7 @@ class Recorder:
         if in_memory:
             self.buf = {k: np.empty((n_steps,) + s) for k, s in shapes.items()}
         elif stride > 0:
-            self.spool = SeriesSpool(shapes, stride, compress)
+            self.spool = SeriesSpool(shapes, stride, compress, capacity=-(-n_steps // stride))  # laid out as the .npz
 
     def write(self, chunk: C.Buffers, lo: int, hi: int) -> dict[str, np.ndarray]:
         """Take rows lo..hi-1 (the chunk's first hi-lo rows); returns them as named views."""
