@@ -7,8 +7,9 @@ unless the controller is plain Python. ``reference`` is a deprecated alias of ``
 The loop returns to Python after every ``chunk`` steps and hands the rows on: the :class:`Recorder`
 appends them to disk (``output.timeseries``: every step, every K-th or none), :class:`Online` takes the
 metrics and the sampled sign report from them, so a run's memory does not grow with its length (issue
-10). With sinks (rerun) the recorder keeps the full series in memory instead, and each sink's
-``write(buf, lo, hi)`` gets it, ``buf[key][lo:hi]`` being the new rows. The stop flag (SIGINT/SIGTERM) is looked at
+10). Each sink's ``write(buf, lo, hi)`` (rerun) gets the chunk's rows indexed by step
+(:class:`~fuzzy_mujoco.io.series_store.ChunkRows`: ``buf[key][lo:hi]`` are the new rows, valid during the
+call), so memory stays flat with sinks too. The stop flag (SIGINT/SIGTERM) is looked at
 between chunks (a signal handler cannot run inside compiled code); a flag already set when a chunk starts
 stops the run after one step.
 """
@@ -23,7 +24,7 @@ import numpy as np
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.io.metrics import TAIL_FRACTION, OnlineMetrics, tracking_verdict
 from fuzzy_mujoco.io.result import RunResult
-from fuzzy_mujoco.io.series_store import SeriesSpool, parse_stride
+from fuzzy_mujoco.io.series_store import SeriesSpool, chunk_window, parse_stride
 from fuzzy_mujoco.io.sign_report import SignSampler, report_from_samples
 from fuzzy_mujoco.sim import chain as C
 from fuzzy_mujoco.sim.assemble import Assembled, assemble
@@ -275,7 +276,8 @@ def run(
     experiment
         Prebuilt objects (plant, controller); built from ``cfg`` if omitted.
     sinks
-        Objects with ``write(buf, lo, hi)`` and ``close()``, fed every ``chunk`` steps (e.g. rerun).
+        Objects with ``write(buf, lo, hi)`` and ``close()``, fed every ``chunk`` steps with that chunk's
+        rows (``buf[key][lo:hi]``, valid during the call: a sink copies what it keeps; e.g. rerun).
     stop
         Looked at between chunks; when set the run ends as ``interrupted``.
     progress
@@ -307,7 +309,7 @@ def run(
     if compiled and notice is not None and _cold(loop, args + (0, 0)):
         notice(f"compiling the simulation kernels (once, ~{COMPILE_SECONDS} s)...")
     stride, compress = output_options(cfg)
-    rec = Recorder(n_steps, asm, stride, in_memory=bool(sinks), compress=compress)
+    rec = Recorder(n_steps, asm, stride, compress=compress)  # the sinks read each chunk as it passes
     online = Online(cfg, exp, n_steps)
     bound = float(cfg["sim"]["divergence_bound"])
     status, message = "completed", ""
@@ -331,9 +333,12 @@ def run(
                 lo, k = k, int(rows)
                 ts = clock()
                 if k > lo:
-                    online.update(rec.write(asm.buffers, lo, k), lo)
-                    for s in sinks:
-                        s.write(rec.buf, lo, k)
+                    views = rec.write(asm.buffers, lo, k)
+                    online.update(views, lo)
+                    if sinks:
+                        window = chunk_window(views, lo)
+                        for s in sinks:
+                            s.write(window, lo, k)
                 t_sinks += clock() - ts
                 if rc != C.RC_OK:
                     status, message = "diverged", _message(int(rc), int(info), asm, exp, dt, bound, online.last_t)

@@ -49,12 +49,17 @@ from typing import Any, Mapping
 import numpy as np
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
+from fuzzy_mujoco.io.series_store import chunk_window
 from fuzzy_mujoco.viz.rerun_blueprint import build_blueprint
 from fuzzy_mujoco.viz.rerun_scene import FRAME_RATE, TRAIL_SECONDS, Scene3D, _colors  # noqa: F401  (re-exported)
 
 PLANT_RATE = 10.0
 """Samples per second of simulated time of the plant's true D and leading minors (each costs G(x), its
 minors and an LDU factorisation, ≈ 0.1 ms; 10 Hz resolves the arm's D and Δ_k(q2) well)."""
+
+MAX_PENDING_ROWS = 50_000
+"""Most rows held for one send: the pending rows are copies (the chunk buffers are reused), and this
+bound keeps the sink's memory flat however fast the engine is (~10 MB for Example 1's series)."""
 
 FLUSH_SECONDS = 0.25
 """Least wall time between two sends to rerun: a live viewer updates four times a second, and a fast
@@ -196,8 +201,8 @@ class RerunSink:
         self.flush_seconds = float(flush_seconds)
         self._named: set[str] = set()
         self._started = False
-        self._buf: Mapping[str, np.ndarray] | None = None
-        self._pending: list[int] | None = None
+        self._pending: list[tuple[int, dict[str, np.ndarray]]] = []
+        self._pending_rows = 0
         self._last_send = -math.inf
 
     # helpers ----------------------------------------------------------------------------------------
@@ -211,15 +216,15 @@ class RerunSink:
         self.rec.log(path, self.rr.SeriesLines(names=names, colors=colors, aggregation_policy="MinMax"), static=True)
         self._named.add(key)
 
-    def _streams(self, buf: Mapping[str, np.ndarray]) -> list[tuple[str, str, str]]:
+    def _streams(self, buf: Mapping[str, Any]) -> list[tuple[str, str, str]]:
         """(key, path, prefix) of every buffer key that is streamed, in a stable order."""
         out = [(k, path, prefix) for k, (path, prefix) in STREAMS.items() if k in buf]
         for k in buf:
-            if k not in STREAMS and k not in NOT_STREAMED and np.issubdtype(np.asarray(buf[k]).dtype, np.number):
+            if k not in STREAMS and k not in NOT_STREAMED and np.issubdtype(_dtype(buf[k]), np.number):
                 out.append((k, f"/adaptation/{k}", k))
         return out
 
-    def _start(self, buf: Mapping[str, np.ndarray]) -> None:
+    def _start(self, buf: Mapping[str, Any]) -> None:
         """First data: the blueprint (now that the diagnostics are known) and the static geometry."""
         self._started = True
         p = int(np.shape(buf["e"])[1]) if "e" in buf else 1
@@ -280,34 +285,36 @@ class RerunSink:
         return D, minors
 
     # the sink protocol ------------------------------------------------------------------------------
-    def write(self, buf: Mapping[str, np.ndarray], lo: int, hi: int) -> None:
-        """Take rows [lo, hi) of the recorder's buffers; send what is pending at most every ``flush_seconds``.
+    def write(self, buf: Mapping[str, Any], lo: int, hi: int) -> None:
+        """Take rows [lo, hi) (``buf[key][lo:hi]``); send what is pending at most every ``flush_seconds``.
 
         The first rows go out at once (a live viewer shows the layout and the start of the run);
-        later ones are coalesced until ``flush_seconds`` of wall time have passed since the last send,
-        so a fast engine pays the per-call overhead of a few large batches rather than of one per
-        runner chunk. :meth:`close` sends the rest. The buffers must keep rows [lo, hi) until then
-        (the runner's preallocated per-run arrays do).
+        later ones are copied and coalesced until ``flush_seconds`` of wall time have passed since the
+        last send (or :data:`MAX_PENDING_ROWS` are held), so a fast engine pays the per-call overhead of
+        a few large batches rather than of one per chunk, in bounded memory. :meth:`close` sends the
+        rest. ``buf`` need hold rows [lo, hi) only during this call (the engine's chunk rows).
         """
         if not self._started:
             self._start(buf)
-        self._buf = buf
-        if self._pending is None:
-            self._pending = [lo, hi]
-        else:
-            self._pending[1] = hi
+        if hi <= lo:
+            return
+        self._pending.append((lo, {k: np.array(v[lo:hi]) for k, v in buf.items()}))
+        self._pending_rows += hi - lo
         now = time.monotonic()
-        if now - self._last_send >= self.flush_seconds:
+        if now - self._last_send >= self.flush_seconds or self._pending_rows >= MAX_PENDING_ROWS:
             self._flush_pending()
             self._last_send = now
 
     def _flush_pending(self) -> None:
-        if self._pending is not None and self._buf is not None:
-            lo, hi = self._pending
-            self._pending = None
-            self._send(self._buf, lo, hi)
+        if not self._pending:
+            return
+        lo = self._pending[0][0]
+        parts = [rows for _, rows in self._pending]
+        rows = {k: np.concatenate([p[k] for p in parts]) if len(parts) > 1 else parts[0][k] for k in parts[0]}
+        self._pending, self._pending_rows = [], 0
+        self._send(chunk_window(rows, lo), lo, lo + len(rows["t"]))
 
-    def _send(self, buf: Mapping[str, np.ndarray], lo: int, hi: int) -> None:
+    def _send(self, buf: Mapping[str, Any], lo: int, hi: int) -> None:
         """Send rows [lo, hi): scalars every k-th step, the 3D scene and the plant's D at their rates."""
         rr = self.rr
         start = lo + (-lo) % self.every
@@ -354,6 +361,10 @@ class RerunSink:
             self.rec.disconnect()
         except Exception as exc:  # e.g. "gRPC has been unable to connect": one line, never a traceback
             raise FuzzyMujocoError(f"the rerun viewer did not take the recording: {str(exc).splitlines()[0]}") from None
+
+
+def _dtype(v: Any) -> np.dtype:
+    return v.dtype if hasattr(v, "dtype") else np.asarray(v).dtype
 
 
 def sink_options(cfg: Mapping[str, Any]) -> dict[str, Any]:

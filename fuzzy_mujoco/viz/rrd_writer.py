@@ -25,11 +25,14 @@ import subprocess  # nosec B404  # starts only our own writer child (sys.executa
 import sys
 import threading
 from pathlib import Path
-from typing import IO, Mapping, cast
+from typing import IO, Any, Mapping, cast
 
 import numpy as np
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
+
+QUEUE_CHUNKS = 32
+"""Chunks waiting for the pipe at most (~13 MB of Example 1's rows at 2000-step chunks): memory stays flat."""
 
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent.parent
 """The folder that holds the ``fuzzy_mujoco`` package the parent runs: the child's cwd and first path entry."""
@@ -67,7 +70,7 @@ class ProcessSink:
             cwd=PACKAGE_ROOT,
             env=child_env(),
         )
-        self._queue: queue.Queue = queue.Queue()
+        self._queue: queue.Queue = queue.Queue(maxsize=QUEUE_CHUNKS)
         self._pipe_error: BaseException | None = None
         self._thread = threading.Thread(target=self._pump, name="rrd-pipe", daemon=True)
         self._thread.start()
@@ -98,9 +101,10 @@ class ProcessSink:
             while self._queue.get() is not None:
                 pass
 
-    def write(self, buf: Mapping[str, np.ndarray], lo: int, hi: int) -> None:
-        # slices are views into preallocated rows that are final once written; the pump pickles them
-        self._queue.put((lo, hi, {k: v[lo:hi] for k, v in buf.items()}))
+    def write(self, buf: Mapping[str, Any], lo: int, hi: int) -> None:
+        # copies: the engine reuses its chunk buffers once this returns; the pump pickles them later. The
+        # queue is bounded, so a slow child holds the run back instead of the rows piling up in memory.
+        self._queue.put((lo, hi, {k: np.array(v[lo:hi]) for k, v in buf.items()}))
 
     def close(self) -> None:
         self._queue.put(None)
@@ -119,6 +123,7 @@ def _main() -> int:
 
     from fuzzy_mujoco.api.running import build_experiment
     from fuzzy_mujoco.config.loader import load_config, rerun_stride
+    from fuzzy_mujoco.io.series_store import chunk_window
     from fuzzy_mujoco.viz.rerun_log import RerunSink
 
     stdin = sys.stdin.buffer
@@ -136,18 +141,12 @@ def _main() -> int:
         experiment=exp,
         timestep=float(cfg["sim"]["timestep"]),
     )
-    n = int(round(cfg["sim"]["duration"] / cfg["sim"]["timestep"]))
-    buf: dict[str, np.ndarray] = {}
-    while True:
+    while True:  # each block of rows passes through: the child's memory stays flat too
         try:
             lo, hi, rows = pickle.load(stdin)  # nosec B301  # stdin is a pipe written only by our parent (RrdWriter), never a file
         except EOFError:
             break
-        for k, v in rows.items():
-            if k not in buf:
-                buf[k] = np.full((n,) + v.shape[1:], np.nan, dtype=v.dtype)
-            buf[k][lo:hi] = v
-        sink.write(buf, lo, hi)
+        sink.write(chunk_window(rows, lo), lo, hi)
     sink.close()
     return 0
 
