@@ -284,14 +284,12 @@ def _print_profile(result: Any, profiler: Any) -> None:
     import io
     import pstats
 
+    from fuzzy_mujoco.sim.engine import profile_summary
+
     timing = result.extra.get("timing")
     out = sys.stderr
-    n = max(1, int(result.metrics.get("n_steps", 0)))
-    print(
-        f"profile: engine {result.extra.get('engine', 'reference')}, {n} steps, "
-        f"wall {result.wall_time:.3f} s = {1e6 * result.wall_time / n:.2f} us/step",
-        file=out,
-    )
+    for line in profile_summary(result):  # the per-step figure apart from the cache load and set-up
+        print(f"profile: {line}", file=out)
     for k, v in (timing or {}).items():
         print(f"profile:   {k} = {v:.4g}" if isinstance(v, float) else f"profile:   {k} = {v}", file=out)
     buf = io.StringIO()

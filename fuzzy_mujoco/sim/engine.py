@@ -27,6 +27,7 @@ from fuzzy_mujoco.io.result import RunResult
 from fuzzy_mujoco.io.series_store import SeriesSpool, chunk_window, parse_stride
 from fuzzy_mujoco.io.sign_report import SignSampler, report_from_samples
 from fuzzy_mujoco.sim import chain as C
+from fuzzy_mujoco.sim import kernel_load
 from fuzzy_mujoco.sim.assemble import Assembled, assemble
 from fuzzy_mujoco.sim.experiment import Experiment
 
@@ -37,9 +38,9 @@ recorder and the online metrics cost a few numpy calls per chunk (~0.2 ms), so a
 simulation keeps them near 1 % of a run; its buffers are ~2 MB whatever the run's length."""
 CHUNK_WATCHED = 2000
 """Steps per call with a progress callback or sinks: the bar and a live viewer update this often."""
-COMPILE_SECONDS = 15
-"""About how long numba takes to compile one controller's chain into an empty cache on this project's
-2-core machines (``scripts/bench.py`` measures it)."""
+COMPILE_SECONDS = kernel_load.COMPILE_SECONDS[1]
+"""The most one controller's chain takes to compile into an empty cache on this project's 2-core
+machines (:data:`fuzzy_mujoco.sim.kernel_load.COMPILE_SECONDS`; ``scripts/bench.py`` measures it)."""
 
 
 class StopFlag:
@@ -52,6 +53,23 @@ class StopFlag:
     def __call__(self, reason: str = "interrupted") -> None:
         self.set = True
         self.reason = reason
+
+
+def profile_summary(result: RunResult) -> list[str]:
+    """``--profile``'s headline: the per-step figure of the stepping alone, then each fixed cost apart
+    (numba's cache load or compile, set-up, recording and metrics), from ``result.extra["timing"]``."""
+    tm = result.extra.get("timing") or {}
+    n = max(1, int(tm.get("steps") or result.metrics.get("n_steps", 0) or 1))
+    kernel = float(tm.get("kernel_s", result.wall_time))
+    lines = [
+        f"engine {result.extra.get('engine', 'interpreted')}, {n} steps: {1e6 * kernel / n:.2f} us/step stepping "
+        f"(the loop {kernel:.3f} s, CPU {1e6 * float(tm.get('kernel_cpu_s', kernel)) / n:.2f} us/step)"
+    ]
+    parts = [("numba cache load", "cache_load_s"), ("numba compile", "compile_s"), ("set-up", "setup_s"),
+             ("recording, metrics, sinks", "sinks_and_progress_s"), ("series and final metrics", "series_and_metrics_s")]  # fmt: skip
+    fixed = ", ".join(f"{name} {float(tm[k]):.3f} s" for name, k in parts if float(tm.get(k) or 0.0) > 0)
+    lines.append(f"fixed costs: {fixed or 'none'}; whole run {result.wall_time:.3f} s after set-up")
+    return lines
 
 
 def huge_u_message(t: float) -> str:
@@ -209,19 +227,6 @@ def _choose(cfg: Mapping[str, Any], exp: Experiment, engine: str | None, notice:
     return engine in ("auto", "compiled") and not plain
 
 
-def _cold(disp: Any, args: tuple) -> bool:
-    """Whether calling the compiled loop ``disp`` with ``args`` will compile (nothing in memory or on disk)."""
-    try:
-        sig = tuple(disp.typeof_pyval(a) for a in args)
-        if sig in disp.overloads:
-            return False
-        cache = disp._cache
-        key = cache._index_key(sig, disp.targetctx.codegen())
-        return key not in cache._cache_file._load_index()
-    except Exception:  # noqa: BLE001 - numba internals: without them no notice, the run is the same
-        return False
-
-
 def _entry_point(disp: Any, args: tuple) -> Callable[..., Any]:
     """The compiled function behind ``disp`` for these arguments: calling it skips numba's typing of the
     ~70 arrays in the named tuples (about 100 µs a call, i.e. 0.05 µs a step at 2000-step chunks)."""
@@ -306,8 +311,10 @@ def run(
     chunk = len(asm.buffers.t)
     loop = disp = C.compiled_loop(asm.chain) if compiled else C.interpreted_loop()
     args = (asm.chain, asm.params, asm.state, asm.scratch, asm.buffers)
-    if compiled and notice is not None and _cold(loop, args + (0, 0)):
-        notice(f"compiling the simulation kernels (once, ~{COMPILE_SECONDS} s)...")
+    t_load: dict[str, float] = {}
+    if compiled:  # from the disk cache, or compiled now (with a notice): the steps below are only steps
+        what = f"controller {cfg['controller']['type']!r} on plant {cfg['plant']['type']!r}"
+        loop, t_load = kernel_load.load(disp, args + (0, 0), notice, what)
     stride, compress = output_options(cfg)
     rec = Recorder(n_steps, asm, stride, compress=compress)  # the sinks read each chunk as it passes
     online = Online(cfg, exp, n_steps)
@@ -316,7 +323,7 @@ def run(
     k = 0
     t_kernel = t_sinks = cpu_kernel = t_first = 0.0
     t0 = clock()
-    t_setup = t0 - t_start
+    t_setup = t0 - t_start - sum(t_load.values())
     try:
         with np.errstate(all="ignore"):  # the interpreted path: non-finite values are detected and reported
             while k < n_steps:
@@ -354,6 +361,8 @@ def run(
     wall = clock() - t0
     timing = {
         "setup_s": t_setup,
+        "cache_load_s": t_load.get("cache_load_s", 0.0),
+        "compile_s": t_load.get("compile_s", 0.0),
         "first_call_s": t_first,
         "kernel_s": t_kernel,
         "kernel_cpu_s": cpu_kernel,
