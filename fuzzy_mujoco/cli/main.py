@@ -20,6 +20,8 @@ from fuzzy_mujoco.cli.inspect import add_parsers as add_inspect_parsers
 from fuzzy_mujoco.cli.inspect import handlers as inspect_handlers
 from fuzzy_mujoco.cli.study import add_parsers as add_study_parsers
 from fuzzy_mujoco.cli.study import handlers as study_handlers
+from fuzzy_mujoco.cli.warmup import add_parser as add_warmup_parser
+from fuzzy_mujoco.cli.warmup import handlers as warmup_handlers
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_ENVIRONMENT = 0, 1, 2, 3, 4, 5
 EXIT_CODES = (EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_ENVIRONMENT)
@@ -117,6 +119,7 @@ def _parser() -> argparse.ArgumentParser:
     sub.add_parser("controllers", help="list the available controllers")
     add_inspect_parsers(sub)
     add_study_parsers(sub)
+    add_warmup_parser(sub)
     return ap
 
 
@@ -335,6 +338,7 @@ def _handlers() -> dict[str, Callable[[argparse.Namespace], int]]:
         "controllers": cmd_controllers,
         **inspect_handlers(),
         **study_handlers(),
+        **warmup_handlers(),
     }
 
 
