@@ -1,0 +1,215 @@
+#!/usr/bin/env python
+"""Issue 19's speed figures, each measured in one run of this script (output: docs/bench_speed.txt).
+
+1. **Cold start**: ``fuzzy-mujoco run`` into an empty ``NUMBA_CACHE_DIR`` (the first run after install,
+   compile included), then the first run of each further built-in controller (the shared stages
+   cached), each a fresh process; wall and CPU (user + system of the child).
+2. **Cached run**: a cached default run (20 s of Example 1) against the bare
+   ``python -c "import mujoco, numba, numpy"``, alternated, median of ``--repeats``.
+3. **Full series end to end and the C floor**: in this process, per repeat and back to back, MuJoCo's
+   own C loop ``mj_step(m, d, nstep=N)`` on the plant's model as MuJoCo builds it (the floor), the same
+   with the stages the plant declares unused switched off, the compiled bare ``mj_step`` loop, and whole
+   ``fm.run`` calls of controller 1 over N steps writing a run folder with ``output.timeseries: full``
+   and ``off``. Ratios are per repeat (drift of a shared machine cancels), then the median; CPU is this
+   process's CPU time, robust to other processes' load.
+4. **Rerun**: the whole ``fuzzy-mujoco run paper/ex1_controller3`` command with ``--rerun save`` against
+   ``--rerun off`` (alternated, median), and the peak memory of a run with ``--rerun save`` at
+   ``--long`` times the steps against one of the default length (flat memory: about equal).
+
+Usage::
+
+    python scripts/bench_speed.py [--steps 200000] [--repeats 5] [--long 10] [--skip cold,rerun] [--out FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+LINES: list[str] = []
+
+
+def say(line: str = "") -> None:
+    print(line, flush=True)
+    LINES.append(line)
+
+
+def load() -> str:
+    return "load average {:.1f} {:.1f} {:.1f}".format(*os.getloadavg())
+
+
+def child(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, float, float]:
+    """(wall s, CPU s, peak RSS MB) of one child process (and its own children)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu, after.ru_maxrss / 1024
+
+
+def fm_run(*args: str) -> list[str]:
+    return [sys.executable, "-m", "fuzzy_mujoco", "run", "--quiet", *args]
+
+
+def cold(tmp: Path, controllers: list[str]) -> None:
+    say(f"## 1. cold start (empty NUMBA_CACHE_DIR; {load()})")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp / "nb-cold")}
+    for i, c in enumerate(controllers):
+        wall, cpu, _ = child(fm_run("--set", f"controller.type={c}", "--out", str(tmp / f"cold{i}")), env)
+        what = "first run after install (default: direct on arm)" if i == 0 else f"first run of controller {c}"
+        say(f"  {what:50s} wall {wall:6.1f} s   CPU {cpu:6.1f} s")
+    say(f"  ({load()}; the compile is single-threaded: CPU s is the idle-machine wall figure, less ~10 %)")
+
+
+def cached(tmp: Path, repeats: int) -> None:
+    say(f"## 2. cached default run against the bare import ({load()})")
+    subprocess.run(fm_run("--out", str(tmp / "warm")), check=True)  # fills the cache of this checkout
+    bare_cmd = [sys.executable, "-c", "import mujoco, numba, numpy"]
+    walls: dict[str, list[float]] = {"bare": [], "run": []}
+    cpus: dict[str, list[float]] = {"bare": [], "run": []}
+    for i in range(repeats):
+        for name in ("bare", "run") if i % 2 == 0 else ("run", "bare"):
+            cmd = bare_cmd if name == "bare" else fm_run("--out", str(tmp / f"cached{i}"))
+            w, c, _ = child(cmd)
+            walls[name].append(w)
+            cpus[name].append(c)
+    for name in ("bare", "run"):
+        say(
+            f"  {name:4s} wall median {statistics.median(walls[name]):.2f} s   CPU median {statistics.median(cpus[name]):.2f} s"
+        )
+    rw = statistics.median(walls["run"]) / statistics.median(walls["bare"])
+    rc = statistics.median(cpus["run"]) / statistics.median(cpus["bare"])
+    say(f"  cached run / bare import: wall {rw:.2f}x, CPU {rc:.2f}x (goal <= 1.3x; {load()})")
+
+
+def floors(tmp: Path, steps: int, repeats: int) -> None:
+    import mujoco
+
+    import fuzzy_mujoco as fm
+    from fuzzy_mujoco.config.loader import load_config
+    from fuzzy_mujoco.sim.assemble import mj_step_address
+    from fuzzy_mujoco.sim.chain import mj_step_loop
+    from fuzzy_mujoco.sim.experiment import Experiment
+
+    say(f"## 3. per step over {steps} steps, controller 1 on the arm, whole fm.run calls ({load()})")
+    sets = [f"sim.duration={steps * 1e-3}", "sim.timestep=0.001"]
+    cfg = load_config(None, sets)
+    fm.run(None, [*sets[:1], "sim.duration=0.5"], out=tmp / "floor-warm")  # loads the cache
+
+    def clocks(fn):
+        w, c = time.perf_counter(), time.process_time()
+        fn()
+        return (time.perf_counter() - w) / steps * 1e6, (time.process_time() - c) / steps * 1e6
+
+    def c_floor(flags: int | None):
+        plant = Experiment.from_config(cfg).plant
+        if flags is not None:
+            plant.model.opt.disableflags = flags
+        return clocks(lambda: mujoco.mj_step(plant.model, plant.data, nstep=steps))
+
+    def compiled_floor():
+        plant = Experiment.from_config(cfg).plant
+        plant.model.opt.disableflags = 0
+        fn = mj_step_address()
+        mj_step_loop(fn, plant.model._address, plant.data._address, 1)  # loaded (or compiled) before timing
+        return clocks(lambda: mj_step_loop(fn, plant.model._address, plant.data._address, steps))
+
+    def whole(ts: str, i: int):
+        return clocks(lambda: fm.run(None, [*sets, f"output.timeseries={ts}"], out=tmp / f"{ts}{i}"))
+
+    rows: dict[str, list[tuple[float, float]]] = {}
+    for i in range(repeats):
+        for name, fn in (
+            ("C floor mj_step(nstep=N)", lambda: c_floor(0)),
+            ("C floor, unused stages off", lambda: c_floor(None)),
+            ("compiled bare mj_step loop", compiled_floor),
+            ("fm.run, timeseries full", lambda i=i: whole("full", i)),
+            ("fm.run, timeseries off", lambda i=i: whole("off", i)),
+        ):
+            rows.setdefault(name, []).append(fn())
+    floor, bare = rows["C floor mj_step(nstep=N)"], rows["compiled bare mj_step loop"]
+    say(f"  {'':32s} wall us/step  CPU us/step  wall/Cfloor  CPU/Cfloor  CPU/bare compiled")
+    for name, vals in rows.items():
+        med = [statistics.median(v[j] for v in vals) for j in (0, 1)]
+        r = [statistics.median(v[j] / f[j] for v, f in zip(vals, floor)) for j in (0, 1)]
+        rb = statistics.median(v[1] / b[1] for v, b in zip(vals, bare))
+        say(f"  {name:32s} {med[0]:12.3f} {med[1]:12.3f} {r[0]:11.2f}x {r[1]:10.2f}x {rb:12.2f}x")
+    say(f"  (goals: full <= 1.15x the compiled bare step and the C floor, off <= 1.05x; {load()})")
+
+
+def rerun(tmp: Path, repeats: int, long: int) -> None:
+    say(f"## 4. rerun save on paper/ex1_controller3 (whole command; {load()})")
+    times: dict[str, list[float]] = {"off": [], "save": []}
+    subprocess.run(fm_run("paper/ex1_controller3", "--out", str(tmp / "rr-warm")), check=True)
+    for i in range(repeats):
+        for mode in ("off", "save") if i % 2 == 0 else ("save", "off"):
+            w, _, _ = child(fm_run("paper/ex1_controller3", "--rerun", mode, "--out", str(tmp / f"rr-{mode}{i}")))
+            times[mode].append(w)
+    m_off, m_save = statistics.median(times["off"]), statistics.median(times["save"])
+    say(
+        f"  off {m_off:.2f} s, save {m_save:.2f} s (medians of {repeats}): save adds {100 * (m_save / m_off - 1):+.0f} % (goal <= 20 %)"
+    )
+    rss = {}
+    for n, dur in (("20 s", 20), (f"{20 * long} s", 20 * long)):
+        out = tmp / f"rss{dur}"
+        res = subprocess.run(
+            [sys.executable, "-c", RSS_CHILD, str(out), str(dur)], check=True, capture_output=True, text=True
+        )
+        rss[n] = int(res.stdout.split()[-1]) / 1024
+    a, b = rss.values()
+    say(f"  peak RSS with --rerun save (simulating process): {' / '.join(f'{k} {v:.0f} MB' for k, v in rss.items())} "
+        f"({b / a:.2f}x for {long}x the steps; flat = 1.0x; {load()})")  # fmt: skip
+
+
+RSS_CHILD = """
+import resource, sys
+from fuzzy_mujoco.cli.main import main
+main(["run", "--quiet", "--rerun", "save", "--out", sys.argv[1], "--set", "sim.duration=" + sys.argv[2]])
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+"""
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--steps", type=int, default=200_000)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--long", type=int, default=10, help="steps factor of the long rerun memory run")
+    ap.add_argument("--controllers", default="direct,indirect,nussbaum,smc")
+    ap.add_argument("--skip", default="", help="comma list of cold, cached, floor, rerun")
+    ap.add_argument("--out", type=Path, help="also write the figures to this file")
+    args = ap.parse_args(argv)
+    skip = set(filter(None, args.skip.split(",")))
+    say(f"# scripts/bench_speed.py {' '.join(argv or sys.argv[1:])}  ({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
+        f"{os.cpu_count()} cores, {load()})")  # fmt: skip
+    tmp = Path(tempfile.mkdtemp(prefix="fm-bench-speed-"))
+    try:
+        if "cold" not in skip:
+            cold(tmp, args.controllers.split(","))
+        if "cached" not in skip:
+            cached(tmp, args.repeats)
+        if "floor" not in skip:
+            floors(tmp, args.steps, args.repeats)
+        if "rerun" not in skip:
+            rerun(tmp, args.repeats, args.long)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    if args.out:
+        args.out.write_text("\n".join(LINES) + "\n", encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
