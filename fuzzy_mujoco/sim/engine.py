@@ -90,8 +90,9 @@ def chunk_views(chunk: C.Buffers, n: int, asm: Assembled) -> dict[str, np.ndarra
 
 
 class Recorder:
-    """Where the rows go, chunk by chunk: to disk (:class:`~fuzzy_mujoco.io.series_store.SeriesSpool`), or
-    into full-length arrays in memory when sinks read them back later (rerun coalesces chunks).
+    """Where the rows go, chunk by chunk: to disk (:class:`~fuzzy_mujoco.io.series_store.SeriesSpool`, laid
+    out as the final ``timeseries.npz``), or, with ``in_memory``, into full-length arrays (sinks no longer
+    need it: they get each chunk's rows as it passes).
 
     Parameters
     ----------
