@@ -25,6 +25,8 @@ from fuzzy_mujoco.cli.plants import add_parsers as add_plants_parsers
 from fuzzy_mujoco.cli.plants import handlers as plants_handlers
 from fuzzy_mujoco.cli.study import add_parsers as add_study_parsers
 from fuzzy_mujoco.cli.study import handlers as study_handlers
+from fuzzy_mujoco.cli.warmup import add_parser as add_warmup_parser
+from fuzzy_mujoco.cli.warmup import handlers as warmup_handlers
 
 EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_ENVIRONMENT = 0, 1, 2, 3, 4, 5
 EXIT_CODES = (EXIT_OK, EXIT_INTERNAL, EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_ENVIRONMENT)
@@ -134,6 +136,7 @@ def _parser() -> argparse.ArgumentParser:
     add_study_parsers(sub)
     benchmark_cli.add_parsers(sub)
     add_plants_parsers(sub)
+    add_warmup_parser(sub)
     return ap
 
 
@@ -293,14 +296,12 @@ def _print_profile(result: Any, profiler: Any) -> None:
     import io
     import pstats
 
+    from fuzzy_mujoco.sim.engine import profile_summary
+
     timing = result.extra.get("timing")
     out = sys.stderr
-    n = max(1, int(result.metrics.get("n_steps", 0)))
-    print(
-        f"profile: engine {result.extra.get('engine', 'reference')}, {n} steps, "
-        f"wall {result.wall_time:.3f} s = {1e6 * result.wall_time / n:.2f} us/step",
-        file=out,
-    )
+    for line in profile_summary(result):  # the per-step figure apart from the cache load and set-up
+        print(f"profile: {line}", file=out)
     for k, v in (timing or {}).items():
         print(f"profile:   {k} = {v:.4g}" if isinstance(v, float) else f"profile:   {k} = {v}", file=out)
     buf = io.StringIO()
@@ -383,6 +384,7 @@ def _handlers() -> dict[str, Callable[[argparse.Namespace], int]]:
         **study_handlers(),
         **benchmark_cli.handlers(),
         **plants_handlers(),
+        **warmup_handlers(),
     }
 
 

@@ -7,8 +7,9 @@ unless the controller is plain Python. ``reference`` is a deprecated alias of ``
 The loop returns to Python after every ``chunk`` steps and hands the rows on: the :class:`Recorder`
 appends them to disk (``output.timeseries``: every step, every K-th or none), :class:`Online` takes the
 metrics and the sampled sign report from them, so a run's memory does not grow with its length (issue
-10). With sinks (rerun) the recorder keeps the full series in memory instead, and each sink's
-``write(buf, lo, hi)`` gets it, ``buf[key][lo:hi]`` being the new rows. The stop flag (SIGINT/SIGTERM) is looked at
+10). Each sink's ``write(buf, lo, hi)`` (rerun) gets the chunk's rows indexed by step
+(:class:`~fuzzy_mujoco.io.series_store.ChunkRows`: ``buf[key][lo:hi]`` are the new rows, valid during the
+call), so memory stays flat with sinks too. The stop flag (SIGINT/SIGTERM) is looked at
 between chunks (a signal handler cannot run inside compiled code); a flag already set when a chunk starts
 stops the run after one step.
 """
@@ -24,8 +25,9 @@ import numpy as np
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.io.mujoco_warnings import capture_mujoco_warnings
 from fuzzy_mujoco.io.result import RunResult
-from fuzzy_mujoco.io.series_store import SeriesSpool, parse_stride
+from fuzzy_mujoco.io.series_store import SeriesSpool, chunk_window, parse_stride
 from fuzzy_mujoco.sim import chain as C
+from fuzzy_mujoco.sim import kernel_load
 from fuzzy_mujoco.sim.assemble import Assembled, assemble
 from fuzzy_mujoco.sim.experiment import Experiment
 from fuzzy_mujoco.sim.plugin_check import fault_of
@@ -38,9 +40,9 @@ recorder and the online metrics cost a few numpy calls per chunk (~0.2 ms), so a
 simulation keeps them near 1 % of a run; its buffers are ~2 MB whatever the run's length."""
 CHUNK_WATCHED = 2000
 """Steps per call with a progress callback or sinks: the bar and a live viewer update this often."""
-COMPILE_SECONDS = 15
-"""About how long numba takes to compile one controller's chain into an empty cache on this project's
-2-core machines (``scripts/bench.py`` measures it)."""
+COMPILE_SECONDS = kernel_load.COMPILE_SECONDS[1]
+"""The most one controller's chain takes to compile into an empty cache on this project's 2-core
+machines (:data:`fuzzy_mujoco.sim.kernel_load.COMPILE_SECONDS`; ``scripts/bench.py`` measures it)."""
 
 
 class StopFlag:
@@ -53,6 +55,23 @@ class StopFlag:
     def __call__(self, reason: str = "interrupted") -> None:
         self.set = True
         self.reason = reason
+
+
+def profile_summary(result: RunResult) -> list[str]:
+    """``--profile``'s headline: the per-step figure of the stepping alone, then each fixed cost apart
+    (numba's cache load or compile, set-up, recording and metrics), from ``result.extra["timing"]``."""
+    tm = result.extra.get("timing") or {}
+    n = max(1, int(tm.get("steps") or result.metrics.get("n_steps", 0) or 1))
+    kernel = float(tm.get("kernel_s", result.wall_time))
+    lines = [
+        f"engine {result.extra.get('engine', 'interpreted')}, {n} steps: {1e6 * kernel / n:.2f} us/step stepping "
+        f"(the loop {kernel:.3f} s, CPU {1e6 * float(tm.get('kernel_cpu_s', kernel)) / n:.2f} us/step)"
+    ]
+    parts = [("numba cache load", "cache_load_s"), ("numba compile", "compile_s"), ("set-up", "setup_s"),
+             ("recording, metrics, sinks", "sinks_and_progress_s"), ("series and final metrics", "series_and_metrics_s")]  # fmt: skip
+    fixed = ", ".join(f"{name} {float(tm[k]):.3f} s" for name, k in parts if float(tm.get(k) or 0.0) > 0)
+    lines.append(f"fixed costs: {fixed or 'none'}; whole run {result.wall_time:.3f} s after set-up")
+    return lines
 
 
 def huge_u_message(t: float) -> str:
@@ -73,8 +92,9 @@ def chunk_views(chunk: C.Buffers, n: int, asm: Assembled) -> dict[str, np.ndarra
 
 
 class Recorder:
-    """Where the rows go, chunk by chunk: to disk (:class:`~fuzzy_mujoco.io.series_store.SeriesSpool`), or
-    into full-length arrays in memory when sinks read them back later (rerun coalesces chunks).
+    """Where the rows go, chunk by chunk: to disk (:class:`~fuzzy_mujoco.io.series_store.SeriesSpool`, laid
+    out as the final ``timeseries.npz``), or, with ``in_memory``, into full-length arrays (sinks no longer
+    need it: they get each chunk's rows as it passes).
 
     Parameters
     ----------
@@ -99,7 +119,7 @@ class Recorder:
         if in_memory:
             self.buf = {k: np.empty((n_steps,) + s) for k, s in shapes.items()}
         elif stride > 0:
-            self.spool = SeriesSpool(shapes, stride, compress)
+            self.spool = SeriesSpool(shapes, stride, compress, capacity=-(-n_steps // stride))  # laid out as the .npz
 
     def write(self, chunk: C.Buffers, lo: int, hi: int) -> dict[str, np.ndarray]:
         """Take rows lo..hi-1 (the chunk's first hi-lo rows); returns them as named views."""
@@ -175,19 +195,6 @@ def _choose(cfg: Mapping[str, Any], exp: Experiment, engine: str | None, notice:
     return engine in ("auto", "compiled") and not plain
 
 
-def _cold(disp: Any, args: tuple) -> bool:
-    """Whether calling the compiled loop ``disp`` with ``args`` will compile (nothing in memory or on disk)."""
-    try:
-        sig = tuple(disp.typeof_pyval(a) for a in args)
-        if sig in disp.overloads:
-            return False
-        cache = disp._cache
-        key = cache._index_key(sig, disp.targetctx.codegen())
-        return key not in cache._cache_file._load_index()
-    except Exception:  # noqa: BLE001 - numba internals: without them no notice, the run is the same
-        return False
-
-
 def _entry_point(disp: Any, args: tuple) -> Callable[..., Any]:
     """The compiled function behind ``disp`` for these arguments: calling it skips numba's typing of the
     ~70 arrays in the named tuples (about 100 µs a call, i.e. 0.05 µs a step at 2000-step chunks)."""
@@ -235,6 +242,8 @@ class _Loop:
     rec: Recorder
     online: Online
     bound: float
+    t_load: dict[str, float]
+    """``cache_load_s`` / ``compile_s`` of the loop's machine code (:mod:`fuzzy_mujoco.sim.kernel_load`)."""
 
     @property
     def n_steps(self) -> int:
@@ -268,7 +277,8 @@ def run(
     experiment
         Prebuilt objects (plant, controller); built from ``cfg`` if omitted.
     sinks
-        Objects with ``write(buf, lo, hi)`` and ``close()``, fed every ``chunk`` steps (e.g. rerun).
+        Objects with ``write(buf, lo, hi)`` and ``close()``, fed every ``chunk`` steps with that chunk's
+        rows (``buf[key][lo:hi]``, valid during the call: a sink copies what it keeps; e.g. rerun).
     stop
         Looked at between chunks; when set the run ends as ``interrupted``.
     progress
@@ -288,7 +298,8 @@ def run(
     t_start = time.perf_counter()
     lp = _setup(cfg, experiment, bool(sinks), progress is not None, chunk, notice, engine)
     with capture_mujoco_warnings() as mjlog:
-        outcome = _drive(lp, sinks, stop, progress, time.perf_counter() - t_start)
+        outcome = _drive(lp, sinks, stop, progress, time.perf_counter() - t_start - sum(lp.t_load.values()))
+    outcome.timing.update(cache_load_s=lp.t_load.get("cache_load_s", 0.0), compile_s=lp.t_load.get("compile_s", 0.0))
     tm = time.perf_counter()
     series = lp.rec.series()
     name = "compiled" if lp.compiled else "interpreted"
@@ -321,15 +332,18 @@ def _setup(
     chunk = min(max(1, int(chunk)), max(1, n_steps))
     asm = assemble(exp, compiled=compiled, chunk=chunk, fallback=auto, notice=notice)
     compiled = asm.compiled  # a plugin stage that cannot compile falls back under `auto`
-    loop = C.compiled_loop(asm.chain) if compiled else C.interpreted_loop()
+    loop = disp = C.compiled_loop(asm.chain) if compiled else C.interpreted_loop()
     args = (asm.chain, asm.params, asm.state, asm.scratch, asm.buffers)
-    if compiled and notice is not None and _cold(loop, args + (0, 0)):
-        notice(f"compiling the simulation kernels (once, ~{COMPILE_SECONDS} s)...")
+    t_load: dict[str, float] = {}
+    if compiled and not disp.overloads:  # first time in this process: from the disk cache, or compiled now
+        # (with a notice), so the steps below are only steps; later runs (a sweep worker's) skip the typing
+        what = f"controller {cfg['controller']['type']!r} on plant {cfg['plant']['type']!r}"
+        loop, t_load = kernel_load.load(disp, args + (0, 0), notice, what)
     stride, compress = output_options(cfg)
-    rec = Recorder(n_steps, asm, stride, in_memory=in_memory, compress=compress)
+    rec = Recorder(n_steps, asm, stride, compress=compress)  # the sinks read each chunk as it passes
     online = Online(metrics_plan(cfg, asm.params.reference, n_steps), exp)
     bound = float(cfg["sim"]["divergence_bound"])
-    return _Loop(exp, asm, compiled, loop, loop, args, rec, online, bound)
+    return _Loop(exp, asm, compiled, loop, disp, args, rec, online, bound, t_load)
 
 
 def _drive(
@@ -353,9 +367,12 @@ def _drive(
                 lo, (k, rc, info, fault) = k, _call(lp, k, hi, out.timing)
                 ts = clock()
                 if k > lo:
-                    lp.online.update(lp.rec.write(lp.asm.buffers, lo, k), lo)
-                    for s in sinks:
-                        s.write(lp.rec.buf, lo, k)
+                    views = lp.rec.write(lp.asm.buffers, lo, k)
+                    lp.online.update(views, lo)
+                    if sinks:
+                        window = chunk_window(views, lo)
+                        for s in sinks:
+                            s.write(window, lo, k)
                 out.timing["sinks_and_progress_s"] += clock() - ts
                 if fault is not None:  # a plugin's stage raised: a failed run that keeps its rows
                     out.status, out.message = "failed", fault.message
