@@ -53,7 +53,7 @@ def _assert_identical(a, b):
         assert np.array_equal(v, b.series[key], equal_nan=True), key
     assert set(a.metrics) == set(b.metrics)
     for key, v in a.metrics.items():
-        if key != "wall_time_s":
+        if key not in ("wall_time_s", "engine"):  # how the run was stepped, not what it gave
             assert v == b.metrics[key] or (v != v and b.metrics[key] != b.metrics[key]), key
 
 
