@@ -204,3 +204,36 @@ def test_a_sweep_run_keeps_mujoco_s_warnings_like_a_cli_run(tmp_path):
     m = json.loads((tmp_path / "s" / "runs" / "000000" / "metrics.json").read_text())
     assert m["status"] == "diverged" and any("Nan, Inf or huge value" in w for w in m["mujoco_warnings"])
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+def test_mujoco_warnings_go_to_the_capture_of_the_thread_that_caused_them():
+    """MuJoCo's handler is process-global: with two runs in two threads (a sweep's thread workers), each
+    run's capture gets its own warnings, and the handler before comes back when the last capture closes,
+    in whatever order they close."""
+    import threading
+
+    import mujoco
+
+    from fuzzy_mujoco.io.mujoco_warnings import capture_mujoco_warnings
+
+    original = mujoco.get_mju_user_warning()
+    opened, go = threading.Barrier(2), threading.Barrier(2)
+    logs: dict[str, list[str]] = {}
+
+    def worker(name, close_first):
+        with capture_mujoco_warnings() as log:
+            opened.wait()  # both captures open: the handler installed is the same for both threads
+            mujoco.get_mju_user_warning()(f"from {name}")
+            if not close_first:
+                go.wait()
+        if close_first:
+            go.wait()
+        logs[name] = log.messages
+
+    threads = [threading.Thread(target=worker, args=("a", True)), threading.Thread(target=worker, args=("b", False))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(10)
+    assert logs == {"a": ["from a"], "b": ["from b"]}
+    assert mujoco.get_mju_user_warning() is original

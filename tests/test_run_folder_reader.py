@@ -78,3 +78,4 @@ def test_load_run_compare_and_plot_read_through_the_same_bounded_reader(tmp_path
     assert compare_load(d)["metrics"]["status"] == "completed"
     assert "theta_norm" in read_series(d / "timeseries.npz")
     assert [p.name for p in seen] == ["timeseries.npz"] * 3
+
