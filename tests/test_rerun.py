@@ -117,11 +117,11 @@ def test_series_are_named_per_output(nussbaum_run):
 
 
 def _readme_paths() -> list[str]:
-    """Entity paths of the README's rerun table (backticked, in the rows after "| path | signal |")."""
+    """Entity paths of docs/inspecting.md's rerun table (backticked, in the rows after "| path | signal |")."""
     import re
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    text = (Path(__file__).resolve().parents[1] / "docs" / "inspecting.md").read_text(encoding="utf-8")
     table = text[text.index("| path | signal |"):]
     table = table[: table.index("\n\n")]
     return re.findall(r"`(/[^`]+)`", table)
@@ -139,7 +139,7 @@ def _documented(path: str, documented: list[str]) -> bool:
 
 
 def test_every_streamed_entity_is_in_the_readme_table(nussbaum_run):
-    """The recording of controller 3 against the README's table (not STREAMS against itself)."""
+    """The recording of controller 3 against the docs' table (not STREAMS against itself)."""
     out, _ = nussbaum_run
     documented = _readme_paths()
     assert len(documented) >= 15

@@ -1,4 +1,4 @@
-"""The one schema: every key declared once, documented, in the README, and read by the validator."""
+"""The one schema: every key declared once, documented, in docs/config.md, and read by the validator."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from fuzzy_mujoco.config.schema_table import builtin_plugins, markdown, readme_t
 from fuzzy_mujoco.controllers import Controller
 from fuzzy_mujoco.errors import ConfigError
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+README = Path(__file__).resolve().parents[1] / "docs" / "config.md"  # the page that carries the key table
 MJCF_ARM = Path(__file__).resolve().parents[1] / "examples" / "mjcf_arm" / "six_joint_arm.xml"
 
 
@@ -28,8 +28,8 @@ def _leaves(tree, prefix=""):
 
 def test_readme_key_table_is_the_generated_one():
     table = readme_table(README.read_text(encoding="utf-8"))
-    assert table is not None, "README.md lost its schema-table markers"
-    assert table == markdown(), "run: python -m fuzzy_mujoco.config.schema --write README.md"
+    assert table is not None, "docs/config.md lost its schema-table markers"
+    assert table == markdown(), "run: python -m fuzzy_mujoco.config.schema --write docs/config.md"
 
 
 @pytest.mark.parametrize("ctrl", sorted(builtin_plugins()[1]))

@@ -25,9 +25,9 @@ of a sibling section, marked by :class:`MapOf`), ``state`` (one number per state
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
 from typing import Any
 
+from fuzzy_mujoco.keys import Key, List, MapOf, Vec, infer_kind  # noqa: F401  (the markers' home; re-exported)
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.sim.disturbances import KINDS as _DIST_KINDS
 from fuzzy_mujoco.sim.sensors import VELOCITY_MODES
@@ -37,54 +37,6 @@ DISTURBANCE_KINDS = ("none",) + tuple(_DIST_KINDS)
 REFERENCE_KINDS = tuple(REFERENCE_TYPES)
 
 
-class Vec(float):
-    """Marks a per-output default in ``DEFAULTS``: a scalar broadcast to a list of length p."""
-
-
-class List:
-    """Marks a typed list default in ``DEFAULTS``: ``List(float, 4)`` is four numbers (default zeros),
-    ``List(float, 3, [1.0, 2.0, 3.0])`` gives the default, ``List(str)`` any number of strings.
-
-    Parameters
-    ----------
-    item
-        ``float``, ``int``, ``str`` or ``bool``: the type of every entry.
-    n
-        The required length; None: any length.
-    default
-        The default list (zeros / empty when omitted); None makes the key nullable with a null default.
-    """
-
-    ITEMS = (float, int, str, bool)
-
-    def __init__(self, item: type = float, n: int | None = None, default: Any = ()):
-        if item not in self.ITEMS:
-            raise TypeError(f"List item must be one of float, int, str, bool, got {item!r}")
-        if n is not None and (not isinstance(n, int) or isinstance(n, bool) or n < 0):
-            raise TypeError(f"List length must be a non-negative integer or None, got {n!r}")
-        self.item, self.n = item, n
-        if default == ():
-            default = [item()] * (n or 0)
-        self.value = None if default is None else list(default)
-
-    def __repr__(self) -> str:
-        return f"List({self.item.__name__}, {self.n!r}, {self.value!r})"
-
-
-class MapOf(dict):
-    """Marks a mapping NAME → partial copy of the sibling section ``template`` (an empty dict otherwise).
-
-    E.g. ``"universes": MapOf("universe")``: each ``universes.q1`` may set any key of ``universe``.
-    """
-
-    def __init__(self, template: str):
-        super().__init__()
-        self.template = template
-
-    def __reduce__(self):  # deep copies and pickles keep the marker
-        return (MapOf, (self.template,), None, None, iter(self.items()))
-
-
 RERUN_MODES = ("off", "save", "spawn", "connect")
 INTEGRATORS = ("Euler", "implicitfast", "implicit", "RK4")
 ENGINES = ("auto", "compiled", "interpreted")
@@ -92,60 +44,6 @@ ENGINE_ALIASES = {"reference": "interpreted"}  # deprecated name → name
 FALLBACK_TIMESTEP = 1e-3  # s: sim.timestep when the controller recommends none for the plant
 MAX_STEPS = 10_000_000  # physics steps of one run: every step is recorded (about 200 bytes), so about 2 GB
 RERUN_AUTO_PERIOD = 1e-3  # s: output.rerun_every auto streams at most at 1 kHz of simulated time
-
-
-@dataclass(frozen=True)
-class Key:
-    """One config key.
-
-    Attributes
-    ----------
-    path
-        Dotted key, e.g. ``sim.timestep``.
-    default
-        The value a config that does not set the key gets (``None``: see ``doc``).
-    doc
-        One line: what the key means (and what ``null`` means when it is allowed).
-    unit
-        Physical unit of the value, empty when it has none.
-    kind
-        The type (see the module docstring); inferred from ``default`` when empty.
-    rule
-        ``"positive"``, ``"nonnegative"``, ``"int>=N"``, a tuple of allowed values, or None.
-    nullable
-        Whether ``null`` is accepted (it then means what ``doc`` says).
-    aliases
-        Deprecated value → the value it resolves to, with a deprecation notice.
-    template
-        For ``map_of``: the dotted key of the section each entry partially copies.
-    items
-        For ``list``: (entry type, required length or None), from :class:`List` or a list default.
-    """
-
-    path: str
-    default: Any
-    doc: str
-    unit: str = ""
-    kind: str = ""
-    rule: Any = None
-    nullable: bool = False
-    aliases: Mapping[str, str] = field(default_factory=dict)
-    template: str = ""
-    items: tuple[type, int | None] | None = None  # kind "list": (entry type, length or None)
-
-    def __post_init__(self):
-        if not self.kind:
-            object.__setattr__(self, "kind", infer_kind(self.default))
-
-
-def infer_kind(default: Any) -> str:
-    """The kind of a plugin default: its Python type, or the marker it carries."""
-    if isinstance(default, Vec):
-        return "vec"
-    for typ, kind in ((bool, "bool"), (int, "integer"), (float, "number"), (str, "string"), (MapOf, "map_of")):
-        if isinstance(default, typ):
-            return kind
-    return "mapping" if isinstance(default, dict) else "any"
 
 
 ARM_UNITS = "rad (arm), plant units (academic)"

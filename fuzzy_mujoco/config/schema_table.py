@@ -1,10 +1,10 @@
-"""The README's key table, generated from the schema (``python -m fuzzy_mujoco.config.schema --markdown``).
+"""The key table of docs/config.md, generated from the schema (``python -m fuzzy_mujoco.config.schema --markdown``).
 
 One row per key of :data:`fuzzy_mujoco.config.schema.BASE_KEYS`, of every built-in plant's parameters and
 of every built-in controller, with the controller types (plant types) a key belongs to and, where they
-differ, each one's default. ``--write README.md`` replaces the table between the markers
-``<!-- schema-table:start ... -->`` and ``<!-- schema-table:end -->``; ``--check README.md`` exits 1
-when the README's table differs from the generated one.
+differ, each one's default. ``--write docs/config.md`` replaces the table between the markers
+``<!-- schema-table:start ... -->`` and ``<!-- schema-table:end -->``; ``--check docs/config.md`` exits 1
+when the page's table differs from the generated one.
 """
 
 from __future__ import annotations

@@ -1,6 +1,5 @@
 """Controller plugins: the interface, the registry and the built-in controllers."""
 
-from fuzzy_mujoco.config.schema import List, Vec
 from fuzzy_mujoco.controllers.controller import (
     ENTRY_POINT_GROUP,
     SIGNALS,
@@ -15,6 +14,7 @@ from fuzzy_mujoco.controllers.controller import (
     register_controller,
 )
 from fuzzy_mujoco.jit import stage
+from fuzzy_mujoco.keys import List, Vec
 
 __all__ = [
     "ENTRY_POINT_GROUP",

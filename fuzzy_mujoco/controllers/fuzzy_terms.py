@@ -17,7 +17,6 @@ from typing import Any
 
 import numpy as np
 
-from fuzzy_mujoco.config.schema import MapOf, Vec  # the markers live with the schema; Vec is re-exported
 from fuzzy_mujoco.controllers.controller import Controller, ControllerStages
 from fuzzy_mujoco.controllers.fuzzy_inputs import (  # noqa: F401  (re-exported: the fuzzy controllers import them here)
     FUZZY_FORMS,
@@ -26,6 +25,7 @@ from fuzzy_mujoco.controllers.fuzzy_inputs import (  # noqa: F401  (re-exported:
     signal_getter,
 )
 from fuzzy_mujoco.jit import helper, interpreted, stage
+from fuzzy_mujoco.keys import MapOf, Vec  # the markers of plugin keys; Vec is re-exported
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.paper.adaptation_law import (
     ST_Q,

@@ -17,10 +17,10 @@ from typing import Any, ClassVar, Mapping
 import mujoco
 import numpy as np
 
-from fuzzy_mujoco.config.schema import Vec
 from fuzzy_mujoco.errors import AssetError, ConfigError
 from fuzzy_mujoco.io.resources import asset_path
 from fuzzy_mujoco.jit import stage
+from fuzzy_mujoco.keys import Vec
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.plants.plant import Plant, register_plant
 

@@ -31,9 +31,9 @@ from typing import Any, ClassVar, Mapping
 import mujoco
 import numpy as np
 
-from fuzzy_mujoco.config.schema import Key
 from fuzzy_mujoco.errors import AssetError, ConfigError, one_line, short_repr
 from fuzzy_mujoco.jit import stage
+from fuzzy_mujoco.keys import Key
 from fuzzy_mujoco.plants.arm import _INTEGRATORS, _check_control_direction, check_sim
 from fuzzy_mujoco.plants.plant import Plant, register_plant
 
