@@ -13,11 +13,11 @@ import sys
 
 import pytest
 
-from fuzzy_mujoco.api import viewer
 from fuzzy_mujoco.cli.main import main
 from fuzzy_mujoco.errors import FuzzyMujocoError
 from fuzzy_mujoco.io import safe_write
 from fuzzy_mujoco.io.run_folder import RunFolder, write_config, write_metrics, write_timeseries
+from fuzzy_mujoco.viz import viewer
 
 PLANT = "import pathlib\npathlib.Path({marker!r}).write_text('planted module ran')\nraise SystemExit(7)\n"
 

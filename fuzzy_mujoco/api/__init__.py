@@ -20,10 +20,10 @@ from fuzzy_mujoco.api.catalog import ConfigInfo, controllers, list_configs, plan
 from fuzzy_mujoco.api.configs import ConfigLike, OverridesLike, list_studies
 from fuzzy_mujoco.api.running import RerunOptions
 from fuzzy_mujoco.api.sweeping import SweepResult
-from fuzzy_mujoco.api.viewer import UnsuitableEnvironment
 from fuzzy_mujoco.api.words import speaks_api
 from fuzzy_mujoco.config.loader import ConfigWarning
 from fuzzy_mujoco.io.result import RunResult
+from fuzzy_mujoco.viz.viewer import UnsuitableEnvironment
 
 # errors raised through these speak the API's words (overrides=, out=), not the CLI's (--set, --out)
 run = speaks_api(_running.run)

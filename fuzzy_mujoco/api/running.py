@@ -1,7 +1,7 @@
 """Running an experiment: config → checks → engine → metrics → run folder. The CLI calls only this.
 
 :func:`run` does, in order: resolve and validate the config (every error before anything is made); check
-where rerun data would go (:mod:`fuzzy_mujoco.api.viewer`); make the run folder in a hidden staging place
+where rerun data would go (:mod:`fuzzy_mujoco.viz.viewer`); make the run folder in a hidden staging place
 (:class:`fuzzy_mujoco.io.run_folder.RunFolder`); start the sinks; step the engine with SIGINT/SIGTERM
 turned into a clean stop (the engine finishes the run as it finishes every run, a sweep's included:
 metrics, verdict and MuJoCo's warnings from the run's own config, :mod:`fuzzy_mujoco.sim.run_finish`);
@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from fuzzy_mujoco.api import viewer
 from fuzzy_mujoco.api.configs import (
     ConfigLike,
     OverridesLike,
@@ -30,6 +29,7 @@ from fuzzy_mujoco.api.configs import (
 )
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, one_line
 from fuzzy_mujoco.io.result import RunResult
+from fuzzy_mujoco.viz import viewer
 
 Notice = Callable[[str], None]
 NETWORK_FLUSH_TIMEOUT = 10.0  # s: a viewer that went away must not hold the run's end for long

@@ -55,7 +55,7 @@ def rrd_path(run_dir: str | Path) -> Path:
 
 def cmd_view(args: argparse.Namespace) -> int:
     """Run the viewer on the saved recording and wait for it; its exit code is returned."""
-    from fuzzy_mujoco.api.viewer import (
+    from fuzzy_mujoco.viz.viewer import (
         DEFAULT_BIND,
         DEFAULT_PORT,
         UnsuitableEnvironment,

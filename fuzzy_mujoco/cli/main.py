@@ -408,7 +408,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         with cli_words():  # errors keep the flags' names (--set, --out), not the API's
             return _handlers()[args.command](args)
     except FuzzyMujocoError as exc:
-        from fuzzy_mujoco.api.viewer import UnsuitableEnvironment
+        from fuzzy_mujoco.viz.viewer import UnsuitableEnvironment
 
         print(f"fuzzy-mujoco: error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_ENVIRONMENT if isinstance(exc, UnsuitableEnvironment) else EXIT_BAD_INPUT

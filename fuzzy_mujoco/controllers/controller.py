@@ -284,14 +284,14 @@ def is_plain_python(ctrl: Controller) -> bool:
 
 
 def origin(ctrl: Any) -> Any:
-    """The :class:`~fuzzy_mujoco.api.catalog.PluginOrigin` of a controller object or class."""
-    from fuzzy_mujoco.api.catalog import origin_of
+    """The :class:`~fuzzy_mujoco.plugin_origin.PluginOrigin` of a controller object or class."""
+    from fuzzy_mujoco.plugin_origin import origin_of
 
     return origin_of("controller", ctrl if isinstance(ctrl, type) else type(ctrl))
 
 
 def is_builtin(cls: type) -> bool:
-    from fuzzy_mujoco.api.catalog import is_builtin as builtin
+    from fuzzy_mujoco.plugin_origin import is_builtin as builtin
 
     return builtin(cls)
 
@@ -316,7 +316,7 @@ def register_controller(cls: type[Controller]) -> type[Controller]:
     PluginError
         If its name, ``DEFAULTS`` or ``CONSTRAINTS`` are unsound (e.g. a constraint on an undeclared key).
     """
-    from fuzzy_mujoco.api.catalog import note_origin
+    from fuzzy_mujoco.plugin_origin import note_origin
 
     problems = class_problems(cls)
     if problems:
@@ -361,8 +361,8 @@ def get_controller_class(name: str) -> type[Controller]:
     PluginError
         If its entry point does not load, does not name a Controller subclass, or declares unsound keys.
     """
-    from fuzzy_mujoco.api.catalog import load_entry_point
     from fuzzy_mujoco.controllers import builtin  # noqa: F401
+    from fuzzy_mujoco.plugin_origin import load_entry_point
 
     if not isinstance(name, str):
         raise ConfigError(f"expected a controller name, got {name!r}", key="controller.type")

@@ -19,7 +19,6 @@ from typing import Any, Callable
 import mujoco
 import numpy as np
 
-from fuzzy_mujoco.api.catalog import is_builtin, origin_of
 from fuzzy_mujoco.cfuncs import mujoco_address
 from fuzzy_mujoco.controllers.controller import (
     Controller,
@@ -31,6 +30,7 @@ from fuzzy_mujoco.controllers.controller import (
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import interpreted
 from fuzzy_mujoco.paper.filtered_error import track, tracker_params
+from fuzzy_mujoco.plugin_origin import is_builtin, origin_of
 from fuzzy_mujoco.sim import chain as C
 from fuzzy_mujoco.sim.plugin_check import bounds_checked, verify_controller
 from fuzzy_mujoco.sim.stage_config import (

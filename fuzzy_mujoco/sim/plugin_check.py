@@ -37,10 +37,10 @@ import numpy as np
 from numba import njit
 from numba.core.dispatcher import Dispatcher
 
-from fuzzy_mujoco.api.catalog import blame, is_builtin, origin_of
 from fuzzy_mujoco.controllers.controller import ADVANCE_SIGNATURE, TORQUE_SIGNATURE, ControllerStages
 from fuzzy_mujoco.errors import PluginError, one_line
 from fuzzy_mujoco.jit import _FAST, _INLINE, interpreted, stabilise
+from fuzzy_mujoco.plugin_origin import blame, is_builtin, origin_of
 
 TRIAL_STEPS = 5
 """Controller updates of the interpreted trial before the first compiled run."""

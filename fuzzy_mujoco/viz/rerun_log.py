@@ -181,7 +181,7 @@ class RerunSink:
             if mode == "save":
                 self.rec.save(str(path))
             elif mode == "spawn":  # our own spawn: the viewer binds 127.0.0.1, not rerun's 0.0.0.0
-                from fuzzy_mujoco.api.viewer import spawn_viewer
+                from fuzzy_mujoco.viz.viewer import spawn_viewer
 
                 self.rec.connect_grpc(spawn_viewer())
             elif mode == "connect":

@@ -121,9 +121,9 @@ def _main() -> int:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     import rerun  # noqa: F401  (the slow part, done while the parent sets up)
 
-    from fuzzy_mujoco.api.running import build_experiment
     from fuzzy_mujoco.config.loader import load_config, rerun_stride
     from fuzzy_mujoco.io.series_store import chunk_window
+    from fuzzy_mujoco.sim.experiment import Experiment
     from fuzzy_mujoco.viz.rerun_log import RerunSink
 
     stdin = sys.stdin.buffer
@@ -132,7 +132,7 @@ def _main() -> int:
     except EOFError:  # aborted before the run started
         return 0
     cfg = load_config(Path(run_dir) / "config.yaml")
-    exp = build_experiment(cfg)  # the 3D scene and the plant's D come from it (None: scalar streams only)
+    exp = Experiment.from_config(cfg)  # the 3D scene and the plant's D come from it (None: scalar streams only)
     sink = RerunSink(
         "save",
         path=Path(run_dir) / "run.rrd",
