@@ -8,7 +8,7 @@ third-party plugin declares its keys without importing the config machinery abov
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -113,3 +113,81 @@ def infer_kind(default: Any) -> str:
         if isinstance(default, typ):
             return kind
     return "mapping" if isinstance(default, dict) else "any"
+
+
+# ---- a plugin's DEFAULTS / CONSTRAINTS, checked when it registers (config.plugin_keys turns them into Keys) ----
+
+RULE_WORDS = ("positive", "nonnegative")
+TRACKER_LAMBDA = "lambda"
+"""The key of λ_i (eq. 5), which the chain's tracker reads for S (eq. 7) and v (eq. 27) of every run."""
+
+
+def _flatten(tree: Mapping[str, Any], prefix: str = "") -> Iterable[tuple[str, Any]]:
+    for k, v in tree.items():
+        rel = f"{prefix}.{k}" if prefix else str(k)
+        if isinstance(v, dict) and v and not isinstance(v, MapOf):
+            yield from _flatten(v, rel)
+        else:
+            yield rel, v
+
+
+def _list_items(default: Any) -> tuple[type, int | None] | None:
+    """(entry type, length) of a plugin's plain list default, None when its entries are not all of one type."""
+    if not default:
+        return (float, None)
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in default):
+        return (float, len(default))
+    for typ in (str, bool):
+        if all(isinstance(v, typ) for v in default):
+            return (typ, len(default))
+    return None
+
+
+def rule_problem(rule: Any) -> str | None:
+    """Why ``rule`` is not a constraint the validator knows, or None."""
+    if isinstance(rule, tuple):
+        return None if rule else "an empty tuple of allowed values"
+    if isinstance(rule, str) and (rule in RULE_WORDS or (rule.startswith("int>=") and rule[5:].lstrip("-").isdigit())):
+        return None
+    return f"unknown constraint {rule!r}"
+
+
+def _default_problem(rel: str, default: Any) -> str | None:
+    if isinstance(default, (Vec, List, MapOf, bool, int, float, str, dict)) or default is None:
+        return None
+    if isinstance(default, list):
+        return None if _list_items(default) else f"default of {rel!r} mixes types; use List(float, n) or List(str)"
+    return (
+        f"default of {rel!r} is a {type(default).__name__}; expected a number, Vec(x), List(float, n), "
+        "a string, true/false, a list, None or a mapping"
+    )
+
+
+def plugin_key_problems(defaults: Any, constraints: Any, implicit: tuple[str, ...] = ()) -> list[str]:
+    """What is wrong with a plugin's ``DEFAULTS`` / ``CONSTRAINTS`` (empty when they are sound).
+
+    Checked when the plugin registers: every default of a known kind, every constraint a known rule on a
+    declared key (``implicit``: keys the schema declares for it, e.g. ``lambda``), and a size rule
+    (``positive``, ``nonnegative``, ``int>=N``) only on a numeric key.
+    """
+    if not isinstance(defaults, Mapping):
+        return [f"DEFAULTS is a {type(defaults).__name__}; expected a dict of key: default"]
+    if not isinstance(constraints, Mapping):
+        return [f"CONSTRAINTS is a {type(constraints).__name__}; expected a dict of key: rule"]
+    flat = dict(_flatten(defaults))
+    problems = [p for rel, d in flat.items() if (p := _default_problem(rel, d))]
+    for rel, rule in constraints.items():
+        if rel not in flat and rel not in implicit:
+            problems.append(f"CONSTRAINTS names {rel!r}, which DEFAULTS does not declare (keys: {', '.join(flat)})")
+            continue
+        why = rule_problem(rule)
+        if why:
+            problems.append(f"CONSTRAINTS[{rel!r}]: {why}; expected 'positive', 'nonnegative', 'int>=N' or a tuple")
+            continue
+        d = flat.get(rel)
+        numeric = isinstance(d, (int, float)) and not isinstance(d, bool)
+        numeric = numeric or (isinstance(d, List) and d.item in (int, float)) or d is None or rel in implicit
+        numeric = numeric or (isinstance(d, list) and (_list_items(d) or (str, None))[0] is float)
+        if isinstance(rule, str) and not numeric:
+            problems.append(f"CONSTRAINTS[{rel!r}] = {rule!r} applies to numbers; {rel!r} defaults to {d!r}")
+    return problems

@@ -7,17 +7,17 @@ import math
 import numpy as np
 import pytest
 
-from fuzzy_mujoco.config.loader import dump_config, load_config, plant_info
+from fuzzy_mujoco.config.loader import dump_config, load_config
 from fuzzy_mujoco.controllers import get_controller_class
 from fuzzy_mujoco.controllers.fuzzy_terms import build_basis
 from fuzzy_mujoco.controllers.indirect import default_zbar, sequential_synthesis
 from fuzzy_mujoco.controllers.nussbaum import TABLE_1
 from fuzzy_mujoco.errors import ConfigError
-from fuzzy_mujoco.sim.experiment import Experiment
+from fuzzy_mujoco.io.sign_report import gain_sign_report, sample_rows
 from fuzzy_mujoco.paper.nussbaum_functions import N3
 from fuzzy_mujoco.plants.plant import build_plant
 from fuzzy_mujoco.sim.engine import run as simulate
-from fuzzy_mujoco.io.sign_report import gain_sign_report, sample_rows
+from fuzzy_mujoco.sim.experiment import Experiment, plant_info
 
 X_TEST = np.array([0.3, -0.4, 0.1, 0.7])
 

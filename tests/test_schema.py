@@ -29,7 +29,7 @@ def _leaves(tree, prefix=""):
 def test_readme_key_table_is_the_generated_one():
     table = readme_table(README.read_text(encoding="utf-8"))
     assert table is not None, "docs/config.md lost its schema-table markers"
-    assert table == markdown(), "run: python -m fuzzy_mujoco.config.schema --write docs/config.md"
+    assert table == markdown(), "run: python -m fuzzy_mujoco.config.schema_table --write docs/config.md"
 
 
 @pytest.mark.parametrize("ctrl", sorted(builtin_plugins()[1]))

@@ -42,7 +42,6 @@ from fuzzy_mujoco.config.validator import (
     validate,
 )
 from fuzzy_mujoco.controllers import (
-    PlantInfo,
     available_controllers,
     get_controller_class,
 )
@@ -56,7 +55,6 @@ __all__ = [
     "dump_config",
     "load_config",
     "parse_override",
-    "plant_info",
     "read_yaml",
     "rerun_stride",
     "resolve_config",
@@ -247,6 +245,8 @@ def resolve_config(
         _resolve_timestep(cfg, plant_cls, ctrl_cls)
         resolve_reference_file(cfg, base_dir)
         check_stages(cfg, tuple(plant_cls.DEGREES))
+        from fuzzy_mujoco.sim.experiment import plant_info
+
         cfg["controller"] = ctrl_cls.resolve(cfg["controller"], plant_info(cfg))
     except ConfigError as exc:
         if exc.source is None:
@@ -364,14 +364,6 @@ def rerun_stride(cfg: Mapping[str, Any]) -> int:
     if every == "auto":
         return max(1, math.ceil(RERUN_AUTO_PERIOD / cfg["sim"]["timestep"] - 1e-9))
     return int(every)
-
-
-def plant_info(cfg: Mapping[str, Any]) -> PlantInfo:
-    """The PlantInfo a controller is built with, from a resolved config."""
-    from fuzzy_mujoco.plants.plant import plant_class
-
-    cls = plant_class(cfg["plant"])
-    return PlantInfo(p=cls.P, degrees=tuple(cls.DEGREES), state_names=tuple(cls.STATE_NAMES), plant=cls.name)
 
 
 def dump_config(cfg: Mapping[str, Any]) -> str:

@@ -11,39 +11,124 @@ or a rule on an undeclared key is an error naming the plugin, never a silently u
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
-from fuzzy_mujoco.config.schema import BUILTIN_DOCS, BUILTIN_TEMPLATES, Key, List, MapOf, Vec
+from fuzzy_mujoco.keys import (  # noqa: F401  (the registration checks live with the markers; re-exported)
+    TRACKER_LAMBDA,
+    Key,
+    List,
+    MapOf,
+    Vec,
+    _flatten,
+    _list_items,
+    plugin_key_problems,
+    rule_problem,
+)
 
+ARM_UNITS = "rad (arm), plant units (academic)"
 
-def _flatten(tree: Mapping[str, Any], prefix: str = "") -> Iterable[tuple[str, Any]]:
-    for k, v in tree.items():
-        rel = f"{prefix}.{k}" if prefix else str(k)
-        if isinstance(v, dict) and v and not isinstance(v, MapOf):
-            yield from _flatten(v, rel)
-        else:
-            yield rel, v
+# One-line docs and units of the built-in plugins' keys, until their classes carry DOCS / UNITS.
+# Relative to the plugin's prefix: controller keys below ``controller.``, plant keys below ``plant.params.``.
+BUILTIN_DOCS: dict[str, dict[str, tuple[str, str]]] = {
+    "controller": {
+        "lambda": ("λ_i of eq. 5, *per output*", "1/s"),
+        "k1": ("k1i of eq. 39, *per output*", ""),
+        "k0": ("k0i of eq. 39, *per output*", ""),
+        "kp": (
+            "proportional gain, *per output*; for `computed_torque` the acceleration gain K_p (1/s²) of "
+            "ë + K_d ė + K_p e = 0",
+            "N·m/rad (arm)",
+        ),
+        "kd": (
+            "derivative gain, *per output*; for `computed_torque` the acceleration gain K_d (1/s) of "
+            "ë + K_d ė + K_p e = 0",
+            "N·m·s/rad (arm)",
+        ),
+        "bound": (
+            (
+                "the known bound on the uncertainty Δ_i = (M − M̂)q̈_r + (C − Ĉ)q̇_r − d + τ_friction (model "
+                "error, disturbance, friction); S reaches its boundary layer when bound_i ≥ sup\\|Δ_i\\| "
+                "(academic plant, exact eq. 79 model: Δ = −d), *per output*"
+            ),
+            "N·m (arm)",
+        ),
+        "eta": ("reaching margin η_i; the switching gain is K_i = bound_i + eta_i, *per output*", "N·m (arm)"),
+        "phi": (
+            "boundary-layer width Φ_i on S (sat(S/Φ)); ultimately \\|e_i\\| ≤ Φ_i/λ_i, *per output*",
+            "rad/s (arm)",
+        ),
+        **{
+            f"nominal.{name}": (f"the arm model M̂, Ĉ (eq. 76) of `smc`: {doc}", unit)
+            for name, (doc, unit) in (
+                ("m1", ("mass of link 1", "kg")),
+                ("me", ("mass of link 2 with its load", "kg")),
+                ("l1", ("length of link 1", "m")),
+                ("lc1", ("shoulder to link 1's centre of mass", "m")),
+                ("lce", ("elbow to link 2's centre of mass", "m")),
+                ("I1", ("inertia of link 1 about its centre of mass", "kg·m²")),
+                ("Ie", ("inertia of link 2 about its centre of mass", "kg·m²")),
+                ("delta_e_deg", ("angle of link 2's centre of mass from the link axis", "deg")),
+            )
+        },
+        "robust.type": ("`sign` (the paper's), or Remark 9(a)'s `tanh`, `sat`, `arctan`, `ratio` (S/(ε+\\|S\\|))", ""),
+        "robust.k": ("slope k_ri of the smooth replacements", ""),
+        "robust.eps": ("ε_ri of the smooth replacements", ""),
+        "k0_adaptive.enabled": ("Remark 9(b): k0 adapts, k̇0i = γ2i \\|S_i\\|", ""),
+        "k0_adaptive.gamma2": ("γ2i of Remark 9(b), *per output*", ""),
+        "adaptation.gamma0": ("γ0i of eq. 42 (integral gain), *per output*", ""),
+        "adaptation.gamma1": ("γ1i of eq. 42 (proportional gain), *per output*", ""),
+        "adaptation.sigma": ("σ_i of eq. 42 (e-modification), *per output*", ""),
+        "adaptation.theta0": ("initial value of every entry of the integral part of θ (Remark 3)", ""),
+        "fuzzy.inputs": (
+            (
+                "one list of input names per output: state names, `e1`, `ed1`, `S1`, `v1`, `yd1`, and "
+                "for the indirect schemes `u2..up`; null: the controller's default (Section 5.1)"
+            ),
+            "",
+        ),
+        "fuzzy.universe.lo": ("lower end of every input's universe", ARM_UNITS),
+        "fuzzy.universe.hi": ("upper end of every input's universe", ARM_UNITS),
+        "fuzzy.universe.n_sets": ("fuzzy sets per input (flat shoulders at both ends)", ""),
+        "fuzzy.universe.kind": ("membership functions: `triangular` or `gaussian`", ""),
+        "fuzzy.universes": (
+            ("per input NAME, overrides of any key of `universe` (control inputs default to [-25, 25])"),
+            "",
+        ),
+        "D": ("the diagonal of D, each ±1 (eq. 63, Lemma 2)", ""),
+        "zbar": (
+            (
+                "default fuzzy inputs when `fuzzy.inputs` is null: `paper`: z̄_i = [x, u_{i+1..p}] (Section "
+                "5.1(b)); `x`: the state (Remark 5); `x_E`: the state and e_i, ė_i"
+            ),
+            "",
+        ),
+        "nussbaum.choice": ("Table 1's sign choice, 1-4", ""),
+        "nussbaum.function": ("`N1`..`N4` or the sine variants `N1s`..`N4s` (N3 = cos(πζ/2)e^{ζ²}, eq. 68)", ""),
+        "nussbaum.zeta0": ("ζ(0) (chosen; the paper prints none)", ""),
+    },
+    "plant.params": {
+        "m1": ("mass of link 1 (Section 5.1)", "kg"),
+        "me": ("mass of link 2 with its load", "kg"),
+        "l1": ("length of link 1, shoulder to elbow", "m"),
+        "lc1": ("shoulder to the centre of mass of link 1", "m"),
+        "lce": ("elbow to the centre of mass of link 2", "m"),
+        "I1": ("moment of inertia of link 1 about its centre of mass", "kg·m²"),
+        "Ie": ("moment of inertia of link 2 about its centre of mass", "kg·m²"),
+        "delta_e_deg": ("angle of link 2's centre of mass from the link axis", "deg"),
+        "damping": ("viscous joint damping *per joint* (MJCF `damping`; not in eq. 76)", "N·m·s/rad"),
+        "frictionloss": ("dry joint friction *per joint* (MuJoCo's friction-loss constraint; not in eq. 76)", "N·m"),
+        "armature": ("rotor inertia added to M_ii, *per joint* (MJCF `armature`; not in eq. 76)", "kg·m²"),
+    },
+}
+
+# Shared sections whose free-form ``{}`` default means NAME → partial copy of a sibling section.
+BUILTIN_TEMPLATES = {"controller.fuzzy.universes": "controller.fuzzy.universe"}
 
 
 # Built-in plugin keys whose None default is checked by their consumer, not as a nullable number.
 BUILTIN_KINDS = {"controller.fuzzy.inputs": "any"}
-RULE_WORDS = ("positive", "nonnegative")
-TRACKER_LAMBDA = "lambda"
-"""The key of λ_i (eq. 5), which the chain's tracker reads for S (eq. 7) and v (eq. 27) of every run."""
-
-
-def _list_items(default: Any) -> tuple[type, int | None] | None:
-    """(entry type, length) of a plugin's plain list default, None when its entries are not all of one type."""
-    if not default:
-        return (float, None)
-    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in default):
-        return (float, len(default))
-    for typ in (str, bool):
-        if all(isinstance(v, typ) for v in default):
-            return (typ, len(default))
-    return None
 
 
 def _plugin_key(path: str, rel: str, default: Any, rule: Any, doc: str, unit: str) -> Key:
@@ -61,56 +146,6 @@ def _plugin_key(path: str, rel: str, default: Any, rule: Any, doc: str, unit: st
         kind = BUILTIN_KINDS.get(path, "optional")
         return Key(path, None, doc, unit, kind, rule, nullable=True)
     return Key(path, default, doc, unit=unit, rule=rule)
-
-
-def rule_problem(rule: Any) -> str | None:
-    """Why ``rule`` is not a constraint the validator knows, or None."""
-    if isinstance(rule, tuple):
-        return None if rule else "an empty tuple of allowed values"
-    if isinstance(rule, str) and (rule in RULE_WORDS or (rule.startswith("int>=") and rule[5:].lstrip("-").isdigit())):
-        return None
-    return f"unknown constraint {rule!r}"
-
-
-def _default_problem(rel: str, default: Any) -> str | None:
-    if isinstance(default, (Vec, List, MapOf, bool, int, float, str, dict)) or default is None:
-        return None
-    if isinstance(default, list):
-        return None if _list_items(default) else f"default of {rel!r} mixes types; use List(float, n) or List(str)"
-    return (
-        f"default of {rel!r} is a {type(default).__name__}; expected a number, Vec(x), List(float, n), "
-        "a string, true/false, a list, None or a mapping"
-    )
-
-
-def plugin_key_problems(defaults: Any, constraints: Any, implicit: tuple[str, ...] = ()) -> list[str]:
-    """What is wrong with a plugin's ``DEFAULTS`` / ``CONSTRAINTS`` (empty when they are sound).
-
-    Checked when the plugin registers: every default of a known kind, every constraint a known rule on a
-    declared key (``implicit``: keys the schema declares for it, e.g. ``lambda``), and a size rule
-    (``positive``, ``nonnegative``, ``int>=N``) only on a numeric key.
-    """
-    if not isinstance(defaults, Mapping):
-        return [f"DEFAULTS is a {type(defaults).__name__}; expected a dict of key: default"]
-    if not isinstance(constraints, Mapping):
-        return [f"CONSTRAINTS is a {type(constraints).__name__}; expected a dict of key: rule"]
-    flat = dict(_flatten(defaults))
-    problems = [p for rel, d in flat.items() if (p := _default_problem(rel, d))]
-    for rel, rule in constraints.items():
-        if rel not in flat and rel not in implicit:
-            problems.append(f"CONSTRAINTS names {rel!r}, which DEFAULTS does not declare (keys: {', '.join(flat)})")
-            continue
-        why = rule_problem(rule)
-        if why:
-            problems.append(f"CONSTRAINTS[{rel!r}]: {why}; expected 'positive', 'nonnegative', 'int>=N' or a tuple")
-            continue
-        d = flat.get(rel)
-        numeric = isinstance(d, (int, float)) and not isinstance(d, bool)
-        numeric = numeric or (isinstance(d, List) and d.item in (int, float)) or d is None or rel in implicit
-        numeric = numeric or (isinstance(d, list) and (_list_items(d) or (str, None))[0] is float)
-        if isinstance(rule, str) and not numeric:
-            problems.append(f"CONSTRAINTS[{rel!r}] = {rule!r} applies to numbers; {rel!r} defaults to {d!r}")
-    return problems
 
 
 def plugin_keys(

@@ -2,7 +2,7 @@
 
 This module is the one place a config key is declared. The validator
 (:mod:`fuzzy_mujoco.config.validator`), the resolved ``config.yaml`` (its keys, order and defaults) and
-the README's key table (``python -m fuzzy_mujoco.config.schema --markdown``) all read from it.
+the key table of docs/config.md (``python -m fuzzy_mujoco.config.schema_table --markdown``) all read from it.
 
 The base keys (plant, sim, reference, disturbance, metrics, output) are the :data:`BASE_KEYS` below.
 A plugin declares its own keys through the same mechanism: a controller's ``DEFAULTS`` and
@@ -10,7 +10,7 @@ A plugin declares its own keys through the same mechanism: a controller's ``DEFA
 ``plant.params.``) become :class:`Key` entries by :func:`plugin_keys`, with the one-line docs and units of
 the class attributes ``DOCS`` / ``UNITS`` (``PARAM_DOCS`` / ``PARAM_UNITS`` for a plant), dotted keys
 relative to the plugin's prefix. The built-ins that do not carry ``DOCS`` yet take theirs from
-:data:`BUILTIN_DOCS`.
+:data:`fuzzy_mujoco.config.plugin_keys.BUILTIN_DOCS`.
 
 Kinds (inferred from the default when not given): ``number`` (a finite float), ``integer``, ``bool``,
 ``string``, ``vec`` (*per output*: a number or one number per output, marked by :class:`Vec`), ``mapping``
@@ -27,6 +27,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+from fuzzy_mujoco.config.plugin_keys import ARM_UNITS, BUILTIN_DOCS, BUILTIN_TEMPLATES  # noqa: F401  (re-exported)
 from fuzzy_mujoco.keys import Key, List, MapOf, Vec, infer_kind  # noqa: F401  (the markers' home; re-exported)
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.sim.disturbances import KINDS as _DIST_KINDS
@@ -45,8 +46,6 @@ FALLBACK_TIMESTEP = 1e-3  # s: sim.timestep when the controller recommends none 
 MAX_STEPS = 10_000_000  # physics steps of one run: every step is recorded (about 200 bytes), so about 2 GB
 RERUN_AUTO_PERIOD = 1e-3  # s: output.rerun_every auto streams at most at 1 kHz of simulated time
 
-
-ARM_UNITS = "rad (arm), plant units (academic)"
 
 BASE_KEYS: tuple[Key, ...] = (
     Key("plant.type", "arm", "the plant: `arm` (eq. 76), `academic` (eq. 78) or a registered plugin"),
@@ -322,103 +321,6 @@ BASE_KEYS: tuple[Key, ...] = (
     Key("output.compress", False, "deflate `timeseries.npz` (zlib level 1; `numpy.load` reads it either way)"),
 )
 
-# One-line docs and units of the built-in plugins' keys, until their classes carry DOCS / UNITS.
-# Relative to the plugin's prefix: controller keys below ``controller.``, plant keys below ``plant.params.``.
-BUILTIN_DOCS: dict[str, dict[str, tuple[str, str]]] = {
-    "controller": {
-        "lambda": ("λ_i of eq. 5, *per output*", "1/s"),
-        "k1": ("k1i of eq. 39, *per output*", ""),
-        "k0": ("k0i of eq. 39, *per output*", ""),
-        "kp": (
-            "proportional gain, *per output*; for `computed_torque` the acceleration gain K_p (1/s²) of "
-            "ë + K_d ė + K_p e = 0",
-            "N·m/rad (arm)",
-        ),
-        "kd": (
-            "derivative gain, *per output*; for `computed_torque` the acceleration gain K_d (1/s) of "
-            "ë + K_d ė + K_p e = 0",
-            "N·m·s/rad (arm)",
-        ),
-        "bound": (
-            (
-                "the known bound on the uncertainty Δ_i = (M − M̂)q̈_r + (C − Ĉ)q̇_r − d + τ_friction (model "
-                "error, disturbance, friction); S reaches its boundary layer when bound_i ≥ sup\\|Δ_i\\| "
-                "(academic plant, exact eq. 79 model: Δ = −d), *per output*"
-            ),
-            "N·m (arm)",
-        ),
-        "eta": ("reaching margin η_i; the switching gain is K_i = bound_i + eta_i, *per output*", "N·m (arm)"),
-        "phi": (
-            "boundary-layer width Φ_i on S (sat(S/Φ)); ultimately \\|e_i\\| ≤ Φ_i/λ_i, *per output*",
-            "rad/s (arm)",
-        ),
-        **{
-            f"nominal.{name}": (f"the arm model M̂, Ĉ (eq. 76) of `smc`: {doc}", unit)
-            for name, (doc, unit) in (
-                ("m1", ("mass of link 1", "kg")),
-                ("me", ("mass of link 2 with its load", "kg")),
-                ("l1", ("length of link 1", "m")),
-                ("lc1", ("shoulder to link 1's centre of mass", "m")),
-                ("lce", ("elbow to link 2's centre of mass", "m")),
-                ("I1", ("inertia of link 1 about its centre of mass", "kg·m²")),
-                ("Ie", ("inertia of link 2 about its centre of mass", "kg·m²")),
-                ("delta_e_deg", ("angle of link 2's centre of mass from the link axis", "deg")),
-            )
-        },
-        "robust.type": ("`sign` (the paper's), or Remark 9(a)'s `tanh`, `sat`, `arctan`, `ratio` (S/(ε+\\|S\\|))", ""),
-        "robust.k": ("slope k_ri of the smooth replacements", ""),
-        "robust.eps": ("ε_ri of the smooth replacements", ""),
-        "k0_adaptive.enabled": ("Remark 9(b): k0 adapts, k̇0i = γ2i \\|S_i\\|", ""),
-        "k0_adaptive.gamma2": ("γ2i of Remark 9(b), *per output*", ""),
-        "adaptation.gamma0": ("γ0i of eq. 42 (integral gain), *per output*", ""),
-        "adaptation.gamma1": ("γ1i of eq. 42 (proportional gain), *per output*", ""),
-        "adaptation.sigma": ("σ_i of eq. 42 (e-modification), *per output*", ""),
-        "adaptation.theta0": ("initial value of every entry of the integral part of θ (Remark 3)", ""),
-        "fuzzy.inputs": (
-            (
-                "one list of input names per output: state names, `e1`, `ed1`, `S1`, `v1`, `yd1`, and "
-                "for the indirect schemes `u2..up`; null: the controller's default (Section 5.1)"
-            ),
-            "",
-        ),
-        "fuzzy.universe.lo": ("lower end of every input's universe", ARM_UNITS),
-        "fuzzy.universe.hi": ("upper end of every input's universe", ARM_UNITS),
-        "fuzzy.universe.n_sets": ("fuzzy sets per input (flat shoulders at both ends)", ""),
-        "fuzzy.universe.kind": ("membership functions: `triangular` or `gaussian`", ""),
-        "fuzzy.universes": (
-            ("per input NAME, overrides of any key of `universe` (control inputs default to [-25, 25])"),
-            "",
-        ),
-        "D": ("the diagonal of D, each ±1 (eq. 63, Lemma 2)", ""),
-        "zbar": (
-            (
-                "default fuzzy inputs when `fuzzy.inputs` is null: `paper`: z̄_i = [x, u_{i+1..p}] (Section "
-                "5.1(b)); `x`: the state (Remark 5); `x_E`: the state and e_i, ė_i"
-            ),
-            "",
-        ),
-        "nussbaum.choice": ("Table 1's sign choice, 1-4", ""),
-        "nussbaum.function": ("`N1`..`N4` or the sine variants `N1s`..`N4s` (N3 = cos(πζ/2)e^{ζ²}, eq. 68)", ""),
-        "nussbaum.zeta0": ("ζ(0) (chosen; the paper prints none)", ""),
-    },
-    "plant.params": {
-        "m1": ("mass of link 1 (Section 5.1)", "kg"),
-        "me": ("mass of link 2 with its load", "kg"),
-        "l1": ("length of link 1, shoulder to elbow", "m"),
-        "lc1": ("shoulder to the centre of mass of link 1", "m"),
-        "lce": ("elbow to the centre of mass of link 2", "m"),
-        "I1": ("moment of inertia of link 1 about its centre of mass", "kg·m²"),
-        "Ie": ("moment of inertia of link 2 about its centre of mass", "kg·m²"),
-        "delta_e_deg": ("angle of link 2's centre of mass from the link axis", "deg"),
-        "damping": ("viscous joint damping *per joint* (MJCF `damping`; not in eq. 76)", "N·m·s/rad"),
-        "frictionloss": ("dry joint friction *per joint* (MuJoCo's friction-loss constraint; not in eq. 76)", "N·m"),
-        "armature": ("rotor inertia added to M_ii, *per joint* (MJCF `armature`; not in eq. 76)", "kg·m²"),
-    },
-}
-
-# Shared sections whose free-form ``{}`` default means NAME → partial copy of a sibling section.
-BUILTIN_TEMPLATES = {"controller.fuzzy.universes": "controller.fuzzy.universe"}
-
 
 def controller_keys(ctrl_cls: Any) -> list[Key]:
     """The keys below ``controller.`` of a controller class (:func:`fuzzy_mujoco.config.plugin_keys.controller_keys`)."""
@@ -471,9 +373,3 @@ def lookup(tree: Mapping[str, Any], path: str) -> Any:
             return None
         node = node[part]
     return node
-
-
-if __name__ == "__main__":  # pragma: no cover - thin entry point over config.schema_table
-    from fuzzy_mujoco.config.schema_table import main
-
-    raise SystemExit(main())

@@ -1,4 +1,4 @@
-"""The key table of docs/config.md, generated from the schema (``python -m fuzzy_mujoco.config.schema --markdown``).
+"""The key table of docs/config.md, generated from the schema (``python -m fuzzy_mujoco.config.schema_table --markdown``).
 
 One row per key of :data:`fuzzy_mujoco.config.schema.BASE_KEYS`, of every built-in plant's parameters and
 of every built-in controller, with the controller types (plant types) a key belongs to and, where they
@@ -122,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         if args.check and readme_table(text) != table:
             print(
-                f"{path}: the key table is out of date; run python -m fuzzy_mujoco.config.schema --write {path}",
+                f"{path}: the key table is out of date; run python -m fuzzy_mujoco.config.schema_table --write {path}",
                 file=sys.stderr,
             )
             return 1
@@ -131,3 +131,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.markdown or not (args.write or args.check):
         print(table)
     return 0
+
+
+if __name__ == "__main__":  # pragma: no cover - python -m fuzzy_mujoco.config.schema_table --write docs/config.md
+    raise SystemExit(main())

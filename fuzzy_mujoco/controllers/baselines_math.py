@@ -1,7 +1,7 @@
 """Baseline control laws as pure functions: computed torque (the model-based oracle) and sliding mode.
 
 Both use the tracking errors ``e = y_d − q`` and ``ė = ẏ_d − q̇`` (rad, rad/s) of the joint angles
-q = y and ``ref`` = rows (y_d, ẏ_d, ÿ_d) of :func:`fuzzy_mujoco.sim.trajectories.reference_eval`.
+q = y and ``ref`` = rows (y_d, ẏ_d, ÿ_d) of the chain's reference stage.
 
 Computed torque
 ---------------
@@ -53,10 +53,8 @@ import mujoco
 import numpy as np
 
 from fuzzy_mujoco.cfuncs import call_c_pp, mujoco_address
-from fuzzy_mujoco.jit import helper as _jit
 from fuzzy_mujoco.jit import stage as _stage
 from fuzzy_mujoco.plants.arm import ArmParams, arm_coefficients
-from fuzzy_mujoco.sim.trajectories import reference_eval
 
 
 def mj_inverse_address() -> int:
@@ -154,45 +152,3 @@ def smc_stage(p, q, qd, ref, out):
     u1 += p.k[1] * min(1.0, max(-1.0, s1 / p.phi[1]))
     out[0] = u0 / p.gear
     out[1] = u1 / p.gear
-
-
-# ---- the chain's controller signature: torque(cp, cs, t, sig, u, diag) -------------------------------
-# A standalone form that recomputes y_d, ẏ_d, ÿ_d from the reference's parameters (tests/test_realism_loop.py).
-# The registered plugins (controllers/computed_torque.py, controllers/smc.py) read the chain's own reference
-# rows instead, handed to them by ``bind_run(plant, yd)``: no second evaluation of the reference per step,
-# and whatever reference stage the chain runs, the controller sees the same y_d as the recorded e.
-
-BaselineParams = namedtuple("BaselineParams", "law ref yd q qd pos vel")
-BaselineParams.__doc__ = """A baseline on the chain's torque interface: ``law`` (CTParams or SMCParams), the
-run's RefParams ``ref`` and scratch ``yd`` (3, p), ``q``, ``qd`` (p,), and the indices ``pos``, ``vel``
-(int64, p) of each joint's angle and rate in the signals vector (its first nx entries are the sensed x)."""
-
-
-def make_baseline(law, ref, pos: Sequence[int], vel: Sequence[int]) -> BaselineParams:
-    """BaselineParams of ``law`` over the reference ``ref`` with the state layout ``pos``, ``vel``."""
-    p = len(pos)
-    return BaselineParams(
-        law, ref, np.zeros((3, p)), np.zeros(p), np.zeros(p), np.asarray(pos, np.int64), np.asarray(vel, np.int64)
-    )
-
-
-@_jit
-def _unpack(cp, t, sig):
-    reference_eval(cp.ref, t, cp.yd)  # ẏ_d, ÿ_d are not in the chain's signals: recomputed from t
-    for i in range(cp.q.shape[0]):
-        cp.q[i] = sig[cp.pos[i]]
-        cp.qd[i] = sig[cp.vel[i]]
-
-
-@_stage
-def ct_torque(cp, cs, t, sig, u, diag):
-    """Computed torque on the sensed state (the chain's controller torque stage; no adaptive state)."""
-    _unpack(cp, t, sig)
-    computed_torque_stage(cp.law, cp.q, cp.qd, cp.yd, u)
-
-
-@_stage
-def smc_torque(cp, cs, t, sig, u, diag):
-    """Sliding mode on the sensed state (the chain's controller torque stage; no adaptive state)."""
-    _unpack(cp, t, sig)
-    smc_stage(cp.law, cp.q, cp.qd, cp.yd, u)

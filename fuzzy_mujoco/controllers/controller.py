@@ -301,7 +301,7 @@ _REGISTRY: dict[str, type[Controller]] = {}
 
 def class_problems(cls: type[Controller]) -> list[str]:
     """What is wrong with a controller class as registered: its name, DEFAULTS and CONSTRAINTS."""
-    from fuzzy_mujoco.config.plugin_keys import TRACKER_LAMBDA, plugin_key_problems
+    from fuzzy_mujoco.keys import TRACKER_LAMBDA, plugin_key_problems
 
     if not isinstance(getattr(cls, "name", None), str) or not cls.name:
         return [f"{cls.__qualname__} has no name (a non-empty class attribute name)"]

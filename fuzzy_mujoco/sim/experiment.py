@@ -8,7 +8,6 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from fuzzy_mujoco.config.loader import plant_info
 from fuzzy_mujoco.controllers import (
     Controller,
     Observation,
@@ -20,7 +19,7 @@ from fuzzy_mujoco.controllers.controller import (
 )
 from fuzzy_mujoco.jit import interpreted
 from fuzzy_mujoco.paper.filtered_error import track, tracker_params
-from fuzzy_mujoco.plants.plant import Plant, build_plant
+from fuzzy_mujoco.plants.plant import Plant, build_plant, plant_class
 from fuzzy_mujoco.plants.unmodelled import realise
 from fuzzy_mujoco.sim.mj_stages import disable_unused
 from fuzzy_mujoco.sim.references import Disturbance, SinusoidReference
@@ -29,6 +28,13 @@ from fuzzy_mujoco.sim.stage_config import (
     disturbance_stage,
     reference_stage,
 )
+
+
+def plant_info(cfg: Mapping[str, Any]) -> PlantInfo:
+    """The :class:`~fuzzy_mujoco.controllers.controller.PlantInfo` a controller is built with, from a resolved
+    config (the plant's shape, as its class declares it)."""
+    cls = plant_class(cfg["plant"])
+    return PlantInfo(p=cls.P, degrees=tuple(cls.DEGREES), state_names=tuple(cls.STATE_NAMES), plant=cls.name)
 
 
 @dataclass(frozen=True)
