@@ -141,7 +141,7 @@ def _run_child(shadow: Path, tests: list[str], timeout: float) -> tuple[str, flo
             os.environ["PYTHONPATH"] = str(shadow)
             import pytest
 
-            code = pytest.main(["-x", "-q", "-p", "no:cacheprovider", "-p", "no:randomly", f"--rootdir={ROOT}",
+            code = pytest.main(["-x", "-q", "-p", "no:cacheprovider", "-p", "no:randomly", "-n", "0", f"--rootdir={ROOT}",
                                 "-c", str(ROOT / "pyproject.toml"), "-o", "addopts=",
                                 *[str(ROOT / t) if t.startswith(T) else t for t in tests]])
             os._exit(int(code))

@@ -40,3 +40,13 @@ def default_run():
     """`fuzzy-mujoco run` on the built-in defaults (Example 1, controller 1, 20 s)."""
     cfg = load_config()
     return cfg, simulate(cfg)
+
+
+MAX_WORKERS = 4
+"""``-n auto`` (pyproject's addopts) runs one worker per core up to this: every worker compiles or loads the
+numba chains it meets, so more workers than cores only adds memory and start-up."""
+
+
+def pytest_xdist_auto_num_workers(config: pytest.Config) -> int:
+    """The number of workers ``-n auto`` starts (pytest-xdist's hook)."""
+    return max(1, min(MAX_WORKERS, os.cpu_count() or 1))

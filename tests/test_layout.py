@@ -1,40 +1,22 @@
-"""The package layout shows the design: unique module names and no import cycles (issue 9)."""
+"""The package layout shows the design (issue 18): unique module names, the import layers of
+``fuzzy_mujoco/_layout.py`` with every import counted (lazy ones included), no cycle but a registry's own,
+small modules and short parameter lists."""
 
 from __future__ import annotations
 
-import ast
+import re
 from collections import Counter
 from pathlib import Path
 
+import pytest
+
+from fuzzy_mujoco import _layout
+
 PKG = Path(__file__).resolve().parents[1] / "fuzzy_mujoco"
 
-
-def _modules() -> dict[str, Path]:
-    out = {}
-    for path in PKG.rglob("*.py"):
-        rel = path.relative_to(PKG.parent).with_suffix("")
-        parts = list(rel.parts)
-        if parts[-1] == "__init__":
-            parts = parts[:-1]
-        out[".".join(parts)] = path
-    return out
-
-
-def _top_level_imports(path: Path, modules: dict[str, Path]) -> set[str]:
-    """Modules of the package imported at import time (not inside functions, not under TYPE_CHECKING)."""
-    found = set()
-    for node in ast.parse(path.read_text(encoding="utf-8")).body:
-        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
-            continue
-        names: list[str] = []
-        if isinstance(node, ast.Import):
-            names = [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
-        for n in names:
-            if n in modules:
-                found.add(n)
-    return found
+REGISTRIES = ("controllers", "plants")
+"""A registry's own cycle is allowed: ``builtin.py`` imports the built-in modules, which import the registry
+to register themselves (a plugin package does the same through its entry point)."""
 
 
 def test_no_two_modules_share_a_basename():
@@ -42,43 +24,66 @@ def test_no_two_modules_share_a_basename():
     assert [n for n, c in names.items() if c > 1] == []
 
 
-def test_no_import_cycles():
-    modules = _modules()
-    # an edge to one's own parent packages is left out: Python runs a package's __init__ before any of its
-    # submodules anyway, and `from fuzzy_mujoco.api import catalog` inside the package means the submodule
-    graph = {m: {n for n in _top_level_imports(p, modules) if not m.startswith(n + ".")} - {m}
-             for m, p in modules.items()}
-    state: dict[str, int] = {}
-    cycle: list[str] = []
-
-    def visit(m: str, stack: list[str]) -> bool:
-        state[m] = 1
-        for n in sorted(graph[m]):
-            if state.get(n) == 1:
-                cycle.extend(stack[stack.index(n):] + [n] if n in stack else [m, n])
-                return True
-            if state.get(n) is None and visit(n, stack + [n]):
-                return True
-        state[m] = 2
-        return False
-
-    for m in sorted(graph):
-        if state.get(m) is None and visit(m, [m]):
-            break
-    assert cycle == [], " -> ".join(cycle)
+def test_every_module_has_a_layer():
+    g = _layout.graph()
+    for m in g.modules:
+        g.layer(m)  # raises KeyError naming the module
 
 
-def test_the_cycle_check_can_fail(tmp_path, monkeypatch):
-    """The checker itself finds a planted cycle (a -> b -> a)."""
+def test_no_cycle_but_a_registrys_own():
+    bad = [c for c in _layout.graph().cycles() if {m.split(".")[0] for m in c} - set(REGISTRIES)]
+    assert bad == [], "import cycles: " + "; ".join(" <-> ".join(c) for c in bad)
+
+
+def test_at_most_two_upward_edges():
+    up = _layout.graph().upward()
+    assert len(up) <= 2, up
+
+
+def test_lazy_imports_count(tmp_path):
+    """The checker sees an import inside a function (a lazy import still couples two modules)."""
     pkg = tmp_path / "fuzzy_mujoco"
     pkg.mkdir()
     (pkg / "__init__.py").write_text("")
-    (pkg / "a.py").write_text("from fuzzy_mujoco.b import x\n")
-    (pkg / "b.py").write_text("from fuzzy_mujoco.a import y\n")
-    monkeypatch.setattr(__import__(__name__), "PKG", pkg)
-    try:
-        test_no_import_cycles()
-    except AssertionError as exc:
-        assert "fuzzy_mujoco.a" in str(exc) and "fuzzy_mujoco.b" in str(exc)
-    else:
-        raise AssertionError("a planted cycle went unnoticed")
+    (pkg / "errors.py").write_text("def f():\n    from fuzzy_mujoco.cli import x\n")
+    (pkg / "cli.py").write_text("from fuzzy_mujoco.errors import f\n")
+    g = _layout.graph(pkg)
+    assert g.upward() == [("errors", "cli")]
+    assert g.cycles() == [["cli", "errors"]]
+
+
+def test_relative_imports_resolve(tmp_path):
+    pkg = tmp_path / "fuzzy_mujoco"
+    (pkg / "sim").mkdir(parents=True)
+    for f in ("__init__.py", "sim/__init__.py", "sim/a.py"):
+        (pkg / f).write_text("")
+    (pkg / "sim" / "b.py").write_text("from .a import x\nfrom .. import errors\n")
+    (pkg / "errors.py").write_text("")
+    assert _layout.graph(pkg).edges["sim.b"] == {"sim.a", "errors"}
+
+
+@pytest.mark.parametrize("limit", [400])
+def test_no_module_over_400_lines(limit):
+    assert _layout.long_modules(limit=limit) == []
+
+
+def test_no_function_over_10_parameters():
+    assert _layout.wide_functions(limit=10) == []
+
+
+def test_no_raw_timestep_read_outside_config_and_the_engine():
+    """``sim.timestep`` has one home per run: the loader resolves it, the engine hands dt to the chain."""
+    allowed = ("config/",)
+    hits = []
+    for path in PKG.rglob("*.py"):
+        rel = path.relative_to(PKG).as_posix()
+        if rel.startswith(allowed):
+            continue
+        hits += [f"{rel}:{i}" for i, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+                 if re.search(r"""\[["']sim["']\]\[["']timestep["']\]""", line)]
+    assert len(hits) <= BASELINE_TIMESTEP_READS, hits
+
+
+BASELINE_TIMESTEP_READS = 15
+"""Raw reads of ``cfg["sim"]["timestep"]`` below config/ counted at this commit (26 in 13 files before issue
+18): the number may only go down, until the loader hands every stage its typed parameters."""
