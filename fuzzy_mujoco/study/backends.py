@@ -182,7 +182,7 @@ def start_ray(address: str | None, workers: int, stop: threading.Event | None = 
         # A private instance for this sweep, without the dashboard. Ray's own gRPC servers still listen on
         # every interface (Ray 2.60 resolves 127.0.0.1 to the node's reachable address; seen with ss -ltnp),
         # behind its token authentication: --backend ray is the command line's opt-in to those sockets.
-        kwargs = {"num_cpus": workers, "include_dashboard": False}
+        kwargs = {"address": "local", "num_cpus": workers, "include_dashboard": False}  # never a running one
     # ray.init must run on this thread (a local instance's servers die with the thread that started
     # them). While it connects, SIGINT/SIGTERM raise KeyboardInterrupt and a timer bounds the wait; both
     # act as soon as Ray's Python code runs again between its connection attempts.
