@@ -117,7 +117,7 @@ def _alive(pid: int) -> bool:
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
 def test_killing_the_driver_with_sigkill_takes_its_workers_with_it(tmp_path):
     spec = tmp_path / "long.yaml"
-    spec.write_text(yaml.safe_dump({**SPEC, "overrides": ["sim.duration=5.0"], "samples": {**SPEC["samples"], "n": 40}}))
+    spec.write_text(yaml.safe_dump({**SPEC, "overrides": ["sim.duration=20.0"], "samples": {**SPEC["samples"], "n": 40}}))
     out = tmp_path / "s"
     proc = subprocess.Popen([sys.executable, "-m", "fuzzy_mujoco", "sweep", str(spec), "--out", str(out),
                              "--workers", "2", "--quiet"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -128,7 +128,7 @@ def test_killing_the_driver_with_sigkill_takes_its_workers_with_it(tmp_path):
         time.sleep(0.1)
     assert len(workers) == 2
     os.kill(proc.pid, signal.SIGKILL)
-    proc.wait(10)
+    assert proc.wait(10) == -signal.SIGKILL  # it was still running: the workers were at work
     deadline = time.time() + 5
     while time.time() < deadline and any(_alive(w) for w in workers):
         time.sleep(0.05)
