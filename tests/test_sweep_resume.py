@@ -14,7 +14,7 @@ import pytest
 
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.study.driver import run_sweep, sweep
-from fuzzy_mujoco.study.results import MAX_CELL
+from fuzzy_mujoco.study.resume import MAX_CELL
 
 SPEC = {"base": "paper/ex1_controller1", "overrides": ["sim.duration=0.05"],
         "grid": {"controller.adaptation.sigma": [0.005, 0.5]},

@@ -24,8 +24,6 @@ from fuzzy_mujoco.io.safe_write import atomic_write_bytes
 from fuzzy_mujoco.study.worker import FINISHED, order_columns
 
 CSV_NAME, PARQUET_NAME, SPEC_NAME = "results.csv", "results.parquet", "sweep.yaml"
-MAX_CELL = 100_000  # characters of one CSV cell read back (csv's own limit is 131072)
-MAX_LINE = 1_000_000  # bytes of one line of results.csv read back; a longer one is damage
 DAMAGED_SUFFIX = ".damaged"
 
 

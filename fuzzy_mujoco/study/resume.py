@@ -2,12 +2,12 @@
 
 A row is kept only if every check passes; any other row's run is run again. The checks:
 
-- **The header**: valid UTF-8 CSV of at most :data:`~fuzzy_mujoco.study.results.MAX_LINE` bytes, no
+- **The header**: valid UTF-8 CSV of at most :data:`MAX_LINE` bytes, no
   column twice, ``run`` first, every swept key and ``status``, ``t_end``, ``wall_time_s``, ``message``
   present, and every other column a metric a run of this sweep writes (the probe run's columns, or one
   of :data:`~fuzzy_mujoco.study.worker.METRIC_ORDER`). A header that fails makes every row untrusted.
 - **Each line**: valid UTF-8, at most ``MAX_LINE`` bytes, one CSV record with one cell per column, each
-  cell at most :data:`~fuzzy_mujoco.study.results.MAX_CELL` characters. The file holds at most
+  cell at most :data:`MAX_CELL` characters. The file holds at most
   ``2 × runs + 16`` lines.
 - **Each row**: ``run`` a plain integer of the plan (0 ≤ run < runs), no other row of the same run, a
   final status (completed, diverged, failed), every swept cell equal to what the plan gives that run
@@ -28,10 +28,12 @@ from typing import Any
 
 from fuzzy_mujoco.study.worker import FINISHED, LEAD, METRIC_ORDER, TRAIL, cell
 
+MAX_CELL = 100_000  # characters of one CSV cell read back (csv's own limit is 131072)
+MAX_LINE = 1_000_000  # bytes of one line of results.csv read back; a longer one is damage
+
 
 def _record(raw: bytes, what: str, width: int | None) -> tuple[list[str] | None, str | None]:
     """One CSV record from one line of bytes, or (None, the reason)."""
-    from fuzzy_mujoco.study.results import MAX_CELL, MAX_LINE
 
     if len(raw) > MAX_LINE:
         return None, f"{what} is longer than {MAX_LINE} bytes"
@@ -119,7 +121,6 @@ def check_table(
     A missing file is ``([], [], [])``. Rows of a run that appears twice are all dropped (the driver
     never writes a run twice).
     """
-    from fuzzy_mujoco.study.results import MAX_LINE
 
     if not path.is_file():
         return [], [], []
