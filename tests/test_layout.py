@@ -87,3 +87,8 @@ def test_no_raw_timestep_read_outside_config_and_the_engine():
 BASELINE_TIMESTEP_READS = 15
 """Raw reads of ``cfg["sim"]["timestep"]`` below config/ counted at this commit (26 in 13 files before issue
 18): the number may only go down, until the loader hands every stage its typed parameters."""
+
+
+def test_the_module_map_in_the_docs_is_current():
+    doc = (PKG.parent / "docs" / "architecture.md").read_text(encoding="utf-8")
+    assert doc == _layout.markdown(), "run: python -m fuzzy_mujoco._layout --markdown > docs/architecture.md"
