@@ -109,6 +109,12 @@ def mutants(source: str) -> list[tuple[int, str, str]]:
                 return node.name.value in NEVER_MUTATE_FUNCTION_NAMES
             return super()._skip_node_and_children(node)
 
+    import mutmut.configuration as mutmut_config
+
+    # mutmut >= 3.10 asks its config which operators to use, and the config guesses the package from the
+    # working folder's name (a worktree named otherwise fails); the package is fuzzy_mujoco whatever the folder
+    if hasattr(mutmut_config, "_guess_source_paths"):
+        mutmut_config._guess_source_paths = lambda: ["fuzzy_mujoco"]
     module = cst.parse_module(source)
     wrapper = MetadataWrapper(module)
     pragmas = PragmaVisitor("source")  # ``# pragma: no mutate`` is honoured, as by mutmut
