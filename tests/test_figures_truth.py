@@ -150,3 +150,11 @@ def test_box_plot_spanning_decades_is_logarithmic(captured, tmp_path):
     near = [{**r, "rms_error_tail.1": 1.0 + 0.01 * r["run"]} for r in rows]
     figures.box_plot(near, ["base"], "rms_error_tail.1", tmp_path / "b.png", figures.Context())
     assert captured[1].axes[0].get_yscale() == "linear"
+
+
+def test_log_axes_for_log_spaced_parameters_only():
+    assert figures.log_spaced([50, 200, 500, 1000, 2000]) and figures.log_spaced([0.0005, 0.005, 0.05, 0.5])
+    assert figures.log_spaced([1e-4, 2e-4, 2.5e-4, 3e-4, 4e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2])
+    assert not figures.log_spaced([1, 5, 10]) and not figures.log_spaced([0.2, 0.4, 0.6])
+    assert not figures.log_spaced(np.random.default_rng(0).uniform(0.0, 0.5, 50))  # sampled x0: linear
+    assert not figures.log_spaced([-1.0, 10.0, 100.0])

@@ -89,6 +89,16 @@ def spans_decades(values: Any) -> bool:
     return bool(v.size and v.min() > 0 and v.max() / v.min() >= DECADE)
 
 
+def log_spaced(values: Any) -> bool:
+    """Whether parameter ``values`` are log-spaced: positive, spanning a decade, and more even in log than
+    in linear steps (γ = 50, 200, 500, 1000, 2000 is; 1, 5, 10 or uniform samples of [0, 0.5] are not)."""
+    v = np.unique(np.asarray([x for x in np.ravel(np.asarray(values, dtype=float)) if np.isfinite(x)]))
+    if v.size < 3 or not spans_decades(v):
+        return bool(v.size == 2 and spans_decades(v))
+    lin, log = np.diff(v), np.diff(np.log(v))
+    return bool(np.std(log) / np.mean(log) < np.std(lin) / np.mean(lin))
+
+
 def _tolerance(ax: Any, metric: str, ctx: Context, vertical: bool = False) -> None:
     if ctx.tolerance is None or lb.split_column(metric)[0] not in lb.TOLERANCE_METRICS:
         return
@@ -136,7 +146,7 @@ def line_plot(table: list[dict[str, Any]], key: str, metric: str, path: Path, ot
     _tolerance(ax, metric, ctx)
     if not numeric:
         ax.set_xticks(pos, [str(x).rsplit("/", 1)[-1] for x in xs], rotation=30, ha="right", fontsize=7)
-    elif spans_decades(pos):
+    elif log_spaced(pos):
         ax.set_xscale("log")
     if spans_decades(plotted):
         ax.set_yscale("log")
@@ -236,7 +246,7 @@ def scatter(table: list[dict[str, Any]], sampled: str, grid: list[str], metric: 
             top = np.nanmax(y[ok]) if ok.any() else 1.0
             ax.plot(x[~ok], np.full((~ok).sum(), top), "x", color=f"C{k % 10}", label=f"{name}: not completed")
     _tolerance(ax, metric, ctx)
-    if spans_decades(xs):
+    if log_spaced(xs):
         ax.set_xscale("log")
     ax.set_xlabel(ctx.key(sampled))
     ax.set_ylabel(ctx.metric(metric))
