@@ -158,3 +158,19 @@ def test_log_axes_for_log_spaced_parameters_only():
     assert not figures.log_spaced([1, 5, 10]) and not figures.log_spaced([0.2, 0.4, 0.6])
     assert not figures.log_spaced(np.random.default_rng(0).uniform(0.0, 0.5, 50))  # sampled x0: linear
     assert not figures.log_spaced([-1.0, 10.0, 100.0])
+
+
+def test_overlay_draws_a_chattering_series_as_means_over_a_band_in_the_runs_colour():
+    import matplotlib.colors
+
+    s = _series(n=5000)
+    s["u"] = s["u"] + 8.0 * (-1.0) ** np.arange(5000)[:, None]  # switching at the step rate
+    fig = make_overlay([("smooth", _series(n=300)), ("chatter", s)])
+    u1 = next(ax for ax in fig.axes if ax.get_ylabel() == "u1 (N·m)")
+    (band,) = u1.collections
+    assert tuple(band.get_facecolor()[0][:3]) == matplotlib.colors.to_rgb(run_colour(1, 2))
+    line = u1.get_lines()[1]
+    assert line.get_ydata()[0] == s["u"][0, 0] and len(line.get_xdata()) <= 901  # first sample, then bin means
+    x, y = line.get_xdata()[1:], line.get_ydata()[1:]
+    assert np.all(np.abs(y - x) < 2.0)  # u = t ± 8: the bin means stay near t, the samples would not
+    figures._plt().close(fig)

@@ -1,7 +1,8 @@
 """``overlay.png`` of ``compare``: several runs on shared time axes, one colour per run in every panel.
 
 Panels, two per row: e_i and u_i per output, ‖θ_i‖ when a run has θ, N(ζ) when a run has ζ (only
-the runs that have it, each in its own colour). Every panel's y axis names its quantity and unit (the
+the runs that have it, each in its own colour). A long series is drawn as bin means over a light
+min-max band (:func:`fuzzy_mujoco.viz.plot_lines.envelope`), so a chattering u does not hide the others. Every panel's y axis names its quantity and unit (the
 plant's), and the lowest panel of each column carries the time ticks and ``t (s)``. The legend is a
 row of its own below the panels, inside the figure's width (labels wrap rather than widen it).
 """
@@ -31,6 +32,22 @@ def run_colour(k: int, n: int) -> Any:
     from matplotlib import colormaps
 
     return colormaps["turbo"](k / max(1, n - 1))
+
+
+BINS = 900
+"""A series longer than twice this is drawn as its bin means (the line) and min-max range (a light band)."""
+
+
+def _draw(ax: Any, t: np.ndarray, y: np.ndarray, colour: Any, label: str) -> Any:
+    """One run's series: the samples, or for a long (chattering) series bin means over a min-max band."""
+    from fuzzy_mujoco.viz.plot_lines import envelope
+
+    tm, lo, mean, hi = envelope(t, y, BINS)
+    if tm.size < t.size:
+        ax.fill_between(tm, lo, hi, color=colour, alpha=0.15, lw=0)
+        tm, mean = np.concatenate([t[:1], tm]), np.concatenate([y[:1], mean])  # the first sample itself
+    (line,) = ax.plot(tm, mean, lw=0.8, color=colour, label=label)
+    return line
 
 
 def panels(runs: Sequence[tuple[str, Mapping[str, np.ndarray]]], units: tuple[str, str]) -> list[tuple[str, int, str]]:
@@ -68,8 +85,9 @@ def make_overlay(runs: Sequence[tuple[str, Mapping[str, np.ndarray]]], units: tu
                 continue
             v = np.asarray(s[key], float).reshape(len(s["t"]), -1)
             if i < v.shape[1]:
-                (line,) = ax.plot(s["t"], v[:, i], lw=0.8, color=run_colour(k, len(runs)), label=wrapped[k])
-                handles.setdefault(k, line)
+                handles.setdefault(
+                    k, _draw(ax, np.asarray(s["t"], float), v[:, i], run_colour(k, len(runs)), wrapped[k])
+                )
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
     for ax in axes.flat[len(spec) :]:
