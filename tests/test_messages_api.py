@@ -47,6 +47,9 @@ def test_api_errors_speak_api_words_and_the_cli_keeps_its_flags(tmp_path, capsys
     assert f"out={tmp_path / 'taken'}: already exists" in str(exc.value) and "--out" not in str(exc.value)
     with pytest.raises(fm.FuzzyMujocoError, match=r"^a sweep needs SPEC.yaml \(or resume=DIR\)"):
         fm.sweep()
+    (tmp_path / "file").write_text("")
+    with pytest.raises(fm.FuzzyMujocoError, match=r"^out=.*file: is not a folder$"):
+        fm.compare([tmp_path], out=tmp_path / "file")
     assert main(["validate", "--set", "sim.duration"]) == 2
     assert "--set: expected KEY=VALUE" in capsys.readouterr().err
 
