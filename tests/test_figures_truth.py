@@ -150,3 +150,27 @@ def test_box_plot_spanning_decades_is_logarithmic(captured, tmp_path):
     near = [{**r, "rms_error_tail.1": 1.0 + 0.01 * r["run"]} for r in rows]
     figures.box_plot(near, ["base"], "rms_error_tail.1", tmp_path / "b.png", figures.Context())
     assert captured[1].axes[0].get_yscale() == "linear"
+
+
+def test_log_axes_for_log_spaced_parameters_only():
+    assert figures.log_spaced([50, 200, 500, 1000, 2000]) and figures.log_spaced([0.0005, 0.005, 0.05, 0.5])
+    assert figures.log_spaced([1e-4, 2e-4, 2.5e-4, 3e-4, 4e-4, 5e-4, 1e-3, 2e-3, 5e-3, 1e-2])
+    assert not figures.log_spaced([1, 5, 10]) and not figures.log_spaced([0.2, 0.4, 0.6])
+    assert not figures.log_spaced(np.random.default_rng(0).uniform(0.0, 0.5, 50))  # sampled x0: linear
+    assert not figures.log_spaced([-1.0, 10.0, 100.0])
+
+
+def test_overlay_draws_a_chattering_series_as_means_over_a_band_in_the_runs_colour():
+    import matplotlib.colors
+
+    s = _series(n=5000)
+    s["u"] = s["u"] + 8.0 * (-1.0) ** np.arange(5000)[:, None]  # switching at the step rate
+    fig = make_overlay([("smooth", _series(n=300)), ("chatter", s)])
+    u1 = next(ax for ax in fig.axes if ax.get_ylabel() == "u1 (N·m)")
+    (band,) = u1.collections
+    assert tuple(band.get_facecolor()[0][:3]) == matplotlib.colors.to_rgb(run_colour(1, 2))
+    line = u1.get_lines()[1]
+    assert line.get_ydata()[0] == s["u"][0, 0] and len(line.get_xdata()) <= 901  # first sample, then bin means
+    x, y = line.get_xdata()[1:], line.get_ydata()[1:]
+    assert np.all(np.abs(y - x) < 2.0)  # u = t ± 8: the bin means stay near t, the samples would not
+    figures._plt().close(fig)
