@@ -114,6 +114,12 @@ class ComputedTorqueController(Controller):
         "model": MODELS,
         **{f"nominal.{k}": "positive" for k in NOMINAL_DEFAULTS if k != "delta_e_deg"},
     }
+    DOCS = {
+        "model": (
+            "`oracle`: mj_inverse on the simulated model (payload, mismatch and events included); `nominal`: on "
+            "the arm of eq. 76 with `controller.nominal.*` (default the paper's), blind to what the plant carries"
+        )
+    }
     RECOMMENDED_TIMESTEP = {"arm": 1e-3, "academic": 1e-3}
     MAX_STABLE_TIMESTEP = {"arm": 5e-2, "academic": 5e-2}  # the largest step tried (60 s): all held
 
