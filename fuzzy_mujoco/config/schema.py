@@ -421,7 +421,10 @@ BUILTIN_DOCS: dict[str, dict[str, tuple[str, str]]] = {
             "rad/s (arm)",
         ),
         **{
-            f"nominal.{name}": (f"the arm model M̂, Ĉ (eq. 76) of `smc`: {doc}", unit)
+            f"nominal.{name}": (
+                f"the arm model M̂, Ĉ (eq. 76) of `smc` and `computed_torque` (model: nominal): {doc}",
+                unit,
+            )
             for name, (doc, unit) in (
                 ("m1", ("mass of link 1", "kg")),
                 ("me", ("mass of link 2 with its load", "kg")),
