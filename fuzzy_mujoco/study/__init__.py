@@ -22,9 +22,9 @@ def load_sweep(folder: Any) -> Any:
 
 def benchmark(controllers: Any = (), **kwargs: Any) -> Any:
     """Score controllers on the benchmark (see :func:`fuzzy_mujoco.study.benchmark_suite.benchmark`)."""
-    from fuzzy_mujoco.study.benchmark_suite import benchmark as _benchmark
+    import importlib  # by name: a static import here makes mypy read study.compare as the module
 
-    return _benchmark(controllers, **kwargs)
+    return importlib.import_module("fuzzy_mujoco.study.benchmark_suite").benchmark(controllers, **kwargs)
 
 
 def compare(paths: Any, **kwargs: Any) -> Any:
