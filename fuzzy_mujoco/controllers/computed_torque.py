@@ -123,6 +123,12 @@ class ComputedTorqueController(Controller):
         "model": MODELS,
         **{f"nominal.{k}": "positive" for k in NOMINAL_DEFAULTS if k != "delta_e_deg"},
     }
+    DOCS = {
+        "model": (
+            "`oracle`: mj_inverse on the simulated model (payload, mismatch and events included); `nominal`: on "
+            "the arm of eq. 76 with `controller.nominal.*` (default the paper's), blind to what the plant carries"
+        )
+    }
 
     @classmethod
     def resolve(cls, cfg: dict[str, Any], info: PlantInfo) -> dict[str, Any]:
