@@ -6,7 +6,8 @@ import math
 from pathlib import Path
 from typing import Any
 
-from fuzzy_mujoco.study.benchmark_report import BenchmarkReport, summarise
+from fuzzy_mujoco.io.safe_write import atomic_write_bytes
+from fuzzy_mujoco.study.benchmark_report import BenchmarkReport, report_text, summarise, write_tables
 
 
 def _plt() -> Any:
@@ -85,3 +86,14 @@ def suite_figure(rep: BenchmarkReport) -> Path | None:
     fig.colorbar(im, ax=ax, label=f"seeds tracking of {rep.library.n_seeds}")
     ax.set_title("The suite: seeds that track per condition", fontsize=10)
     return _save(fig, rep.folder / "suite.png")
+
+
+def write_report(rep: BenchmarkReport, figures: bool = True, command: str = "fuzzy-mujoco benchmark") -> Path:
+    """Write the tables, the figures (when matplotlib is there) and report.md; returns report.md's path."""
+    write_tables(rep)
+    names: list[str] = []
+    if figures:
+        names = [p.name for p in (margin_figure(rep), suite_figure(rep)) if p is not None]
+    path = rep.folder / "report.md"
+    atomic_write_bytes(path, report_text(rep, names, command).encode("utf-8"))
+    return path

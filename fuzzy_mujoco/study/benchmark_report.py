@@ -267,16 +267,3 @@ def _version() -> str:
     from fuzzy_mujoco import __version__
 
     return __version__
-
-
-def write_report(rep: BenchmarkReport, figures: bool = True, command: str = "fuzzy-mujoco benchmark") -> Path:
-    """Write the tables, the figures (when matplotlib is there) and report.md; returns report.md's path."""
-    write_tables(rep)
-    names: list[str] = []
-    if figures:
-        from fuzzy_mujoco.study.benchmark_figures import margin_figure, suite_figure
-
-        names = [p.name for p in (margin_figure(rep), suite_figure(rep)) if p is not None]
-    path = rep.folder / "report.md"
-    atomic_write_bytes(path, report_text(rep, names, command).encode("utf-8"))
-    return path

@@ -278,7 +278,8 @@ def benchmark(
     BenchmarkReport
         The tables, the folder and what was run or reused.
     """
-    from fuzzy_mujoco.study.benchmark_report import BenchmarkReport, write_report
+    from fuzzy_mujoco.study.benchmark_figures import write_report
+    from fuzzy_mujoco.study.benchmark_report import BenchmarkReport
 
     log = log or (lambda text: None)
     t0 = time.perf_counter()
