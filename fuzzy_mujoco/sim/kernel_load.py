@@ -5,7 +5,7 @@ numba's ``Cache.load_overload`` first "refreshes" its target context, which impo
 typing and lowering registry (numpy's ufuncs, strings, lists, random...), needed to *compile* but not to
 run machine code that is already on disk; and the dispatcher types the ~70 arrays of the arguments
 twice (once to look the cache up, once to call). :func:`install` (done on import) drops the refresh
-from numba's cache loads, and :func:`load` types the arguments once, asks the cache for that signature
+from numba's cache loads (keeping its runtime initialisation), and :func:`load` types the arguments once, asks the cache for that signature
 (numba's own ``_load_overload``, under numba's compile lock), and registers the result exactly as
 numba's dispatcher does on a cache hit. When anything of that fails (another numba, a stale entry) it
 falls back to numba's normal path, which gives the same machine code, only later.
@@ -23,7 +23,11 @@ def _load_without_refresh(self: Any, sig: Any, target_context: Any) -> Any:
     """numba's ``Cache.load_overload`` without its ``target_context.refresh()`` (see the module docstring).
 
     A compile still refreshes the contexts itself (numba's ``CompilerBase.__init__``), so code compiled
-    later in the process is typed with every registry as before."""
+    later in the process is typed with every registry as before. numba's runtime (NRT: the reference
+    counting that cached code compiled without ``_nrt=False`` calls) is initialised as the refresh would."""
+    from numba.core.runtime import rtsys
+
+    rtsys.initialize(target_context)
     with self._guard_against_spurious_io_errors():
         return self._load_overload(sig, target_context)
     return None  # the guard swallowed an I/O error: numba compiles instead
@@ -62,8 +66,10 @@ def cached_entry(disp: Any, sig: tuple) -> Callable[..., Any] | None:
             have = disp.overloads.get(sig)
             if have is not None:
                 return have.entry_point
-            cache = disp._cache
-            cres = cache._load_overload(sig, disp.targetctx)  # not load_overload: no registry refresh
+            from numba.core.runtime import rtsys
+
+            rtsys.initialize(disp.targetctx)  # a plugin's stage compiled with numba's refcounts calls it
+            cres = disp._cache._load_overload(sig, disp.targetctx)  # not load_overload: no registry refresh
             if cres is None:
                 return None
             disp._cache_hits[sig] += 1
