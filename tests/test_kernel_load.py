@@ -11,7 +11,7 @@ import numpy as np
 
 from fuzzy_mujoco.io.result import RunResult
 from fuzzy_mujoco.sim import kernel_load
-from fuzzy_mujoco.sim.engine import profile_summary
+from fuzzy_mujoco.sim.timing import profile_summary
 
 
 def test_a_compile_is_announced_before_and_timed_after():

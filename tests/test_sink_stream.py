@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from fuzzy_mujoco.config.loader import load_config
-from fuzzy_mujoco.io.series_store import ChunkRows, DiskSeries
+from fuzzy_mujoco.io.chunk_rows import ChunkRows
+from fuzzy_mujoco.io.series_store import DiskSeries
 from fuzzy_mujoco.sim.engine import run
 from fuzzy_mujoco.sim.experiment import Experiment
 from fuzzy_mujoco.viz import rerun_log

@@ -287,7 +287,7 @@ def _print_profile(result: Any, profiler: Any) -> None:
     import io
     import pstats
 
-    from fuzzy_mujoco.sim.engine import profile_summary
+    from fuzzy_mujoco.sim.timing import profile_summary
 
     timing = result.extra.get("timing")
     out = sys.stderr

@@ -8,7 +8,7 @@ The loop returns to Python after every ``chunk`` steps and hands the rows on: th
 appends them to disk (``output.timeseries``: every step, every K-th or none), :class:`Online` takes the
 metrics and the sampled sign report from them, so a run's memory does not grow with its length (issue
 10). Each sink's ``write(buf, lo, hi)`` (rerun) gets the chunk's rows indexed by step
-(:class:`~fuzzy_mujoco.io.series_store.ChunkRows`: ``buf[key][lo:hi]`` are the new rows, valid during the
+(:class:`~fuzzy_mujoco.io.chunk_rows.ChunkRows`: ``buf[key][lo:hi]`` are the new rows, valid during the
 call), so memory stays flat with sinks too. The stop flag (SIGINT/SIGTERM) is looked at
 between chunks (a signal handler cannot run inside compiled code); a flag already set when a chunk starts
 stops the run after one step.
@@ -22,9 +22,10 @@ from typing import Any, Callable, Mapping, MutableMapping
 import numpy as np
 
 from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.io.chunk_rows import chunk_window
 from fuzzy_mujoco.io.metrics import TAIL_FRACTION, OnlineMetrics, tracking_verdict
 from fuzzy_mujoco.io.result import RunResult
-from fuzzy_mujoco.io.series_store import SeriesSpool, chunk_window, parse_stride
+from fuzzy_mujoco.io.series_store import SeriesSpool, parse_stride
 from fuzzy_mujoco.io.sign_report import SignSampler, report_from_samples
 from fuzzy_mujoco.sim import chain as C
 from fuzzy_mujoco.sim import kernel_load
@@ -53,23 +54,6 @@ class StopFlag:
     def __call__(self, reason: str = "interrupted") -> None:
         self.set = True
         self.reason = reason
-
-
-def profile_summary(result: RunResult) -> list[str]:
-    """``--profile``'s headline: the per-step figure of the stepping alone, then each fixed cost apart
-    (numba's cache load or compile, set-up, recording and metrics), from ``result.extra["timing"]``."""
-    tm = result.extra.get("timing") or {}
-    n = max(1, int(tm.get("steps") or result.metrics.get("n_steps", 0) or 1))
-    kernel = float(tm.get("kernel_s", result.wall_time))
-    lines = [
-        f"engine {result.extra.get('engine', 'interpreted')}, {n} steps: {1e6 * kernel / n:.2f} us/step stepping "
-        f"(the loop {kernel:.3f} s, CPU {1e6 * float(tm.get('kernel_cpu_s', kernel)) / n:.2f} us/step)"
-    ]
-    parts = [("numba cache load", "cache_load_s"), ("numba compile", "compile_s"), ("set-up", "setup_s"),
-             ("recording, metrics, sinks", "sinks_and_progress_s"), ("series and final metrics", "series_and_metrics_s")]  # fmt: skip
-    fixed = ", ".join(f"{name} {float(tm[k]):.3f} s" for name, k in parts if float(tm.get(k) or 0.0) > 0)
-    lines.append(f"fixed costs: {fixed or 'none'}; whole run {result.wall_time:.3f} s after set-up")
-    return lines
 
 
 def huge_u_message(t: float) -> str:

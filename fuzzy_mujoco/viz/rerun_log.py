@@ -49,7 +49,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
-from fuzzy_mujoco.io.series_store import chunk_window
+from fuzzy_mujoco.io.chunk_rows import chunk_window
 from fuzzy_mujoco.viz.rerun_blueprint import build_blueprint
 from fuzzy_mujoco.viz.rerun_scene import FRAME_RATE, TRAIL_SECONDS, Scene3D, _colors  # noqa: F401  (re-exported)
 

@@ -123,7 +123,7 @@ def _main() -> int:
 
     from fuzzy_mujoco.api.running import build_experiment
     from fuzzy_mujoco.config.loader import load_config, rerun_stride
-    from fuzzy_mujoco.io.series_store import chunk_window
+    from fuzzy_mujoco.io.chunk_rows import chunk_window
     from fuzzy_mujoco.viz.rerun_log import RerunSink
 
     stdin = sys.stdin.buffer
