@@ -122,7 +122,7 @@ def _main() -> int:
     import rerun  # noqa: F401  (the slow part, done while the parent sets up)
 
     from fuzzy_mujoco.config.loader import load_config, rerun_stride
-    from fuzzy_mujoco.io.series_store import chunk_window
+    from fuzzy_mujoco.io.chunk_rows import chunk_window
     from fuzzy_mujoco.sim.experiment import Experiment
     from fuzzy_mujoco.viz.rerun_log import RerunSink
 
