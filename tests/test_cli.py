@@ -39,7 +39,8 @@ def test_run_writes_the_run_folder(tmp_path):
     # one summary line naming status, errors and the folder
     lines = proc.stdout.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("completed") and str(out) in lines[0]
-    assert proc.stderr == ""  # not a terminal: no progress bar
+    # not a terminal: no progress bar; only the compile notice when this process compiled the chain
+    assert [ln for ln in proc.stderr.splitlines() if not ln.startswith("fuzzy-mujoco: compil")] == []
 
 
 def test_without_out_a_new_unique_folder_under_runs(tmp_path):

@@ -151,7 +151,7 @@ def test_compiled_loop_is_keyed_by_the_packages_of_its_stages(tmp_path: Path, mo
 
     ch = C.Chain(
         C.no_events, C.ideal_sensor, C.ideal_sensor, torque, C.no_events,
-        C.clip_actuator, C.no_events, C.no_events, C.mj_step_compiled,
+        C.clip_actuator, C.no_events, C.no_events, C.mj_step_stage,
     )  # fmt: skip
     loop = C.compiled_loop(ch)  # only built, never compiled here
     assert loop._cache.packages == ("fuzzy_mujoco", "tstage")

@@ -83,6 +83,10 @@ def _describe(path: Path) -> ConfigInfo:
     )
 
 
+NOT_EXPERIMENTS = ("studies", "benchmark")
+"""Folders of ``configs/`` that hold other documents than run configs."""
+
+
 def list_configs() -> list[ConfigInfo]:
     """The packaged experiments under ``fuzzy_mujoco/configs/``, sorted by name.
 
@@ -91,11 +95,12 @@ def list_configs() -> list[ConfigInfo]:
     list of ConfigInfo
         Each with its name (``paper/ex1_controller1``, ...), figure, plant, controller and timestep.
     """
-    # configs/studies/ holds sweep specs (fuzzy-mujoco sweep), not experiments
+    # configs/studies/ holds sweep specs (fuzzy-mujoco sweep) and configs/benchmark/ the benchmark's
+    # condition library (fuzzy-mujoco benchmark), not experiments
     return [
         _describe(p)
         for p in sorted(CONFIGS_DIR.rglob("*.yaml"))
-        if p.relative_to(CONFIGS_DIR).parts[0] != "studies" and p.stat().st_size <= MAX_CATALOG_BYTES
+        if p.relative_to(CONFIGS_DIR).parts[0] not in NOT_EXPERIMENTS and p.stat().st_size <= MAX_CATALOG_BYTES
     ]
 
 
