@@ -158,3 +158,29 @@ def test_compiled_loop_is_keyed_by_the_packages_of_its_stages(tmp_path: Path, mo
     assert C.run_chain._cache.packages == ("fuzzy_mujoco",)
     for m in ("tstage.ctl", "tstage"):
         sys.modules.pop(m)
+
+
+def test_stabilise_rekeys_a_plugins_own_njit_helpers(tmp_path: Path, monkeypatch) -> None:
+    _write(tmp_path, "trawplug/__init__.py", "")
+    _write(
+        tmp_path,
+        "trawplug/raw.py",
+        "from numba import njit\n\n\n@njit(cache=True)\ndef twice(x):\n    return 2.0 * x\n",
+    )
+    _write(tmp_path, "trawplug/uncached.py", "from numba import njit\n\n\n@njit\ndef thrice(x):\n    return 3.0 * x\n")
+    _write(
+        tmp_path,
+        "trawplug/ctl.py",
+        "from numba import njit\nfrom trawplug.raw import twice\nfrom trawplug.uncached import thrice\n\n\n"
+        "@njit(cache=True)\ndef torque(x):\n    return twice(x) + thrice(x)\n",
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    from trawplug import ctl, raw, uncached
+
+    assert not isinstance(ctl.torque._cache, jit.SourceKeyedCache)
+    jit.stabilise(ctl.torque)
+    for d in (ctl.torque, raw.twice):  # the stage and the helper it calls: numba's cache, re-keyed
+        assert isinstance(d._cache, jit.SourceKeyedCache) and d._cache.packages == ("fuzzy_mujoco", "trawplug")
+    assert not isinstance(uncached.thrice._cache, jit.SourceKeyedCache)  # no disk cache asked: none given
+    for m in ("trawplug.ctl", "trawplug.raw", "trawplug.uncached", "trawplug"):
+        sys.modules.pop(m)
