@@ -62,7 +62,7 @@ def test_relative_imports_resolve(tmp_path):
     assert _layout.graph(pkg).edges["sim.b"] == {"sim.a", "errors"}
 
 
-LONG_MODULES = {"cli.main": 440, "io.series_store": 402, "paper.fuzzy_basis": 435, "sim.engine": 420}
+LONG_MODULES = {"cli.main": 436, "paper.fuzzy_basis": 435, "sim.engine": 404}
 """Modules over 400 lines at this commit (issue 18's limit), with their length: none may grow, none may join."""
 WIDE_FUNCTIONS = {"study.benchmark_suite.benchmark": 12, "study.driver.run_sweep": 11, "viz.rerun_log.__init__": 12}
 """Functions over 10 parameters at this commit, with their count: none may widen, none may join."""
@@ -100,7 +100,7 @@ def test_no_raw_timestep_read_outside_config_and_the_engine():
     assert len(hits) <= BASELINE_TIMESTEP_READS, hits
 
 
-BASELINE_TIMESTEP_READS = 15
+BASELINE_TIMESTEP_READS = 14
 """Raw reads of ``cfg["sim"]["timestep"]`` below config/ counted at this commit (26 in 13 files before issue
 18): the number may only go down, until the loader hands every stage its typed parameters."""
 

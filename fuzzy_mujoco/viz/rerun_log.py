@@ -372,29 +372,3 @@ def sink_options(cfg: Mapping[str, Any]) -> dict[str, Any]:
     from fuzzy_mujoco.config.loader import rerun_stride
 
     return {"every": rerun_stride(cfg), "timestep": float(cfg["sim"]["timestep"])}
-
-
-def make_sink(cfg: Mapping[str, Any], run_dir: Path, experiment: Any, started: Any = None) -> Any:
-    """The rerun sink of a run: mode, URL and decimation from ``output.*``; ``run.rrd`` in ``run_dir``.
-
-    ``save`` writes from a child process (:class:`fuzzy_mujoco.viz.rrd_writer.ProcessSink`, which needs the
-    resolved ``config.yaml`` in ``run_dir``; ``started`` is one the caller began early); ``spawn`` and
-    ``connect`` stream from this process and start here, so a missing viewer or server is reported
-    before the run starts.
-    """
-    from fuzzy_mujoco.config.loader import rerun_stride
-
-    out = cfg["output"]
-    if out["rerun"] == "save":
-        from fuzzy_mujoco.viz.rrd_writer import ProcessSink
-
-        return started.attach(run_dir) if started is not None else ProcessSink(run_dir)
-    return RerunSink(
-        out["rerun"],
-        path=Path(run_dir) / "run.rrd",
-        url=out["rerun_url"],
-        every=rerun_stride(cfg),
-        recording_id=Path(run_dir).name,
-        experiment=experiment,
-        timestep=float(cfg["sim"]["timestep"]),
-    )
