@@ -58,7 +58,9 @@ _API = (
     "sweep",
 )
 _ERRORS = ("ConfigError", "FuzzyMujocoError")
-_STUDY = ("compare", "load_sweep")
+_STUDY = {"compare": "fuzzy_mujoco.study.compare", "load_sweep": "fuzzy_mujoco.study.results"}
+"""Name → the module defining it (not ``fuzzy_mujoco.study``, whose ``compare`` attribute becomes the
+submodule once ``fuzzy_mujoco.study.compare`` is imported)."""
 
 __all__ = [
     "ConfigError",
@@ -127,7 +129,7 @@ def __getattr__(name: str) -> Any:
         value = getattr(importlib.import_module("fuzzy_mujoco.errors"), name)
     elif name in _STUDY:  # their errors speak the API's words too (out=, by=)
         words = importlib.import_module("fuzzy_mujoco.api.words")
-        value = words.speaks_api(getattr(importlib.import_module("fuzzy_mujoco.study"), name))
+        value = words.speaks_api(getattr(importlib.import_module(_STUDY[name]), name))
     else:
         raise AttributeError(f"module 'fuzzy_mujoco' has no attribute {name!r}")
     globals()[name] = value

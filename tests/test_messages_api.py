@@ -125,3 +125,11 @@ def test_quiet_still_prints_the_run_folder(tmp_path, capsys):
     out = tmp_path / "q"
     assert main(["run", "--set", "sim.duration=0.01", "--out", str(out), "--quiet"]) == 0
     assert capsys.readouterr().out.strip() == str(out)
+
+
+def test_fm_compare_stays_a_function_after_its_module_is_imported():
+    import subprocess
+    import sys
+
+    code = "import fuzzy_mujoco.study.compare, fuzzy_mujoco as fm; assert callable(fm.compare), fm.compare"
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
