@@ -59,7 +59,13 @@ _API = (
     "sweep",
 )
 _ERRORS = ("ConfigError", "FuzzyMujocoError", "PluginError")
-_STUDY = ("benchmark", "compare", "load_sweep")
+_STUDY = {
+    "benchmark": "fuzzy_mujoco.study.benchmark_suite",
+    "compare": "fuzzy_mujoco.study.compare",
+    "load_sweep": "fuzzy_mujoco.study.results",
+}
+"""Name → the module defining it (not ``fuzzy_mujoco.study``, whose ``compare`` attribute becomes the
+submodule once ``fuzzy_mujoco.study.compare`` is imported)."""
 
 __all__ = [
     "ConfigError",
@@ -133,7 +139,7 @@ def __getattr__(name: str) -> Any:
         value = importlib.import_module("fuzzy_mujoco.api.env").make_env
     elif name in _STUDY:  # their errors speak the API's words too (out=, by=)
         words = importlib.import_module("fuzzy_mujoco.api.words")
-        value = words.speaks_api(getattr(importlib.import_module("fuzzy_mujoco.study"), name))
+        value = words.speaks_api(getattr(importlib.import_module(_STUDY[name]), name))
     else:
         raise AttributeError(f"module 'fuzzy_mujoco' has no attribute {name!r}")
     globals()[name] = value
