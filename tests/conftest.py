@@ -50,3 +50,33 @@ numba chains it meets, so more workers than cores only adds memory and start-up.
 def pytest_xdist_auto_num_workers(config: pytest.Config) -> int:
     """The number of workers ``-n auto`` starts (pytest-xdist's hook)."""
     return max(1, min(MAX_WORKERS, os.cpu_count() or 1))
+
+
+SLOW = (
+    "tests/test_controller3_sensing.py::test_it_holds_300_s_and_the_paper_law_does_not",
+    "tests/test_nussbaum_long.py::test_paper_law_drifts_and_diverges_dead_zone_holds",
+    "tests/test_screenshot.py::",
+    "tests/test_sweep_run.py::test_a_local_ray_instance_gives_the_same_table",
+    "tests/test_sweep_crash.py::test_on_ray_",
+    "tests/test_sweep_crash.py::test_killing_the_driver_with_sigkill_takes_its_workers_with_it",
+    "tests/test_warmup.py::",
+    "tests/test_example_plugin.py::",
+    "tests/test_plant_plugin.py::test_the_installed_plant_is_listed_and_runs_three_outputs",
+    "tests/test_flat_memory.py::test_peak_memory_does_not_grow_with_the_run",
+    "tests/test_cli.py::test_console_script_and_module_agree",
+    "tests/test_cli.py::test_installed_package_finds_its_asset_and_default_experiment",
+    "tests/test_chain.py::test_compiled_equals_interpreted[",
+    "tests/test_hypothesis_profile.py::",
+    "tests/test_reliability.py::test_signal_during_a_run_keeps_partial_outputs",
+)
+"""The slow tier (``-m slow``; the fast tier is ``-m "not slow"``), by node id prefix, in one place: long
+horizons, the real-viewer screenshot, sweeps on Ray and killed drivers, installs of the example packages,
+memory probes in subprocesses, the compiled-vs-interpreted runs of every controller and Hypothesis's
+profile probes. CI runs both tiers (the README's test command)."""
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark the :data:`SLOW` tests ``slow``."""
+    for item in items:
+        if item.nodeid.startswith(SLOW):
+            item.add_marker(pytest.mark.slow)

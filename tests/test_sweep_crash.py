@@ -7,7 +7,6 @@ from a config or a spec; see fuzzy_mujoco.study.worker._test_crash).
 
 from __future__ import annotations
 
-import csv
 import os
 import signal
 import subprocess
@@ -17,6 +16,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from sweep_support import rows_without_wall_time
 
 from fuzzy_mujoco.study import backends
 from fuzzy_mujoco.study.driver import run_sweep
@@ -27,12 +27,7 @@ SPEC = {"base": "paper/ex1_controller1", "overrides": ["sim.duration=0.05"],
 CRASH = 5
 
 
-def _rows(folder):
-    with open(folder / "results.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
-    for r in rows:
-        r.pop("wall_time_s")
-    return rows
+_rows = rows_without_wall_time
 
 
 @pytest.fixture(scope="module")

@@ -7,10 +7,10 @@ beside it, and that one notice says so.
 
 from __future__ import annotations
 
-import csv
 import shutil
 
 import pytest
+from sweep_support import rows_without_wall_time
 
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.study.driver import run_sweep, sweep
@@ -21,13 +21,7 @@ SPEC = {"base": "paper/ex1_controller1", "overrides": ["sim.duration=0.05"],
         "samples": {"n": 6, "seed": 4, "plant.params.me": {"uniform": [1.0, 4.0]}}}
 
 
-def _text(folder):
-    """The table without the wall-time column (what must not depend on how the sweep ran)."""
-    with open(folder / "results.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
-    for r in rows:
-        r.pop("wall_time_s")
-    return rows
+_text = rows_without_wall_time
 
 
 @pytest.fixture(scope="module")

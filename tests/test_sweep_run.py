@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import signal
@@ -13,6 +12,7 @@ import time
 import numpy as np
 import pytest
 import yaml
+from sweep_support import rows, rows_without_wall_time
 
 from fuzzy_mujoco.config.loader import load_config
 from fuzzy_mujoco.sim.engine import run
@@ -26,17 +26,10 @@ SPEC = {"base": "paper/ex1_controller1", "overrides": ["sim.duration=1.0"],
         "samples": {"n": 3, "seed": 4, "plant.params.me": {"uniform": [1.0, 4.0]}}}
 
 
-def _rows(folder):
-    with open(folder / "results.csv", newline="") as f:
-        return list(csv.DictReader(f))
+_rows = rows
 
 
-def _strip_wall(folder):
-    """results.csv as text without the wall-time column: what must not depend on how the sweep ran."""
-    rows = _rows(folder)
-    for r in rows:
-        r.pop("wall_time_s")
-    return rows
+_strip_wall = rows_without_wall_time
 
 
 @pytest.fixture(scope="module")
