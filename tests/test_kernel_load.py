@@ -51,3 +51,17 @@ def test_the_profile_headline_is_the_stepping_alone():
     head, fixed = profile_summary(res)
     assert "2.00 us/step stepping" in head
     assert "numba cache load 0.400 s" in fixed and "set-up 0.050 s" in fixed
+
+
+def test_a_run_under_numba_disable_jit_completes():
+    """scripts/mutation_score.py runs the suite with NUMBA_DISABLE_JIT=1: the loop is then a plain function
+    (no overloads to load), and a run must still complete on the same source."""
+    import subprocess
+    import sys
+
+    code = ("import fuzzy_mujoco as fm; r = fm.run(None, ['sim.duration=0.01']); "
+            "print(r.status, r.extra['engine'], len(r.series['t']))")
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["completed", "compiled", "10"]
