@@ -319,9 +319,8 @@ def _setup(
     loop = disp = C.compiled_loop(asm.chain) if compiled else C.interpreted_loop()
     args = (asm.chain, asm.params, asm.state, asm.scratch, asm.buffers)
     t_load: dict[str, float] = {}
-    if compiled and getattr(disp, "overloads", None) == {}:  # first use in this process (a plain function under
-        # NUMBA_DISABLE_JIT has no overloads): from the disk cache, or compiled now
-        # (with a notice), so the steps below are only steps; later runs (a sweep worker's) skip the typing
+    if compiled and getattr(disp, "overloads", None) == {}:  # first use here (NUMBA_DISABLE_JIT: a plain function):
+        # from the disk cache, or compiled now (with a notice); later runs (a sweep worker's) skip the typing
         what = f"controller {cfg['controller']['type']!r} on plant {cfg['plant']['type']!r}"
         loop, t_load = kernel_load.load(disp, args + (0, 0), notice, what)
     stride, compress = output_options(cfg)
