@@ -41,7 +41,9 @@ def installed(tmp_path_factory):
 
 
 def test_no_file_of_this_package_names_the_plugin():
-    hits = [p for p in (ROOT / "fuzzy_mujoco").rglob("*") if p.is_file() and b"example_three_link" in p.read_bytes()]
+    # the package's own files, not numba's cache beside them (a compiled run of the plugin is cached there)
+    files = [p for p in (ROOT / "fuzzy_mujoco").rglob("*") if p.is_file() and "__pycache__" not in p.parts]
+    hits = [p for p in files if b"example_three_link" in p.read_bytes()]
     assert hits == []
     files = list((EXAMPLE / "src").rglob("*.py"))
     assert len(files) == 1  # one file
