@@ -29,7 +29,7 @@ Entity paths (scalar streams have one series per output, named ``e1``, ``e2``, .
 ``/scene/actual/<body>/joint_<joint>``  the joint anchors, as points
 ``/scene/desired/...``                  the same, a translucent ghost at q = y_d
 ``/scene/world``                        the world body's geoms (the academic plant's rails)
-``/scene/trail/actual``                 the last :data:`TRAIL_SECONDS` of the ``end_point`` site
+``/scene/trail/actual``                 the last :data:`TRAIL_SECONDS` of the plant's ``END_SITE``
 ``/scene/trail/desired``                the same for the desired configuration
 ======================================  ===================================================================
 
@@ -197,7 +197,8 @@ class RerunSink:
         p = getattr(getattr(experiment, "info", None), "p", None)
         model = getattr(self.plant, "model", None)
         if model is not None and self.frame_every and timestep and model.nq == p:
-            self.scene = Scene3D(model, fps=1.0 / (self.frame_every * timestep))
+            end_site = getattr(type(self.plant), "END_SITE", None)  # the plant says which site's path to draw
+            self.scene = Scene3D(model, fps=1.0 / (self.frame_every * timestep), end_site=end_site)
         self.flush_seconds = float(flush_seconds)
         self._named: set[str] = set()
         self._started = False

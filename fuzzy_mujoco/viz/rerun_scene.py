@@ -67,8 +67,8 @@ class Scene3D:
     ``mj_kinematics`` and sends the world poses (``geom_xpos``, ``geom_xmat``) of the geoms of every
     moving body as columns of the same archetype, and the joint anchors (``xanchor``) as points; once
     for q = y and once for the translucent ghost at q = y_d. The world body's geoms (the academic
-    plant's rails) are static. The ``end_point`` site, if the model has one, leaves a trail of the
-    last :data:`TRAIL_SECONDS`.
+    plant's rails) are static. The ``end_site`` (the plant's ``END_SITE``), if the model has one, leaves
+    a trail of the last :data:`TRAIL_SECONDS`.
 
     World-frame poses rather than a ``Transform3D`` per body: the viewer resolves transforms
     asynchronously, and a screenshot of a long recording could catch the links at the identity.
@@ -80,11 +80,13 @@ class Scene3D:
         for both plants here.
     fps
         Frames per second of simulated time.
+    end_site
+        The name of the site whose path is drawn (the plant's ``END_SITE``); None: no trail.
     """
 
     ROOT = "/scene"
 
-    def __init__(self, model: Any, fps: float = FRAME_RATE):
+    def __init__(self, model: Any, fps: float = FRAME_RATE, end_site: str | None = "end_point"):
         import mujoco
 
         self.mj = mujoco
@@ -102,7 +104,7 @@ class Scene3D:
         self.moving = [
             g for g in range(model.ngeom) if int(model.geom_bodyid[g]) != 0 and int(model.geom_type[g]) in self.kinds
         ]
-        site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "end_point")
+        site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, end_site) if end_site else -1
         self.site = site if site >= 0 else None
         self._last_end: dict[str, np.ndarray] = {}
 
