@@ -2,6 +2,6 @@
 
 import sys
 
-from fuzzy_mujoco.cli.main import main
+from fuzzy_mujoco.cli import main
 
 sys.exit(main())
