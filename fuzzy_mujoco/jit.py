@@ -59,10 +59,14 @@ from numba import njit, types
 from numba.core.caching import CompileResultCacheImpl, FunctionCache, _CacheLocator
 from numba.core.dispatcher import Dispatcher
 from numba.core.options import DefaultOptions
+from numba.core.registry import CPUDispatcher
 from numba.extending import intrinsic
 
 _FAST: dict[str, Any] = {k: v for k, v in (("_nrt", False),) if hasattr(DefaultOptions, k)}
 _INLINE: dict[str, Any] = {"forceinline": True} if hasattr(DefaultOptions, "forceinline") else {}
+_NO_WRAPPERS: dict[str, Any] = {
+    k: True for k in ("no_cpython_wrapper", "no_cfunc_wrapper") if hasattr(DefaultOptions, k)
+}
 
 
 def _plain(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -248,9 +252,37 @@ def _stable(d: Dispatcher) -> Dispatcher:
     return d
 
 
+class HelperDispatcher(CPUDispatcher):
+    """A :func:`helper`'s dispatcher: compiled without numba's CPython and C wrappers, which only a call from
+    Python needs (numba lowers, optimises and emits both for every compiled function: a seventh of a
+    chain's compile, ``scripts/bench_speed.py``; the loop and the stages inline the helper anyway). A call
+    from Python runs :attr:`python_twin`, the same source compiled with the wrappers under its own cache
+    files, so a helper stays callable from Python (tests, set-up code) with the same machine arithmetic."""
+
+    _fm_twin: Any = None
+
+    @property
+    def python_twin(self) -> Dispatcher:
+        """The dispatcher a call from Python runs (made, and compiled per signature, on first use)."""
+        twin = self._fm_twin
+        if twin is None:
+            f = self.py_func
+            g = pytypes.FunctionType(f.__code__, f.__globals__, f.__name__, f.__defaults__, f.__closure__)
+            g.__qualname__, g.__doc__ = f.__qualname__ + "_from_python", f.__doc__  # its own cache files
+            twin = self._fm_twin = _njit(cache=True, error_model="numpy", **_FAST, **_INLINE)(g)
+        return twin
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        return self.python_twin(*args, **kwargs)
+
+
 def helper(fn: Callable[..., Any]) -> Dispatcher:
-    """Decorator of a per-step function that other stages call (inlined into its caller)."""
-    return _njit(cache=True, error_model="numpy", **_FAST, **_INLINE)(fn)
+    """Decorator of a per-step function that other stages call (inlined into its caller; no CPython
+    wrapper: :class:`HelperDispatcher`)."""
+    d = _njit(cache=True, error_model="numpy", **_FAST, **_INLINE, **_NO_WRAPPERS)(fn)
+    if not _DISABLED and _NO_WRAPPERS and type(d) is CPUDispatcher:
+        d.__class__ = HelperDispatcher
+    return d
 
 
 def stage(fn: Callable[..., Any]) -> Dispatcher:

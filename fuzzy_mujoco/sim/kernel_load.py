@@ -13,7 +13,12 @@ falls back to numba's normal path, which gives the same machine code, only later
 
 from __future__ import annotations
 
+import os
+import pickle  # nosec B403 - only between this process and the child it starts, over a pipe
+import subprocess  # nosec B404 - the child is this interpreter running this module
+import sys
 import time
+from importlib import import_module
 from typing import Any, Callable
 
 from numba.core.compiler_lock import global_compiler_lock
@@ -111,6 +116,7 @@ def load(disp: Any, args: tuple, notice: Callable[[str], None] | None, what: str
         notice(compile_message(what))
     t1 = time.perf_counter()
     try:
+        precompile_stages(args)
         disp.compile(sig)
         entry = disp.overloads[sig].entry_point
     except KeyError:  # numba keyed it otherwise: the dispatcher finds it at the first call
@@ -133,3 +139,124 @@ def compile_message(what: str = "") -> str:
         f"compiling the simulation kernels{chain} with numba (once per controller; {lo}-{hi} s on 2 cores, "
         "then cached; `fuzzy-mujoco warmup` compiles every built-in ahead)..."
     )
+
+
+JOBS_ENV = "FUZZY_MUJOCO_COMPILE_JOBS"
+"""``1`` compiles a chain in one process (the default uses a second one when the machine has 2+ cores)."""
+
+
+def stage_signatures(args: tuple) -> list[tuple[Any, tuple]]:
+    """(stage dispatcher, argument types) of each stage call of :func:`fuzzy_mujoco.sim.chain.run_chain`,
+    from a call's arguments ``(chain, params, state, scratch, buffers, lo, hi)``: the types numba's typing
+    of the loop gives them (tests/test_parallel_compile.py checks them against the loop's own). Mirrors
+    the loop's call sites; where it does not, the loop simply compiles what it needs itself."""
+    from numba import typeof, types
+
+    chain, prm, cstate, scr = args[:4]
+    lp, f64 = prm.loop, types.float64
+    ty = typeof
+    return [
+        (chain.events, (ty(prm.events), types.int64)),
+        (chain.reference, (ty(prm.reference), f64, ty(scr.yd))),
+        (chain.sensor, (ty(prm.sensor), ty(scr.x), ty(scr.xs))),
+        (chain.torque, (ty(prm.controller), ty(cstate), f64, ty(scr.sig), ty(scr.u), ty(scr.diag))),
+        (chain.advance, (ty(prm.controller), ty(cstate), ty(scr.sig), f64)),
+        (chain.actuator, (ty(prm.actuator), ty(scr.u), ty(scr.ua))),
+        (chain.disturbance, (ty(prm.disturbance), f64, ty(scr.d))),
+        (chain.forces, (ty(prm.plant), ty(scr.x), ty(scr.ua), ty(scr.d), ty(lp.ctrl), ty(lp.qfrc))),
+        (chain.step, (ty(lp.fn), ty(lp.m_addr), ty(lp.d_addr))),
+    ]
+
+
+def _importable(disp: Any) -> tuple[str, str] | None:
+    """(module, qualified name) under which another process imports this very dispatcher, else None."""
+    f = getattr(disp, "py_func", None)
+    mod, qual = getattr(f, "__module__", None), getattr(f, "__qualname__", "")
+    if not isinstance(mod, str) or mod == "__main__" or "<" in qual:
+        return None
+    obj: Any = sys.modules.get(mod)
+    for part in qual.split("."):
+        obj = getattr(obj, part, None)
+    return (mod, qual) if obj is disp else None
+
+
+def _jobs() -> int:
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    try:
+        return max(1, min(int(os.environ.get(JOBS_ENV, "2")), cores))
+    except ValueError:
+        return 1
+
+
+def precompile_stages(args: tuple) -> None:
+    """Compile the loop's stages before the loop, the controller's torque in a second process when there
+    is a core for it (its share of a chain's compile is the largest: 20-35 %), the rest here meanwhile.
+
+    Each stage lands in numba's disk cache (the child's too), where the loop's compile finds it; so this
+    only changes when, and in which process, a stage compiles, never its machine code. Best effort: a
+    stage another process cannot import (a closure, a script's), an unpicklable type, a failing child, or
+    a signature the loop does not use only means the loop compiles that stage itself, as before."""
+    try:
+        calls = [(d, sig) for d, sig in stage_signatures(args) if sig not in getattr(d, "overloads", {sig: 0})]
+    except Exception:  # noqa: BLE001 - numba internals or an unusual chain: the loop's compile does it all
+        return
+    seen: set[tuple[int, tuple]] = set()
+    calls = [c for c in calls if (id(c[0]), c[1]) not in seen and not seen.add((id(c[0]), c[1]))]  # type: ignore[func-returns-value]
+    child = None
+    torque = args[0].torque
+    where = _importable(torque)
+    if _jobs() > 1 and where is not None and len(calls) > 1:
+        mine = [c for c in calls if c[0] is torque]
+        if mine and cached_entry(torque, mine[0][1]) is None:
+            child = _start_child([(*where, sig) for _, sig in mine])
+            if child is not None:
+                calls = [c for c in calls if c[0] is not torque]
+    for d, sig in calls:
+        try:
+            if cached_entry(d, sig) is None:
+                d.compile(sig)
+        except Exception:  # noqa: BLE001 - the loop's compile meets the same stage and reports properly
+            pass
+    if child is not None:
+        try:
+            child.wait(timeout=600)
+        except subprocess.TimeoutExpired:
+            child.kill()
+
+
+def _start_child(jobs: list[tuple[str, str, tuple]]) -> subprocess.Popen | None:
+    try:
+        payload = pickle.dumps((list(sys.path), jobs))
+        child = subprocess.Popen(  # nosec B603 - this interpreter, this module, no shell
+            [sys.executable, "-m", __name__],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        assert child.stdin is not None  # nosec B101 - stdin=PIPE
+        child.stdin.write(payload)
+        child.stdin.close()
+        return child
+    except Exception:  # noqa: BLE001 - no child: this process compiles everything
+        return None
+
+
+def _child_main() -> int:
+    """``python -m fuzzy_mujoco.sim.kernel_load``: compile the (module, qualname, signature) list on stdin."""
+    path, jobs = pickle.loads(sys.stdin.buffer.read())  # nosec B301 - written by the parent process
+    sys.path[:] = path
+    from fuzzy_mujoco.jit import stabilise
+
+    for mod, qual, sig in jobs:
+        obj: Any = import_module(mod)
+        for part in qual.split("."):
+            obj = getattr(obj, part)
+        stabilise(obj).compile(sig)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_child_main())
