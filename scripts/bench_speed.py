@@ -15,10 +15,18 @@
 4. **Rerun**: the whole ``fuzzy-mujoco run paper/ex1_controller3`` command with ``--rerun save`` against
    ``--rerun off`` (alternated, median), and the peak memory of a run with ``--rerun save`` at
    ``--long`` times the steps against one of the default length (flat memory: about equal).
+5. **Sweeps** (:func:`fuzzy_mujoco.study.driver.run_sweep`, local processes, Example 1 with a payload
+   drawn per run so every run builds its own model): 24 and 240 runs of 20 s on 1 and 2 workers (the
+   speed-up and the efficiency), the per-run overhead (a sweep's wall time per run on 1 worker less the
+   stepping of one such run, timed in this process), and 1000 runs of 100 steps on 2 workers.
+
+Then a summary: every figure of issue 19 against its goal, also written between the
+``<!-- bench_speed:begin -->`` / ``<!-- bench_speed:end -->`` markers of ``--doc`` (docs/speed.md).
 
 Usage::
 
-    python scripts/bench_speed.py [--steps 200000] [--repeats 5] [--long 10] [--skip cold,rerun] [--out FILE]
+    python scripts/bench_speed.py [--steps 200000] [--repeats 5] [--long 10] [--skip cold,rerun,sweep]
+                                  [--out docs/bench_speed.txt] [--doc docs/speed.md]
 """
 
 from __future__ import annotations
@@ -38,6 +46,13 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 LINES: list[str] = []
+SUMMARY: list[tuple[str, str, str, bool]] = []  # (figure, measured, goal, met)
+
+
+def goal(figure: str, value: float, limit: float, fmt: str, at_least: bool = False) -> None:
+    """Record one figure of the summary (``fmt`` formats value and limit)."""
+    met = value >= limit if at_least else value <= limit
+    SUMMARY.append((figure, fmt.format(value), ("≥ " if at_least else "≤ ") + fmt.format(limit), met))
 
 
 def say(line: str = "") -> None:
@@ -70,8 +85,12 @@ def cold(tmp: Path, controllers: list[str]) -> None:
     for i, c in enumerate(controllers):
         wall, cpu, _ = child(fm_run("--set", f"controller.type={c}", "--out", str(tmp / f"cold{i}")), env)
         what = "first run after install (default: direct on arm)" if i == 0 else f"first run of controller {c}"
-        say(f"  {what:50s} wall {wall:6.1f} s   CPU {cpu:6.1f} s")
-    say(f"  ({load()}; the compile is single-threaded: CPU s is the idle-machine wall figure, less ~10 %)")
+        say(f"  {what:50s} wall {wall:6.1f} s   CPU {cpu:6.1f} s (with its compile child)")
+        if i == 0:
+            goal("first run after install, compile included (wall)", wall, 8.0, "{:.1f} s")
+        else:
+            goal(f"first run of controller {c} (wall)", wall, 5.0, "{:.1f} s")
+    say(f"  ({load()}; the torque stage compiles in a second process: wall < CPU on an idle 2-core machine)")
 
 
 def cached(tmp: Path, repeats: int) -> None:
@@ -93,6 +112,7 @@ def cached(tmp: Path, repeats: int) -> None:
     rw = statistics.median(walls["run"]) / statistics.median(walls["bare"])
     rc = statistics.median(cpus["run"]) / statistics.median(cpus["bare"])
     say(f"  cached run / bare import: wall {rw:.2f}x, CPU {rc:.2f}x (goal <= 1.3x; {load()})")
+    goal("cached default run / bare import (CPU)", rc, 1.3, "{:.2f}x")
 
 
 def floors(tmp: Path, steps: int, repeats: int) -> None:
@@ -148,6 +168,11 @@ def floors(tmp: Path, steps: int, repeats: int) -> None:
         rb = statistics.median(v[1] / b[1] for v, b in zip(vals, bare))
         say(f"  {name:32s} {med[0]:12.3f} {med[1]:12.3f} {r[0]:11.2f}x {r[1]:10.2f}x {rb:12.2f}x")
     say(f"  (goals: full <= 1.15x the compiled bare step and the C floor, off <= 1.05x; {load()})")
+    ratio = {n: statistics.median(v[1] / b[1] for v, b in zip(vals, bare)) for n, vals in rows.items()}
+    cfloor = {n: statistics.median(v[1] / f[1] for v, f in zip(vals, floor)) for n, vals in rows.items()}
+    goal("full series / bare compiled step (CPU)", ratio["fm.run, timeseries full"], 1.15, "{:.2f}x")
+    goal("timeseries off / bare compiled step (CPU)", ratio["fm.run, timeseries off"], 1.05, "{:.2f}x")
+    goal("whole run, full series / C floor (CPU)", cfloor["fm.run, timeseries full"], 1.15, "{:.2f}x")
 
 
 def rerun(tmp: Path, repeats: int, long: int) -> None:
@@ -162,6 +187,7 @@ def rerun(tmp: Path, repeats: int, long: int) -> None:
     say(
         f"  off {m_off:.2f} s, save {m_save:.2f} s (medians of {repeats}): save adds {100 * (m_save / m_off - 1):+.0f} % (goal <= 20 %)"
     )
+    goal("--rerun save / --rerun off, whole command (wall)", 100 * (m_save / m_off - 1), 20, "{:+.0f} %")
     rss = {}
     for n, dur in (("20 s", 20), (f"{20 * long} s", 20 * long)):
         out = tmp / f"rss{dur}"
@@ -172,6 +198,54 @@ def rerun(tmp: Path, repeats: int, long: int) -> None:
     a, b = rss.values()
     say(f"  peak RSS with --rerun save (simulating process): {' / '.join(f'{k} {v:.0f} MB' for k, v in rss.items())} "
         f"({b / a:.2f}x for {long}x the steps; flat = 1.0x; {load()})")  # fmt: skip
+
+
+def sweeps(tmp: Path) -> None:
+    """Section 5: the sweep figures (module docstring), through scripts/bench_sweep.py's helpers."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import bench_sweep as bs
+
+    import fuzzy_mujoco as fm
+
+    say(f"## 5. sweeps of Example 1 (local processes, a payload drawn per run; {load()})")
+    bs._time(bs._spec(2, 0.01), 2)  # the cache of the chain loaded, the workers' path warm
+    for i in range(2):  # the second: the loop already loaded in this process
+        res = fm.run("paper/ex1_controller1", ["output.timeseries=off"], out=tmp / f"sweep-one{i}")
+    kernel, kernel_cpu = (float(res.extra["timing"][k]) for k in ("kernel_s", "kernel_cpu_s"))
+    walls: dict[tuple[int, int], float] = {}
+    cpu1 = 0.0
+    for n in (24, 240):
+        for w in (1, 2):
+            walls[n, w], _ = bs._time(bs._spec(n, 20.0), w)
+            cpu1 = bs.CPU["last"] if (n, w) == (240, 1) else cpu1
+            say(f"  {n:4d} runs of 20 s on {w} worker{'s' if w > 1 else ' '}  wall {walls[n, w]:6.2f} s   "
+                f"{n / walls[n, w]:6.1f} runs/s ({load()})")  # fmt: skip
+    small, _ = bs._time(bs._spec(1000, 0.1), 2)
+    say(f"  1000 runs of 100 steps on 2 workers  wall {small:6.2f} s ({load()})")
+    over, over_cpu = 1e3 * (walls[240, 1] / 240 - kernel), 1e3 * (cpu1 / 240 - kernel_cpu)
+    say(f"  one 20 s run's stepping {1e3 * kernel:.1f} ms (CPU {1e3 * kernel_cpu:.1f} ms); a sweep's cost per run "
+        f"beyond it {over:.1f} ms wall, {over_cpu:.1f} ms CPU (1 worker)")  # fmt: skip
+    goal("24 runs of 20 s: 1 worker / 2 workers (wall)", walls[24, 1] / walls[24, 2], 1.7, "{:.2f}x", at_least=True)
+    goal("per-run overhead in a sweep (1 worker, CPU)", over_cpu, 5.0, "{:.1f} ms")
+    goal("1000 runs of 100 steps, 2 workers (wall)", small, 3.0, "{:.2f} s")
+    eff = walls[240, 1] / (2 * walls[240, 2])
+    goal("efficiency on 2 workers, 240 runs of 20 s", eff, 0.9, "{:.2f}", at_least=True)
+
+
+def summary(doc: Path | None) -> None:
+    say(f"## summary: issue 19's figures ({load()})")
+    rows = ["| figure | measured | goal | met |", "| --- | --- | --- | --- |"]
+    rows += [f"| {f} | {m} | {g} | {'yes' if ok else 'no'} |" for f, m, g, ok in SUMMARY]
+    for r in rows:
+        say("  " + r)
+    if doc is not None and doc.exists():
+        text = doc.read_text(encoding="utf-8")
+        begin, end = "<!-- bench_speed:begin -->", "<!-- bench_speed:end -->"
+        if begin in text and end in text:
+            head, _, rest = text.partition(begin)
+            _, _, tail = rest.partition(end)
+            stamp = f"`python scripts/bench_speed.py`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {load()}:"
+            doc.write_text(f"{head}{begin}\n{stamp}\n\n" + "\n".join(rows) + f"\n{end}{tail}", encoding="utf-8")
 
 
 RSS_CHILD = """
@@ -188,8 +262,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--long", type=int, default=10, help="steps factor of the long rerun memory run")
     ap.add_argument("--controllers", default="direct,indirect,nussbaum,smc")
-    ap.add_argument("--skip", default="", help="comma list of cold, cached, floor, rerun")
+    ap.add_argument("--skip", default="", help="comma list of cold, cached, floor, rerun, sweep")
     ap.add_argument("--out", type=Path, help="also write the figures to this file")
+    ap.add_argument("--doc", type=Path, help="write the summary table into this file's bench_speed markers")
     args = ap.parse_args(argv)
     skip = set(filter(None, args.skip.split(",")))
     say(f"# scripts/bench_speed.py {' '.join(argv or sys.argv[1:])}  ({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
@@ -204,6 +279,9 @@ def main(argv: list[str] | None = None) -> int:
             floors(tmp, args.steps, args.repeats)
         if "rerun" not in skip:
             rerun(tmp, args.repeats, args.long)
+        if "sweep" not in skip:
+            sweeps(tmp)
+        summary(args.doc)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     if args.out:

@@ -236,8 +236,9 @@ def compiled_loop(chain: Chain):
     of a stage's package changes (:class:`fuzzy_mujoco.jit.SourceKeyedCache`).
     """
     for f in chain:
-        if isinstance(f, Dispatcher):
-            stabilise(f)
+        if isinstance(f, Dispatcher) and not getattr(f, "_fm_stabilised", False):
+            stabilise(f)  # once per dispatcher: it walks the stage's callees (~1 ms a run in a sweep)
+            f._fm_stabilised = True  # type: ignore[attr-defined]
     key = "|".join(str(getattr(f, "_uuid", f)) for f in chain)
     loop = _LOOPS.get(key)
     if loop is None:

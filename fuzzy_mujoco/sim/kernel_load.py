@@ -24,17 +24,45 @@ from typing import Any, Callable
 from numba.core.compiler_lock import global_compiler_lock
 
 
+def _mentions_nrt(data: Any, depth: int = 0) -> bool:
+    """Whether a cache entry's payload names NRT's symbols: the machine code and the bitcode (bytes, in
+    nested tuples) hold every symbol the entry calls; the rest is its descriptor, signature and constants."""
+    if isinstance(data, (bytes, bytearray)):
+        return b"NRT_" in data
+    if isinstance(data, str):
+        return "NRT_" in data
+    if isinstance(data, (tuple, list)) and depth < 8:
+        return any(_mentions_nrt(x, depth + 1) for x in data)
+    if isinstance(data, dict) and depth < 8:
+        return any(_mentions_nrt(x, depth + 1) for x in data.values())
+    return False  # the descriptors, signature and environment (constants): code is in the bytes above
+
+
+def load_entry(cache: Any, sig: Any, target_context: Any) -> Any:
+    """numba's ``Cache._load_overload`` that initialises numba's runtime (NRT) only for an entry whose code
+    calls it: a chain's own code is compiled without reference counting (``_nrt=False``), and NRT's
+    initialisation compiles its atomic helpers with LLVM (~25 ms of a cached run). A plugin's stage
+    compiled with NRT names ``NRT_*`` symbols in its object code, and gets it as before."""
+    if not cache._enabled:
+        return None
+    data = cache._cache_file.load(cache._index_key(sig, target_context.codegen()))
+    if data is None:
+        return None
+    if _mentions_nrt(data):
+        from numba.core.runtime import rtsys
+
+        rtsys.initialize(target_context)
+    return cache._impl.rebuild(target_context, data)
+
+
 def _load_without_refresh(self: Any, sig: Any, target_context: Any) -> Any:
     """numba's ``Cache.load_overload`` without its ``target_context.refresh()`` (see the module docstring).
 
     A compile still refreshes the contexts itself (numba's ``CompilerBase.__init__``), so code compiled
-    later in the process is typed with every registry as before. numba's runtime (NRT: the reference
-    counting that cached code compiled without ``_nrt=False`` calls) is initialised as the refresh would."""
-    from numba.core.runtime import rtsys
-
-    rtsys.initialize(target_context)
+    later in the process is typed with every registry as before. numba's runtime (NRT) is initialised
+    for the entries that call it (:func:`load_entry`)."""
     with self._guard_against_spurious_io_errors():
-        return self._load_overload(sig, target_context)
+        return load_entry(self, sig, target_context)
     return None  # the guard swallowed an I/O error: numba compiles instead
 
 
@@ -71,10 +99,7 @@ def cached_entry(disp: Any, sig: tuple) -> Callable[..., Any] | None:
             have = disp.overloads.get(sig)
             if have is not None:
                 return have.entry_point
-            from numba.core.runtime import rtsys
-
-            rtsys.initialize(disp.targetctx)  # a plugin's stage compiled with numba's refcounts calls it
-            cres = disp._cache._load_overload(sig, disp.targetctx)  # not load_overload: no registry refresh
+            cres = load_entry(disp._cache, sig, disp.targetctx)  # no registry refresh, NRT only if called
             if cres is None:
                 return None
             disp._cache_hits[sig] += 1
