@@ -50,6 +50,7 @@ import functools
 import hashlib
 import os
 import sys
+import threading
 import types as pytypes
 from typing import Any, Callable, Iterable
 
@@ -90,7 +91,7 @@ def _njit(cache: bool = False, **options: Any) -> Callable[..., Any]:
     def deco(fn: Callable[..., Any], draws_from: Iterable[Any] = ()) -> Any:
         d = jit(fn)
         if cache:
-            d._cache = SourceKeyedCache(d.py_func, packages_of([d, *draws_from]))
+            d._cache = _LazySourceKeyedCache(d.py_func, packages_of([d, *draws_from]))
         return d
 
     return deco
@@ -193,6 +194,28 @@ class SourceKeyedCache(FunctionCache):
         self.packages = packages
         self._impl_class = functools.partial(_SourceKeyedImpl, packages=packages)  # type: ignore[assignment]
         super().__init__(py_func)
+
+
+class _LazySourceKeyedCache(SourceKeyedCache):
+    """A :class:`SourceKeyedCache` set up on first use: numba's set-up (finding and creating the cache
+    folder, stat-ing the source) costs ~0.5 ms per function, ~40 ms of every process that imports the
+    package's ~90 functions, most of which a run never loads or compiles."""
+
+    def __init__(self, py_func: Callable[..., Any], packages: tuple[str, ...]) -> None:
+        self.packages, self._fm_py_func = packages, py_func
+
+    def __getattr__(self, name: str) -> Any:  # only for attributes numba's __init__ sets: set them now
+        if name.startswith("__") or "_fm_py_func" not in self.__dict__:
+            raise AttributeError(name)
+        with _LAZY_LOCK:  # two threads' first uses: one sets it up
+            py_func = self.__dict__.get("_fm_py_func")
+            if py_func is not None:
+                SourceKeyedCache.__init__(self, py_func, self.packages)
+                del self.__dict__["_fm_py_func"]
+        return object.__getattribute__(self, name)
+
+
+_LAZY_LOCK = threading.Lock()
 
 
 def _rekey(d: Dispatcher) -> None:
