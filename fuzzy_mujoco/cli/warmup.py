@@ -85,8 +85,14 @@ def warm(
         for c in rest:
             done(warm_one(*c))
         return out
-    # spawn: a fresh interpreter per worker (no LLVM state forked from this process)
-    with ProcessPoolExecutor(max_workers=min(jobs, len(rest)), mp_context=get_context("spawn")) as pool:
+    # spawn: a fresh interpreter per worker (no LLVM state forked from this process); each compiles its
+    # chain in one process (the cores are the pool's: no second compile process per chain)
+    from fuzzy_mujoco.sim.kernel_load import JOBS_ENV
+
+    ctx = get_context("spawn")
+    with ProcessPoolExecutor(
+        max_workers=min(jobs, len(rest)), mp_context=ctx, initializer=os.environ.__setitem__, initargs=(JOBS_ENV, "1")
+    ) as pool:
         for row in pool.map(warm_one, *zip(*rest)):
             done(row)
     return out
