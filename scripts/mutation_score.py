@@ -40,28 +40,56 @@ sys.dont_write_bytecode = True  # a mutant of the same size in the same second m
 
 ROOT = Path(__file__).resolve().parents[1]
 T = "tests/"
-SHARED_SCALE = T + "test_chain.py::test_shared_scale_equals_dense_pi_law"
+SHARED_SCALE = T + "sim/test_chain.py::test_shared_scale_equals_dense_pi_law"
+# The hand-written anchors and the mutant-killing tests, by node id in the files of what they test
+ANCHORS = [T + "paper/test_adaptation_law.py::test_eq42_integrand_uses_abs_S_in_the_e_modification",
+           T + "paper/test_adaptation_law.py::test_remark3_theta_uses_abs_S_in_c",
+           T + "paper/test_shared_scale_pi.py::test_shared_scale_pi_step_by_hand_with_negative_S",
+           T + "sim/test_references.py::test_square_wave_phase_is_added_closed_form",
+           T + "sim/test_references.py::test_disturbance_stages_phase_is_added_closed_form",
+           T + "sim/test_references.py::test_sinusoid_disturbance_phase_closed_form",
+           T + "plants/test_arm.py::test_rk4_holds_u_constant_across_its_substeps",
+           T + "controllers/test_direct.py::test_controller1_torque_is_eq39_by_hand"]
+KILLS = [T + "paper/test_robust_terms.py",
+         T + "paper/test_fuzzy_basis.py::test_two_fuzzy_sets_are_a_valid_universe",
+         T + "paper/test_fuzzy_basis.py::test_many_sets_take_the_bisection_path_and_match_the_closed_form",
+         T + "paper/test_fuzzy_basis.py::test_too_wide_a_universe_says_how_to_fix_it",
+         T + "paper/test_shared_scale_pi.py::test_running_q_is_recomputed_exactly_every_RECOMPUTE_EVERY_updates",
+         T + "paper/test_nussbaum_functions.py::test_nussbaum_value_dispatches_every_code_to_its_function",
+         T + "controllers/test_indirect_nussbaum.py::test_controller3_on_the_arm_defaults_to_its_recommended_step",
+         T + "plants/test_arm.py::test_arm_plant_from_config_is_eq76_with_its_params",
+         T + "plants/test_academic.py::test_academic_F_accepts_any_shape_of_four_numbers",
+         T + "controllers/test_pd.py",
+         T + "controllers/test_direct.py::test_fuzzy_controller_positive_keys_refuse_zero",
+         T + "controllers/test_direct.py::test_fuzzy_controllers_default_to_a_1_ms_step",
+         T + "paper/test_decomposition.py::test_an_integer_matrix_decomposes_like_its_float_copy",
+         T + "paper/test_decomposition.py::test_zero_and_singular_matrices_cite_lemma_2",
+         T + "paper/test_decomposition.py::test_decomposition_errors_name_the_function",
+         T + "sim/test_actuators.py::test_clip_actuator_closed_form",
+         T + "sim/test_actuators.py::test_a_run_with_a_torque_limit_records_u_clipped_and_u_cmd"]
 # Fast subsets: under NUMBA_DISABLE_JIT a closed-loop run is ~100x slower, so the long convergence runs
 # (test_controller3_converges_on_example1, ..._finds_the_reversed_direction: 35 s and 18 s) are left out.
-NOT_SLOW = ["-k", "not converges_on_example1 and not finds_the_reversed_direction"]
-CONTROLLER_TESTS = [T + "test_controllers_indirect_nussbaum.py", T + "test_tracking.py",
-                    T + "test_anchors.py::test_controller1_torque_is_eq39_by_hand", T + "test_mutation_kills.py",
+# (test_table1_choices_3_and_4_are_told_apart_by_a_run, a closed-loop run, came into the controllers' file from
+# the planted-bug tests, which were in no subset: left out so the subsets stay what they were)
+NOT_SLOW = ["-k", "not converges_on_example1 and not finds_the_reversed_direction and not told_apart_by_a_run"]
+CONTROLLER_TESTS = [T + "controllers/test_indirect_nussbaum.py", T + "paper/test_filtered_error.py",
+                    T + "controllers/test_direct.py::test_controller1_torque_is_eq39_by_hand", *KILLS,
                     *NOT_SLOW]
-PLANT_TESTS = [T + "test_plant.py", T + "test_academic.py", T + "test_anchors.py", T + "test_mutation_kills.py"]
-CHAIN_TESTS = [T + "test_chain.py::test_divergence_messages_agree_with_the_record",
-               T + "test_chain.py::test_nussbaum_divergence_messages_follow_from_N3",
-               T + "test_chain.py::test_the_controller_object_holds_the_final_adaptive_state",
-               T + "test_mutation_kills.py::test_clip_actuator_closed_form",
-               T + "test_mutation_kills.py::test_a_run_with_a_torque_limit_records_u_clipped_and_u_cmd",
-               T + "test_controllers_indirect_nussbaum.py", T + "test_tracking.py", *NOT_SLOW]
+PLANT_TESTS = [T + "plants/test_arm.py", T + "plants/test_academic.py", *ANCHORS, *KILLS]
+CHAIN_TESTS = [T + "sim/test_chain.py::test_divergence_messages_agree_with_the_record",
+               T + "sim/test_chain.py::test_nussbaum_divergence_messages_follow_from_N3",
+               T + "sim/test_chain.py::test_the_controller_object_holds_the_final_adaptive_state",
+               T + "sim/test_actuators.py::test_clip_actuator_closed_form",
+               T + "sim/test_actuators.py::test_a_run_with_a_torque_limit_records_u_clipped_and_u_cmd",
+               T + "controllers/test_indirect_nussbaum.py", T + "paper/test_filtered_error.py", *NOT_SLOW]
 
 MODULES: dict[str, list[str]] = {
     # the paper's maths (goal >= 90%)
-    "paper/fuzzy_basis.py": [T + "test_fuzzy.py", T + "test_mutation_kills.py", SHARED_SCALE],
-    "paper/adaptation_law.py": [T + "test_adaptation.py", T + "test_anchors.py", T + "test_mutation_kills.py", SHARED_SCALE],
-    "paper/robust_terms.py": [T + "test_adaptation.py", T + "test_mutation_kills.py"],
-    "paper/nussbaum_functions.py": [T + "test_nussbaum.py", T + "test_mutation_kills.py"],
-    "paper/decomposition.py": [T + "test_decomposition.py", T + "test_mutation_kills.py"],
+    "paper/fuzzy_basis.py": [T + "paper/test_fuzzy_basis.py", *KILLS, SHARED_SCALE],
+    "paper/adaptation_law.py": [T + "paper/test_adaptation_law.py", *ANCHORS, *KILLS, SHARED_SCALE],
+    "paper/robust_terms.py": [T + "paper/test_adaptation_law.py", *KILLS],
+    "paper/nussbaum_functions.py": [T + "paper/test_nussbaum_functions.py", *KILLS],
+    "paper/decomposition.py": [T + "paper/test_decomposition.py", *KILLS],
     # the controllers, the plants, the chain (goal >= 80% overall)
     "controllers/fuzzy_terms.py": CONTROLLER_TESTS,
     "controllers/direct.py": CONTROLLER_TESTS,
@@ -146,6 +174,10 @@ def _run_child(shadow: Path, tests: list[str], timeout: float) -> tuple[str, flo
             sys.path.insert(0, str(shadow))
             os.environ["PYTHONPATH"] = str(shadow)
             import pytest
+
+            # imported now, from the shadow: pytest puts the repository first on sys.path when it imports the
+            # tests package (tests/__init__.py), and the checkout's fuzzy_mujoco must not win there
+            import fuzzy_mujoco  # noqa: F401
 
             code = pytest.main(["-x", "-q", "-p", "no:cacheprovider", "-p", "no:randomly", "-n", "0", f"--rootdir={ROOT}",
                                 "-c", str(ROOT / "pyproject.toml"), "-o", "addopts=",

@@ -1,7 +1,7 @@
 """Record the golden series of the six Section 5 experiments (run once, on the commit to hold to).
 
 The fixtures in ``tests/golden/`` were written by this script on main at commit 5dba8a1, before the
-restructuring of the package; ``tests/test_golden.py`` holds every later commit to them (1e-9 relative).
+restructuring of the package; ``tests/paper/test_golden.py`` holds every later commit to them (1e-9 relative).
 Re-record only when a change of the results is intended, and say why in the commit.
 
     python scripts/record_golden.py [--out tests/golden] [--metrics-only]

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 
@@ -21,6 +20,8 @@ from fuzzy_mujoco.config.loader import load_config
 from fuzzy_mujoco.controllers import controller as registry
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, PluginError
 from fuzzy_mujoco.sim.engine import run
+from tests.support.cli import child_env
+from tests.support.cli import cli as fm_cli
 
 FIXTURE = Path(__file__).resolve().parent / "plugin_fixtures" / "fm_broken.py"
 ENTRY_POINTS = {
@@ -66,9 +67,8 @@ def cfg(name, *sets, duration=0.2):
 
 
 def cli(root, *args):
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(root), *sys.path]))
-    return subprocess.run([sys.executable, "-m", "fuzzy_mujoco", *args], capture_output=True, text=True, env=env,
-                          timeout=300)
+    env = child_env(root)
+    return fm_cli(*args, env=env, timeout=300)
 
 
 def one_line_exit_2(proc, *words):

@@ -13,8 +13,8 @@ switched off only where switching it off cannot change the physics, i.e. where t
 for it to do (no colliding geom pair for ``contact``; no limit, friction loss, equality or possible
 contact for ``constraint``, and no event that writes a friction loss later). Otherwise the declaration
 is ignored for that stage and the step is MuJoCo's full one. With nothing to do the skipped stages
-contribute exactly zero, so the series are bit-identical (``tests/test_golden.py``,
-``tests/test_mj_stages.py``).
+contribute exactly zero, so the series are bit-identical (``tests/paper/test_golden.py``,
+``tests/sim/test_mj_stages.py``).
 """
 
 from __future__ import annotations

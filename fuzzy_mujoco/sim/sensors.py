@@ -21,7 +21,7 @@ eq. 1 for r_i = 2: ``x = [y_1, ẏ_1, ..., y_p, ẏ_p]``):
   gives ``v_k = res·(β/T)·(1 − β)^(k−1)``: its area is ``res`` exactly and its energy
   ``Σ v_k² T = (res² ω_c / 2)·tanh(a/2)/(a/2)`` with a = ω_c T (:func:`count_energy`), which moves by less
   than 3.3 % for a ≤ 0.63 (f_c T ≤ 0.1), whereas the raw difference's ``res²/T`` scales with 1/T
-  (tests/test_benchmark_conditions.py).
+  (tests/study/test_conditions.py).
 
 Each noise draw is ``normal(seed, STREAM_SENSOR + j, k)`` for state entry j at call k, which is the
 physics step index when the chain calls the stage once per step (:mod:`fuzzy_mujoco.sim.rng`). So the
