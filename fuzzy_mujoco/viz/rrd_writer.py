@@ -153,7 +153,11 @@ def _main() -> int:
 
 if __name__ == "__main__":
     try:
-        sys.exit(_main())
+        code = _main()
     except Exception as exc:  # one line for the parent's error message
         print(f"{exc.__class__.__name__}: {exc}", file=sys.stderr)
         sys.exit(1)
+    from fuzzy_mujoco.process_exit import quick_exit
+
+    quick_exit(code)  # the recording is closed: the parent need not wait for the teardown (~0.3 s)
+    sys.exit(code)
