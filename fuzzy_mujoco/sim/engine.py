@@ -182,13 +182,7 @@ def _choose(cfg: Mapping[str, Any], exp: Experiment, engine: str | None, notice:
 def _entry_point(disp: Any, args: tuple) -> Callable[..., Any]:
     """The compiled function behind ``disp`` for these arguments: calling it skips numba's typing of the
     ~70 arrays in the named tuples (about 100 µs a call, i.e. 0.05 µs a step at 2000-step chunks)."""
-    try:
-        if len(disp.overloads) == 1:
-            return next(iter(disp.overloads.values())).entry_point
-        sig = tuple(disp.typeof_pyval(a) for a in args)
-        return disp.overloads[sig].entry_point
-    except Exception:  # noqa: BLE001 - numba internals: the dispatcher itself works the same, only slower
-        return disp
+    return kernel_load.entry_point(disp, args)
 
 
 def _message(rc: int, info: int, asm: Assembled, exp: Experiment, dt: float, bound: float, last_t: float) -> str:

@@ -84,6 +84,49 @@ def install() -> bool:
 install()
 
 
+def _fingerprint(x: Any) -> Any:
+    """What numba's ``typeof`` of ``x`` depends on, for the kinds a chain's arguments are made of (named
+    tuples of arrays, dispatchers, Python scalars); TypeError for anything else."""
+    t = type(x)
+    if t is np.ndarray:
+        f = x.flags
+        return (x.dtype, x.ndim, f.c_contiguous, f.f_contiguous, f.writeable, f.aligned)
+    if isinstance(x, tuple):
+        return (t, tuple(_fingerprint(e) for e in x))
+    if t is float or t is bool or (t is int and -(2**63) <= x < 2**63):
+        return t
+    if isinstance(x, Dispatcher):
+        return id(x)
+    raise TypeError(t)
+
+
+_ENTRIES: dict[tuple, tuple[Any, Callable[..., Any]]] = {}
+
+
+def entry_point(disp: Any, args: tuple) -> Callable[..., Any]:
+    """The machine code of ``disp`` for arguments of these types (an overload it already has), else ``disp``.
+
+    numba's ``typeof`` of a chain's ~70 arrays costs ~0.5 ms; a sweep worker asks once per run, so the
+    answer is kept per dispatcher and :func:`_fingerprint` of the arguments (~5x cheaper to compute)."""
+    try:
+        key = (id(disp), _fingerprint(args))
+        hit = _ENTRIES.get(key)
+        if hit is not None and hit[0] is disp:
+            return hit[1]
+    except TypeError:
+        key = None
+    try:
+        if len(disp.overloads) == 1:
+            entry = next(iter(disp.overloads.values())).entry_point
+        else:
+            entry = disp.overloads[tuple(disp.typeof_pyval(a) for a in args)].entry_point
+    except Exception:  # noqa: BLE001 - numba internals: the dispatcher itself works the same, only slower
+        return disp
+    if key is not None:
+        _ENTRIES[key] = (disp, entry)
+    return entry
+
+
 def signature(disp: Any, args: tuple) -> tuple | None:
     """numba's argument types of ``disp(*args)`` (None if numba's internals are not as expected)."""
     try:

@@ -1,0 +1,50 @@
+"""The machine code a run steps with is the overload numba's own typing picks, also when
+fuzzy_mujoco.sim.kernel_load.entry_point answers from its memo (a sweep asks once per run)."""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from fuzzy_mujoco.sim import kernel_load
+
+Pair = namedtuple("Pair", "a b")
+
+
+@njit
+def total(p, k):
+    return p.a.sum() + p.b.sum() + k
+
+
+def _pairs():
+    ro = np.arange(3.0)
+    ro.setflags(write=False)
+    f_order = np.asfortranarray(np.ones((2, 2)))[:, :1]  # neither C nor F contiguous: layout 'A'
+    return {
+        "plain": (Pair(np.arange(3.0), np.zeros(2)), 1),
+        "readonly": (Pair(ro, np.zeros(2)), 1),
+        "int32": (Pair(np.arange(3, dtype=np.int32), np.zeros(2)), 1),
+        "strided": (Pair(np.arange(6.0)[::2], np.zeros(2)), 1),
+        "2d A": (Pair(f_order, np.zeros(2)), 1),
+        "float k": (Pair(np.arange(3.0), np.zeros(2)), 1.0),
+    }
+
+
+def test_entry_point_is_numbas_choice_memo_or_not():
+    cases = _pairs()
+    for args in cases.values():
+        total(*args)  # one overload per kind of argument
+    assert len(total.overloads) == len(cases)
+    for _ in range(2):  # the first round fills the memo, the second answers from it
+        for name, args in cases.items():
+            sig = tuple(total.typeof_pyval(a) for a in args)
+            assert kernel_load.entry_point(total, args) is total.overloads[sig].entry_point, name
+
+
+def test_an_argument_numba_types_by_value_skips_the_memo():
+    args = (Pair(np.arange(3.0), np.zeros(2)), np.float32(1.0))  # a numpy scalar: not fingerprinted
+    total(*args)
+    sig = tuple(total.typeof_pyval(a) for a in args)
+    assert kernel_load.entry_point(total, args) is total.overloads[sig].entry_point
