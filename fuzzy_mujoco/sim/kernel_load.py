@@ -21,7 +21,9 @@ import time
 from importlib import import_module
 from typing import Any, Callable
 
+import numpy as np
 from numba.core.compiler_lock import global_compiler_lock
+from numba.core.dispatcher import Dispatcher
 
 
 def _mentions_nrt(data: Any, depth: int = 0) -> bool:
