@@ -90,6 +90,11 @@ def cold(tmp: Path, controllers: list[str]) -> None:
             goal("first run after install, compile included (wall)", wall, 8.0, "{:.1f} s")
         else:
             goal(f"first run of controller {c} (wall)", wall, 5.0, "{:.1f} s")
+    env1 = {**os.environ, "NUMBA_CACHE_DIR": str(tmp / "nb-cold-1"), "FUZZY_MUJOCO_COMPILE_JOBS": "1"}
+    wall, cpu, _ = child(fm_run("--out", str(tmp / "cold-one-process")), env1)
+    say(
+        f"  {'the same first run, compiled in one process':50s} wall {wall:6.1f} s   CPU {cpu:6.1f} s (FUZZY_MUJOCO_COMPILE_JOBS=1)"
+    )
     say(f"  ({load()}; the torque stage compiles in a second process: wall < CPU on an idle 2-core machine)")
 
 
