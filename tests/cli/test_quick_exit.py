@@ -40,9 +40,14 @@ def test_quick_exit_passes_an_error_code(tmp_path):
 
 
 def test_quick_exit_leaves_a_live_thread_to_python(tmp_path):
+    # the thread ends only once the main thread has printed after main(): if quick_exit ended the process
+    # while the thread was alive, "main returned" would never be printed
+    go = tmp_path / "go"
     body = (
-        "t = threading.Thread(target=lambda: (time.sleep(3), print('thread done'))); t.start(); "
-        "print('main returned', main(['configs']))"
+        f"go = pathlib.Path({str(go)!r}); "
+        "t = threading.Thread(target=lambda: ([time.sleep(0.05) for _ in range(1200) if not go.exists()], "
+        "print('thread done'))); t.start(); "
+        "print('main returned', main(['configs'])); go.write_text('go')"
     )
     res = _script(tmp_path, body)
     assert res.returncode == 0, res.stderr
