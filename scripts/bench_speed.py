@@ -81,7 +81,7 @@ def fm_run(*args: str) -> list[str]:
 
 def cold(tmp: Path, controllers: list[str]) -> None:
     say(f"## 1. cold start (empty NUMBA_CACHE_DIR; {load()})")
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp / "nb-cold")}
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp / "nb-cold"), "FUZZY_MUJOCO_COMPILE_JOBS": "2"}
     for i, c in enumerate(controllers):
         wall, cpu, _ = child(fm_run("--set", f"controller.type={c}", "--out", str(tmp / f"cold{i}")), env)
         what = "first run after install (default: direct on arm)" if i == 0 else f"first run of controller {c}"

@@ -251,12 +251,21 @@ def _importable(disp: Any) -> tuple[str, str] | None:
 
 
 def _jobs() -> int:
+    """Processes for a compile: ``FUZZY_MUJOCO_COMPILE_JOBS`` if set, else 2 when a core is free (the
+    1-minute load average below the cores less one half: on a busy machine a second process only adds
+    its start-up and the helpers both processes compile), never more than the cores."""
     try:
         cores = len(os.sched_getaffinity(0))
     except (AttributeError, OSError):
         cores = os.cpu_count() or 1
+    asked = os.environ.get(JOBS_ENV)
+    if asked is None:
+        try:
+            return 2 if cores >= 2 and os.getloadavg()[0] < cores - 0.5 else 1
+        except OSError:
+            return 1
     try:
-        return max(1, min(int(os.environ.get(JOBS_ENV, "2")), cores))
+        return max(1, min(int(asked), cores))
     except ValueError:
         return 1
 
