@@ -8,8 +8,6 @@ import re
 from collections import Counter
 from pathlib import Path
 
-import pytest
-
 from fuzzy_mujoco import _layout
 
 PKG = Path(__file__).resolve().parents[1] / "fuzzy_mujoco"
@@ -62,7 +60,7 @@ def test_relative_imports_resolve(tmp_path):
     assert _layout.graph(pkg).edges["sim.b"] == {"sim.a", "errors"}
 
 
-LONG_MODULES = {"cli.main": 436, "paper.fuzzy_basis": 435, "sim.engine": 404}
+LONG_MODULES = {"sim.engine": 404}
 """Modules over 400 lines at this commit (issue 18's limit), with their length: none may grow, none may join."""
 WIDE_FUNCTIONS = {"study.benchmark_suite.benchmark": 12, "study.driver.run_sweep": 11, "viz.rerun_log.__init__": 12}
 """Functions over 10 parameters at this commit, with their count: none may widen, none may join."""
