@@ -62,7 +62,7 @@ def test_relative_imports_resolve(tmp_path):
 
 LONG_MODULES = {"sim.engine": 404}
 """Modules over 400 lines at this commit (issue 18's limit), with their length: none may grow, none may join."""
-WIDE_FUNCTIONS = {"study.benchmark_suite.benchmark": 12, "study.driver.run_sweep": 11, "viz.rerun_log.__init__": 12}
+WIDE_FUNCTIONS = {"viz.rerun_log.__init__": 12}
 """Functions over 10 parameters at this commit, with their count: none may widen, none may join."""
 
 

@@ -25,12 +25,13 @@ import json
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Unpack
 
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
 from fuzzy_mujoco.io.safe_write import atomic_write_bytes
 from fuzzy_mujoco.study.benchmark_margins import Margin, decided, next_value, record
 from fuzzy_mujoco.study.conditions import Library, load_library, run_config
+from fuzzy_mujoco.study.execution import Execution, ExecutionOptions
 
 DEFAULT_CACHE = Path("sweeps") / "benchmark-cache"
 
@@ -164,14 +165,8 @@ def run_batch(lib: Library, jobs: list[dict[str, Any]], folder: Path, opts: Mapp
         "bases": bases,
         "grid": {"zip": {"base": names, "sim.seed": [bases[n]["sim"]["seed"] for n in names]}},
     }
-    outcome = run_sweep(
-        spec,
-        out=folder,
-        workers=opts.get("workers"),
-        backend=opts.get("backend", "local"),
-        ray_address=opts.get("ray_address"),
-        progress=bool(opts.get("progress")),
-    )
+    where: Execution = opts.get("execution") or Execution()
+    outcome = run_sweep(spec, out=folder, progress=bool(opts.get("progress")), **where.options())
     if outcome.interrupted:
         raise FuzzyMujocoError(f"benchmark stopped; the finished runs are in {outcome.folder}")
     _, rows = read_rows(outcome.folder / "results.csv")
@@ -247,12 +242,10 @@ def benchmark(
     library: str | Path | None = None,
     cache: str | Path | None = DEFAULT_CACHE,
     builtins: bool = True,
-    workers: int | None = None,
-    backend: str = "local",
-    ray_address: str | None = None,
     progress: bool = False,
     figures: bool = True,
     log: Any = None,
+    **execution: Unpack[ExecutionOptions],
 ) -> Any:
     """Run (or reuse) the benchmark for the built-ins and ``controllers``; write the report folder ``out``.
 
@@ -270,8 +263,15 @@ def benchmark(
         Where controllers' results are kept by key (None: no cache).
     builtins
         False: score only ``controllers``.
-    workers, backend, ray_address, progress
-        As :func:`fuzzy_mujoco.study.driver.run_sweep`.
+    progress
+        Draw each sweep's progress bar on stderr.
+    figures
+        Draw the report's figures (the ``plot`` extra).
+    log
+        Called with one line per stage (``suite: ...``, ``margins, round k: ...``); default: silent.
+    **execution
+        ``workers``, ``backend``, ``ray_address``, ``local_mode``: where the runs go, as for
+        :func:`fuzzy_mujoco.study.driver.run_sweep` (:class:`~fuzzy_mujoco.study.execution.Execution`).
 
     Returns
     -------
@@ -281,6 +281,7 @@ def benchmark(
     from fuzzy_mujoco.study.benchmark_figures import write_report
     from fuzzy_mujoco.study.benchmark_report import BenchmarkReport
 
+    where = Execution.of(execution, "benchmark")
     log = log or (lambda text: None)
     t0 = time.perf_counter()
     lib = load_library(library)
@@ -298,7 +299,7 @@ def benchmark(
         if hit is not None:
             results[e["name"]] = dict(hit, cached=True)
     todo = [e for e in ents if e["name"] not in results]
-    opts = {"workers": workers, "backend": backend, "ray_address": ray_address, "progress": progress}
+    opts = {"execution": where, "progress": progress}
     sweeps = folder / "sweeps"
     if todo:
         log(f"suite: {len(todo)} controller(s) × {len(lib.conditions)} conditions × {lib.n_seeds} seeds")

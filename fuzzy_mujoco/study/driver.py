@@ -18,20 +18,19 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Unpack
 
 import yaml
 
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
 from fuzzy_mujoco.io.safe_write import atomic_write_bytes
 from fuzzy_mujoco.study import backends
+from fuzzy_mujoco.study.execution import BACKENDS, Execution, ExecutionOptions
 from fuzzy_mujoco.study.expand import Plan
 from fuzzy_mujoco.study.pool import Work
 from fuzzy_mujoco.study.results import CSV_NAME, SPEC_NAME, ResultsTable, load_sweep, read_table
 from fuzzy_mujoco.study.spec import MAX_STORED_BYTES, Spec, check_spec, read_spec, set_spec_key
 from fuzzy_mujoco.study.worker import Context, Runner
-
-BACKENDS = ("local", "ray")
 
 
 @dataclass
@@ -218,16 +217,16 @@ def run_sweep(
     *,
     sets: tuple[str, ...] | list[str] = (),
     out: str | Path | None = None,
-    workers: int | None = None,
-    backend: str = "local",
-    ray_address: str | None = None,
     resume: str | Path | None = None,
     progress: bool = False,
     runner: type[Runner] = Runner,
-    local_mode: str | None = None,
     notice: Callable[[str], None] | None = None,
+    **execution: Unpack[ExecutionOptions],
 ) -> Outcome:
     """Run a sweep (see the module docstring) and return its :class:`Outcome`.
+
+    ``execution`` is where the runs go: ``workers``, ``backend`` (``local`` | ``ray``), ``ray_address``,
+    ``local_mode`` (``process`` | ``thread``), checked as an :class:`~fuzzy_mujoco.study.execution.Execution`.
 
     Raises
     ------
@@ -235,14 +234,12 @@ def run_sweep(
         A bad spec, a bad run (naming it and the key), a bad option, an unreachable Ray address; raised
         before anything is written. A run whose worker dies is a ``failed`` row, never an exception.
     """
-    if backend not in BACKENDS:
-        raise FuzzyMujocoError(f"--backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
-    if workers is not None and (not isinstance(workers, int) or workers < 1):
-        raise FuzzyMujocoError(f"--workers: expected an integer >= 1, got {workers!r}")
+    where = Execution.of(execution, "run_sweep")
+    backend, ray_address, local_mode = where.backend, where.ray_address, where.local_mode
     if backend == "ray" and ray_address:
         backends.check_reachable(ray_address)  # first: an address where nothing listens fails in a second
     checked, plan, folder = _prepare(spec, sets, resume)
-    workers = workers or backends.default_workers()
+    workers = where.workers or backends.default_workers()
     stop = threading.Event()
     old = _install_stop(stop)
     started = False
@@ -305,7 +302,7 @@ def sweep(spec: str | Path | Mapping[str, Any] | None = None, **kwargs: Any) -> 
         A spec YAML path or mapping (see :mod:`fuzzy_mujoco.study.spec`); None with ``resume=DIR``.
     **kwargs
         As :func:`run_sweep`: ``sets``, ``out``, ``workers``, ``backend`` (``local`` | ``ray``),
-        ``ray_address``, ``resume``, ``progress``, ``runner``, ``notice`` (called with the one-line notice
+        ``ray_address``, ``local_mode``, ``resume``, ``progress``, ``runner``, ``notice`` (called with the one-line notice
         of a damaged ``results.csv`` met by ``resume``; default: a :class:`UserWarning`).
     """
     outcome = run_sweep(spec, **kwargs)
@@ -315,4 +312,4 @@ def sweep(spec: str | Path | Mapping[str, Any] | None = None, **kwargs: Any) -> 
         return read_table(outcome.folder)
 
 
-__all__ = ["ConfigError", "Outcome", "load_spec", "run_sweep", "sweep"]
+__all__ = ["BACKENDS", "ConfigError", "Outcome", "load_spec", "run_sweep", "sweep"]
