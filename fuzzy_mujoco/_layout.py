@@ -17,7 +17,7 @@ from pathlib import Path
 PKG = Path(__file__).resolve().parent
 
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("errors", "keys", "jit", "cfuncs", "plugin_origin", "_layout"),
+    ("errors", "keys", "jit", "cfuncs", "plugin_origin", "registry", "_layout"),
     ("paper",),
     ("io",),
     ("plants", "controllers"),
@@ -118,7 +118,8 @@ def _resolve(node: ast.ImportFrom, here: str, is_pkg: bool) -> str | None:
 
 
 def imports_of(path: Path, here: str, mods: dict[str, Path]) -> set[str]:
-    """Modules of the package that ``path`` imports anywhere (functions included; TYPE_CHECKING blocks not)."""
+    """Modules of the package that ``path`` imports anywhere (functions included; TYPE_CHECKING blocks not),
+    by an import statement or by name (:data:`BY_NAME`)."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
     skip: set[int] = set()
     for node in ast.walk(tree):
@@ -136,10 +137,27 @@ def imports_of(path: Path, here: str, mods: dict[str, Path]) -> set[str]:
             base = _resolve(node, here, is_pkg)
             if base is not None:
                 names = [base] + [f"{base}.{a.name}" if base else a.name for a in node.names]
+        elif isinstance(node, ast.Call) and _call_name(node) in BY_NAME:
+            names = [
+                a.value[len(PKG.name) + 1 :]
+                for a in node.args
+                if isinstance(a, ast.Constant) and isinstance(a.value, str) and a.value.startswith(PKG.name + ".")
+            ]
         for n in names:
             if n in mods:
                 found.add(n)
     return found
+
+
+BY_NAME = ("import_module", "Registry")
+"""Calls whose string arguments import a module by name: ``importlib.import_module("fuzzy_mujoco.x")`` and a
+:class:`~fuzzy_mujoco.registry.Registry`'s built-ins module. They count as imports (the registry's own cycle
+would otherwise hide in a string); a name computed at run time cannot be seen and is not counted."""
+
+
+def _call_name(node: ast.Call) -> str:
+    f = node.func
+    return f.attr if isinstance(f, ast.Attribute) else (f.id if isinstance(f, ast.Name) else "")
 
 
 def graph(pkg: Path = PKG) -> Graph:

@@ -150,8 +150,8 @@ def test_catalog_lists_the_packaged_experiments_from_their_files():
     fig = {c.name: c.figure for c in infos}
     assert fig["paper/ex1_controller3"] == "Example 1, Section 5.1(c), Fig. 4"
     assert fig["paper/ex2_controller1"] == "Example 2, Section 5.2(a), Fig. 5"
-    assert {"direct", "indirect", "nussbaum", "pd"} <= set(fm.controllers())
-    assert {"arm", "academic"} <= set(fm.plants())
+    assert {"direct", "indirect", "nussbaum", "pd"} <= {c.name for c in fm.list_controllers()}
+    assert {"arm", "academic"} <= {p.name for p in fm.list_plants()}
 
 
 def test_public_names_are_exported_and_typed():

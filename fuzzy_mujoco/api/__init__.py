@@ -16,13 +16,14 @@ from pathlib import Path
 from fuzzy_mujoco.api import configs as _configs
 from fuzzy_mujoco.api import running as _running
 from fuzzy_mujoco.api import sweeping as _sweeping
-from fuzzy_mujoco.api.catalog import ConfigInfo, controllers, list_configs, plants
+from fuzzy_mujoco.api.catalog import ConfigInfo, list_configs, list_controllers, list_plants
 from fuzzy_mujoco.api.configs import ConfigLike, OverridesLike, list_studies
 from fuzzy_mujoco.api.running import RerunOptions
 from fuzzy_mujoco.api.sweeping import SweepResult
 from fuzzy_mujoco.api.words import speaks_api
 from fuzzy_mujoco.config.loader import ConfigWarning
 from fuzzy_mujoco.io.result import RunResult
+from fuzzy_mujoco.registry import PluginRecord
 from fuzzy_mujoco.viz.viewer import UnsuitableEnvironment
 
 # errors raised through these speak the API's words (overrides=, out=), not the CLI's (--set, --out)
@@ -74,16 +75,19 @@ __all__ = [
     "ConfigLike",
     "ConfigWarning",
     "OverridesLike",
+    "PluginRecord",
     "RerunOptions",
     "RunResult",
     "SweepResult",
     "UnsuitableEnvironment",
-    "controllers",
     "list_configs",
+    "list_controllers",
+    "list_plants",
     "list_studies",
     "load_config",
     "load_run",
-    "plants",
     "run",
     "sweep",
 ]
+"""This module's share of the public names; :data:`fuzzy_mujoco.PUBLIC` is the list (a test holds the two
+together)."""

@@ -1,15 +1,18 @@
-"""What the package ships and knows: packaged experiments, controllers, plants, and config lookup by name."""
+"""What the package ships and knows: packaged experiments, controllers, plants, and config lookup by name.
+
+``fm.list_controllers()`` and ``fm.list_plants()`` return :class:`~fuzzy_mujoco.registry.PluginRecord` s, read
+from the one registry of each kind (:mod:`fuzzy_mujoco.registry`).
+"""
 
 from __future__ import annotations
 
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import yaml
 
-from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, PluginError
+from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.plugin_origin import (  # noqa: F401  (re-exported: the API's names for them)
     GROUPS,
     PluginOrigin,
@@ -20,6 +23,7 @@ from fuzzy_mujoco.plugin_origin import (  # noqa: F401  (re-exported: the API's 
     note_origin,
     origin_of,
 )
+from fuzzy_mujoco.registry import PluginRecord
 
 CONFIGS_DIR = Path(__file__).resolve().parent.parent / "configs"
 MAX_CATALOG_BYTES = 1_000_000  # a packaged experiment is a few kB
@@ -124,60 +128,28 @@ def config_source(name: str | Path) -> Path:
     )
 
 
-def controllers() -> list[str]:
-    """Names accepted by ``controller.type``: the built-ins and installed plugins."""
-    from fuzzy_mujoco.controllers import available_controllers
+def list_controllers() -> list[PluginRecord]:
+    """Every ``controller.type``: built-ins, classes registered in code and installed entry points.
 
-    return list(available_controllers())
+    Returns
+    -------
+    list of PluginRecord
+        In name order; each with its origin and package, the config keys it declares, the first line of
+        its docstring, and whether it loads (``problem`` says why not: a plugin's fault is listed, not raised).
+    """
+    from fuzzy_mujoco.controllers.controller import CONTROLLERS
 
-
-def plants() -> list[str]:
-    """Names accepted by ``plant.type``."""
-    from fuzzy_mujoco.plants import plant as registry
-
-    lister: Any = getattr(registry, "available_plants", None)
-    if callable(lister):
-        return list(lister())
-    return sorted(getattr(registry, "_PLANTS", {}))
+    return CONTROLLERS.records()
 
 
-# ---- plugins: their origins, loading and blame live in fuzzy_mujoco.plugin_origin (re-exported here) ----
+def list_plants() -> list[PluginRecord]:
+    """Every ``plant.type``, as :func:`list_controllers` lists the controllers."""
+    from fuzzy_mujoco.plants.plant import PLANTS
+
+    return PLANTS.records()
 
 
-@dataclass(frozen=True)
-class PluginStatus:
-    """One line of ``fuzzy-mujoco controllers``: a name and, for an entry point that does not load, why."""
-
-    name: str
-    origin: PluginOrigin
-    problem: str = ""
-
-    def line(self) -> str:
-        """``name`` or ``name  (does not load: ...)``, with the package for a plugin."""
-        pkg = f"  [{self.origin.package}]" if self.origin.package and self.origin.package != "fuzzy-mujoco" else ""
-        return f"{self.name}{pkg}" + (f"  (does not load: {self.problem})" if self.problem else "")
-
-
-def plugin_status(kind: str = "controller") -> list[PluginStatus]:
-    """Every name ``controller.type`` (or ``plant.type``) may take, each loaded to show those that do not."""
-    names = controllers() if kind == "controller" else plants()
-    out = []
-    for name in names:
-        try:
-            if kind == "controller":
-                from fuzzy_mujoco.controllers import get_controller_class
-
-                cls: Any = get_controller_class(name)
-            else:
-                from fuzzy_mujoco.plants.plant import get_plant_class
-
-                cls = get_plant_class(name)
-            out.append(PluginStatus(name, origin_of(kind, cls)))
-        except PluginError as exc:
-            org = PluginOrigin(name, kind, exc.entry_point, exc.package)
-            out.append(PluginStatus(name, org, f"{exc.stage}: {exc.message.removeprefix('does not load: ')}"))
-        except FuzzyMujocoError as exc:
-            out.append(PluginStatus(name, PluginOrigin(name, kind), str(exc)))
-        except Exception as exc:  # noqa: BLE001 - a plant registry that does not wrap its plugins' faults yet
-            out.append(PluginStatus(name, PluginOrigin(name, kind), _error_text(exc)))
-    return out
+def plugin_status(kind: str = "controller") -> list[PluginRecord]:
+    """:func:`list_controllers` (``kind="controller"``) or :func:`list_plants`: one line each with
+    :meth:`PluginRecord.line` (``fuzzy-mujoco controllers``)."""
+    return list_controllers() if kind == "controller" else list_plants()

@@ -137,9 +137,9 @@ def _balance(text: str) -> int:
 
 def cmd_controllers(args: argparse.Namespace) -> int:
     """``fuzzy-mujoco controllers``: the names ``controller.type`` accepts."""
-    from fuzzy_mujoco.api.catalog import plugin_status
+    from fuzzy_mujoco.api.catalog import list_controllers
 
-    print("\n".join(s.line() for s in plugin_status("controller")))
+    print("\n".join(r.line() for r in list_controllers()))
     return EXIT_OK
 
 

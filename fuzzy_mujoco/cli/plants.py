@@ -25,11 +25,11 @@ def add_parsers(subparsers: argparse._SubParsersAction) -> None:
 
 def plant_lines() -> list[str]:
     """One line per plant name (built-in and entry points), in name order."""
-    from fuzzy_mujoco.plants.plant import _plugins, available_plants, get_plant_class
+    from fuzzy_mujoco.plants.plant import PLANTS, get_plant_class
 
-    eps = _plugins()
+    eps = PLANTS.entry_points()
     lines = []
-    for name in available_plants():
+    for name in PLANTS.names():
         ep = eps.get(name)
         origin = f"plugin {ep.value} ({getattr(ep.dist, 'name', '?')})" if ep is not None else "built-in"
         try:

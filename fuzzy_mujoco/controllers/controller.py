@@ -61,13 +61,13 @@ from __future__ import annotations
 
 from collections import namedtuple
 from dataclasses import dataclass
-from importlib.metadata import entry_points
 from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
-from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, short_repr
+from fuzzy_mujoco.errors import FuzzyMujocoError, short_repr
 from fuzzy_mujoco.jit import interpreted, stage
+from fuzzy_mujoco.registry import Registry, key_paths
 
 ENTRY_POINT_GROUP = "fuzzy_mujoco.controllers"
 SIGNALS = ("x", "e", "e_dot", "S", "v", "yd", "u", "yd_dot", "yd_ddot")
@@ -296,9 +296,6 @@ def is_builtin(cls: type) -> bool:
     return builtin(cls)
 
 
-_REGISTRY: dict[str, type[Controller]] = {}
-
-
 def class_problems(cls: type[Controller]) -> list[str]:
     """What is wrong with a controller class as registered: its name, DEFAULTS and CONSTRAINTS."""
     from fuzzy_mujoco.keys import TRACKER_LAMBDA, plugin_key_problems
@@ -306,6 +303,29 @@ def class_problems(cls: type[Controller]) -> list[str]:
     if not isinstance(getattr(cls, "name", None), str) or not cls.name:
         return [f"{cls.__qualname__} has no name (a non-empty class attribute name)"]
     return plugin_key_problems(cls.DEFAULTS, getattr(cls, "CONSTRAINTS", {}), (TRACKER_LAMBDA,))
+
+
+def _check_class(cls: type[Controller]) -> None:
+    problems = class_problems(cls)
+    if problems:
+        raise origin(cls).error("; ".join(problems), "register")
+
+
+def _load(ep: Any) -> type[Controller]:
+    from fuzzy_mujoco.plugin_origin import load_entry_point
+
+    return load_entry_point(ep, "controller", Controller, class_problems)
+
+
+def _keys(cls: type[Controller]) -> list[str]:
+    return key_paths(getattr(cls, "DEFAULTS", {}) or {}, "controller")
+
+
+CONTROLLERS: Registry[Controller] = Registry(
+    "controller", "fuzzy_mujoco.controllers.builtin", check=_check_class, load=_load, keys=_keys
+)
+"""The controllers' registry (:mod:`fuzzy_mujoco.registry`): ``controller.type`` → class."""
+_REGISTRY = CONTROLLERS.classes
 
 
 def register_controller(cls: type[Controller]) -> type[Controller]:
@@ -316,14 +336,7 @@ def register_controller(cls: type[Controller]) -> type[Controller]:
     PluginError
         If its name, ``DEFAULTS`` or ``CONSTRAINTS`` are unsound (e.g. a constraint on an undeclared key).
     """
-    from fuzzy_mujoco.plugin_origin import note_origin
-
-    problems = class_problems(cls)
-    if problems:
-        raise origin(cls).error("; ".join(problems), "register")
-    note_origin("controller", cls)
-    _REGISTRY[cls.name] = cls
-    return cls
+    return CONTROLLERS.register(cls)
 
 
 def make_controller(cls: type[Controller], cfg: Mapping[str, Any], info: PlantInfo) -> Controller:
@@ -340,15 +353,9 @@ def make_controller(cls: type[Controller], cfg: Mapping[str, Any], info: PlantIn
         ) from None
 
 
-def _plugins() -> dict[str, Any]:
-    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
-
-
 def available_controllers() -> list[str]:
     """Names of built-in and installed third-party controllers."""
-    from fuzzy_mujoco.controllers import builtin  # noqa: F401  (registers the built-ins)
-
-    return sorted(set(_REGISTRY) | set(_plugins()))
+    return CONTROLLERS.names()
 
 
 def get_controller_class(name: str) -> type[Controller]:
@@ -361,19 +368,4 @@ def get_controller_class(name: str) -> type[Controller]:
     PluginError
         If its entry point does not load, does not name a Controller subclass, or declares unsound keys.
     """
-    from fuzzy_mujoco.controllers import builtin  # noqa: F401
-    from fuzzy_mujoco.plugin_origin import load_entry_point
-
-    if not isinstance(name, str):
-        raise ConfigError(f"expected a controller name, got {name!r}", key="controller.type")
-    if name in _REGISTRY:
-        return _REGISTRY[name]
-    eps = _plugins()
-    if name in eps:
-        cls = load_entry_point(eps[name], "controller", Controller, class_problems)
-        _REGISTRY[name] = cls
-        return cls
-    raise ConfigError(
-        f"unknown controller {name!r}; expected one of {', '.join(available_controllers())}",
-        key="controller.type",
-    )
+    return CONTROLLERS.get(name)

@@ -31,15 +31,15 @@ declared attributes first (docs/plants.md).
 
 from __future__ import annotations
 
-from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any, ClassVar, Mapping, cast
 
 import mujoco
 import numpy as np
 
-from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, one_line
+from fuzzy_mujoco.errors import FuzzyMujocoError, one_line
 from fuzzy_mujoco.jit import interpreted
+from fuzzy_mujoco.registry import Registry, key_paths
 
 ENTRY_POINT_GROUP = "fuzzy_mujoco.plants"
 
@@ -208,51 +208,53 @@ def check_plant(plant: Plant) -> None:
         )
 
 
-_PLANTS: dict[str, type[Plant]] = {}
+def _check_class(cls: type[Plant]) -> None:
+    if not getattr(cls, "name", ""):
+        raise ValueError(f"{cls.__qualname__} has no name")
+    check_plant_class(cls)
+
+
+def _load(ep: Any) -> type[Plant]:
+    """The plant class an entry point names, checked; a :class:`PlantError` naming it and its package."""
+    try:
+        cls = ep.load()
+    except Exception as exc:  # someone else's package: name it, one line
+        dist = getattr(ep.dist, "name", "?")
+        raise PlantError(
+            one_line(
+                f"plant entry point {ep.name!r} = {ep.value!r} (package {dist}) does not load: "
+                f"{type(exc).__name__}: {exc}"
+            )[:500]
+        ) from None
+    check_plant_class(cls)
+    return cls
+
+
+def _keys(cls: type[Plant]) -> list[str]:
+    own = [str(k.path) for k in getattr(cls, "KEYS", ()) if hasattr(k, "path")]
+    return own + key_paths(cls.PARAM_DEFAULTS or {}, "plant.params")
+
+
+PLANTS: Registry[Plant] = Registry(
+    "plant", "fuzzy_mujoco.plants.builtin_plants", check=_check_class, load=_load, keys=_keys
+)
+"""The plants' registry (:mod:`fuzzy_mujoco.registry`): ``plant.type`` → class."""
+_PLANTS = PLANTS.classes
 
 
 def register_plant(cls: type[Plant]) -> type[Plant]:
     """Class decorator: make ``cls`` available as ``plant.type: <cls.name>`` (checked first)."""
-    if not getattr(cls, "name", ""):
-        raise ValueError(f"{cls.__qualname__} has no name")
-    check_plant_class(cls)
-    _PLANTS[cls.name] = cls
-    return cls
-
-
-def _plugins() -> dict[str, Any]:
-    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
+    return PLANTS.register(cls)
 
 
 def available_plants() -> list[str]:
     """Names of built-in and installed third-party plants."""
-    from fuzzy_mujoco.plants import builtin_plants  # noqa: F401  (registers the built-ins)
-
-    return sorted(set(_PLANTS) | set(_plugins()))
+    return PLANTS.names()
 
 
 def get_plant_class(name: Any) -> type[Plant]:
     """The plant class registered as ``name``; ConfigError listing the valid names otherwise."""
-    from fuzzy_mujoco.plants import builtin_plants  # noqa: F401
-
-    if isinstance(name, str) and name not in _PLANTS:
-        eps = _plugins()
-        if name in eps:
-            try:
-                cls = eps[name].load()
-            except Exception as exc:  # someone else's package: name it, one line
-                dist = getattr(eps[name].dist, "name", "?")
-                raise PlantError(
-                    one_line(
-                        f"plant entry point {name!r} = {eps[name].value!r} (package {dist}) does not load: "
-                        f"{type(exc).__name__}: {exc}"
-                    )[:500]
-                ) from None
-            check_plant_class(cls)
-            _PLANTS[name] = cls
-    if not isinstance(name, str) or name not in _PLANTS:
-        raise ConfigError(f"unknown plant {name!r}; expected one of {', '.join(available_plants())}", key="plant.type")
-    return _PLANTS[name]
+    return PLANTS.get(name)
 
 
 def known_plant(name: Any) -> type[Plant] | None:
