@@ -90,10 +90,8 @@ def arm6(name: str, steps: int, extra: list[str]):
 
 
 def env_rows(steps: int, repeats: int) -> list[str]:
-    try:
-        import fuzzy_mujoco as fm
-    except ImportError:  # pragma: no cover
-        return []
+    import fuzzy_mujoco as fm
+
     rows = ["## fm.make_env (residual 0 on controller 1, the arm): env.step vs the chain, CPU time per physics step"]
     for period in (None, 0.01):
         over = {"sim.duration": steps * 1e-3}

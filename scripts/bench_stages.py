@@ -19,19 +19,14 @@ from fuzzy_mujoco.controllers.baselines_math import (
     make_smc,
     smc_stage,
 )
+from fuzzy_mujoco.jit import call_void_pp
 from fuzzy_mujoco.plants.arm import ArmParams, build_arm_model
 from fuzzy_mujoco.sim.actuators import actuate, make_actuator
+from fuzzy_mujoco.sim.assemble import mj_step_address
 from fuzzy_mujoco.sim.disturbances import disturbance_sum, make_disturbance
 from fuzzy_mujoco.sim.reference_build import make_reference
 from fuzzy_mujoco.sim.sensors import make_sensor, sense
 from fuzzy_mujoco.sim.trajectories import reference_eval
-
-try:
-    from fuzzy_mujoco.jit import call_void_pp
-    from fuzzy_mujoco.sim.assemble import mj_step_address
-except ImportError:  # before the chain is merged
-    from fuzzy_mujoco.sim.assemble import mj_step_address
-    from fuzzy_mujoco.jit import call_void_pp
 
 
 @njit(cache=True)

@@ -15,8 +15,8 @@ unaffected by the gear). Kinds, per channel c with amplitude A_c:
   density is std²·h, so the same std at a smaller step disturbs less; pass ``std = σ_c / sqrt(h)`` for a
   step-independent density σ_c² (N²·m²·s).
 
-With one ``square`` or ``sinusoid`` term the value is the same double as the existing kernel's
-``disturbance_value`` (0.0 + x = x). The stage allocates nothing.
+With one ``square`` or ``sinusoid`` term the value is the same double as the Section 5 wave of
+:func:`fuzzy_mujoco.sim.references.disturbance` (0.0 + x = x). The stage allocates nothing.
 """
 
 from __future__ import annotations
