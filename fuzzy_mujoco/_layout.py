@@ -32,6 +32,31 @@ plants and the engine that feed it; ``config`` sits above ``sim``: the loader bu
 parameters, so it knows the stages, not the other way round."""
 
 
+WHY_NINE = """\
+Issue 18 counted 13 layers for the 15 top-level modules and packages of the time; `fuzzy_mujoco._layout.LAYERS` declares
+9, and the checks hold every module to them (every import counts: lazy ones, and modules imported by name
+through `importlib.import_module` or a registry's built-ins module). Layers were merged where a boundary
+carried no rule, and kept where it does:
+
+- **Merged.** Layer 0 holds every leaf that imports nothing but `errors` and its neighbours (`errors`,
+  `keys`, `jit`, `cfuncs`, `plugin_origin`, `registry`, `_layout`): one layer each would order
+  modules that do not depend on one another and forbid nothing that matters. `plants` and `controllers`
+  share a layer: both are plugins on the same footing, and the model-based baselines read eq. 76 / 79 from
+  the plant modules (never the other way). `api` and `study` share one: `fm.sweep` is the study's
+  driver seen through the API, and the study reads the API's config and catalog helpers; they are one
+  public surface. `cli`, `__init__` and `__main__` share the top.
+- **Kept.** `paper` (the maths) imports no MuJoCo and no config, so it is testable alone against the
+  paper. `io` (metrics, series, the sign report) sits below the plants and the chain that feed it.
+  `sim` sits below `config`: the loader builds the stages' typed parameters, so it knows the stages,
+  not the other way round (the raw-dict coupling issue 18 removes). `viz` reads resolved configs, so it
+  sits above `config`; the API, the studies and the CLI are on top. Merging any two of these would let
+  an edge the design forbids (`sim` → `config.loader`, say) pass the check unseen.
+
+The remaining upward edges are listed under Figures (at most 2 allowed); the only cycles allowed are a
+registry's own (its built-ins module imports the built-in classes, which register themselves)."""
+"""Why :data:`LAYERS` has 9 layers (issue 18 asked): printed in docs/architecture.md."""
+
+
 @dataclass
 class Graph:
     """Module-level import edges of the package (``a -> b``: module a imports module b)."""
@@ -223,6 +248,7 @@ def markdown(pkg: Path = PKG) -> str:
                 doc = first_line(g.modules[m]).replace("|", PIPE)
                 out.append(f"| `{name}` | {doc} |")
         out.append("")
+    out += ["## Why 9 layers", "", WHY_NINE, ""]
     n_edges = sum(len(v) for v in g.edges.values())
     out += ["## Figures", "", f"- {len(g.modules)} modules in {len(LAYERS)} layers, {n_edges} import edges."]
     out.append(
