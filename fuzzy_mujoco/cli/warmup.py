@@ -24,11 +24,13 @@ from multiprocessing import get_context
 def builtin_chains(controllers: Sequence[str] | None = None, plants: Sequence[str] | None = None,
                    paper: bool = True) -> list[tuple[str, list[str]]]:  # fmt: skip
     """(label, config overrides or ``@paper/NAME``) of every chain :func:`warm` compiles."""
-    from fuzzy_mujoco.controllers import builtin  # noqa: F401  (registers the built-ins)
-    from fuzzy_mujoco.controllers.controller import _REGISTRY as CONTROLLERS
+    from fuzzy_mujoco.controllers.controller import CONTROLLERS as CTRL_REGISTRY
     from fuzzy_mujoco.errors import ConfigError
-    from fuzzy_mujoco.plants import builtin_plants  # noqa: F401
-    from fuzzy_mujoco.plants.plant import _PLANTS as PLANTS
+    from fuzzy_mujoco.plants.plant import PLANTS as PLANT_REGISTRY
+
+    CTRL_REGISTRY.names()  # registers the built-ins (the classes loaded here; entry points stay unloaded)
+    PLANT_REGISTRY.names()
+    CONTROLLERS, PLANTS = CTRL_REGISTRY.classes, PLANT_REGISTRY.classes
 
     for given, known, what in ((controllers, CONTROLLERS, "--controller"), (plants, PLANTS, "--plant")):
         for name in given or ():
