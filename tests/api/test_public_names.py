@@ -11,7 +11,7 @@ from pathlib import Path
 import fuzzy_mujoco as fm
 from fuzzy_mujoco import api
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_all_is_the_list():
