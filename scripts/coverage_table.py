@@ -49,7 +49,7 @@ def main() -> int:
         f"({t['missing_lines']} statements missed, {t['num_partial_branches']} partial branches)"
     )
     extra = "; ".join(x for x in (args.when, args.note) if x)
-    print(head + (f", measured {extra}" if extra else "") + ". `__init__.py` files left out.")
+    print(head + (f", measured {extra}" if extra else "") + ". The table leaves out the `__init__.py` files.")
     print()
     print("\n".join(table(rows(report))))
     return 0
