@@ -71,7 +71,12 @@ def test_builtins_are_listed_as_frozen_records_with_their_keys_and_doc():
 def test_entry_points_are_listed_loaded_or_with_the_reason(installed):
     recs = {r.name: r for r in fm.list_controllers()}
     good = recs["reg_good"]
-    assert (good.origin, good.package, good.entry_point, good.loads) == ("entry point", "fm-reg", "fm_reg_good:Good", True)
+    assert (good.origin, good.package, good.entry_point, good.loads) == (
+        "entry point",
+        "fm-reg",
+        "fm_reg_good:Good",
+        True,
+    )
     assert good.doc == "A gain on e, for the registry's tests."
     assert good.keys == ("controller.lambda", "controller.gain", "controller.inner.a")
     bad = recs["reg_missing"]
@@ -98,7 +103,9 @@ def test_a_registry_checks_looks_up_and_records_a_class_registered_in_code():
         if not getattr(cls, "name", ""):
             raise ValueError("no name")
 
-    reg: Registry = Registry("plant", "fuzzy_mujoco.errors", check=check, load=lambda ep: None, keys=lambda c: ["plant.x"])
+    reg: Registry = Registry(
+        "plant", "fuzzy_mujoco.errors", check=check, load=lambda ep: None, keys=lambda c: ["plant.x"]
+    )
 
     class Toy:
         """Toy plant."""
@@ -115,7 +122,10 @@ def test_a_registry_checks_looks_up_and_records_a_class_registered_in_code():
         reg.get(3)
     rec = reg.record("toy_registry_plant")
     assert (rec.origin, rec.package, rec.keys, rec.doc, rec.loads) == ("code", None, ("plant.x",), "Toy plant.", True)
-    assert rec.entry_point == f"{__name__}:test_a_registry_checks_looks_up_and_records_a_class_registered_in_code.<locals>.Toy"
+    assert (
+        rec.entry_point
+        == f"{__name__}:test_a_registry_checks_looks_up_and_records_a_class_registered_in_code.<locals>.Toy"
+    )
     from fuzzy_mujoco import plugin_origin
 
     plugin_origin._ORIGINS.pop(("plant", "toy_registry_plant"))  # not a plugin of any later test
