@@ -1,5 +1,5 @@
-"""What a config key is, and the markers a plugin's ``DEFAULTS`` use: :class:`Key`, :class:`Vec`, :class:`List`
-and :class:`MapOf`.
+"""What a config key is, the markers a plugin's ``DEFAULTS`` use (:class:`Key`, :class:`Vec`, :class:`List`,
+:class:`MapOf`), and :class:`Section`, the typed read-only view of a plugin's own validated section.
 
 This module sits at the bottom of the package (it imports nothing of it), so a controller, a plant or a
 third-party plugin declares its keys without importing the config machinery above it
@@ -8,9 +8,12 @@ third-party plugin declares its keys without importing the config machinery abov
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+import keyword
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
 
 
 class Vec(float):
@@ -191,3 +194,121 @@ def plugin_key_problems(defaults: Any, constraints: Any, implicit: tuple[str, ..
         if isinstance(rule, str) and not numeric:
             problems.append(f"CONSTRAINTS[{rel!r}] = {rule!r} applies to numbers; {rel!r} defaults to {d!r}")
     return problems
+
+
+# ---- a plugin's own section, typed and read-only (what a controller or plant reads instead of a raw dict) ----
+
+_UNDECLARED = object()
+
+
+def _frozen_array(value: Any, dtype: type) -> Any:
+    arr = np.array(value, dtype=dtype)
+    arr.flags.writeable = False
+    return arr
+
+
+def _typed(value: Any, default: Any, siblings: Mapping[str, Any], key: str) -> Any:
+    """One validated value, typed by its declared default (``_UNDECLARED``: by its own shape)."""
+    if default is _UNDECLARED and key == TRACKER_LAMBDA:
+        default = Vec(1.0)  # the schema declares λ for a controller that does not (per output)
+    if isinstance(default, Vec):
+        return _frozen_array(np.atleast_1d(np.asarray(value, float)), float)
+    if isinstance(default, List) and default.item in (float, int) and value is not None:
+        return _frozen_array(value, float if default.item is float else np.int64)
+    if isinstance(default, MapOf) and isinstance(value, Mapping):
+        template = siblings.get(default.template)
+        template = template if isinstance(template, Mapping) else {}
+        return Section({k: Section(v, template) if isinstance(v, Mapping) else v for k, v in value.items()})
+    if isinstance(default, Mapping) and isinstance(value, Mapping):
+        return Section(value, default)
+    if isinstance(default, list) and value is not None and (_list_items(default) or (str,))[0] is float:
+        return _frozen_array(value, float)
+    return _frozen_generic(value)
+
+
+def _frozen_generic(value: Any) -> Any:
+    if isinstance(value, Section):
+        return value
+    if isinstance(value, Mapping):
+        return Section(value)
+    if isinstance(value, (list, tuple)):
+        return tuple(_frozen_generic(v) for v in value)
+    if isinstance(value, np.ndarray):
+        return _frozen_array(value, value.dtype)
+    return value
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, Section):
+        return value.to_dict()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+class Section(Mapping[str, Any]):
+    """One validated config section as a typed, read-only object: ``sec.kp``, ``sec.robust.k``.
+
+    Built once from the section (after validation, so every declared key is there) and the class's
+    ``DEFAULTS``, which give each value its type: a :class:`Vec` key is a float array of length p, a
+    ``List(float, n)`` (or a list-of-numbers default) a float array, a nested dict a nested Section, a
+    :class:`MapOf` a Section of Sections; numbers, strings, booleans and None are as validated; any other
+    list is a tuple. Arrays are not writeable and nothing can be assigned. A key that is a Python keyword
+    reads with a trailing underscore (``sec.lambda_``); ``sec["lambda"]`` works too (a Section is a
+    read-only mapping, so code written for the raw dict keeps working on it).
+
+    Parameters
+    ----------
+    values
+        The section's validated values (a mapping; a Section is taken as it is).
+    defaults
+        The declaring class's ``DEFAULTS`` for this section (None: type every value by its own shape).
+    """
+
+    __slots__ = ("_values",)
+    _values: dict[str, Any]
+
+    def __init__(self, values: Mapping[str, Any], defaults: Mapping[str, Any] | None = None):
+        if not isinstance(values, Mapping):
+            raise TypeError(f"a Section is built from a mapping, got {type(values).__name__}")
+        if isinstance(values, Section) and defaults is None:
+            typed = dict(values._values)
+        else:
+            decl: Mapping[str, Any] = defaults if isinstance(defaults, Mapping) else {}
+            typed = {str(k): _typed(v, decl.get(k, _UNDECLARED), decl, str(k)) for k, v in values.items()}
+        object.__setattr__(self, "_values", typed)
+
+    def __getattr__(self, name: str) -> Any:
+        values = object.__getattribute__(self, "_values")
+        key = name[:-1] if name.endswith("_") and keyword.iskeyword(name[:-1]) else name
+        try:
+            return values[key]
+        except KeyError:
+            raise AttributeError(f"the section has no key {key!r} (keys: {', '.join(values) or 'none'})") from None
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"a Section is read-only: cannot set {name!r}")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"a Section is read-only: cannot delete {name!r}")
+
+    def __getitem__(self, key: str) -> Any:
+        return self._values[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __repr__(self) -> str:
+        return f"Section({self.to_dict()!r})"
+
+    def __reduce__(self):  # pickles and deep copies rebuild it (assignment is refused)
+        return (Section, (self.to_dict(),))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The values as plain Python (dicts, lists, numbers), e.g. to write back into a config."""
+        return {k: _plain(v) for k, v in self._values.items()}

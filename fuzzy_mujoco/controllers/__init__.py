@@ -14,7 +14,7 @@ from fuzzy_mujoco.controllers.controller import (
     register_controller,
 )
 from fuzzy_mujoco.jit import stage
-from fuzzy_mujoco.keys import List, Vec
+from fuzzy_mujoco.keys import List, Section, Vec
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -24,6 +24,7 @@ __all__ = [
     "Observation",
     "List",
     "PlantInfo",
+    "Section",
     "SignalOffsets",
     "Vec",
     "available_controllers",

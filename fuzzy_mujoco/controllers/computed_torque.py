@@ -46,9 +46,9 @@ from fuzzy_mujoco.controllers.controller import (
     no_advance,
     register_controller,
 )
-from fuzzy_mujoco.controllers.fuzzy_terms import Vec
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import helper, stage
+from fuzzy_mujoco.keys import Section, Vec
 from fuzzy_mujoco.plants.academic import F_eq79, G_eq79
 from fuzzy_mujoco.plants.arm import _INTEGRATORS, ArmParams, build_arm_model
 from fuzzy_mujoco.plants.plant import get_plant_class
@@ -140,7 +140,7 @@ class ComputedTorqueController(Controller):
                 key="controller.type",
             )
         try:
-            ArmParams(**cfg["nominal"]).validate()
+            ArmParams(**Section(cfg, cls.DEFAULTS).nominal).validate()
         except ConfigError as exc:  # the same checks as plant.params, named under controller.nominal
             raise ConfigError(exc.message, key=str(exc.key).replace("plant.params.", "controller.nominal.")) from None
         return cfg
@@ -160,15 +160,15 @@ class ComputedTorqueController(Controller):
             raise RuntimeError("computed_torque needs the run's plant: build() is called by the run, after bind_run()")
         academic = known_model(plant) == "eq79"
         gear = 1.0 if academic else float(plant.control_direction)
-        model = plant.model
-        if self.cfg["model"] == "nominal" and known_model(plant) == "mj_inverse":
+        model, sec = plant.model, self.section
+        if sec.model == "nominal" and known_model(plant) == "mj_inverse":
             raise ConfigError("model: nominal needs the paper's arm (plant.type arm)", key="controller.model")
-        if self.cfg["model"] == "nominal" and not academic:
+        if sec.model == "nominal" and not academic:
             opt = plant.model.opt  # the same step and integrator as the plant: only the parameters differ
             integrator = next(k for k, v in _INTEGRATORS.items() if int(v) == int(opt.integrator))
-            model = build_arm_model(ArmParams(**self.cfg["nominal"]), int(gear), float(opt.timestep), integrator)
+            model = build_arm_model(ArmParams(**sec.nominal), int(gear), float(opt.timestep), integrator)
         self._model = model  # mj_inverse reads it through its address: keep it alive with the params
-        law, self._scratch = make_computed_torque(model, self.cfg["kp"], self.cfg["kd"], gear)
+        law, self._scratch = make_computed_torque(model, sec.kp, sec.kd, gear)
         info, p = self.info, self.info.p
         params = CTChainParams(
             law,

@@ -15,6 +15,9 @@ A controller is a :class:`Controller` subclass with
 - ``RECOMMENDED_TIMESTEP`` and ``MAX_STABLE_TIMESTEP``: per plant name, the step (s) to use and the largest
   step that held in the timestep study (``None``: unknown);
 - ``__init__(cfg, info)``, which builds the controller's constants and its adaptive state as numpy arrays;
+  its keys read from ``self.section`` (typed and read-only: ``self.section.kp`` is a float array of p
+  entries for a ``Vec`` key, ``self.section.robust.k`` a nested key; :class:`~fuzzy_mujoco.keys.Section`).
+  ``self.cfg``, the validated section as a mapping, still works for plugins written against it;
 - optionally ``bind_run(plant, yd)``, called by the run just before ``build()`` with the simulated plant and
   the chain's reference rows ``yd`` (r+1, p: y_d, ẏ_d, ÿ_d, filled each step before the controller runs);
   for model-based baselines (``computed_torque``, ``smc``), never for the paper's controllers, which know
@@ -68,6 +71,7 @@ import numpy as np
 
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, short_repr
 from fuzzy_mujoco.jit import interpreted, stage
+from fuzzy_mujoco.keys import Section
 
 ENTRY_POINT_GROUP = "fuzzy_mujoco.controllers"
 SIGNALS = ("x", "e", "e_dot", "S", "v", "yd", "u", "yd_dot", "yd_ddot")
@@ -187,6 +191,17 @@ class Controller:
     def __init__(self, cfg: Mapping[str, Any], info: PlantInfo):
         self.cfg = cfg
         self.info = info
+
+    @property
+    def section(self) -> Section:
+        """This controller's ``controller`` section, typed and read-only, built once (on first use) from the
+        validated ``cfg`` and the class's ``DEFAULTS``: ``self.section.kp`` is a float array (p,) for a
+        ``Vec`` key, ``self.section.robust.k`` a number, ``self.section.lambda_`` λ (see
+        :class:`~fuzzy_mujoco.keys.Section`). ``self.cfg`` stays the raw mapping, for older plugins."""
+        sec = self.__dict__.get("_section")
+        if sec is None:
+            sec = self.__dict__["_section"] = Section(self.cfg, type(self).DEFAULTS)
+        return sec
 
     @classmethod
     def resolve(cls, cfg: dict[str, Any], info: PlantInfo) -> dict[str, Any]:

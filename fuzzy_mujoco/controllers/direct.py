@@ -11,6 +11,7 @@ from fuzzy_mujoco.controllers.fuzzy_terms import (
     robust_terms,
 )
 from fuzzy_mujoco.jit import stage
+from fuzzy_mujoco.keys import Section
 
 
 @stage
@@ -36,4 +37,5 @@ class DirectController(FuzzyPIController):
 
     @classmethod
     def resolve(cls, cfg, info: PlantInfo):
-        return resolve_fuzzy(cfg, [list(info.state_names) for _ in range(info.p)], info)
+        fuzzy = Section(cfg, cls.DEFAULTS).fuzzy
+        return {**cfg, "fuzzy": resolve_fuzzy(fuzzy, [list(info.state_names) for _ in range(info.p)], info)}

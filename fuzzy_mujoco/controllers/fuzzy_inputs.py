@@ -20,10 +20,11 @@ name (``q1``, ``qd1``, ... for the arm; ``x1``..``xr`` for any plant), ``e1``, `
 from __future__ import annotations
 
 import re
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 from fuzzy_mujoco.controllers.controller import PlantInfo
 from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.keys import Section
 from fuzzy_mujoco.paper.fuzzy_basis import FuzzyBasis, InputUniverse
 from fuzzy_mujoco.paper.section5 import U_UNIVERSE
 
@@ -69,15 +70,15 @@ def signal_getter(name: str, info: PlantInfo, allow_u: Sequence[int] = ()) -> tu
 
 
 def resolve_fuzzy(
-    cfg: dict[str, Any], default_inputs: list[list[str]], info: PlantInfo, allow_u: bool = False
+    fz: Mapping[str, Any], default_inputs: list[list[str]], info: PlantInfo, allow_u: bool = False
 ) -> dict[str, Any]:
-    """Make ``fuzzy.inputs`` and the universe of every used input explicit, and check them.
+    """The ``fuzzy`` section (``fz``, e.g. a controller's ``Section(cfg, DEFAULTS).fuzzy``) with
+    ``inputs`` and the universe of every used input made explicit and checked, as plain values.
 
     ``allow_u``: z_i may contain u_{i+1}..u_p (the sequential synthesis of eq. 61). ``default_inputs``
     are the ``full`` form's (the module docstring).
     """
-    fz = cfg["fuzzy"]
-    inputs = fz["inputs"]
+    inputs: Any = fz.get("inputs")
     if inputs is None or inputs == "full":
         inputs = default_inputs
     elif inputs == "joint":
@@ -86,23 +87,24 @@ def resolve_fuzzy(
         raise ConfigError(
             f"expected full, joint or a list of input lists, got {inputs!r}", key="controller.fuzzy.inputs"
         )
-    if not isinstance(inputs, list) or not all(isinstance(z, list) and z for z in inputs):
+    if not isinstance(inputs, (list, tuple)) or not all(isinstance(z, (list, tuple)) and z for z in inputs):
         raise ConfigError("expected a list of non-empty lists of input names", key="controller.fuzzy.inputs")
     if len(inputs) != len(default_inputs):
         raise ConfigError(
             f"expected one input list per output ({len(default_inputs)}), got {len(inputs)}",
             key="controller.fuzzy.inputs",
         )
+    universe, given = _plain(fz.get("universe", {})), fz.get("universes") or {}
     universes = {}
     for z in inputs:
         for name in z:
             if not isinstance(name, str):
                 raise ConfigError(f"input names must be strings, got {name!r}", key="controller.fuzzy.inputs")
-            base = dict(fz["universe"])
+            base = dict(universe)
             if name.startswith("u") and name[1:].isdigit():
                 base.update(lo=U_UNIVERSE[0], hi=U_UNIVERSE[1])  # Section 5.1(b): u2 on [-25, 25]
-            over = fz["universes"].get(name, {})
-            if not isinstance(over, dict):
+            over = given.get(name, {})
+            if not isinstance(over, Mapping):
                 raise ConfigError(
                     "expected a mapping with lo, hi, n_sets, kind", key=f"controller.fuzzy.universes.{name}"
                 )
@@ -112,9 +114,9 @@ def resolve_fuzzy(
                     f"unknown key {sorted(unknown)[0]!r}; expected lo, hi, n_sets, kind",
                     key=f"controller.fuzzy.universes.{name}",
                 )
-            base.update(over)
+            base.update(_plain(over))
             universes[name] = base
-    for name in fz["universes"]:
+    for name in given:
         if name not in universes:
             raise ConfigError(
                 "universe given for an input no fuzzy system uses", key=f"controller.fuzzy.universes.{name}"
@@ -124,11 +126,14 @@ def resolve_fuzzy(
             signal_getter(name, info, allow_u=range(i + 1, info.p) if allow_u else ())
     for name in universes:
         build_basis([name], universes)  # validates lo < hi, n_sets, kind
-    cfg["fuzzy"] = {"inputs": inputs, "universe": fz["universe"], "universes": universes}
-    return cfg
+    return {"inputs": [list(z) for z in inputs], "universe": universe, "universes": universes}
 
 
-def build_basis(names: Sequence[str], universes: dict[str, dict[str, Any]]) -> FuzzyBasis:
+def _plain(section: Any) -> dict[str, Any]:
+    return section.to_dict() if isinstance(section, Section) else dict(section)
+
+
+def build_basis(names: Sequence[str], universes: Mapping[str, Mapping[str, Any]]) -> FuzzyBasis:
     """The FuzzyBasis of one fuzzy system from its input names and their universes."""
     us = []
     for name in names:

@@ -104,13 +104,15 @@ FUZZY_UNITS: dict[str, str] = {}
 
 FuzzyParams = namedtuple(
     "FuzzyParams",
-    "pi fz_in centres k1 gamma2 k0_adaptive robust robust_k robust_eps s_off u_off D nussbaum u_sign rate_sign "
-    "zeta_mod dz_width leak zeta0 theta0 theta0_whole",
+    "pi fz_in centres k1 gamma2 k0_adaptive robust robust_k robust_eps s_off u_off theta0 theta0_whole",
 )
-"""Constants of controllers 1-3 (fields a controller does not use hold neutral values)."""
-FuzzyState = namedtuple("FuzzyState", "pi k0 zeta thn B rob gain first")
-"""Adaptive state and scratch: PI state, k0 (p,), ζ as [ζ, ζ used, N(ζ), ζ̇], ‖θ_i‖, brackets B_i,
-robust terms, per-output gains of eq. 63 / 67, ``first`` (1,): 1 until the first controller update."""
+"""Constants shared by controllers 1-3: the PI law's, the fuzzy inputs' rows and centres, the robust terms
+of eq. 39, Remark 9(b)'s k0 law, the offsets of S_1 and u_1 in the signals, θ0 and its mode. What one
+controller alone uses lives in its own module (D: :mod:`~fuzzy_mujoco.controllers.indirect`; ζ:
+:mod:`~fuzzy_mujoco.controllers.nussbaum`), in a named tuple that holds these as ``fz``."""
+FuzzyState = namedtuple("FuzzyState", "pi k0 thn B rob gain first")
+"""Adaptive state and scratch: PI state, k0 (p,), ‖θ_i‖, brackets B_i, robust terms, per-output gains of
+eq. 63 / 67, ``first`` (1,): 1 until the first controller update."""
 
 
 @helper
@@ -149,24 +151,20 @@ def skip_output(i, cp, cs):
 
 @helper
 def fuzzy_diagnostics(cp, cs, diag):
-    """diag = [‖θ_i‖ (p) | k0 (p) if it adapts | ζ, N(ζ), ζ̇ for controller 3]."""
+    """diag = [‖θ_i‖ (p) | k0 (p) if it adapts]; returns the next free index (a controller's own follow)."""
     p = cs.thn.shape[0]
     for i in range(p):
         diag[i] = cs.thn[i]
-    k = p
-    if cp.k0_adaptive:
-        for i in range(p):
-            diag[p + i] = cs.k0[i]
-        k = 2 * p
-    if cp.nussbaum >= 0:
-        diag[k] = cs.zeta[1]
-        diag[k + 1] = cs.zeta[2]
-        diag[k + 2] = cs.zeta[3]
+    if not cp.k0_adaptive:
+        return p
+    for i in range(p):
+        diag[p + i] = cs.k0[i]
+    return 2 * p
 
 
-@stage
-def fuzzy_advance(cp, cs, sig, dt):
-    """One update: each I_i by the PI law, k0 by Remark 9(b) (k̇0i = γ2i |S_i|), ζ by eq. 69 (Euler)."""
+@helper
+def fuzzy_update(cp, cs, sig, dt):
+    """One update of the shared state: each I_i by the PI law, k0 by Remark 9(b) (k̇0i = γ2i |S_i|)."""
     p = cs.thn.shape[0]
     for i in range(p):
         pi_advance(i, dt, cp.pi, cs.pi)
@@ -174,8 +172,12 @@ def fuzzy_advance(cp, cs, sig, dt):
     if cp.k0_adaptive:
         for i in range(p):
             cs.k0[i] = cs.k0[i] + dt * cp.gamma2[i] * abs(sig[cp.s_off + i])
-    if cp.nussbaum >= 0:
-        cs.zeta[0] = cs.zeta[0] + dt * cs.zeta[3]
+
+
+@stage
+def fuzzy_advance(cp, cs, sig, dt):
+    """The ``advance`` stage of controllers 1-2: :func:`fuzzy_update`."""
+    fuzzy_update(cp, cs, sig, dt)
 
 
 class _Integrals(list):
@@ -206,31 +208,23 @@ class FuzzyPIController(Controller):
 
     def __init__(self, cfg, info):
         super().__init__(cfg, info)
-        p = info.p
-        fz = cfg["fuzzy"]
-        self.bases = [build_basis(z, fz["universes"]) for z in fz["inputs"]]
+        p, sec = info.p, self.section
+        fz = sec.fuzzy
+        self.bases = [build_basis(z, fz.universes) for z in fz.inputs]
         self.sources = [
             [signal_getter(n, info, allow_u=range(i + 1, p) if self.allow_u else ()) for n in z]
-            for i, z in enumerate(fz["inputs"])
+            for i, z in enumerate(fz.inputs)
         ]
-        a = cfg["adaptation"]
-        self.gains = np.array([(a["gamma0"][i], a["gamma1"][i], a["sigma"][i]) for i in range(p)], float)
-        self.k0_init = np.asarray(cfg["k0"], float)
-        self.theta0 = float(a["theta0"])
-        self.theta0_whole = a["theta0_mode"] == "whole"
-        self.params = self._params(cfg, info)
+        a = sec.adaptation
+        self.gains = np.array([(a.gamma0[i], a.gamma1[i], a.sigma[i]) for i in range(p)], float)
+        self.k0_init = np.array(sec.k0)
+        self.theta0 = float(a.theta0)
+        self.theta0_whole = a.theta0_mode == "whole"
+        self.params = self._params(info)
         self.state = self._state(info)
         self.reset()
 
-    def _nussbaum(self) -> tuple[int, float, float]:
-        """(function code, sign of u, sign of ζ̇) for controller 3; (-1, 0, 0) otherwise."""
-        return -1, 0.0, 0.0
-
-    def _zeta_law(self) -> tuple[int, float, float, float]:
-        """(modification code, δ, σ_ζ, ζ0) of controller 3's ζ̇; neutral values otherwise."""
-        return 0, 0.0, 0.0, 0.0
-
-    def _params(self, cfg, info) -> FuzzyParams:
+    def _params(self, info) -> FuzzyParams:
         rows: list[Any] = []
         cents: list[Any] = []
         sys_rows: list[Any] = []
@@ -244,25 +238,20 @@ class FuzzyPIController(Controller):
         centres = np.zeros((len(rows), max(r[1] for r in rows)))
         for j, c in enumerate(cents):
             centres[j, : len(c)] = c
-        r = cfg["robust"]
-        code, u_sign, rate_sign = self._nussbaum()
+        sec = self.section
+        r, k0a = sec.robust, sec.k0_adaptive
         return FuzzyParams(
             PIParams(np.array(sys_rows, np.int64).reshape(-1, 4), self.gains),
             np.array(rows, np.int64).reshape(-1, 3),
             centres,
-            np.asarray(cfg["k1"], float),
-            np.asarray(cfg["k0_adaptive"]["gamma2"], float),
-            bool(cfg["k0_adaptive"]["enabled"]),
-            ROBUST_KINDS.index(r["type"]),
-            float(r["k"]),
-            float(r["eps"]),
+            np.array(sec.k1),
+            np.array(k0a.gamma2),
+            bool(k0a.enabled),
+            ROBUST_KINDS.index(r.type),
+            float(r.k),
+            float(r.eps),
             info.signal_index("S", 0),
             info.signal_index("u", 0),
-            np.asarray(cfg.get("D", np.ones(info.p)), float),
-            code,
-            u_sign,
-            rate_sign,
-            *self._zeta_law(),
             self.theta0,
             self.theta0_whole,
         )
@@ -281,17 +270,14 @@ class FuzzyPIController(Controller):
             np.zeros((p, width)),
             np.zeros(p, np.int64),
         )
-        return FuzzyState(
-            pi, np.zeros(p), np.zeros(4), np.zeros(p), np.zeros(p), np.zeros(p), np.zeros(p), np.ones(1, np.int64)
-        )
+        return FuzzyState(pi, np.zeros(p), np.zeros(p), np.zeros(p), np.zeros(p), np.zeros(p), np.ones(1, np.int64))
 
     def reset(self) -> None:
         """I(0) = θ0 (θ(0) = θ0 when S(0)ψ is 0; with ``theta0_mode: whole`` the first update resets I so that
-        θ(0) = θ0 exactly), k0 and ζ at their initial values."""
+        θ(0) = θ0 exactly) and k0 at its initial value."""
         self.integrals = [np.full(b.n_rules, self.theta0) for b in self.bases]
         self.state.first[0] = 1
         self.state.k0[:] = self.k0_init
-        self.state.zeta[:] = 0.0
         self.state.thn[:] = [np.linalg.norm(I) for I in self.integrals]
 
     @property
@@ -327,9 +313,8 @@ class FuzzyPIController(Controller):
         out: list[tuple[str, tuple[int, ...]]] = [("theta_norm", (p,))]
         if self.params.k0_adaptive:
             out.append(("k0", (p,)))
-        if self.params.nussbaum >= 0:
-            out += [("zeta", ()), ("N", ()), ("zeta_dot", ())]
         return tuple(out)
 
     def build(self) -> ControllerStages:
+        """The stages over :class:`FuzzyParams` / :class:`FuzzyState` (controller 1's; 2 and 3 wrap them)."""
         return ControllerStages(type(self).TORQUE, fuzzy_advance, self.params, self.state, self._diagnostics())

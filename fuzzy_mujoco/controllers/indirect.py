@@ -11,9 +11,12 @@ and the sequential synthesis (:func:`sequential_synthesis`, a compiled helper of
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from typing import Any, Sequence
 
-from fuzzy_mujoco.controllers.controller import PlantInfo, register_controller
+import numpy as np
+
+from fuzzy_mujoco.controllers.controller import ControllerStages, PlantInfo, register_controller
 from fuzzy_mujoco.controllers.fuzzy_terms import (
     FUZZY_CONSTRAINTS,
     FUZZY_DEFAULTS,
@@ -27,6 +30,7 @@ from fuzzy_mujoco.controllers.fuzzy_terms import (
 )
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import helper, stage
+from fuzzy_mujoco.keys import Section
 from fuzzy_mujoco.paper import section5 as paper
 
 ZBAR_MODES = ("paper", "x", "x_E")
@@ -95,12 +99,18 @@ def sequential_synthesis(term, skip, cp, cs, sig, u, B, gain):
             later_ok = False
 
 
+IndirectParams = namedtuple("IndirectParams", "fz D")
+IndirectParams.__doc__ = (
+    """Parameters of :func:`indirect_torque`: the shared ``fz`` (FuzzyParams) and D (p,), d_ii = ±1."""
+)
+
+
 @stage
 def indirect_torque(cp, cs, t, sig, u, diag):
     """u = D[θᵀψ(z̄) + K1 S + K0 Sign(S)]  (eq. 63), synthesised u_p first (eq. 61)."""
-    robust_terms(cp, cs, sig)
-    sequential_synthesis(bracket, skip_output, cp, cs, sig, u, cs.B, cp.D)
-    fuzzy_diagnostics(cp, cs, diag)
+    robust_terms(cp.fz, cs, sig)
+    sequential_synthesis(bracket, skip_output, cp.fz, cs, sig, u, cs.B, cp.D)
+    fuzzy_diagnostics(cp.fz, cs, diag)
 
 
 def check_signs(D: Sequence[float]) -> list[float]:
@@ -168,5 +178,10 @@ class IndirectController(FuzzyPIController):
 
     @classmethod
     def resolve(cls, cfg, info: PlantInfo):
-        cfg["D"] = check_signs(cfg["D"])
-        return resolve_fuzzy(cfg, default_zbar(info, cfg["zbar"]), info, allow_u=True)
+        sec = Section(cfg, cls.DEFAULTS)
+        resolved = resolve_fuzzy(sec.fuzzy, default_zbar(info, sec.zbar), info, allow_u=True)
+        return {**cfg, "D": check_signs(sec.D.tolist()), "fuzzy": resolved}
+
+    def build(self) -> ControllerStages:
+        st = super().build()
+        return st._replace(params=IndirectParams(st.params, np.array(self.section.D)))

@@ -24,7 +24,11 @@ dt = 1e-3 (t ≈ 2.3 s) and at 5e-4 (t ≈ 6 s); 2e-4 holds over the paper's 20 
 
 from __future__ import annotations
 
-from fuzzy_mujoco.controllers.controller import PlantInfo, register_controller
+from collections import namedtuple
+
+import numpy as np
+
+from fuzzy_mujoco.controllers.controller import ControllerStages, PlantInfo, register_controller
 from fuzzy_mujoco.controllers.fuzzy_terms import (
     FUZZY_CONSTRAINTS,
     FUZZY_DOCS,
@@ -32,6 +36,7 @@ from fuzzy_mujoco.controllers.fuzzy_terms import (
     FuzzyPIController,
     bracket,
     fuzzy_diagnostics,
+    fuzzy_update,
     resolve_fuzzy,
     robust_terms,
     skip_output,
@@ -43,6 +48,7 @@ from fuzzy_mujoco.controllers.indirect import (
     sequential_synthesis,
 )
 from fuzzy_mujoco.jit import helper, interpreted, stage
+from fuzzy_mujoco.keys import Section
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.paper.nussbaum_functions import (
     NUSSBAUM_CODES,
@@ -58,6 +64,14 @@ TABLE_1: dict[int, tuple[float, float]] = {1: (-1.0, 1.0), 2: (-1.0, -1.0), 3: (
 ZETA_MODIFICATIONS = ("none", "dead_zone", "leakage")
 """Values of ``controller.nussbaum.modification``; the index of a name is its code ``cp.zeta_mod``."""
 ZMOD_NONE, ZMOD_DEAD_ZONE, ZMOD_LEAKAGE = range(3)
+
+NussbaumParams = namedtuple("NussbaumParams", "fz nussbaum u_sign rate_sign zeta_mod dz_width leak zeta0 s_off")
+NussbaumParams.__doc__ = """Parameters of controller 3's stages: the shared ``fz`` (FuzzyParams), the code of N
+(:data:`~fuzzy_mujoco.paper.nussbaum_functions.NUSSBAUM_CODES`), Table 1's signs of u and of ζ̇, the ζ̇
+modification (code, δ, σ_ζ in 1/s, ζ0) and the offset of S_1 in the signals."""
+NussbaumState = namedtuple("NussbaumState", "fz zeta")
+NussbaumState.__doc__ = """State of controller 3's stages: the shared ``fz`` (FuzzyState) and ζ (4,) as
+[ζ, ζ used by the last torque, N(ζ) there, ζ̇ the next advance applies]."""
 
 
 @helper
@@ -93,15 +107,27 @@ def nussbaum_torque(cp, cs, t, sig, u, diag):
 
     A non-finite N (N3 beyond |ζ| ≈ 26.64) gives a non-finite u, which the chain reports as divergence.
     """
-    N = nussbaum_value(cp.nussbaum, cs.zeta[0])
+    fz, z = cs.fz, cs.zeta
+    N = nussbaum_value(cp.nussbaum, z[0])
     for i in range(u.shape[0]):
-        cs.gain[i] = N * cp.u_sign
-    robust_terms(cp, cs, sig)
-    sequential_synthesis(bracket, skip_output, cp, cs, sig, u, cs.B, cs.gain)
-    cs.zeta[1] = cs.zeta[0]
-    cs.zeta[2] = N
-    cs.zeta[3] = zeta_rate(cp, sig, cs.B, cs.zeta[0])
-    fuzzy_diagnostics(cp, cs, diag)
+        fz.gain[i] = N * cp.u_sign
+    robust_terms(cp.fz, fz, sig)
+    sequential_synthesis(bracket, skip_output, cp.fz, fz, sig, u, fz.B, fz.gain)
+    z[1] = z[0]
+    z[2] = N
+    z[3] = zeta_rate(cp, sig, fz.B, z[0])
+    k = fuzzy_diagnostics(cp.fz, fz, diag)
+    diag[k] = z[1]
+    diag[k + 1] = z[2]
+    diag[k + 2] = z[3]
+
+
+@stage
+def nussbaum_advance(cp, cs, sig, dt):
+    """One update: the shared state (:func:`~fuzzy_mujoco.controllers.fuzzy_terms.fuzzy_update`), then ζ by
+    eq. 69 (explicit Euler, with the ζ̇ the torque stage computed)."""
+    fuzzy_update(cp.fz, cs.fz, sig, dt)
+    cs.zeta[0] = cs.zeta[0] + dt * cs.zeta[3]
 
 
 @register_controller
@@ -164,34 +190,44 @@ class NussbaumController(FuzzyPIController):
 
     TORQUE = nussbaum_torque
 
-    def _nussbaum(self) -> tuple[int, float, float]:
-        nb = self.cfg["nussbaum"]
-        return (NUSSBAUM_CODES[nb["function"]], *TABLE_1[nb["choice"]])
-
-    def _zeta_law(self) -> tuple[int, float, float, float]:
-        nb = self.cfg["nussbaum"]
-        return (
-            ZETA_MODIFICATIONS.index(nb["modification"]),
-            float(nb["dead_zone_width"]),
-            float(nb["leakage_rate"]),
-            float(nb["zeta0"]),
-        )
+    def __init__(self, cfg, info):
+        self._zeta = np.zeros(4)  # before the shared __init__, whose reset() sets it
+        super().__init__(cfg, info)
 
     @classmethod
     def resolve(cls, cfg, info: PlantInfo):
-        nussbaum(cfg["nussbaum"]["function"])  # ConfigError naming controller.nussbaum.function
-        return resolve_fuzzy(cfg, default_zbar(info, cfg["zbar"]), info, allow_u=True)
+        sec = Section(cfg, cls.DEFAULTS)
+        nussbaum(sec.nussbaum.function)  # ConfigError naming controller.nussbaum.function
+        return {**cfg, "fuzzy": resolve_fuzzy(sec.fuzzy, default_zbar(info, sec.zbar), info, allow_u=True)}
 
     def reset(self) -> None:
         super().reset()
-        z0 = float(self.cfg["nussbaum"]["zeta0"])
-        self.state.zeta[:] = (z0, z0, interpreted(nussbaum(self.cfg["nussbaum"]["function"]))(z0), 0.0)
+        nb = self.section.nussbaum
+        z0 = float(nb.zeta0)
+        self._zeta[:] = (z0, z0, interpreted(nussbaum(nb.function))(z0), 0.0)
+
+    def build(self) -> ControllerStages:
+        nb = self.section.nussbaum
+        params = NussbaumParams(
+            self.params,
+            NUSSBAUM_CODES[nb.function],
+            *TABLE_1[nb.choice],
+            ZETA_MODIFICATIONS.index(nb.modification),
+            float(nb.dead_zone_width),
+            float(nb.leakage_rate),
+            float(nb.zeta0),
+            self.params.s_off,
+        )
+        diagnostics = (*self._diagnostics(), ("zeta", ()), ("N", ()), ("zeta_dot", ()))
+        return ControllerStages(
+            nussbaum_torque, nussbaum_advance, params, NussbaumState(self.state, self._zeta), diagnostics
+        )
 
     @property
     def zeta(self) -> float:
         """ζ, the Nussbaum argument (adaptive state)."""
-        return float(self.state.zeta[0])
+        return float(self._zeta[0])
 
     @zeta.setter
     def zeta(self, value: float) -> None:
-        self.state.zeta[0] = value
+        self._zeta[0] = value

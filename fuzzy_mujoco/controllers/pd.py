@@ -57,10 +57,10 @@ class PDController(Controller):
     CONSTRAINTS = {"lambda": "positive", "kp": "nonnegative", "kd": "nonnegative"}
 
     def build(self) -> ControllerStages:
-        info = self.info
+        info, sec = self.info, self.section
         params = PDParams(
-            np.asarray(self.cfg["kp"], float),
-            np.asarray(self.cfg["kd"], float),
+            np.array(sec.kp),
+            np.array(sec.kd),
             info.signal_index("e", 0),
             info.signal_index("e_dot", 0),
         )

@@ -55,9 +55,9 @@ from fuzzy_mujoco.controllers.controller import (
     no_advance,
     register_controller,
 )
-from fuzzy_mujoco.controllers.fuzzy_terms import Vec
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import stage
+from fuzzy_mujoco.keys import Section, Vec
 from fuzzy_mujoco.plants.academic import F_eq79, G_eq79
 from fuzzy_mujoco.plants.arm import ArmParams
 from fuzzy_mujoco.plants.plant import get_plant_class
@@ -155,7 +155,7 @@ class SMCController(Controller):
                 key="controller.type",
             )
         try:
-            ArmParams(**cfg["nominal"]).validate()
+            ArmParams(**Section(cfg, cls.DEFAULTS).nominal).validate()
         except ConfigError as exc:  # the same checks as plant.params, named under controller.nominal
             raise ConfigError(exc.message, key=str(exc.key).replace("plant.params.", "controller.nominal.")) from None
         return cfg
@@ -174,11 +174,11 @@ class SMCController(Controller):
         yd = getattr(self, "_yd", None)
         if yd is None:
             raise RuntimeError("smc needs the run's reference rows: build() is called by the run, after bind_run()")
-        c = self.cfg
-        k = np.asarray(c["bound"], float) + np.asarray(c["eta"], float)
+        c = self.section
+        k = c.bound + c.eta
         if self._model == "mj_inverse":
             return self._build_mj(k)
-        law = make_smc(ArmParams(**c["nominal"]), c["lambda"], k, c["phi"], self._gear)
+        law = make_smc(ArmParams(**c.nominal), c.lambda_, k, c.phi, self._gear)
         info = self.info
         params = SMCChainParams(
             law,
@@ -194,8 +194,8 @@ class SMCController(Controller):
 
     def _build_mj(self, k: np.ndarray) -> ControllerStages:
         """The ``mj_inverse`` form for p joints (module docstring)."""
-        info, p, c = self.info, self.info.p, self.cfg
-        ct, self._scratch = make_computed_torque(self._plant.model, [0.0] * p, c["lambda"], self._gear)
+        info, p, c = self.info, self.info.p, self.section
+        ct, self._scratch = make_computed_torque(self._plant.model, [0.0] * p, c.lambda_, self._gear)
         params = SMCMjParams(
             ct,
             self._yd,
@@ -205,7 +205,7 @@ class SMCController(Controller):
             np.array([info.signal_index("x", 2 * i + 1) for i in range(p)], np.int64),
             info.signal_index("S", 0),
             k,
-            np.asarray(c["phi"], float),
+            np.array(c.phi),
             self._gear,
         )
         return ControllerStages(smc_mj_torque, no_advance, params, np.zeros(1), (("s_over_phi", (p,)),))
