@@ -6,12 +6,12 @@ import mujoco
 import numpy as np
 
 from fuzzy_mujoco.controllers.baselines_math import (
-    computed_torque,
     computed_torque_stage,
     make_computed_torque,
     make_smc,
     smc_stage,
 )
+from fuzzy_mujoco.jit import interpreted
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.plants.arm import (
     ArmParams,
@@ -51,10 +51,10 @@ def _closed_loop(dt, law, T=20.0, dist=None):
 
 
 def _ct_python(m):
-    scratch = mujoco.MjData(m)
+    params, scratch = make_computed_torque(m, 100.0, 20.0)
 
-    def law(q, qd, r, u):
-        u[:] = computed_torque(m, scratch, q, qd, r, 100.0, 20.0)
+    def law(q, qd, r, u, _keep=scratch):
+        interpreted(computed_torque_stage)(params, q, qd, r, u)  # the same stage, run by CPython
     return law
 
 
@@ -78,8 +78,6 @@ def test_computed_torque_is_eq76_inverse_dynamics():
     np.testing.assert_allclose(out, want, rtol=1e-12)
     computed_torque_stage.py_func(params, q, qd, ref, out_py)  # the interpreted twin calls mj_inverse too
     assert np.array_equal(out, out_py)
-    np.testing.assert_allclose(computed_torque(m, mujoco.MjData(m), q, qd, ref, [100.0, 50.0], [20.0, 10.0]),
-                               want, rtol=1e-12)
 
 
 def test_computed_torque_tracks_to_first_order_in_the_step():

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.jit import interpreted
 from fuzzy_mujoco.plants.arm import ArmParams, arm_mass_matrix, build_arm_model
 from fuzzy_mujoco.plants.unmodelled import (
     Unmodelled,
-    apply_due_events,
     build_unmodelled_arm,
     event_arrays,
     event_schedule,
@@ -18,6 +18,7 @@ from fuzzy_mujoco.plants.unmodelled import (
     payload_mass_matrix,
     unmodelled_from_config,
 )
+from fuzzy_mujoco.sim import chain as C
 
 RTOL, ATOL = 1e-12, 1e-13
 P = ArmParams()
@@ -81,13 +82,13 @@ def test_an_event_changes_body_mass_at_its_step():
     m = build_unmodelled_arm(P, 1, 1e-3, "Euler", u)
     sched = event_schedule(events, m, 1e-3, duration=1.0)
     assert [e[0] for e in sched] == [10, 10, 10, 21, 21, 21]
-    ev, views, cursor = event_arrays(sched), event_views(m), np.zeros(1, np.int64)
+    ep = C.EventParams(*event_arrays(sched), np.zeros(1, np.int64), event_views(m))  # the chain's events stage
     d = mujoco.MjData(m)
     q = (0.3, -0.4)
     d.qpos[:] = q
     masses, Ms = [], []
     for k in range(30):
-        (apply_due_events if k % 2 else apply_due_events.py_func)(k, *ev, cursor, views)
+        (C.apply_events if k % 2 else interpreted(C.apply_events))(ep, k)
         masses.append(m.body_mass[3])
         mujoco.mj_forward(m, d)
         M = np.zeros((2, 2))

@@ -45,7 +45,6 @@ this sense; the benchmark shows what happens then.
 
 from __future__ import annotations
 
-import math
 from collections import namedtuple
 from collections.abc import Sequence
 
@@ -54,30 +53,13 @@ import numpy as np
 
 from fuzzy_mujoco.cfuncs import call_c_pp, mujoco_address
 from fuzzy_mujoco.jit import stage as _stage
+from fuzzy_mujoco.paper.arm_eq76 import C_eq76, M_eq76, g_eq76
 from fuzzy_mujoco.plants.arm import ArmParams, arm_coefficients
 
 
 def mj_inverse_address() -> int:
     """Address of the C function ``mj_inverse(const mjModel*, mjData*)`` of the loaded MuJoCo."""
     return mujoco_address("mj_inverse")
-
-
-def computed_torque(
-    model: mujoco.MjModel,
-    scratch: mujoco.MjData,
-    q: np.ndarray,
-    qd: np.ndarray,
-    ref: np.ndarray,
-    kp: np.ndarray,
-    kd: np.ndarray,
-    gear: float = 1.0,
-) -> np.ndarray:
-    """Motor command (N·m) of computed torque, by ``mujoco.mj_inverse`` on ``scratch`` (Python path)."""
-    scratch.qpos[:] = q
-    scratch.qvel[:] = qd
-    scratch.qacc[:] = ref[2] + kd * (ref[1] - qd) + kp * (ref[0] - q)
-    mujoco.mj_inverse(model, scratch)
-    return scratch.qfrc_inverse / gear
 
 
 CTParams = namedtuple("CTParams", "fn m_addr d_addr qpos qvel qacc qfrc kp kd gear")
@@ -135,18 +117,16 @@ def make_smc(
 @_stage
 def smc_stage(p, q, qd, ref, out):
     """Sliding-mode command u (2,) of the module docstring for the two-link arm of eq. (76)."""
-    a1, a2, a3, a4 = p.a[0], p.a[1], p.a[2], p.a[3]
-    c, s = math.cos(q[1]), math.sin(q[1])
-    m11 = a1 + 2.0 * a3 * c + 2.0 * a4 * s
-    m12 = a2 + a3 * c + a4 * s
-    h = a3 * s - a4 * c
+    m11, m12, m22 = M_eq76(p.a, q[1])
+    c11, c12, c21, c22 = C_eq76(p.a, q[1], qd[0], qd[1])
+    g1, g2 = g_eq76(p.a, q[1])
     e0, e1 = ref[0, 0] - q[0], ref[0, 1] - q[1]
     ed0, ed1 = ref[1, 0] - qd[0], ref[1, 1] - qd[1]
     vr0, vr1 = ref[1, 0] + p.lam[0] * e0, ref[1, 1] + p.lam[1] * e1
     ar0, ar1 = ref[2, 0] + p.lam[0] * ed0, ref[2, 1] + p.lam[1] * ed1
-    # Ĉ(q, q̇) = [[−h q̇2, −h (q̇1 + q̇2)], [h q̇1, 0]] of eq. (76), applied to q̇_r
-    u0 = m11 * ar0 + m12 * ar1 - h * qd[1] * vr0 - h * (qd[0] + qd[1]) * vr1
-    u1 = m12 * ar0 + a2 * ar1 + h * qd[0] * vr0
+    # M̂(q) q̈_r + Ĉ(q, q̇) q̇_r + ĝ(q), eq. (76) on the nominal coefficients
+    u0 = m11 * ar0 + m12 * ar1 + c11 * vr0 + c12 * vr1 + g1
+    u1 = m12 * ar0 + m22 * ar1 + c21 * vr0 + c22 * vr1 + g2
     s0, s1 = ed0 + p.lam[0] * e0, ed1 + p.lam[1] * e1
     u0 += p.k[0] * min(1.0, max(-1.0, s0 / p.phi[0]))
     u1 += p.k[1] * min(1.0, max(-1.0, s1 / p.phi[1]))

@@ -176,7 +176,7 @@ def fuzzy_update(cp, cs, sig, dt):
 
 @stage
 def fuzzy_advance(cp, cs, sig, dt):
-    """The ``advance`` stage of controllers 1-2: :func:`fuzzy_update`."""
+    """The ``advance`` stage of controller 1 (:func:`fuzzy_update`; controllers 2-3 wrap the params)."""
     fuzzy_update(cp, cs, sig, dt)
 
 

@@ -24,6 +24,7 @@ from fuzzy_mujoco.controllers.fuzzy_terms import (
     Vec,
     bracket,
     fuzzy_diagnostics,
+    fuzzy_update,
     resolve_fuzzy,
     robust_terms,
     skip_output,
@@ -113,6 +114,12 @@ def indirect_torque(cp, cs, t, sig, u, diag):
     fuzzy_diagnostics(cp.fz, cs, diag)
 
 
+@stage
+def indirect_advance(cp, cs, sig, dt):
+    """One update of the shared state (:func:`~fuzzy_mujoco.controllers.fuzzy_terms.fuzzy_update`)."""
+    fuzzy_update(cp.fz, cs, sig, dt)
+
+
 def check_signs(D: Sequence[float]) -> list[float]:
     """The diagonal of D in eq. 63 as floats ±1.0.
 
@@ -184,4 +191,4 @@ class IndirectController(FuzzyPIController):
 
     def build(self) -> ControllerStages:
         st = super().build()
-        return st._replace(params=IndirectParams(st.params, np.array(self.section.D)))
+        return st._replace(advance=indirect_advance, params=IndirectParams(st.params, np.array(self.section.D)))

@@ -50,7 +50,7 @@ def G_eq79(x):
     in eq. (57).
     """
     b = 1.0 + x[2] * x[2]
-    return 3.0 + math.cos(x[0]), b, -1.0, b
+    return 3.0 + np.cos(x[0]), b, -1.0, b  # np.cos: the interpreted twin also takes rows of states
 
 
 AcademicForceParams = namedtuple("AcademicForceParams", "control_direction")
@@ -185,7 +185,6 @@ class AcademicPlant(Plant):
     def gain_matrices(self, xs: np.ndarray) -> np.ndarray:
         """``control_direction · G(x)`` of eq. (79) at every row of xs (n, 4) at once, (n, 2, 2)."""
         xs = np.asarray(xs, dtype=float)
-        b = 1.0 + xs[:, 2] ** 2
         G = np.empty((len(xs), 2, 2))
-        G[:, 0, 0], G[:, 0, 1], G[:, 1, 0], G[:, 1, 1] = 3.0 + np.cos(xs[:, 0]), b, -1.0, b
+        G[:, 0, 0], G[:, 0, 1], G[:, 1, 0], G[:, 1, 1] = interpreted(G_eq79)(xs.T)  # one call over every row
         return self.control_direction * G

@@ -19,9 +19,10 @@ import numpy as np
 
 from fuzzy_mujoco.errors import AssetError, ConfigError
 from fuzzy_mujoco.io.resources import asset_path
-from fuzzy_mujoco.jit import stage
+from fuzzy_mujoco.jit import interpreted, stage
 from fuzzy_mujoco.keys import Vec
 from fuzzy_mujoco.paper import section5 as paper
+from fuzzy_mujoco.paper.arm_eq76 import C_eq76, M_eq76, a_eq76, g_eq76, h_eq76
 from fuzzy_mujoco.plants.plant import Plant, register_plant
 
 ASSET_NAME = "two_link_arm.xml"
@@ -106,20 +107,17 @@ class ArmParams:
 
 
 def arm_coefficients(p: ArmParams) -> tuple[float, float, float, float]:
-    """Coefficients a1..a4 of eq. (76).
+    """Coefficients a1..a4 of eq. (76) (:func:`fuzzy_mujoco.paper.arm_eq76.a_eq76`).
 
     ``a1 = I1 + m1 lc1^2 + Ie + me lce^2 + me l1^2``, ``a2 = Ie + me lce^2``,
     ``a3 = me l1 lce cos(delta_e)``, ``a4 = me l1 lce sin(delta_e)`` (all kg m^2).
     """
-    a1 = p.I1 + p.m1 * p.lc1**2 + p.Ie + p.me * p.lce**2 + p.me * p.l1**2
-    a2 = p.Ie + p.me * p.lce**2
-    a3 = p.me * p.l1 * p.lce * math.cos(p.delta_e)
-    a4 = p.me * p.l1 * p.lce * math.sin(p.delta_e)
-    return a1, a2, a3, a4
+    a = interpreted(a_eq76)(p.m1, p.me, p.l1, p.lc1, p.lce, p.I1, p.Ie, p.delta_e)
+    return float(a[0]), float(a[1]), float(a[2]), float(a[3])
 
 
 def arm_mass_matrix(q: np.ndarray, p: ArmParams) -> np.ndarray:
-    """Inertia matrix M(q) of eq. (76), shape (2, 2), kg m^2.
+    """Inertia matrix M(q) of eq. (76), shape (2, 2), kg m^2 (:func:`fuzzy_mujoco.paper.arm_eq76.M_eq76`).
 
     Parameters
     ----------
@@ -128,17 +126,13 @@ def arm_mass_matrix(q: np.ndarray, p: ArmParams) -> np.ndarray:
     p : ArmParams
         Plant parameters.
     """
-    a1, a2, a3, a4 = arm_coefficients(p)
-    c, s = math.cos(float(q[1])), math.sin(float(q[1]))
-    m11 = a1 + 2.0 * a3 * c + 2.0 * a4 * s
-    m12 = a2 + a3 * c + a4 * s
-    return np.array([[m11, m12], [m12, a2]])
+    m11, m12, m22 = interpreted(M_eq76)(arm_coefficients(p), float(q[1]))
+    return np.array([[m11, m12], [m12, m22]], float)
 
 
 def arm_h(q2: float, p: ArmParams) -> float:
     """``h = a3 sin(q2) - a4 cos(q2)`` of eq. (76) (kg m^2); ``q2`` in rad."""
-    _, _, a3, a4 = arm_coefficients(p)
-    return a3 * math.sin(q2) - a4 * math.cos(q2)
+    return float(interpreted(h_eq76)(arm_coefficients(p), float(q2)))
 
 
 def arm_coriolis_matrix(q: np.ndarray, qd: np.ndarray, p: ArmParams) -> np.ndarray:
@@ -147,14 +141,14 @@ def arm_coriolis_matrix(q: np.ndarray, qd: np.ndarray, p: ArmParams) -> np.ndarr
     ``C = [[-h qd2, -h (qd1 + qd2)], [h qd1, 0]]`` with ``h = arm_h(q2)``; ``q`` in rad,
     ``qd`` in rad/s, both of shape (2,).
     """
-    h = arm_h(float(q[1]), p)
-    qd1, qd2 = float(qd[0]), float(qd[1])
-    return np.array([[-h * qd2, -h * (qd1 + qd2)], [h * qd1, 0.0]])
+    c = interpreted(C_eq76)(arm_coefficients(p), float(q[1]), float(qd[0]), float(qd[1]))
+    return np.array(c, float).reshape(2, 2)
 
 
 def arm_bias(q: np.ndarray, qd: np.ndarray, p: ArmParams) -> np.ndarray:
-    """Bias torque ``C(q, qd) qd`` of eq. (76), shape (2,), N m (no gravity term: horizontal arm)."""
-    return arm_coriolis_matrix(q, qd, p) @ np.asarray(qd, dtype=float)
+    """Bias torque ``C(q, qd) qd + g(q)`` of eq. (76), shape (2,), N m (g = 0: horizontal arm)."""
+    g = np.array(interpreted(g_eq76)(arm_coefficients(p), float(q[1])), float)
+    return arm_coriolis_matrix(q, qd, p) @ np.asarray(qd, dtype=float) + g
 
 
 def arm_F_G(x: np.ndarray, p: ArmParams) -> tuple[np.ndarray, np.ndarray]:
@@ -364,13 +358,11 @@ class ArmPlant(Plant):
         return self.control_direction * arm_F_G(np.asarray(x, float), self.params)[1]
 
     def gain_matrices(self, xs):
-        """G(x) at every row of xs (n, 4) at once, (n, 2, 2): eq. 77's M(q)^-1 as in :func:`arm_F_G`."""
-        a1, a2, a3, a4 = arm_coefficients(self.params)
+        """G(x) at every row of xs (n, 4) at once, (n, 2, 2): eq. 77's M(q)^-1 as in :func:`arm_F_G`
+        (one call of eq. 76's :func:`~fuzzy_mujoco.paper.arm_eq76.M_eq76` over every q2)."""
         q2 = np.asarray(xs, float)[:, 2]
-        c, s = np.cos(q2), np.sin(q2)
         M = np.empty((len(q2), 2, 2))
-        M[:, 0, 0] = a1 + 2.0 * a3 * c + 2.0 * a4 * s
-        M[:, 0, 1] = M[:, 1, 0] = a2 + a3 * c + a4 * s
-        M[:, 1, 1] = a2
+        M[:, 0, 0], M[:, 0, 1], M[:, 1, 1] = interpreted(M_eq76)(arm_coefficients(self.params), q2)
+        M[:, 1, 0] = M[:, 0, 1]
         G = np.linalg.inv(M)
         return self.control_direction * (0.5 * (G + np.swapaxes(G, 1, 2)))

@@ -36,9 +36,10 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from numba import njit
 
 from fuzzy_mujoco.errors import AssetError, ConfigError
+from fuzzy_mujoco.jit import interpreted
+from fuzzy_mujoco.paper.arm_eq76 import M_eq76
 from fuzzy_mujoco.plants.arm import (
     UNMODELLED_PARAMS,
     ArmParams,
@@ -211,12 +212,9 @@ def payload_mass_matrix(
     q: np.ndarray, p: ArmParams, mass: float, r: Sequence[float], armature: Sequence[float] = (0.0, 0.0)
 ) -> np.ndarray:
     """M(q) of eq. (76) plus the point mass's contribution and the armature on the diagonal (kg·m²)."""
-    d1, d2, d3, d4 = payload_coefficients(p, mass, r)
-    c, s = math.cos(float(q[1])), math.sin(float(q[1]))
-    dm12 = d2 + d3 * c + d4 * s
-    return arm_mass_matrix(q, p) + np.array(
-        [[d1 + 2 * d3 * c + 2 * d4 * s + armature[0], dm12], [dm12, d2 + armature[1]]]
-    )
+    # M(q) is linear in a1..a4: the point mass adds eq. 76's M(q) of its own Δa1..Δa4
+    dm11, dm12, dm22 = interpreted(M_eq76)(payload_coefficients(p, mass, r), float(q[1]))
+    return arm_mass_matrix(q, p) + np.array([[dm11 + armature[0], dm12], [dm12, dm22 + armature[1]]], float)
 
 
 # ---- events ----------------------------------------------------------------------------------------
@@ -332,19 +330,7 @@ def event_arrays(schedule: Sequence[tuple[int, str, int, float]]) -> tuple[np.nd
 
 
 def event_views(model: mujoco.MjModel) -> tuple[np.ndarray, ...]:
-    """Flat writable views of the EVENT_FIELDS of ``model`` (they alias the C arrays)."""
+    """Flat writable views of the EVENT_FIELDS of ``model`` (they alias the C arrays); the chain's events
+    stage (:func:`fuzzy_mujoco.sim.chain.apply_events`) writes the schedule through them."""
     return tuple(getattr(model, f).reshape(-1) for f in EVENT_FIELDS)
 
-
-@njit(cache=True, nogil=True)
-def apply_due_events(k, steps, fields, idx, values, cursor, views):
-    """Apply every scheduled change with step ≤ ``k`` not yet applied; ``cursor`` int64 (1,) advances.
-
-    Call at the start of physics step k, before the controller and ``mj_step``; ``views`` is
-    :func:`event_views` (a tuple of six flat float64 arrays aliasing the model).
-    """
-    c = cursor[0]
-    while c < steps.shape[0] and steps[c] <= k:
-        views[fields[c]][idx[c]] = values[c]
-        c += 1
-    cursor[0] = c
