@@ -333,4 +333,3 @@ def event_views(model: mujoco.MjModel) -> tuple[np.ndarray, ...]:
     """Flat writable views of the EVENT_FIELDS of ``model`` (they alias the C arrays); the chain's events
     stage (:func:`fuzzy_mujoco.sim.chain.apply_events`) writes the schedule through them."""
     return tuple(getattr(model, f).reshape(-1) for f in EVENT_FIELDS)
-
