@@ -342,7 +342,8 @@ class ArmPlant(Plant):
     UNUSED_MJ_STAGES: ClassVar[tuple[str, ...]] = ("contact", "constraint")  # no colliding geom, no limit
 
     def __init__(self, params: Mapping[str, Any], control_direction: int, timestep: float, integrator: str):
-        self.params = ArmParams(**rigid_params(params))
+        self.section = self.param_section(params)  # damping, frictionloss, armature: float arrays (2,)
+        self.params = ArmParams(**rigid_params(self.section))
         self.control_direction = control_direction
         self.model = build_arm_model(self.params, control_direction, timestep, integrator)
         self.data = mujoco.MjData(self.model)

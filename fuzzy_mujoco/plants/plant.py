@@ -15,7 +15,8 @@ loader, baselines, controllers):
 - ``UNMODELLED``: whether ``plant.payload`` and ``events`` apply (:mod:`fuzzy_mujoco.plants.unmodelled`);
 - its physical parameters (``PARAM_DEFAULTS``, ``PARAM_CONSTRAINTS``) and ``X0_DEFAULT``;
 - its MJCF, compiled in ``__init__(params, control_direction, timestep, integrator)`` into ``model``
-  and ``data``, with ``params`` and ``control_direction`` kept as attributes;
+  and ``data``, with ``params`` and ``control_direction`` kept as attributes (``param_section(params)``
+  gives ``plant.params`` typed and read-only, e.g. ``sec.l1``);
 - ``forces()``: the compiled stage ``forces(params, x, u, d, ctrl, qfrc)`` that writes the generalised
   forces of the step (MuJoCo's ``ctrl`` and ``qfrc_applied``) from the state x at its start, the applied
   input u and the disturbance d, with its named-tuple params;
@@ -40,6 +41,7 @@ import numpy as np
 
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, one_line
 from fuzzy_mujoco.jit import interpreted
+from fuzzy_mujoco.keys import Section
 
 ENTRY_POINT_GROUP = "fuzzy_mujoco.plants"
 
@@ -96,6 +98,12 @@ class Plant:
     @classmethod
     def resolve(cls, plant_cfg: dict[str, Any]) -> None:
         """Make the resolved ``plant`` section explicit (e.g. an absolute model path); default: nothing."""
+
+    @classmethod
+    def param_section(cls, params: Mapping[str, Any]) -> Section:
+        """``plant.params`` typed and read-only, by ``PARAM_DEFAULTS`` (:class:`~fuzzy_mujoco.keys.Section`:
+        a ``Vec`` key is a float array, one per output); what ``__init__`` reads its parameters from."""
+        return Section(params, cls.PARAM_DEFAULTS)
 
     @classmethod
     def validate_params(cls, params: Mapping[str, Any]) -> None:

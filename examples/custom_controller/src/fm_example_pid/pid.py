@@ -49,8 +49,7 @@ class PIDController(Controller):
     CONSTRAINTS = {"kp": "nonnegative", "kd": "nonnegative", "ki": "nonnegative"}
 
     def build(self) -> ControllerStages:
-        info, cfg = self.info, self.cfg
-        params = PIDParams(np.asarray(cfg["kp"], float), np.asarray(cfg["kd"], float), np.asarray(cfg["ki"], float),
-                           info.at)
+        info, sec = self.info, self.section  # controller.*, typed: a Vec key is a float array (p,)
+        params = PIDParams(np.array(sec.kp), np.array(sec.kd), np.array(sec.ki), info.at)
         self.state = PIDState(np.zeros(info.p))
         return ControllerStages(pid_torque, pid_advance, params, self.state, (("integral", (info.p,)),))

@@ -80,10 +80,11 @@ class ThreeLinkArm(Plant):
     def __init__(self, params, control_direction, timestep, integrator):
         if control_direction not in (1, -1):
             raise ConfigError("expected 1 or -1", key="plant.control_direction")
-        self.params = dict(params)
+        sec = self.param_section(params)  # plant.params, typed and read-only: sec.l1, ...
+        self.params = sec.to_dict()
         self.control_direction = int(control_direction)
-        half = {f"l{i}h": params[f"l{i}"] / 2 for i in (1, 2, 3)}
-        self.model = mujoco.MjModel.from_xml_string(XML.format(**params, **half))
+        half = {f"l{i}h": sec[f"l{i}"] / 2 for i in (1, 2, 3)}
+        self.model = mujoco.MjModel.from_xml_string(XML.format(**sec, **half))
         self.model.opt.timestep = timestep
         self.model.opt.integrator = INTEGRATORS[integrator]
         self.data = mujoco.MjData(self.model)
