@@ -1,5 +1,7 @@
-"""What a config key is, the markers a plugin's ``DEFAULTS`` use (:class:`Key`, :class:`Vec`, :class:`List`,
-:class:`MapOf`), and :class:`Section`, the typed read-only view of a plugin's own validated section.
+"""Config keys, the markers of a plugin's ``DEFAULTS``, and a plugin's own section, typed and read-only.
+
+:class:`Key` is one config key; :class:`Vec`, :class:`List` and :class:`MapOf` mark defaults;
+:class:`Section` is the typed read-only view of a controller's or plant's validated section.
 
 This module sits at the bottom of the package (it imports nothing of it), so a controller, a plant or a
 third-party plugin declares its keys without importing the config machinery above it
@@ -202,7 +204,7 @@ _UNDECLARED = object()
 
 
 def _frozen_array(value: Any, dtype: type) -> Any:
-    arr = np.array(value, dtype=dtype)
+    arr: np.ndarray = np.array(value, dtype=dtype)
     arr.flags.writeable = False
     return arr
 

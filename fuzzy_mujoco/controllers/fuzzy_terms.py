@@ -196,7 +196,7 @@ class FuzzyPIController(Controller):
     """Shared shell of controllers 1-3: p fuzzy systems adapted by the PI law.
 
     Subclasses set ``TORQUE`` (their torque stage) and, for controllers 2-3, ``allow_u``; the adaptive state
-    (``integrals``, ``k0``, ``zeta``) lives in numpy arrays that the chain updates in place.
+    (``integrals``, ``k0``; controller 3 adds ``zeta``) lives in numpy arrays that the chain updates in place.
     """
 
     DEFAULTS = FUZZY_DEFAULTS
