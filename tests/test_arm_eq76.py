@@ -11,8 +11,9 @@ import pytest
 
 from fuzzy_mujoco.controllers.baselines_math import make_smc, smc_stage
 from fuzzy_mujoco.jit import interpreted
+from fuzzy_mujoco.paper.academic_eq79 import G_eq79
 from fuzzy_mujoco.paper.arm_eq76 import C_eq76, M_eq76, a_eq76, g_eq76, h_eq76
-from fuzzy_mujoco.plants.academic import AcademicPlant, G_eq79
+from fuzzy_mujoco.plants.academic import AcademicPlant
 from fuzzy_mujoco.plants.arm import ArmParams, ArmPlant, arm_coefficients, arm_coriolis_matrix, arm_mass_matrix
 
 R3 = math.sqrt(3.0)

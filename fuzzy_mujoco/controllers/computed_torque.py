@@ -49,7 +49,7 @@ from fuzzy_mujoco.controllers.controller import (
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import helper, stage
 from fuzzy_mujoco.keys import Section, Vec
-from fuzzy_mujoco.plants.academic import F_eq79, G_eq79
+from fuzzy_mujoco.paper.academic_eq79 import F_eq79, G_eq79
 from fuzzy_mujoco.plants.arm import _INTEGRATORS, ArmParams, build_arm_model
 from fuzzy_mujoco.plants.plant import get_plant_class
 

@@ -17,7 +17,6 @@ State convention: ``x = [x11, x12, x21, x22]`` = ``[qpos[0], qvel[0], qpos[1], q
 
 from __future__ import annotations
 
-import math
 from collections import namedtuple
 from typing import Any, ClassVar, Mapping
 
@@ -26,31 +25,14 @@ import numpy as np
 
 from fuzzy_mujoco.errors import AssetError, ConfigError
 from fuzzy_mujoco.io.resources import asset_path
-from fuzzy_mujoco.jit import helper, interpreted, stage
+from fuzzy_mujoco.jit import interpreted, stage
 from fuzzy_mujoco.paper import section5 as paper
+from fuzzy_mujoco.paper.academic_eq79 import F_eq79, G_eq79
 from fuzzy_mujoco.plants.arm import _INTEGRATORS, _check_control_direction, check_sim
 from fuzzy_mujoco.plants.plant import Plant, register_plant
 
 ASSET_NAME = "academic_mimo.xml"
 JOINT_NAMES = ("y1", "y2")
-
-
-@helper
-def F_eq79(x):
-    """Drift F(x) of eq. (79) (from eq. 78): (x21 - 0.3 sin(x11 x12) + x12², x22² + x11 + x12²)."""
-    x11, x12, x21, x22 = x[0], x[1], x[2], x[3]
-    return x21 - 0.3 * math.sin(x11 * x12) + x12 * x12, x22 * x22 + x11 + x12 * x12
-
-
-@helper
-def G_eq79(x):
-    """Control gain G(x) of eq. (79), row-major: ((3 + cos x11, 1 + x21²), (-1, 1 + x21²)).
-
-    Not symmetric; leading principal minors 3 + cos x11 >= 2 and (1 + x21²)(4 + cos x11) >= 3, so D = I
-    in eq. (57).
-    """
-    b = 1.0 + x[2] * x[2]
-    return 3.0 + np.cos(x[0]), b, -1.0, b  # np.cos: the interpreted twin also takes rows of states
 
 
 AcademicForceParams = namedtuple("AcademicForceParams", "control_direction")
