@@ -126,3 +126,20 @@ def test_section_is_built_from_the_class_defaults():
 
     ctrl = Probe({"kp": [1, 2], "mode": "b", "lambda": [1.0, 1.0]}, ARM)
     assert ctrl.section.kp.dtype == float and ctrl.section.mode == "b" and ctrl.cfg["kp"] == [1, 2]
+
+
+def test_no_builtin_controller_or_plant_reads_the_raw_section():
+    """The built-ins read ``self.section`` / ``param_section``: no ``self.cfg`` and no ``cfg[...]`` read in
+    controllers/ (controller.py only keeps ``self.cfg`` for older plugins) nor in the arm and academic plants."""
+    import re
+    from pathlib import Path
+
+    root = Path(fm.__file__).parent
+    files = [*sorted((root / "controllers").glob("*.py")), root / "plants" / "arm.py", root / "plants" / "academic.py"]
+    found = []
+    for path in files:
+        for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            raw = re.search(r"\bcfg\[", line) or (path.name != "controller.py" and "self.cfg" in line)
+            if raw:
+                found.append(f"{path.relative_to(root)}:{n}: {line.strip()}")
+    assert not found, found
