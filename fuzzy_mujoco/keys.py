@@ -308,6 +308,13 @@ class Section(Mapping[str, Any]):
     def __repr__(self) -> str:
         return f"Section({self.to_dict()!r})"
 
+    def __eq__(self, other: object) -> bool:  # by value, arrays included (Mapping's would compare arrays)
+        if isinstance(other, Section):
+            return self.to_dict() == other.to_dict()
+        return isinstance(other, Mapping) and self.to_dict() == _plain(Section(other))
+
+    __hash__ = None  # type: ignore[assignment]  # a mapping: not hashable
+
     def __reduce__(self):  # pickles and deep copies rebuild it (assignment is refused)
         return (Section, (self.to_dict(),))
 

@@ -80,7 +80,8 @@ def test_to_dict_pickle_and_copy_give_the_values_back():
     assert plain["kp"] == [100.0, 50.0] and plain["fuzzy"]["inputs"] == [["q1", "qd1"], ["q2"]]
     assert plain["robust"] == {"type": "sat", "k": 4.0} and isinstance(plain["fuzzy"]["universes"]["q1"], dict)
     for other in (pickle.loads(pickle.dumps(sec)), copy.deepcopy(sec)):
-        assert other.to_dict() == plain
+        assert other.to_dict() == plain and other == sec
+    assert sec == {**VALUES, "kp": [100.0, 50.0]} and sec != {**VALUES, "kp": [100.0, 51.0]}
 
 
 def test_builtins_read_their_validated_section_once():
