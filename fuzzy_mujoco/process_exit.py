@@ -8,7 +8,7 @@ import sys
 import threading
 
 
-def quick_exit(code: int) -> None:
+def quick_exit(code: int | None) -> None:
     """End the process now with ``code`` when nothing but the interpreter's teardown is left to do.
 
     Tearing down the interpreter after a run (freeing numba's and LLVM's objects, module by module, and a
@@ -26,4 +26,4 @@ def quick_exit(code: int) -> None:
             stream.flush()
         except (OSError, ValueError, AttributeError):  # closed or replaced: nothing left to flush
             pass
-    os._exit(code if isinstance(code, int) and 0 <= code <= 255 else 1)
+    os._exit(0 if code is None else code if isinstance(code, int) and 0 <= code <= 255 else 1)
