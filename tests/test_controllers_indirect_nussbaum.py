@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from fuzzy_mujoco.config.loader import dump_config, load_config
+from fuzzy_mujoco.config.plan_builder import build_plan
 from fuzzy_mujoco.controllers import get_controller_class
 from fuzzy_mujoco.controllers.fuzzy_terms import build_basis
 from fuzzy_mujoco.controllers.indirect import default_zbar, sequential_synthesis
@@ -343,7 +344,7 @@ def _arm_states(n=300, seed=1):
 @pytest.mark.parametrize("direction, D, kind", [(1, [1.0, 1.0], "positive"), (-1, [-1.0, -1.0], "negative")])
 def test_sign_report_on_the_arm(direction, D, kind):
     cfg = load_config(overrides=[f"plant.control_direction={direction}"])
-    plant = build_plant(cfg)
+    plant = build_plant(build_plan(cfg))
     rep = gain_sign_report(plant.gain_matrix, _arm_states())
     assert rep["true_D"] == D and rep["definite"] == kind and rep["D_constant"] is True
     assert rep["min_abs_leading_minor"] > 0.0 and rep["n_samples"] == 300
@@ -351,7 +352,7 @@ def test_sign_report_on_the_arm(direction, D, kind):
 
 def test_sign_report_on_a_recorded_academic_run(academic_c2_run):
     cfg, res = academic_c2_run
-    rep = gain_sign_report(build_plant(cfg).gain_matrix, res.series["x"], max_samples=200)
+    rep = gain_sign_report(build_plant(build_plan(cfg)).gain_matrix, res.series["x"], max_samples=200)
     assert rep["true_D"] == [1.0, 1.0] and rep["D_constant"] is True and rep["definite"] == "positive"
     assert rep["n_samples"] == 200
     assert rep["min_abs_leading_minor"] >= 2.0  # Δ_1 = 3 + cos x11 >= 2, Δ_2 = (1 + x21²)(4 + cos x11) >= 3

@@ -19,7 +19,7 @@ def test_an_event_the_run_never_reaches_is_refused_at_load(t: str) -> None:
 
 def test_the_last_step_and_the_first_still_take_an_event() -> None:
     cfg = load_config(overrides=["sim.duration=1.0", "events=[{t: 0.5, set: {plant.payload.mass: 1.0}}]"], notices=[])
-    model = model_from_config(cfg)
+    model = model_from_config(cfg["plant"], cfg["events"], cfg["sim"]["timestep"], cfg["sim"]["integrator"])
     ev = [{"t": 0.999, "set": {"plant.payload.mass": 1.0}}, {"t": 0.0, "set": {"plant.payload.mass": 2.0}}]
     steps = [e[0] for e in event_schedule(ev, model, 1e-3, duration=1.0)]
     assert sorted(set(steps)) == [0, 999]  # the run's steps are 0..999

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import fuzzy_mujoco as fm
+from fuzzy_mujoco.config.plan_builder import build_plan
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.io.metrics import TAIL_FRACTION, MetricsPlan, OnlineMetrics, compute_metrics
 from fuzzy_mujoco.io.series_store import (
@@ -110,7 +111,7 @@ def test_a_run_stopped_inside_the_tail_window_keeps_the_planned_window():
 
 def test_the_online_sign_report_samples_the_rows_of_the_whole_series_report(ex3):
     cfg, res, series = ex3
-    plant = build_plant(cfg)
+    plant = build_plant(build_plan(cfg))
     want = gain_sign_report(plant.gain_matrix, series["x"])
     assert res.metrics["min_abs_leading_minor"] == want["min_abs_leading_minor"]
     assert (res.metrics["true_D"], res.metrics["G_definite"]) == (want["true_D"], want["definite"])
@@ -133,7 +134,7 @@ def test_a_stopped_run_s_samples_end_with_its_last_row():
 @pytest.mark.parametrize("plant", ["arm", "academic"])
 def test_the_batched_gain_is_the_per_state_gain(plant):
     cfg = _cfg(None if plant == "arm" else "paper/ex2_controller1", "plant.control_direction=-1")
-    p = build_plant(cfg)
+    p = build_plant(build_plan(cfg))
     xs = np.random.default_rng(3).uniform(-3, 3, (50, 4))
     np.testing.assert_allclose(p.gain_matrices(xs), np.array([p.gain_matrix(x) for x in xs]), rtol=1e-13, atol=1e-15)
 
@@ -276,9 +277,9 @@ def test_a_sweep_records_no_series_unless_asked(tmp_path):
     seen = []
 
     class Spy(Runner):
-        def execute(self, cfg):
-            res = super().execute(cfg)
-            seen.append((cfg["output"]["timeseries"], len(res.series)))
+        def execute(self, plan):
+            res = super().execute(plan)
+            seen.append((plan.cfg["output"]["timeseries"], len(res.series)))
             return res
 
     spec = {"base": "paper/ex1_controller1", "overrides": ["sim.duration=0.05"],

@@ -62,9 +62,9 @@ def test_relative_imports_resolve(tmp_path):
     assert _layout.graph(pkg).edges["sim.b"] == {"sim.a", "errors"}
 
 
-LONG_MODULES = {"cli.main": 436, "paper.fuzzy_basis": 435, "sim.engine": 404}
+LONG_MODULES = {"cli.main": 436, "paper.fuzzy_basis": 435}
 """Modules over 400 lines at this commit (issue 18's limit), with their length: none may grow, none may join."""
-WIDE_FUNCTIONS = {"study.benchmark_suite.benchmark": 12, "study.driver.run_sweep": 11, "viz.rerun_log.__init__": 12}
+WIDE_FUNCTIONS = {"study.benchmark_suite.benchmark": 12, "study.driver.run_sweep": 11}
 """Functions over 10 parameters at this commit, with their count: none may widen, none may join."""
 
 
@@ -100,9 +100,10 @@ def test_no_raw_timestep_read_outside_config_and_the_engine():
     assert len(hits) <= BASELINE_TIMESTEP_READS, hits
 
 
-BASELINE_TIMESTEP_READS = 15
-"""Raw reads of ``cfg["sim"]["timestep"]`` below config/ counted at this commit (issue 18 counted 26 in 13 files
-18): the number may only go down, until the loader hands every stage its typed parameters."""
+BASELINE_TIMESTEP_READS = 2
+"""Raw reads of ``cfg["sim"]["timestep"]`` below config/ (issue 18 counted 26 in 13 files): the loader hands
+every stage its typed parameters (``RunPlan.sim.timestep``); the 2 left are the benchmark's own raw trees,
+which it composes for the loader (``study/conditions.py``; ``tests/test_one_reader.py`` allows them)."""
 
 
 def test_the_module_map_in_the_docs_is_current():

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 import fuzzy_mujoco as fm
+from fuzzy_mujoco.config.plan_builder import build_plan
 from fuzzy_mujoco.io.metrics import MetricsPlan, commensurate_period, compute_metrics, whole_period_tail
 from fuzzy_mujoco.io.step_response import StepSpec
 from fuzzy_mujoco.sim.engine import run
 from fuzzy_mujoco.sim.run_finish import reference_period
-from fuzzy_mujoco.sim.stage_config import reference_stage
 
 TWO_PI = 2.0 * math.pi
 
@@ -49,7 +49,7 @@ def test_the_window_is_the_fewest_whole_periods_covering_the_last_quarter():
 )
 def test_the_fundamental_is_read_from_the_run_s_reference_stage(sets, period):
     cfg = fm.load_config(None, sets)
-    got = reference_period(reference_stage(cfg, 2, 2)[1])
+    got = reference_period(build_plan(cfg).reference.params)
     assert got == pytest.approx(period, rel=1e-12) if period is not None else got is None
 
 
@@ -79,7 +79,7 @@ def test_a_sinusoidal_error_over_whole_periods_has_rms_amplitude_over_root_2():
 def test_the_engine_takes_the_tail_over_the_reference_s_whole_periods_and_records_it():
     cfg = fm.load_config(None, ["sim.duration=8", "reference.frequency=[2.0, 3.0]"])  # fundamental 2π
     res = run(cfg)
-    assert reference_period(reference_stage(cfg, 2, 2)[1]) == pytest.approx(TWO_PI)
+    assert reference_period(build_plan(cfg).reference.params) == pytest.approx(TWO_PI)
     k0 = 8000 - round(TWO_PI / 1e-3)
     assert res.metrics["tail_window"] == pytest.approx([k0 * 1e-3, 8.0])
     e = np.asarray(res.series["e"])

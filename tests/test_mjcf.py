@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from fuzzy_mujoco.config.loader import load_config
+from fuzzy_mujoco.config.plan_builder import build_plan
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.plants.plant import build_plant, plant_class
 from fuzzy_mujoco.sim.engine import run
@@ -43,7 +44,7 @@ def test_the_shape_comes_from_the_model_and_its_joints():
 
 def test_motors_are_added_and_a_command_is_the_joint_force():
     cfg = _cfg("controller.type=pd", "plant.control_direction=-1", "sim.integrator=Euler")
-    plant = build_plant(cfg)
+    plant = build_plant(build_plan(cfg))
     m, d = plant.model, plant.data
     assert m.nu == 6 and [m.actuator(i).name for i in range(6)] == [f"fm_motor_{j}" for j in JOINTS]
     assert np.allclose(m.opt.gravity, [0, 0, -9.81])  # gravity as the model says
@@ -64,7 +65,7 @@ def test_a_model_motor_is_kept_with_its_gear_and_a_servo_is_refused(tmp_path):
     base = ARM6.read_text()
     geared = tmp_path / "geared.xml"
     geared.write_text(base.replace("</mujoco>", '<actuator><motor joint="elbow" gear="50"/></actuator></mujoco>'))
-    plant = build_plant(_cfg("controller.type=pd", model=geared))
+    plant = build_plant(build_plan(_cfg("controller.type=pd", model=geared)))
     assert plant.model.nu == 6 and plant.model.actuator_gear[0, 0] == 50.0
     plant.apply(np.array([0, 0, 10.0, 0, 0, 0]), np.zeros(6))
     assert plant.data.ctrl[0] == pytest.approx(10.0 / 50.0)  # the force is u whatever the gear

@@ -11,7 +11,7 @@ from rerun.chunk import RrdReader  # noqa: E402
 from fuzzy_mujoco.cli.main import main  # noqa: E402
 from fuzzy_mujoco.config.loader import load_config  # noqa: E402
 from fuzzy_mujoco.sim.experiment import Experiment  # noqa: E402
-from fuzzy_mujoco.viz.rerun_log import FRAME_RATE, PLANT_RATE, STREAMS, RerunSink  # noqa: E402
+from fuzzy_mujoco.viz.rerun_log import FRAME_RATE, PLANT_RATE, STREAMS, RerunSink, SinkOptions  # noqa: E402
 from fuzzy_mujoco.sim.engine import run as simulate  # noqa: E402
 
 CORE = {"/errors/e": "e", "/errors/e_dot": "e_dot", "/control/u": "u", "/adaptation/theta_norm": "theta_norm"}
@@ -90,7 +90,7 @@ def test_decimated_streams_keep_every_kth_step_while_the_npz_keeps_all(tmp_path)
 def test_decimation_is_uniform_across_chunk_boundaries(tmp_path):
     cfg = load_config(None, ["sim.duration=0.2"])
     exp = Experiment.from_config(cfg)
-    sink = RerunSink("save", path=tmp_path / "run.rrd", every=3, experiment=exp, recording_id="chunks")
+    sink = RerunSink("save", path=tmp_path / "run.rrd", experiment=exp, options=SinkOptions(every=3, recording_id="chunks"))
     result = simulate(cfg, experiment=exp, sinks=(sink,), chunk=7)  # chunk edges are not multiples of 3
     sink.close()
     steps, _, values = read_entity(tmp_path / "run.rrd", "/errors/e")
@@ -251,7 +251,9 @@ def test_writes_are_coalesced_but_every_row_arrives(tmp_path):
     """A fast engine hands the sink many chunks quickly: they go out in a few batches, none lost."""
     cfg = load_config(None, ["sim.duration=0.3"])
     exp = Experiment.from_config(cfg)
-    sink = RerunSink("save", path=tmp_path / "run.rrd", experiment=exp, recording_id="coalesced", flush_seconds=60)
+    sink = RerunSink(
+        "save", path=tmp_path / "run.rrd", experiment=exp, options=SinkOptions(recording_id="coalesced", flush_seconds=60)
+    )
     sent = []
     real = sink._send
     sink._send = lambda buf, lo, hi: (sent.append((lo, hi)), real(buf, lo, hi))

@@ -19,10 +19,12 @@ def test_the_trail_follows_the_named_site_or_none():
 def test_a_sink_asks_the_plant_for_its_site(tmp_path):
     from fuzzy_mujoco.config.loader import load_config
     from fuzzy_mujoco.sim.experiment import Experiment
-    from fuzzy_mujoco.viz.rerun_log import RerunSink
+    from fuzzy_mujoco.viz.rerun_log import RerunSink, SinkOptions
 
     exp = Experiment.from_config(load_config(overrides=["sim.duration=0.01"]))
-    sink = RerunSink("save", path=tmp_path / "r.rrd", every=1, recording_id="r", experiment=exp, timestep=1e-3)
+    sink = RerunSink(
+        "save", path=tmp_path / "r.rrd", experiment=exp, options=SinkOptions(every=1, recording_id="r", timestep=1e-3)
+    )
     want = mujoco.mj_name2id(exp.plant.model, mujoco.mjtObj.mjOBJ_SITE, type(exp.plant).END_SITE)
     assert want >= 0 and sink.scene is not None and sink.scene.site == want
     sink.close()

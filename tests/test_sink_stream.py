@@ -49,7 +49,9 @@ def test_the_rerun_sink_holds_a_bounded_number_of_rows(tmp_path, monkeypatch):
     monkeypatch.setattr(rerun_log, "MAX_PENDING_ROWS", 40)
     cfg = load_config(None, ["sim.duration=0.3"])
     exp = Experiment.from_config(cfg)
-    sink = rerun_log.RerunSink("save", path=tmp_path / "run.rrd", experiment=exp, recording_id="b", flush_seconds=60)
+    sink = rerun_log.RerunSink(
+        "save", path=tmp_path / "run.rrd", experiment=exp, options=rerun_log.SinkOptions(recording_id="b", flush_seconds=60)
+    )
     sent = []
     real = sink._send
     sink._send = lambda buf, lo, hi: (sent.append((lo, hi)), real(buf, lo, hi))

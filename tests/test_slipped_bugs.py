@@ -121,7 +121,7 @@ def test_the_controller_state_advances_by_the_updates_length_once_per_update(mon
 
 def test_an_event_is_written_at_the_start_of_its_step_not_before_not_after() -> None:
     cfg = load_config(overrides=["sim.duration=1.0", "events=[{t: 0.5, set: {plant.payload.mass: 1.0}}]"], notices=[])
-    model = model_from_config(cfg)
+    model = model_from_config(cfg["plant"], cfg["events"], cfg["sim"]["timestep"], cfg["sim"]["integrator"])
     events = [{"t": t, "set": {"plant.payload.mass": m}} for t, m in ((0.15, 1.0), (0.1505, 2.0), (0.0, 3.0))]
     sched = event_schedule(events, model, 1e-3, duration=1.0)
     assert [(e[0], e[3]) for e in sched] == [(0, 3.0), (150, 1.0), (151, 2.0)]  # step ceil(t/h)

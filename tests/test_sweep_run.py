@@ -71,10 +71,10 @@ def test_a_diverging_run_is_a_row_and_the_sweep_goes_on(reference):
 
 
 class _Raises(Runner):
-    def execute(self, cfg):
-        if cfg["plant"]["params"]["me"] > 2.5:
+    def execute(self, plan):
+        if plan.plant["params"]["me"] > 2.5:
             raise ZeroDivisionError("boom")
-        return super().execute(cfg)
+        return super().execute(plan)
 
 
 def test_a_raising_run_is_a_failed_row_naming_the_exception(tmp_path):

@@ -77,20 +77,21 @@ def override_keys(strings: Sequence[str]) -> set[str]:
     return {s.split("=", 1)[0].strip() for s in strings}
 
 
-def _load(config: ConfigLike, strings: list[str]) -> dict[str, Any]:
+def _load(config: ConfigLike, strings: list[str]) -> Any:
+    """The :class:`~fuzzy_mujoco.sim.run_plan.RunPlan` of ``config`` with the overrides ``strings``."""
     from fuzzy_mujoco.api.catalog import config_source
-    from fuzzy_mujoco.config.loader import load_config, parse_override, resolve_config, set_dotted
+    from fuzzy_mujoco.config.loader import load_plan, parse_override, resolve_plan, set_dotted
 
     if config is None:
-        return load_config(None, strings)
+        return load_plan(None, strings)
     if isinstance(config, (str, os.PathLike)):
-        return load_config(config_source(os.fspath(config)), strings)
+        return load_plan(config_source(os.fspath(config)), strings)
     if isinstance(config, Mapping):
         tree = copy.deepcopy(dict(config))
         for text in strings:
             parts, value = parse_override(text)
             set_dotted(tree, parts, value, "overrides")
-        return resolve_config(tree, source="<dict>")
+        return resolve_plan(tree, source="<dict>")
     raise ConfigError(
         f"expected a path, a packaged experiment name, a dict or a loaded config, got {type(config).__name__}",
         source="config",
@@ -98,7 +99,14 @@ def _load(config: ConfigLike, strings: list[str]) -> dict[str, Any]:
 
 
 def load(config: ConfigLike = None, overrides: OverridesLike = None) -> tuple[dict[str, Any], list[str]]:
-    """The resolved config of ``config`` with ``overrides``, and the config warnings (one line each).
+    """The resolved config of ``config`` with ``overrides``, and the config warnings (one line each)."""
+    plan, found = load_plan(config, overrides)
+    return plan.cfg, found
+
+
+def load_plan(config: ConfigLike = None, overrides: OverridesLike = None) -> tuple[Any, list[str]]:
+    """The run's :class:`~fuzzy_mujoco.sim.run_plan.RunPlan` (``.cfg`` its resolved config) and the config
+    warnings (one line each).
 
     Warnings are what the loader reports through :mod:`warnings` or a ``config_warnings(cfg)`` function.
 
@@ -110,7 +118,7 @@ def load(config: ConfigLike = None, overrides: OverridesLike = None) -> tuple[di
     strings = override_strings(overrides)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        cfg = _load(config, strings)
+        plan = _load(config, strings)
     found = [
         one_line(str(w.message))
         for w in caught
@@ -121,8 +129,8 @@ def load(config: ConfigLike = None, overrides: OverridesLike = None) -> tuple[di
 
     extra = getattr(loader, "config_warnings", None)
     if callable(extra):
-        found += [one_line(str(w)) for w in extra(cfg) if one_line(str(w)) not in found]  # nosec B610  # not Django; `extra` is a local list of loader warnings
-    return cfg, found
+        found += [one_line(str(w)) for w in extra(plan.cfg) if one_line(str(w)) not in found]  # nosec B610  # not Django; `extra` is a local list of loader warnings
+    return plan, found
 
 
 PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

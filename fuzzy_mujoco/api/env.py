@@ -84,7 +84,7 @@ class FuzzyMujocoEnv(gym.Env if gym is not None else object):  # type: ignore[mi
 
     def __init__(
         self,
-        cfg: Mapping[str, Any],
+        cfg: Any,
         action: str = "torque",
         action_limit: float | None = None,
         engine: str = "compiled",
@@ -92,22 +92,21 @@ class FuzzyMujocoEnv(gym.Env if gym is not None else object):  # type: ignore[mi
         _require_gym()
         if action not in ACTIONS:
             raise ConfigError(f"expected one of {', '.join(ACTIONS)}, got {action!r}", key="action")
+        from fuzzy_mujoco.config.plan_builder import build_plan
         from fuzzy_mujoco.sim.experiment import Experiment
 
-        self.cfg, self.mode, self.engine = cfg, action, engine
+        self.plan = plan = build_plan(cfg)  # once: every reset builds its chain from this plan
+        self.cfg, self.mode, self.engine = plan.cfg, action, engine
         self._experiment = Experiment
-        probe = Experiment.from_config(cfg)
-        self.p, nx = probe.info.p, len(probe.info.state_names)
-        sim = cfg["sim"]
-        lim = action_limit if action_limit is not None else (sim.get("torque_limit") or DEFAULT_ACTION_LIMIT)
+        self.p, nx = plan.info.p, len(plan.info.state_names)
+        lim = action_limit if action_limit is not None else (plan.sim.torque_limit or DEFAULT_ACTION_LIMIT)
         lim_arr = np.broadcast_to(np.asarray(lim, float), (self.p,)).copy()
         if not np.all(np.isfinite(lim_arr)) or np.any(lim_arr <= 0):
             raise ConfigError(f"expected a positive finite limit, got {lim!r}", key="action_limit")
         self.action_space = spaces.Box(-lim_arr, lim_arr, dtype=np.float64)
         self._low, self._high = -lim_arr, lim_arr
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(nx + 2 * self.p,), dtype=np.float64)
-        self._dt = float(sim["timestep"])
-        self._n_steps = int(round(float(sim["duration"]) / self._dt))
+        self._dt, self._n_steps = plan.sim.timestep, plan.sim.n_steps
         self._built = False
 
     # ---- building the chain with the action stage ----------------------------------------------------
@@ -116,11 +115,10 @@ class FuzzyMujocoEnv(gym.Env if gym is not None else object):  # type: ignore[mi
         from fuzzy_mujoco.sim import chain as C
         from fuzzy_mujoco.sim.assemble import assemble
         from fuzzy_mujoco.sim.engine import _entry_point
-        from fuzzy_mujoco.sim.stage_config import controller_period_steps
 
-        exp = self._experiment.from_config(self.cfg)
+        exp = self._experiment.from_config(self.plan)
         compiled = self.engine == "compiled"
-        every = controller_period_steps(self.cfg)  # K physics steps per update: one env step, one chunk
+        every = self.plan.sim.period_steps  # K physics steps per update: one env step, one chunk
         asm = assemble(exp, compiled=compiled, chunk=every)
         action = np.zeros(self.p)
         fns: tuple[Any, ...]
@@ -227,9 +225,10 @@ def make_env(
     """
     _require_gym()
     if isinstance(config, Mapping) and not overrides and "sim" in config and "plant" in config:
-        cfg = dict(config)
+        plan: Any = dict(config)  # a resolved config: FuzzyMujocoEnv makes its plan
     else:
-        from fuzzy_mujoco.api.configs import load_config
+        from fuzzy_mujoco.api.configs import load_plan, warn_config
 
-        cfg = load_config(config, dict(overrides or {}))
-    return FuzzyMujocoEnv(cfg, action=action, action_limit=action_limit, engine=engine)
+        plan, found = load_plan(config, dict(overrides or {}))
+        warn_config(found)
+    return FuzzyMujocoEnv(plan, action=action, action_limit=action_limit, engine=engine)

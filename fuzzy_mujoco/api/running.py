@@ -12,6 +12,7 @@ fails to start leaves no folder behind.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import signal
 import threading
 from collections.abc import Callable, Iterator, Mapping
@@ -22,7 +23,7 @@ from typing import Any
 from fuzzy_mujoco.api.configs import (
     ConfigLike,
     OverridesLike,
-    load,
+    load_plan,
     override_keys,
     override_strings,
     warn_config,
@@ -79,12 +80,25 @@ class RerunOptions:
 
 @dataclass
 class Prepared:
-    """A config checked and ready to run: resolved config, warnings, and where rerun data goes."""
+    """A config checked and ready to run: its plan (``plan.cfg`` the resolved config), warnings, and where
+    rerun data goes."""
 
-    cfg: dict[str, Any]
+    plan: Any
     warnings: list[str]
     mode: str
     url: str | None
+
+    @property
+    def cfg(self) -> dict[str, Any]:
+        """The resolved config (``config.yaml``)."""
+        return self.plan.cfg
+
+    def fall_back_to_save(self) -> None:
+        """The viewer cannot be reached: save ``run.rrd`` instead (and say so in ``config.yaml``)."""
+        from fuzzy_mujoco.config.plan_builder import with_output
+
+        self.mode = "save"
+        self.plan = with_output(self.plan, rerun="save")
 
 
 def prepare(
@@ -94,7 +108,7 @@ def prepare(
     notice: Notice | None = None,
     contact: bool = True,
 ) -> Prepared:
-    """Resolve the config and check the rerun destination; nothing is created.
+    """Resolve the config into its plan and check the rerun destination; nothing is created.
 
     ``contact`` False skips every network and display check (``validate``); the loopback policy is
     checked either way.
@@ -105,16 +119,16 @@ def prepare(
         strings.append(f"output.rerun={opts.mode}")
     if opts.url is not None:
         strings.append(f"output.rerun_url={opts.url}")
-    cfg, warnings = load(config, strings)
-    mode, url = cfg["output"]["rerun"], cfg["output"].get("rerun_url")
-    if mode == "connect":
-        url = url or viewer.DEFAULT_URL
+    plan, warnings = load_plan(config, strings)
+    prep = Prepared(plan, warnings, plan.output.rerun, plan.output.rerun_url)
+    if prep.mode == "connect":
+        prep.url = prep.url or viewer.DEFAULT_URL
         trusted = opts.url is not None or "output.rerun_url" in override_keys(strings) or isinstance(config, Mapping)
-        viewer.check_url_allowed(url, from_command_line=trusted)
-    if contact and mode in ("connect", "spawn"):
+        viewer.check_url_allowed(prep.url, from_command_line=trusted)
+    if contact and prep.mode in ("connect", "spawn"):
         try:
-            if mode == "connect":
-                viewer.require_listening(url)
+            if prep.mode == "connect":
+                viewer.require_listening(prep.url)
             else:
                 viewer.require_display("--rerun spawn")
         except FuzzyMujocoError as exc:
@@ -122,17 +136,16 @@ def prepare(
                 raise
             if notice is not None:
                 notice(f"{str(exc).split(';')[0]}; --rerun-fallback save: saving run.rrd instead")
-            mode = "save"
-            cfg["output"]["rerun"] = "save"
-    return Prepared(cfg, warnings, mode, url)
+            prep.fall_back_to_save()
+    return prep
 
 
-def build_experiment(cfg: Mapping[str, Any]) -> Any:
-    """The engine's experiment objects (plant, controller, ...) for a resolved config; None if the engine
-    has no such step. Asset and controller errors surface here, before any folder exists."""
+def build_experiment(plan: Any) -> Any:
+    """The engine's experiment objects (plant, controller, ...) of a run's plan (or a resolved config).
+    Asset and controller errors surface here, before any folder exists."""
     from fuzzy_mujoco.sim.experiment import Experiment
 
-    return Experiment.from_config(cfg)
+    return Experiment.from_config(plan)
 
 
 @contextlib.contextmanager
@@ -163,12 +176,12 @@ def _viewer_url(prep: Prepared, opts: RerunOptions, notice: Notice | None) -> st
             raise
         if notice is not None:
             notice(f"{exc}; --rerun-fallback save: saving run.rrd instead")
-        prep.mode = prep.cfg["output"]["rerun"] = "save"
+        prep.fall_back_to_save()
         return None
 
 
 def _sinks(prep: Prepared, folder: Any, exp: Any, early: Any, opts: RerunOptions, notice: Notice | None) -> list[Any]:
-    from fuzzy_mujoco.viz.rerun_log import RerunSink, sink_options
+    from fuzzy_mujoco.viz.rerun_log import RerunSink
 
     url = _viewer_url(prep, opts, notice) if prep.mode in ("connect", "spawn") else None
     if prep.mode == "off":
@@ -182,17 +195,14 @@ def _sinks(prep: Prepared, folder: Any, exp: Any, early: Any, opts: RerunOptions
 
         sink = early if early is not None else ProcessSink()
         return [sink.attach(folder.path, recording_id=folder.leaf)]
-    recording_id = folder.leaf if folder is not None else None
-    return [
-        RerunSink(
-            "connect",
-            url=url,
-            experiment=exp,
-            recording_id=recording_id,
-            flush_timeout=NETWORK_FLUSH_TIMEOUT,
-            **sink_options(prep.cfg),
-        )
-    ]
+    from fuzzy_mujoco.viz.rerun_log import SinkOptions
+
+    options = SinkOptions(
+        every=prep.plan.output.rerun_every,
+        recording_id=folder.leaf if folder is not None else None,
+        flush_timeout=NETWORK_FLUSH_TIMEOUT,
+    )
+    return [RerunSink("connect", url=url, experiment=exp, options=options)]
 
 
 def _close_sinks(sinks: list[Any], notice: Notice | None) -> list[str]:
@@ -271,16 +281,18 @@ def run(
         else:
             for w in prep.warnings:
                 notice(f"warning: {w}")
-        exp = build_experiment(prep.cfg)
+        exp = build_experiment(prep.plan)
         if out is not None or runs_root is not None:
-            folder = _open_folder(prep.cfg, out, runs_root)
+            folder = _open_folder(prep.plan, out, runs_root)
         mode_written = prep.mode
         if early is not None and prep.mode != "save":
             early.abort()
             early = None
         sinks = _sinks(prep, folder, exp, early, opts, notice)
         early = None
-        if folder is not None and prep.mode != mode_written:  # a viewer fallback: config.yaml says save
+        if prep.plan is not exp.plan:  # a viewer fallback: the run's config.yaml says save
+            exp = dataclasses.replace(exp, plan=prep.plan)
+        if folder is not None and prep.mode != mode_written:
             _write_resolved(folder, prep.cfg)
         result = _step(prep, exp, sinks, stop, catch_signals, progress, notice)
     except BaseException:
@@ -302,14 +314,14 @@ def _write_resolved(folder: Any, cfg: Mapping[str, Any]) -> None:
     write_config(folder.path, dump_config(cfg))
 
 
-def _open_folder(cfg: Mapping[str, Any], out: str | Path | None, runs_root: str | Path | None) -> Any:
+def _open_folder(plan: Any, out: str | Path | None, runs_root: str | Path | None) -> Any:
     """The staging run folder, holding the resolved ``config.yaml`` (the rrd writer child reads it)."""
     from fuzzy_mujoco.io.run_folder import RunFolder
 
-    name = f"{cfg['plant']['type']}-{cfg['controller']['type']}"
+    name = f"{plan.plant_type}-{plan.controller_type}"
     folder = RunFolder(out, root=runs_root if runs_root is not None else "runs", name=name)
     try:
-        _write_resolved(folder, cfg)
+        _write_resolved(folder, plan.cfg)
     except BaseException:
         folder.discard()
         raise
@@ -333,7 +345,7 @@ def _step(
     if stop is None and catch_signals:
         stop = StopFlag()
     with _signals_to(stop, catch_signals):
-        return engine_run(prep.cfg, experiment=exp, sinks=tuple(sinks), stop=stop, progress=progress, notice=notice)
+        return engine_run(exp.plan, experiment=exp, sinks=tuple(sinks), stop=stop, progress=progress, notice=notice)
 
 
 def _save(result: RunResult, cfg: dict[str, Any], folder: Any, sinks: list[Any], notice: Notice | None) -> RunResult:

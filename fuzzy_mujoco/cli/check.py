@@ -28,7 +28,7 @@ def add_parser(sub: Any) -> None:
 def check(name: str, plant: str | None = None, duration: float = 0.2, engine: str = "auto") -> list[str]:
     """Check controller ``name``; the lines of what passed (PluginError / ConfigError at the first fault)."""
     from fuzzy_mujoco.api.catalog import origin_of
-    from fuzzy_mujoco.config.loader import load_config
+    from fuzzy_mujoco.config.loader import load_plan
     from fuzzy_mujoco.controllers import get_controller_class
     from fuzzy_mujoco.sim.engine import run
     from fuzzy_mujoco.sim.experiment import Experiment
@@ -39,16 +39,16 @@ def check(name: str, plant: str | None = None, duration: float = 0.2, engine: st
     lines = [f"loaded: {name} ({where})"]
     sets = [f"controller.type={name}", f"sim.duration={duration:g}", f"sim.engine={engine}"]
     sets += [f"plant.type={plant}"] if plant else []
-    cfg = load_config(overrides=sets)
-    lines.append(f"keys: {len(cfg['controller']) - 1} validated (fuzzy-mujoco validate --set controller.type={name})")
+    plan = load_plan(overrides=sets)
+    lines.append(f"keys: {len(plan.controller) - 1} validated (fuzzy-mujoco validate --set controller.type={name})")
     notes: list[str] = []
-    res = run(cfg, experiment=Experiment.from_config(cfg), notice=notes.append)
+    res = run(plan, experiment=Experiment.from_config(plan), notice=notes.append)
     lines += [f"notice: {n}" for n in notes]
     if res.status == "failed":
         raise PluginError(res.message.split(": ", 1)[-1], plugin=name, entry_point=org.entry_point, package=org.package)
     lines.append(
         f"stages: checked; ran {res.metrics.get('n_steps', 0)} steps {res.extra['engine']} on plant "
-        f"{cfg['plant']['type']}: {res.status}" + (f" ({res.message})" if res.message else "")
+        f"{plan.plant_type}: {res.status}" + (f" ({res.message})" if res.message else "")
     )
     return lines
 

@@ -48,15 +48,15 @@ def warm_one(label: str, spec: list[str]) -> tuple[str, str, float]:
     """Run one chain for one step; (label, ``compiled`` | ``cached`` | ``failed: ...``, seconds)."""
     t0 = time.perf_counter()
     try:
-        from fuzzy_mujoco.config.loader import load_config
+        from fuzzy_mujoco.config.loader import load_config, load_plan
         from fuzzy_mujoco.errors import ConfigError
         from fuzzy_mujoco.io.resources import config_path
         from fuzzy_mujoco.sim.engine import run
 
         path, sets = (config_path(spec[0][1:]), []) if spec and spec[0].startswith("@") else (None, spec)
         try:
-            base = load_config(path, sets)
-            cfg = load_config(path, [*sets, f"sim.duration={float(base['sim']['timestep'])}", "output.timeseries=off"])
+            step = load_plan(path, sets).sim.timestep
+            cfg = load_config(path, [*sets, f"sim.duration={step}", "output.timeseries=off"])
         except ConfigError as exc:  # a pairing the controller does not support: nothing to compile
             return label, f"skipped: {str(exc).splitlines()[0]}"[:200], time.perf_counter() - t0
         res = run(cfg, engine="compiled")

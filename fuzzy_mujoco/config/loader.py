@@ -17,20 +17,17 @@ from __future__ import annotations
 import copy
 import dataclasses
 import ipaddress
-import math
 import warnings as _warnings
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from fuzzy_mujoco.config import schema
 from fuzzy_mujoco.config.bounded_yaml import parse_yaml, read_yaml
+from fuzzy_mujoco.config.plan_builder import build_stages, make_plan, output_options, plant_info_of
 from fuzzy_mujoco.config.schema import ENGINES, INTEGRATORS, RERUN_MODES, Vec  # noqa: F401  (re-exported)
 from fuzzy_mujoco.config.stage_checks import (
     check_disturbance_list,
-    check_stages,
     pop_disturbance_list,
     resolve_reference_file,
 )
@@ -46,18 +43,21 @@ from fuzzy_mujoco.controllers import (
     get_controller_class,
 )
 from fuzzy_mujoco.errors import ConfigError, short_repr
+from fuzzy_mujoco.io.run_folder import dump_config  # noqa: F401  (re-exported: config.yaml's text)
 from fuzzy_mujoco.io.series_store import parse_stride
+from fuzzy_mujoco.sim.run_plan import RunPlan
 
-RERUN_AUTO_PERIOD = schema.RERUN_AUTO_PERIOD
 __all__ = [
     "ConfigWarning",
     "config_warnings",
     "dump_config",
     "load_config",
+    "load_plan",
     "parse_override",
     "read_yaml",
     "rerun_stride",
     "resolve_config",
+    "resolve_plan",
 ]
 
 
@@ -226,6 +226,17 @@ def resolve_config(
     base_dir
         The folder a relative ``reference.file`` is read from (the config file's); None: the working one.
     """
+    return resolve_plan(raw, source, notices, base_dir).cfg
+
+
+def resolve_plan(
+    raw: Mapping[str, Any],
+    source: str = "<defaults>",
+    notices: list[str] | None = None,
+    base_dir: str | Path | None = None,
+) -> RunPlan:
+    """:func:`resolve_config`, and the run's :class:`~fuzzy_mujoco.sim.run_plan.RunPlan`: every stage
+    built once while validating (a builder's ConfigError names its key), ``RunPlan.cfg`` the resolved config."""
     try:
         count_nodes(raw)  # bounded before any copy or walk of a shared or self-containing structure
         raw = copy.deepcopy(dict(raw))
@@ -244,17 +255,16 @@ def resolve_config(
         plant_cls.resolve(cfg["plant"])
         _resolve_timestep(cfg, plant_cls, ctrl_cls)
         resolve_reference_file(cfg, base_dir)
-        check_stages(cfg, tuple(plant_cls.DEGREES))
-        from fuzzy_mujoco.sim.experiment import plant_info
-
-        cfg["controller"] = ctrl_cls.resolve(cfg["controller"], plant_info(cfg))
+        stages = build_stages(cfg, plant_cls)  # validation is construction: each stage once, for the run
+        cfg["controller"] = ctrl_cls.resolve(cfg["controller"], plant_info_of(plant_cls))
+        plan = make_plan(cfg, plant_cls, stages)
     except ConfigError as exc:
         if exc.source is None:
             exc.source = source
             exc.args = (str(exc),)
         raise
     _emit(ctx.notices, notices)
-    return cfg
+    return plan
 
 
 def _emit(found: list[str], notices: list[str] | None) -> None:
@@ -319,6 +329,17 @@ def load_config(
 ) -> dict[str, Any]:
     """Defaults ← the YAML file at ``path`` (if any) ← each ``KEY=VALUE`` override; resolved.
 
+    The resolved config of :func:`load_plan` (which see for the parameters and errors).
+    """
+    return load_plan(path, overrides, notices).cfg
+
+
+def load_plan(
+    path: str | Path | None = None, overrides: list[str] | tuple[str, ...] = (), notices: list[str] | None = None
+) -> RunPlan:
+    """Defaults ← the YAML file at ``path`` (if any) ← each ``KEY=VALUE`` override; resolved into the run's
+    :class:`~fuzzy_mujoco.sim.run_plan.RunPlan` (``.cfg`` the resolved config).
+
     Parameters
     ----------
     notices
@@ -341,10 +362,8 @@ def load_config(
         set_keys.add(".".join(parts))
     found: list[str] = []
     try:
-        cfg = resolve_config(
-            raw, source=source, notices=found, base_dir=Path(path).parent if path is not None else None
-        )
-        _check_remote_url(cfg, path, set_keys)
+        plan = resolve_plan(raw, source=source, notices=found, base_dir=Path(path).parent if path is not None else None)
+        _check_remote_url(plan.cfg, path, set_keys)
     except ConfigError as exc:
         if exc.key and any(
             exc.key == k or exc.key.startswith((k + ".", k + "[")) or k.startswith(exc.key + ".") for k in set_keys
@@ -354,28 +373,10 @@ def load_config(
             exc.source = "--set"
             exc.args = (str(exc),)
         raise
-    _emit(found + config_warnings(cfg), notices)
-    return cfg
+    _emit(found + config_warnings(plan.cfg), notices)
+    return plan
 
 
 def rerun_stride(cfg: Mapping[str, Any]) -> int:
     """The k of ``output.rerun_every`` (``auto``: the smallest k with k·dt ≥ 1 ms)."""
-    every = cfg["output"]["rerun_every"]
-    if every == "auto":
-        return max(1, math.ceil(RERUN_AUTO_PERIOD / cfg["sim"]["timestep"] - 1e-9))
-    return int(every)
-
-
-def dump_config(cfg: Mapping[str, Any]) -> str:
-    """The resolved config as YAML text (plain types only, in the schema's key order)."""
-    return yaml.safe_dump(_plain(cfg), sort_keys=False, default_flow_style=None)
-
-
-def _plain(v: Any) -> Any:
-    if isinstance(v, dict):
-        return {k: _plain(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_plain(x) for x in v]
-    if isinstance(v, Vec):
-        return float(v)
-    return v
+    return output_options(cfg).rerun_every

@@ -25,6 +25,7 @@ import numpy as np
 from fuzzy_mujoco.errors import FuzzyMujocoError, one_line
 from fuzzy_mujoco.io.safe_write import atomic_write_bytes
 from fuzzy_mujoco.io.series_store import write_npz
+from fuzzy_mujoco.keys import Vec
 
 RUN_FILES = ("config.yaml", "metrics.json", "timeseries.npz")
 MAX_RUN_FILE_BYTES = 2 * 1024**3  # load_run refuses larger files outright (a 600 s run writes ~110 MB)
@@ -158,6 +159,23 @@ def write_timeseries(run_dir: str | Path, series: Mapping[str, np.ndarray], comp
     write_npz(Path(run_dir) / "timeseries.npz", series, compress)
 
 
+def dump_config(cfg: Mapping[str, Any]) -> str:
+    """The resolved config as YAML text (plain types only, in the schema's key order): ``config.yaml``."""
+    import yaml
+
+    return yaml.safe_dump(_plain(cfg), sort_keys=False, default_flow_style=None)
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if isinstance(v, Vec):
+        return float(v)
+    return v
+
+
 def write_run(run_dir: str | Path, result: Any) -> None:
     """Write a finished run's files into ``run_dir``: ``config.yaml`` (its resolved config),
     ``timeseries.npz`` and ``metrics.json``. The one writer of a run's files: the CLI, ``fm.run``,
@@ -168,8 +186,6 @@ def write_run(run_dir: str | Path, result: Any) -> None:
     FuzzyMujocoError
         If the result carries no config.
     """
-    from fuzzy_mujoco.config.loader import dump_config
-
     if result.config is None:
         raise FuzzyMujocoError("this result carries no config; run it through fuzzy_mujoco.run to save it")
     write_config(run_dir, dump_config(result.config))

@@ -286,12 +286,14 @@ def timestep_advice(plant_cls: Any, ctrl_cls: Any) -> tuple[float | None, float 
     return rec, stable
 
 
-def build_plant(cfg: Mapping[str, Any]) -> Plant:
-    """Build and reset the plant of a resolved config, checked (:func:`check_plant`)."""
-    pc, sc = cfg["plant"], cfg["sim"]
+def build_plant(plan: Any) -> Plant:
+    """Build and reset the plant of a run's :class:`~fuzzy_mujoco.sim.run_plan.RunPlan`, checked
+    (:func:`check_plant`); its model's step is the plan's ``sim.timestep`` (the step's one source)."""
+    pc, sim = plan.plant, plan.sim
     cls = plant_class(pc)
     # the registry holds concrete plants, whose __init__ takes (params, control_direction, timestep, integrator)
-    plant = cast(Any, cls)(pc["params"], pc["control_direction"], sc["timestep"], sc["integrator"])
+    plant = cast(Any, cls)(pc["params"], pc["control_direction"], sim.timestep, sim.integrator)
+    plant.model.opt.timestep = sim.timestep  # a plugin's MJCF may carry its own: the plan's is the one the loop steps
     plant.reset(np.asarray(pc["x0"], float))
     check_plant(plant)
     return plant

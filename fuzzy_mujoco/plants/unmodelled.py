@@ -148,45 +148,40 @@ def build_unmodelled_arm(
     return model
 
 
-def is_nominal(cfg: Mapping[str, Any]) -> bool:
-    """True when a resolved config has no joint terms, no payload and no events (the rigid eq.-76 arm)."""
-    pl = cfg["plant"]
-    params = pl.get("params") or {}
+def is_nominal(pc: Mapping[str, Any], events: Sequence[Mapping[str, Any]] | None) -> bool:
+    """True when a plant section has no joint terms and no payload, and there are no events (the rigid eq.-76 arm)."""
+    params = pc.get("params") or {}
     joint = any(float(v) != 0.0 for k in UNMODELLED_PARAMS for v in np.ravel(params.get(k, 0.0)))
-    return not joint and float((pl.get("payload") or {}).get("mass", 0.0)) == 0.0 and not cfg.get("events")
+    return not joint and float((pc.get("payload") or {}).get("mass", 0.0)) == 0.0 and not events
 
 
-def model_from_config(cfg: Mapping[str, Any]) -> mujoco.MjModel:
-    """The arm's MjModel of a resolved config with ``plant.params.{damping,frictionloss,armature}``, the
-    payload, and the payload body that its events need, written into the MjSpec before compiling.
+def model_from_config(
+    pc: Mapping[str, Any], events: Sequence[Mapping[str, Any]] | None, timestep: float, integrator: str
+) -> mujoco.MjModel:
+    """The arm's MjModel of a resolved ``plant`` section with ``params.{damping,frictionloss,armature}``, the
+    payload, and the payload body that the ``events`` need, written into the MjSpec before compiling.
 
     Friction loss is MuJoCo's friction-loss constraint: the asset and the chain never set
     ``mjDSBL_FRICTIONLOSS``, and this function clears it in case a modified asset does.
     """
-    pl = cfg["plant"]
-    params = pl["params"]
-    um = unmodelled_from_config(
-        {k: params[k] for k in UNMODELLED_PARAMS if k in params}, pl.get("payload"), cfg.get("events")
-    )
+    params = pc["params"]
+    um = unmodelled_from_config({k: params[k] for k in UNMODELLED_PARAMS if k in params}, pc.get("payload"), events)
     model = build_unmodelled_arm(
-        ArmParams(**rigid_params(params)),
-        pl["control_direction"],
-        float(cfg["sim"]["timestep"]),
-        cfg["sim"]["integrator"],
-        um,
+        ArmParams(**rigid_params(params)), pc["control_direction"], float(timestep), integrator, um
     )
     model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
     return model
 
 
-def realise(plant: Any, cfg: Mapping[str, Any]) -> None:
-    """Give a built arm plant the model of :func:`model_from_config` (fresh data, reset to ``plant.x0``);
-    nothing for a nominal config or another plant."""
-    if cfg["plant"]["type"] != "arm" or is_nominal(cfg):
+def realise(plant: Any, plan: Any) -> None:
+    """Give a built arm plant the model of :func:`model_from_config` for a run's plan (fresh data, reset to
+    ``plant.x0``); nothing for a nominal arm or another plant."""
+    pc, events = plan.plant, plan.event_list
+    if pc["type"] != "arm" or is_nominal(pc, events):
         return
-    plant.model = model_from_config(cfg)
+    plant.model = model_from_config(pc, events, plan.sim.timestep, plan.sim.integrator)
     plant.data = mujoco.MjData(plant.model)
-    plant.reset(np.asarray(cfg["plant"]["x0"], float))
+    plant.reset(np.asarray(pc["x0"], float))
 
 
 def release_sameframe(model: mujoco.MjModel) -> None:

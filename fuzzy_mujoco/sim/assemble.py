@@ -29,17 +29,11 @@ from fuzzy_mujoco.controllers.controller import (
 )
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.jit import interpreted
-from fuzzy_mujoco.paper.filtered_error import track, tracker_params
+from fuzzy_mujoco.paper.filtered_error import track
 from fuzzy_mujoco.plugin_origin import is_builtin, origin_of
 from fuzzy_mujoco.sim import chain as C
 from fuzzy_mujoco.sim.plugin_check import bounds_checked, verify_controller
-from fuzzy_mujoco.sim.stage_config import (
-    actuator_stage,
-    disturbance_stage,
-    events_stage,
-    reference_stage,
-    sensor_stage,
-)
+from fuzzy_mujoco.sim.run_plan import RunPlan
 
 BOUNDSCHECK = True
 """Compile a third party's stages with numba's bounds checks (``scripts/bench.py --controller`` measures
@@ -111,7 +105,7 @@ def python_controller_stages(exp: Any, yd: np.ndarray) -> ControllerStages:
     diagnostics = tuple((k, v.shape) for k, v in template.items())
     n_diag = sum(v.size for v in template.values())
     nx, p = len(info.state_names), info.p
-    offsets = exp.tracker.offsets
+    offsets = exp.plan.tracker.xoff
     with_obs = _accepts_obs(ctrl.advance)
     seen: list[Observation] = []
 
@@ -189,7 +183,7 @@ def _engine(
     exp: Any, cst: ControllerStages, plain: bool, compiled: bool, fallback: bool, sig0: Any, notice: Any
 ) -> bool:
     """Whether to run compiled, once the controller is built (and a plugin's stages checked)."""
-    name = exp.cfg["controller"]["type"]
+    name = exp.plan.controller_type
     if plain and getattr(type(exp.controller), "build", Controller.build) is not Controller.build:
         if compiled and not fallback:  # build() returned None under sim.engine: compiled
             raise ConfigError(
@@ -208,6 +202,16 @@ def _engine(
     return verdict.compiled
 
 
+def events_stage(plan: RunPlan, model: mujoco.MjModel) -> tuple[Any, Any]:
+    """(stage, params) of the plan's scheduled events, with views of the ``model`` they change."""
+    if not plan.events:
+        return C.no_events, C.NoEvents(0)
+    from fuzzy_mujoco.plants.unmodelled import event_arrays, event_views
+
+    steps, fields, idx, values = event_arrays(plan.events)
+    return C.apply_events, C.EventParams(steps, fields, idx, values, np.zeros(1, np.int64), event_views(model))
+
+
 def assemble(
     exp: Any, *, compiled: bool, chunk: int, fallback: bool = False, notice: Callable[[str], None] | None = None
 ) -> Assembled:
@@ -217,23 +221,21 @@ def assemble(
     ``fallback`` (``sim.engine: auto``) runs it interpreted, with a ``notice``, when a stage cannot
     compile. ``Assembled.compiled`` says which chain was built.
     """
-    cfg, info, plant = exp.cfg, exp.info, exp.plant
-    sim = cfg["sim"]
+    plan, info, plant = exp.plan, exp.info, exp.plant
+    sim = plan.sim
     p, nx = info.p, len(info.state_names)
     rmax = max(info.degrees)
     yd = np.zeros((rmax + 1, p))
     cst, plain = _controller_stages(exp, yd)
-    ref_fn, ref_p = reference_stage(cfg, rmax, p)
-    tracker = tracker_params(np.asarray(cfg["controller"]["lambda"], float), info.degrees, nx)
+    (ref_fn, ref_p), tracker = plan.fresh(plan.reference), plan.tracker
     sig0 = lambda: _first_signals(exp, ref_fn, ref_p, tracker, yd)  # noqa: E731 - only for a plugin's check
     compiled = _engine(exp, cst, plain, compiled, fallback, sig0, notice)
     n_diag = sum(int(np.prod(s, dtype=int)) for _, s in cst.diagnostics)
     forces, plant_params = plant.forces()
-    act_fn, act = actuator_stage(cfg, p)
-    every = int(act.period)
-    sen_fn, sen_p, sensed = sensor_stage(cfg, info.degrees, nx, every)
-    dist_fn, dist_p = disturbance_stage(cfg, p)
-    ev_fn, ev_p = events_stage(cfg, plant.model)
+    (act_fn, act), (sen_fn, sen_p) = plan.fresh(plan.actuator), plan.fresh(plan.sensor)
+    every, sensed = int(act.period), plan.sensed
+    dist_fn, dist_p = plan.fresh(plan.disturbance)
+    ev_fn, ev_p = events_stage(plan, plant.model)
     stages = [ev_fn, ref_fn, sen_fn, cst.torque, cst.advance, act_fn, dist_fn, forces, C.mj_step_stage]
     if not compiled:
         stages = [interpreted(s) for s in stages]
@@ -242,7 +244,6 @@ def assemble(
     chain = C.Chain(*stages)  # type: ignore[call-arg]  # 9 stages: mypy cannot count a list
     m, d = plant.model, plant.data
     xsrc, xidx = plant.layout()
-    limit = sim.get("torque_limit")
     sample = int(sensed or every > 1)
     loop = C.LoopParams(
         mj_step_address(),
@@ -258,11 +259,11 @@ def assemble(
         int(mujoco.mjtWarning.mjWARN_BADQACC),
         xsrc,
         xidx,
-        float(sim["timestep"]),
-        float(sim["divergence_bound"]),
+        sim.timestep,
+        sim.divergence_bound,
         every,
         sample,
-        limit is not None,
+        sim.torque_limit is not None,
     )
     params = C.ChainParams(
         ev_p,

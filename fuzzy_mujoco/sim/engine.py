@@ -2,7 +2,8 @@
 
 ``sim.engine``: ``compiled`` runs the chain compiled by numba; ``interpreted`` runs the same source in
 CPython (for debugging, and for plain-Python controller plugins); ``auto`` (the default) is compiled
-unless the controller is plain Python. ``reference`` is a deprecated alias of ``interpreted``.
+unless the controller is plain Python. The run is described by its
+:class:`~fuzzy_mujoco.sim.run_plan.RunPlan` (the loader's; a resolved config is turned into one).
 
 The loop returns to Python after every ``chunk`` steps and hands the rows on: the :class:`Recorder`
 appends them to disk (``output.timeseries``: every step, every K-th or none), :class:`Online` takes the
@@ -26,15 +27,16 @@ from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.io.chunk_rows import chunk_window
 from fuzzy_mujoco.io.mujoco_warnings import capture_mujoco_warnings
 from fuzzy_mujoco.io.result import RunResult
-from fuzzy_mujoco.io.series_store import SeriesSpool, parse_stride
+from fuzzy_mujoco.io.series_store import SeriesSpool
 from fuzzy_mujoco.sim import chain as C
 from fuzzy_mujoco.sim import kernel_load
 from fuzzy_mujoco.sim.assemble import Assembled, assemble
-from fuzzy_mujoco.sim.experiment import Experiment
+from fuzzy_mujoco.sim.experiment import Experiment, plan_of
 from fuzzy_mujoco.sim.plugin_check import fault_of
 from fuzzy_mujoco.sim.run_finish import Online, Outcome, finish_run, metrics_plan
+from fuzzy_mujoco.sim.run_plan import RunPlan
 
-ENGINES = ("auto", "compiled", "interpreted", "reference")
+ENGINES = ("auto", "compiled", "interpreted")
 CHUNK = 8192
 """Steps per call of the loop when nothing watches the run (no progress callback, no sinks): the
 recorder and the online metrics cost a few numpy calls per chunk (~0.2 ms), so a chunk of ~30 ms of
@@ -143,34 +145,21 @@ class Recorder:
             self.spool.discard()
 
 
-def output_options(cfg: Mapping[str, Any]) -> tuple[int, bool]:
-    """(stride, compress) of ``output.timeseries`` / ``output.compress`` (full / uncompressed if unset)."""
-    out = cfg.get("output") or {}
-    try:
-        stride = parse_stride(out.get("timeseries", "full"))
-    except ValueError as exc:
-        raise ConfigError(str(exc), key="output.timeseries") from None
-    return stride, bool(out.get("compress", False))
-
-
-def _choose(cfg: Mapping[str, Any], exp: Experiment, engine: str | None, notice: Callable[[str], None] | None) -> bool:
+def _choose(plan: RunPlan, exp: Experiment, engine: str | None, notice: Callable[[str], None] | None) -> bool:
     """Whether to run compiled."""
     from fuzzy_mujoco.controllers.controller import is_plain_python
 
-    if engine is None:
-        engine = cfg.get("sim", {}).get("engine", "auto")
+    engine = plan.sim.engine if engine is None else engine
     if engine not in ENGINES:
         raise ConfigError(f"expected one of {', '.join(ENGINES)}, got {engine!r}", key="sim.engine")
     plain = is_plain_python(exp.controller)
-    name = cfg["controller"]["type"]
+    name = plan.controller_type
     if engine == "compiled" and plain:
         raise ConfigError(
             f"the compiled engine does not support this run: controller {name!r} is plain Python "
             "(no build()); use sim.engine: auto or interpreted",
             key="sim.engine",
         )
-    if engine == "reference" and notice is not None:
-        notice("sim.engine: reference is deprecated; it is now called interpreted")
     if plain and notice is not None:
         notice(
             f"controller {name!r} is plain Python (no build()): running the interpreted chain, "
@@ -241,7 +230,7 @@ class _Loop:
 
 
 def run(
-    cfg: Mapping[str, Any],
+    cfg: Mapping[str, Any] | RunPlan,
     *,
     experiment: Experiment | None = None,
     sinks: tuple[Any, ...] = (),
@@ -251,15 +240,16 @@ def run(
     notice: Callable[[str], None] | None = None,
     engine: str | None = None,
 ) -> RunResult:
-    """Run one experiment from a resolved config through the signal chain, and finish it
-    (:func:`fuzzy_mujoco.sim.run_finish.finish_run`: metrics and verdict from ``cfg``).
+    """Run one experiment from its plan through the signal chain, and finish it
+    (:func:`fuzzy_mujoco.sim.run_finish.finish_run`: metrics and verdict from the plan).
 
     Parameters
     ----------
     cfg
-        A resolved config (:func:`fuzzy_mujoco.config.loader.load_config`).
+        The run's :class:`~fuzzy_mujoco.sim.run_plan.RunPlan`, or a resolved config
+        (:func:`fuzzy_mujoco.config.loader.load_config`) to make one of; ``experiment.plan`` if given.
     experiment
-        Prebuilt objects (plant, controller); built from ``cfg`` if omitted.
+        Prebuilt objects (plant, controller); built from the plan if omitted.
     sinks
         Objects with ``write(buf, lo, hi)`` and ``close()``, fed every ``chunk`` steps with that chunk's
         rows (``buf[key][lo:hi]``, valid during the call: a sink copies what it keeps; e.g. rerun).
@@ -268,26 +258,27 @@ def run(
     progress
         Called with the completed fraction every ``chunk`` steps.
     notice
-        Called with one line before a cold numba compile, for a plain-Python controller, for the
-        deprecated engine name, and for each MuJoCo warning (``MuJoCo: ...``).
+        Called with one line before a cold numba compile, for a plain-Python controller and for each
+        MuJoCo warning (``MuJoCo: ...``).
     engine
         Overrides ``sim.engine``.
 
     Returns
     -------
     RunResult
-        With ``config`` = ``cfg``; ``extra["engine"]`` is ``compiled`` or ``interpreted``;
+        With ``config`` the resolved config; ``extra["engine"]`` is ``compiled`` or ``interpreted``;
         ``extra["timing"]`` the phases (s); MuJoCo's warnings in ``metrics["mujoco_warnings"]``.
     """
     t_start = time.perf_counter()
-    lp = _setup(cfg, experiment, bool(sinks), progress is not None, chunk, notice, engine)
+    exp = experiment or Experiment.from_config(plan_of(cfg))
+    lp = _setup(exp, bool(sinks), progress is not None, chunk, notice, engine)
     with capture_mujoco_warnings() as mjlog:
         outcome = _drive(lp, sinks, stop, progress, time.perf_counter() - t_start - sum(lp.t_load.values()))
     outcome.timing.update(cache_load_s=lp.t_load.get("cache_load_s", 0.0), compile_s=lp.t_load.get("compile_s", 0.0))
     tm = time.perf_counter()
     series = lp.rec.series()
     name = "compiled" if lp.compiled else "interpreted"
-    result = finish_run(cfg, lp.online, series, lp.rec.rows, outcome, name, mjlog.messages)
+    result = finish_run(exp.plan, lp.online, series, lp.rec.rows, outcome, name, mjlog.messages)
     outcome.timing.update(series_and_metrics_s=time.perf_counter() - tm, steps=lp.rec.rows)
     if notice is not None:
         for m in mjlog.messages:
@@ -296,24 +287,22 @@ def run(
 
 
 def _setup(
-    cfg: Mapping[str, Any],
-    experiment: Experiment | None,
+    exp: Experiment,
     in_memory: bool,
     progress: bool,
     chunk: int | None,
     notice: Callable[[str], None] | None,
     engine: str | None,
 ) -> _Loop:
-    """Build the experiment, assemble the chain, pick the loop, open the recorder (in memory for sinks)
-    and the online figures."""
-    exp = experiment or Experiment.from_config(cfg)
-    compiled = _choose(cfg, exp, engine, notice)
-    dt = float(cfg["sim"]["timestep"])
-    n_steps = int(round(cfg["sim"]["duration"] / dt))
+    """Assemble the chain of the experiment, pick the loop, open the recorder (in memory for sinks) and
+    the online figures."""
+    plan = exp.plan
+    compiled = _choose(plan, exp, engine, notice)
+    n_steps = plan.sim.n_steps
     if chunk is None:
         chunk = CHUNK_WATCHED if (progress or in_memory) else CHUNK
-    auto = (engine or cfg["sim"].get("engine", "auto")) == "auto"
     chunk = min(max(1, int(chunk)), max(1, n_steps))
+    auto = (engine or plan.sim.engine) == "auto"
     asm = assemble(exp, compiled=compiled, chunk=chunk, fallback=auto, notice=notice)
     compiled = asm.compiled  # a plugin stage that cannot compile falls back under `auto`
     loop = disp = C.compiled_loop(asm.chain) if compiled else C.interpreted_loop()
@@ -321,13 +310,11 @@ def _setup(
     t_load: dict[str, float] = {}
     if compiled and getattr(disp, "overloads", None) == {}:  # first use here (NUMBA_DISABLE_JIT: a plain function):
         # from the disk cache, or compiled now (with a notice); later runs (a sweep worker's) skip the typing
-        what = f"controller {cfg['controller']['type']!r} on plant {cfg['plant']['type']!r}"
+        what = f"controller {plan.controller_type!r} on plant {plan.plant_type!r}"
         loop, t_load = kernel_load.load(disp, args + (0, 0), notice, what)
-    stride, compress = output_options(cfg)
-    rec = Recorder(n_steps, asm, stride, compress=compress)  # the sinks read each chunk as it passes
-    online = Online(metrics_plan(cfg, asm.params.reference, n_steps), exp)
-    bound = float(cfg["sim"]["divergence_bound"])
-    return _Loop(exp, asm, compiled, loop, disp, args, rec, online, bound, t_load)
+    rec = Recorder(n_steps, asm, plan.output.stride, compress=plan.output.compress)  # sinks read each chunk
+    online = Online(metrics_plan(plan, asm.params.reference), exp)
+    return _Loop(exp, asm, compiled, loop, disp, args, rec, online, plan.sim.divergence_bound, t_load)
 
 
 def _drive(

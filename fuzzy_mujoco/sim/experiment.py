@@ -1,9 +1,10 @@
-"""From a resolved config to the objects a run needs: the plant, the controller and Python views of the
-reference, tracker and disturbance stages (for tests, plots and the rerun scene)."""
+"""From a run's plan to the objects it steps: the plant and the controller; Python views of the reference,
+tracker and disturbance stages (for tests, plots and the rerun scene) are built on first use."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Mapping
 
 import numpy as np
@@ -19,22 +20,26 @@ from fuzzy_mujoco.controllers.controller import (
 )
 from fuzzy_mujoco.jit import interpreted
 from fuzzy_mujoco.paper.filtered_error import track, tracker_params
-from fuzzy_mujoco.plants.plant import Plant, build_plant, plant_class
+from fuzzy_mujoco.plants.plant import Plant, build_plant
 from fuzzy_mujoco.plants.unmodelled import realise
 from fuzzy_mujoco.sim.mj_stages import disable_unused
-from fuzzy_mujoco.sim.references import Disturbance, SinusoidReference
-from fuzzy_mujoco.sim.stage_config import (
-    LEGACY_DISTURBANCES,
-    disturbance_stage,
-    reference_stage,
-)
+from fuzzy_mujoco.sim.references import Disturbance, SinusoidReference, sinusoid_reference
+from fuzzy_mujoco.sim.run_plan import RunPlan
 
 
-def plant_info(cfg: Mapping[str, Any]) -> PlantInfo:
-    """The :class:`~fuzzy_mujoco.controllers.controller.PlantInfo` a controller is built with, from a resolved
-    config (the plant's shape, as its class declares it)."""
-    cls = plant_class(cfg["plant"])
-    return PlantInfo(p=cls.P, degrees=tuple(cls.DEGREES), state_names=tuple(cls.STATE_NAMES), plant=cls.name)
+def plant_info(cfg: Mapping[str, Any] | RunPlan) -> PlantInfo:
+    """The :class:`~fuzzy_mujoco.controllers.controller.PlantInfo` a controller is built with (the plant's
+    shape, as its class declares it), of a plan or a resolved config."""
+    return plan_of(cfg).info
+
+
+def plan_of(cfg: Mapping[str, Any] | RunPlan) -> RunPlan:
+    """A run's plan: ``cfg`` itself, or built from a resolved config (:func:`fuzzy_mujoco.config.plan_builder.build_plan`)."""
+    if isinstance(cfg, RunPlan):
+        return cfg
+    from fuzzy_mujoco.config.plan_builder import build_plan  # the one way from a config dict to a run
+
+    return build_plan(cfg)
 
 
 @dataclass(frozen=True)
@@ -72,23 +77,22 @@ class StageDisturbance:
         return disturbance_sum
 
 
-def build_reference(cfg: Mapping[str, Any]) -> SinusoidReference | StageReference:
-    r = cfg["reference"]
-    if r.get("type", "sinusoid") != "sinusoid":
-        p = len(r["offset"])
-        return StageReference(*reference_stage(cfg, 0, p))
-    return SinusoidReference(*(np.asarray(r[k], float) for k in ("amplitude", "frequency", "phase", "offset")))
+def build_reference(plan: RunPlan) -> SinusoidReference | StageReference:
+    """A Python view of the plan's reference stage."""
+    fn, rp = plan.reference
+    if fn is sinusoid_reference:
+        return SinusoidReference(rp.amplitude, rp.frequency, rp.phase, rp.offset)
+    return StageReference(fn, rp)
 
 
-def build_disturbance(cfg: Mapping[str, Any]) -> Disturbance | StageDisturbance:
-    d = cfg["disturbance"]
-    if isinstance(d, Mapping) and d["type"] in LEGACY_DISTURBANCES:
-        return Disturbance(d["type"], *(np.asarray(d[k], float) for k in ("amplitude", "period", "phase")))
-    params = disturbance_stage(cfg, len(cfg["reference"]["offset"]))[1]
-    if not hasattr(params, "amp"):  # every term is `none`
-        p = len(cfg["reference"]["offset"])
-        return Disturbance("none", np.zeros(p), np.ones(p), np.zeros(p))
-    return StageDisturbance(params, float(cfg["sim"]["timestep"]))
+def build_disturbance(plan: RunPlan) -> Disturbance | StageDisturbance:
+    """A Python view of the plan's disturbance stage."""
+    from fuzzy_mujoco.sim.references import DISTURBANCE_KINDS, DisturbanceParams
+
+    dp = plan.disturbance.params
+    if isinstance(dp, DisturbanceParams):
+        return Disturbance(DISTURBANCE_KINDS[dp.kind], dp.amplitude, dp.period, dp.phase)
+    return StageDisturbance(dp, plan.sim.timestep)
 
 
 class Tracker:
@@ -130,23 +134,39 @@ class Tracker:
 
 @dataclass
 class Experiment:
-    """Everything a run steps, built from one resolved config."""
+    """Everything a run steps, built from one plan: its plant and controller (and, on first use, Python
+    views of its tracker and disturbance, for tests and plots)."""
 
-    cfg: Mapping[str, Any]
+    plan: RunPlan
     info: PlantInfo
     plant: Plant
     controller: Controller
-    tracker: Tracker
-    disturbance: Disturbance | StageDisturbance
+
+    @property
+    def cfg(self) -> Mapping[str, Any]:
+        """The resolved config (for ``config.yaml``)."""
+        return self.plan.cfg
+
+    @cached_property
+    def tracker(self) -> Tracker:
+        """The observation of eq. 3-27 at (t, x), by the chain's tracking stage."""
+        return Tracker(self.info, self.plan.lam, build_reference(self.plan))
+
+    @cached_property
+    def disturbance(self) -> Disturbance | StageDisturbance:
+        """d(t), by the chain's disturbance stage."""
+        return build_disturbance(self.plan)
 
     @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], plant: Plant | None = None) -> Experiment:
-        """Build every object of a run; ``plant``: a plant of the same structure to reuse (already reset)."""
-        info = plant_info(cfg)
-        if plant is None or cfg.get("events"):  # events change the model they run on: never reuse one
-            plant = build_plant(cfg)
-            realise(plant, cfg)  # damping, friction, armature, payload: the arm's model from its MjSpec
-            disable_unused(plant, cfg)  # MuJoCo stages the plant declares unused and its model leaves idle
-        ctrl = make_controller(get_controller_class(cfg["controller"]["type"]), cfg["controller"], info)
-        tracker = Tracker(info, np.asarray(cfg["controller"]["lambda"], float), build_reference(cfg))
-        return cls(cfg, info, plant, ctrl, tracker, build_disturbance(cfg))
+    def from_config(cls, cfg: Mapping[str, Any] | RunPlan, plant: Plant | None = None) -> Experiment:
+        """Build every object of a run from its plan (or a resolved config); ``plant``: a plant of the same
+        structure to reuse (already reset)."""
+        plan = plan_of(cfg)
+        if plant is None or plan.event_list:  # events change the model they run on: never reuse one
+            plant = build_plant(plan)
+            realise(plant, plan)  # damping, friction, armature, payload: the arm's model from its MjSpec
+            disable_unused(plant, plan.event_list)  # MuJoCo stages the plant declares unused and its model leaves idle
+        ctrl = make_controller(get_controller_class(plan.controller_type), plan.controller, plan.info)
+        return cls(plan, plan.info, plant, ctrl)
+
+    from_plan = from_config

@@ -19,7 +19,7 @@ contribute exactly zero, so the series are bit-identical (``tests/test_golden.py
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -53,18 +53,18 @@ def _no_constraint(model: mujoco.MjModel, events: Any) -> bool:
     return not any("frictionloss" in str(key) for e in (events or ()) for key in dict(e.get("set") or {}))
 
 
-def unused_stages(plant: Any, cfg: Mapping[str, Any] | None = None) -> tuple[str, ...]:
-    """The stages of ``plant.UNUSED_MJ_STAGES`` that its model really leaves idle (safe to switch off)."""
+def unused_stages(plant: Any, events: Sequence[Mapping[str, Any]] | None = None) -> tuple[str, ...]:
+    """The stages of ``plant.UNUSED_MJ_STAGES`` that its model really leaves idle (safe to switch off) under
+    the run's ``events``."""
     declared = tuple(getattr(plant, "UNUSED_MJ_STAGES", ()) or ())
     model = plant.model
-    events = (cfg or {}).get("events")
     checks = {"contact": lambda: _no_contact(model), "constraint": lambda: _no_constraint(model, events)}
     return tuple(s for s in declared if s in checks and checks[s]())
 
 
-def disable_unused(plant: Any, cfg: Mapping[str, Any] | None = None) -> tuple[str, ...]:
+def disable_unused(plant: Any, events: Sequence[Mapping[str, Any]] | None = None) -> tuple[str, ...]:
     """Set the ``opt.disableflags`` bits of :func:`unused_stages` on ``plant.model``; returns the stages."""
-    stages = unused_stages(plant, cfg)
+    stages = unused_stages(plant, events)
     for s in stages:
         plant.model.opt.disableflags |= STAGE_FLAGS[s]
     return stages

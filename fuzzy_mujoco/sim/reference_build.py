@@ -64,45 +64,47 @@ def _list(value: Any, key: str, limit: int) -> list:
 
 
 def make_reference(
-    cfg: Mapping[str, Any], p: int, duration: float | None = None, base_dir: str | Path | None = None
+    section: Mapping[str, Any], p: int, duration: float | None = None, base_dir: str | Path | None = None
 ) -> RefParams:
     """RefParams of the ``reference`` section for ``p`` outputs over ``[0, duration]`` s."""
-    kind = cfg.get("type", "sinusoid")
+    kind = section.get("type", "sinusoid")
     if kind not in REFERENCE_TYPES:
         raise ConfigError(f"expected one of {', '.join(REFERENCE_TYPES)}, got {kind!r}", key="reference.type")
     if kind == "sinusoid":
         a, w, f = (
-            _vec(cfg.get(k, d), p, f"reference.{k}")
+            _vec(section.get(k, d), p, f"reference.{k}")
             for k, d in (("amplitude", 1.0), ("frequency", 1.0), ("phase", 0.0))
         )
-        return multisine_params(a[:, None], w[:, None], f[:, None], _vec(cfg.get("offset", 0.0), p, "reference.offset"))
+        return multisine_params(
+            a[:, None], w[:, None], f[:, None], _vec(section.get("offset", 0.0), p, "reference.offset")
+        )
     if kind == "multisine":
-        terms = _list(cfg.get("terms"), "reference.terms", MAX_TERMS)
+        terms = _list(section.get("terms"), "reference.terms", MAX_TERMS)
         cols = [
             [_vec(t.get(k, d), p, f"reference.terms[{j}].{k}") for j, t in enumerate(terms)]
             for k, d in (("amplitude", 1.0), ("frequency", 1.0), ("phase", 0.0))
         ]
         a, w, f = (np.stack(c, axis=1) for c in cols)
-        return multisine_params(a, w, f, _vec(cfg.get("offset", 0.0), p, "reference.offset"))
+        return multisine_params(a, w, f, _vec(section.get("offset", 0.0), p, "reference.offset"))
     if kind == "step":
-        steps = _list(cfg.get("steps"), "reference.steps", MAX_STEPS)
+        steps = _list(section.get("steps"), "reference.steps", MAX_STEPS)
         times = np.array([_num(s.get("t"), f"reference.steps[{j}].t") for j, s in enumerate(steps)])
         if np.any(np.diff(times) <= 0):
             raise ConfigError("expected strictly increasing step times", key="reference.steps")
         levels = np.stack([_vec(s.get("value"), p, f"reference.steps[{j}].value") for j, s in enumerate(steps)])
-        order = cfg.get("filter_order", MIN_FILTER_ORDER)
+        order = section.get("filter_order", MIN_FILTER_ORDER)
         if isinstance(order, bool) or not isinstance(order, int) or not MIN_FILTER_ORDER <= order <= 20:
             raise ConfigError(
                 f"expected an integer in [{MIN_FILTER_ORDER}, 20] (n ≥ r + 1 so that ÿ_d is continuous), got {order!r}",
                 key="reference.filter_order",
             )
-        bandwidth = _num(cfg.get("bandwidth", 10.0), "reference.bandwidth", positive=True)
-        return step_params(_vec(cfg.get("initial", 0.0), p, "reference.initial"), times, levels, order, bandwidth)
-    name = cfg.get("file")
+        bandwidth = _num(section.get("bandwidth", 10.0), "reference.bandwidth", positive=True)
+        return step_params(_vec(section.get("initial", 0.0), p, "reference.initial"), times, levels, order, bandwidth)
+    name = section.get("file")
     if not isinstance(name, str) or not name:
         raise ConfigError(f"expected the path of a CSV file, got {name!r}", key="reference.file")
     path = Path(base_dir or ".") / name
-    alpha = cfg.get("smoothing", 0.0)
+    alpha = section.get("smoothing", 0.0)
     if (
         isinstance(alpha, bool)
         or not isinstance(alpha, numbers.Real)

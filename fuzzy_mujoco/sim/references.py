@@ -100,14 +100,14 @@ def disturbance(dp, t, d):
             d[i] = 0.0
 
 
-def reference_params(cfg: Mapping[str, Any], rmax: int) -> ReferenceParams:
-    r = cfg["reference"]
+def reference_params(r: Mapping[str, Any], rmax: int) -> ReferenceParams:
+    """The parameters of :func:`sinusoid_reference` from the ``reference`` section, derivatives 0..rmax."""
     a, f, ph, off = (np.asarray(r[k], float).copy() for k in ("amplitude", "frequency", "phase", "offset"))
     return ReferenceParams(a, f, ph, off, int(rmax))
 
 
-def disturbance_params(cfg: Mapping[str, Any]) -> DisturbanceParams:
-    d = cfg["disturbance"]
+def disturbance_params(d: Mapping[str, Any]) -> DisturbanceParams:
+    """The parameters of :func:`disturbance` from a ``disturbance`` section of kind none, square or sinusoid."""
     a, T, ph = (np.asarray(d[k], float).copy() for k in ("amplitude", "period", "phase"))
     return DisturbanceParams(DISTURBANCE_KINDS.index(d["type"]), a, T, ph)
 

@@ -2,7 +2,7 @@
 
 Every entry point (the CLI, :func:`fuzzy_mujoco.run`, the sweep worker, scripts) steps a run through
 :func:`fuzzy_mujoco.sim.engine.run`, which ends in :func:`finish_run`. What the metrics are taken over is
-fixed before the first step by :func:`metrics_plan`, from the run's resolved config and its reference
+fixed before the first step by :func:`metrics_plan`, from the run's plan and its reference
 stage: the tail window (whole periods of a periodic reference), ``metrics.tracking_tolerance``,
 ``sim.torque_limit`` and the step of a step reference. No caller computes a verdict of its own, so a
 sweep, ``fm.run`` and the CLI cannot disagree on it (issue 16).
@@ -16,11 +16,12 @@ from typing import Any
 
 import numpy as np
 
-from fuzzy_mujoco.io.metrics import TRACKING_TOLERANCE, MetricsPlan, OnlineMetrics, commensurate_period
+from fuzzy_mujoco.io.metrics import MetricsPlan, OnlineMetrics, commensurate_period
 from fuzzy_mujoco.io.result import RunResult
 from fuzzy_mujoco.io.sign_report import SignSampler, report_from_samples
 from fuzzy_mujoco.io.step_response import StepSpec
 from fuzzy_mujoco.sim.references import ReferenceParams
+from fuzzy_mujoco.sim.run_plan import RunPlan
 from fuzzy_mujoco.sim.trajectories import REF_MULTISINE, REF_STEP, RefParams
 
 
@@ -47,16 +48,14 @@ def reference_step(ref: RefParams | ReferenceParams) -> StepSpec | None:
     return StepSpec.first_steps(ref.offset, ref.times, ref.heights)
 
 
-def metrics_plan(cfg: Mapping[str, Any], ref: RefParams | ReferenceParams, n_steps: int) -> MetricsPlan:
-    """The :class:`MetricsPlan` of a run of ``n_steps`` steps of the resolved config ``cfg``."""
-    sim = cfg["sim"]
-    limit = sim.get("torque_limit")
-    tol = (cfg.get("metrics") or {}).get("tracking_tolerance", TRACKING_TOLERANCE)
+def metrics_plan(plan: RunPlan, ref: RefParams | ReferenceParams) -> MetricsPlan:
+    """The :class:`MetricsPlan` of a run of the plan ``plan`` whose reference stage has the parameters ``ref``."""
+    limit = plan.sim.torque_limit
     return MetricsPlan.make(
-        float(sim["timestep"]),
-        n_steps,
+        plan.sim.timestep,
+        plan.sim.n_steps,
         reference_period(ref),
-        float(tol),
+        plan.tolerance,
         None if limit is None else np.asarray(limit, float),
         reference_step(ref),
     )
@@ -104,7 +103,7 @@ class Outcome:
 
 
 def finish_run(
-    cfg: Mapping[str, Any],
+    plan: RunPlan,
     online: Online,
     series: Any,
     rows: int,
@@ -129,5 +128,5 @@ def finish_run(
         metrics,
         outcome.wall,
         extra={"engine": engine, "timing": outcome.timing},
-        config=cfg if isinstance(cfg, dict) else dict(cfg),
+        config=plan.cfg,
     )

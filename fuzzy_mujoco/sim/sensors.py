@@ -146,13 +146,13 @@ def state_indices(degrees: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
 
 
 def make_sensor(
-    cfg: Mapping[str, Any] | None, degrees: Sequence[int], dt: float, seed: int | None = None
+    section: Mapping[str, Any] | None, degrees: Sequence[int], dt: float, seed: int | None = None
 ) -> SensorParams | None:
     """Build the sensor stage from the ``sensor`` config section; None when it is the identity.
 
     Parameters
     ----------
-    cfg : mapping or None
+    section : mapping or None
         ``{noise: {std, seed}, quantization, velocity, velocity_cutoff}`` (see docs/realism.md and the README key table).
     degrees : sequence of int
         Relative degree r_i of each output; x has sum(r_i) entries.
@@ -161,20 +161,20 @@ def make_sensor(
     seed : int, optional
         Overrides ``sensor.noise.seed`` (a sweep passes :func:`fuzzy_mujoco.sim.rng.derive_seed`).
     """
-    cfg = dict(cfg or {})
-    noise = dict(cfg.get("noise") or {})
+    section = dict(section or {})
+    noise = dict(section.get("noise") or {})
     pos, vel = state_indices(degrees)
     nx, p = int(sum(degrees)), len(degrees)
     std = _per_entry(noise.get("std", 0.0), nx, "sensor.noise.std", "rad and rad/s per state entry")
     seed = noise.get("seed", 0) if seed is None else seed
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or not 0 <= int(seed) < 2**63:
         raise ConfigError(f"expected an integer in [0, 2^63), got {seed!r}", key="sensor.noise.seed")
-    quant = cfg.get("quantization")
+    quant = section.get("quantization")
     res = np.zeros(p) if quant is None else _per_entry(quant, p, "sensor.quantization", "rad per count")
-    mode = cfg.get("velocity", "measured")
+    mode = section.get("velocity", "measured")
     if mode not in VELOCITY_MODES:
         raise ConfigError(f"expected one of {', '.join(VELOCITY_MODES)}, got {mode!r}", key="sensor.velocity")
-    cutoff = cfg.get("velocity_cutoff")
+    cutoff = section.get("velocity_cutoff")
     if cutoff is None:
         beta = 1.0
     elif (

@@ -20,7 +20,6 @@ stream their rows, without Ray's own retries (:class:`~fuzzy_mujoco.study.pool.W
 from __future__ import annotations
 
 import concurrent.futures as cf
-import copy
 import os
 import signal
 import socket
@@ -48,10 +47,12 @@ def probe(context: Context, runner_cls: type[Runner], first: int) -> dict[str, s
     metric columns a run of this kind writes (``--resume`` checks a table's header against them).
     """
     try:
-        cfg = copy.deepcopy(context.plan.config(first))
-        cfg["sim"]["duration"] = 2 * cfg["sim"]["timestep"]
-        cfg["output"]["timeseries"] = "off"
-        result = runner_cls(context, None).execute(cfg)
+        from fuzzy_mujoco.config.plan_builder import with_duration, with_output
+
+        plan = context.plan.run_plan(first)
+        result = runner_cls(context, None).execute(
+            with_output(with_duration(plan, 2 * plan.sim.timestep), timeseries="off")
+        )
         return metric_cells(result.metrics)
     except Exception:  # noqa: BLE001 - the run itself will report its problem in its row
         return None

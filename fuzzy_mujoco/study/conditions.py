@@ -296,10 +296,10 @@ def own_step(lib: Library, entry: Mapping[str, Any], task: str) -> float:
     """The physics step the controller runs at when no timing fact is set (its config's, else recommended)."""
     key = json.dumps([entry["name"], entry.get("controller"), entry.get("config"), task], sort_keys=True, default=repr)
     if key not in lib._steps:
-        from fuzzy_mujoco.config.loader import resolve_config
+        from fuzzy_mujoco.config.loader import resolve_plan
 
         tree = base_tree(lib, entry, task)
-        lib._steps[key] = float(resolve_config(tree, source=f"benchmark: {entry['name']}")["sim"]["timestep"])
+        lib._steps[key] = resolve_plan(tree, source=f"benchmark: {entry['name']}").sim.timestep
     return lib._steps[key]
 
 

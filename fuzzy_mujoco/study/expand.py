@@ -28,11 +28,13 @@ from fuzzy_mujoco.config.loader import (
     parse_override,
     read_yaml,
     resolve_config,
+    resolve_plan,
 )
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
+from fuzzy_mujoco.sim.run_plan import RunPlan
 from fuzzy_mujoco.study.spec import Spec, parse_key
 
-KEEP_RESOLVED = 5000  # resolved configs validate() keeps for the runs (≈10 kB each)
+KEEP_RESOLVED = 5000  # run plans validate() keeps for the runs (≈10 kB each, a reference.file's table more)
 MAX_SHAPES = 16  # kinds of run (controller type, plant type) validate() notes for --resume's header check
 
 
@@ -115,7 +117,7 @@ class Plan:
         refs = next((a.values[a.keys.index("base")] for a in spec.axes if "base" in a.keys), [spec.base])
         for ref in refs:
             self._base(ref)
-        self._cache: dict[int, dict[str, Any]] = {}
+        self._cache: dict[int, RunPlan] = {}
         self.shapes: dict[str, int] = {}  # (controller type, plant type) → its first run, from validate()
 
     def __getstate__(self) -> dict[str, Any]:
@@ -176,28 +178,33 @@ class Plan:
 
     def config(self, run: int) -> dict[str, Any]:
         """The resolved config of run ``run``; ConfigError naming the run and the key if it is invalid."""
+        return self.run_plan(run).cfg
+
+    def run_plan(self, run: int) -> RunPlan:
+        """The :class:`~fuzzy_mujoco.sim.run_plan.RunPlan` of run ``run`` (its stages built once, while it is
+        validated); ConfigError naming the run and the key if it is invalid."""
         cached = self._cache.pop(run, None)
         if cached is not None:
             return cached
         source = f"{self.spec.source}: run {run}"
         try:
-            return resolve_config(self.raw_config(run), source=source, base_dir=self.spec.folder)
+            return resolve_plan(self.raw_config(run), source=source, base_dir=self.spec.folder)
         except ConfigError as exc:
             raise ConfigError(exc.message, key=exc.key, source=source) from None
 
     def validate(self, runs: Iterator[int] | None = None, keep: int = KEEP_RESOLVED) -> int:
         """Resolve every run's config (or those of ``runs``); the first bad one raises. Returns the count.
 
-        The first ``keep`` resolved configs are kept for :meth:`config` (each is handed out once), so a
-        small sweep resolves each run once, not twice; a large one keeps memory flat.
+        The first ``keep`` plans are kept for :meth:`run_plan` (each is handed out once), so a small sweep
+        resolves each run once, not twice; a large one keeps memory flat.
         """
         count = 0
         for run in range(len(self)) if runs is None else runs:
-            cfg = self.config(run)
+            rp = self.run_plan(run)
             if len(self.shapes) < MAX_SHAPES:
-                self.shapes.setdefault(f"{cfg['controller']['type']}/{cfg['plant']['type']}", run)
+                self.shapes.setdefault(f"{rp.controller_type}/{rp.plant_type}", run)
             if count < keep:
-                self._cache[run] = cfg
+                self._cache[run] = rp
             count += 1
         return count
 

@@ -128,19 +128,23 @@ class Context:
 PLANTS_KEPT = 4  # compiled MuJoCo models a worker keeps (one per plant structure; a few MB each at most)
 
 
-def plant_structure(cfg: Mapping[str, Any]) -> str:
+def plant_structure(plan: Any) -> str:
     """What a plant's compiled model depends on: its type, parameters (with the joint terms), payload, control
-    direction, step, integrator, and events (a config with events never reuses a model: they change it)."""
-    pc, sc = cfg["plant"], cfg["sim"]
+    direction, step, integrator, and events (a config with events never reuses a model: they change it).
+    ``plan``: a run's :class:`~fuzzy_mujoco.sim.run_plan.RunPlan` (or a resolved config)."""
+    from fuzzy_mujoco.config.plan_builder import build_plan
+
+    plan = build_plan(plan)
+    pc, sim = plan.plant, plan.sim
     return json.dumps(
         [
             pc["type"],
             pc.get("params"),
             pc.get("payload"),
             pc["control_direction"],
-            sc["timestep"],
-            sc["integrator"],
-            cfg.get("events"),
+            sim.timestep,
+            sim.integrator,
+            list(plan.event_list),
         ],
         sort_keys=True,
         default=repr,
@@ -169,8 +173,9 @@ class Runner:
         self.stop = stop
         self._plants: OrderedDict[str, Any] = OrderedDict()
 
-    def execute(self, cfg: Mapping[str, Any]) -> Any:
-        """Run one resolved config; returns a :class:`fuzzy_mujoco.io.result.RunResult`. Override to swap.
+    def execute(self, plan: Any) -> Any:
+        """Run one run's :class:`~fuzzy_mujoco.sim.run_plan.RunPlan` (``plan.cfg`` its resolved config);
+        returns a :class:`fuzzy_mujoco.io.result.RunResult`. Override to swap.
 
         The MuJoCo model is built once per structure and reused (see :meth:`experiment`). The engine
         finishes the run as the CLI and ``fm.run`` do (:mod:`fuzzy_mujoco.sim.run_finish`): the row's
@@ -178,10 +183,12 @@ class Runner:
         """
         from fuzzy_mujoco.sim.engine import run
 
-        return run(cfg, experiment=self.experiment(cfg), stop=self.stop)
+        exp = self.experiment(plan)
+        return run(exp.plan, experiment=exp, stop=self.stop)
 
-    def experiment(self, cfg: Mapping[str, Any]) -> Any:
-        """The run's experiment, with a plant kept from an earlier run of the same structure.
+    def experiment(self, plan: Any) -> Any:
+        """The run's experiment (of a plan or a resolved config), with a plant kept from an earlier run of
+        the same structure.
 
         The structure is what the compiled model depends on (:func:`plant_structure`): a run that only
         changes gains, x(0), the reference or the duration reuses the model and resets its ``MjData``
@@ -191,13 +198,15 @@ class Runner:
         """
         import numpy as np
 
+        from fuzzy_mujoco.config.plan_builder import build_plan
         from fuzzy_mujoco.sim.experiment import Experiment
 
-        key = plant_structure(cfg)
+        plan = build_plan(plan)
+        key = plant_structure(plan)
         plant = self._plants.pop(key, None)
         if plant is not None:
-            plant.reset(np.asarray(cfg["plant"]["x0"], float))
-        exp = Experiment.from_config(cfg, plant=plant)
+            plant.reset(np.asarray(plan.plant["x0"], float))
+        exp = Experiment.from_config(plan, plant=plant)
         self._plants[key] = exp.plant
         while len(self._plants) > PLANTS_KEPT:
             self._plants.popitem(last=False)
@@ -205,16 +214,18 @@ class Runner:
 
     def run(self, index: int) -> dict[str, str] | None:
         """The row of run ``index``, or None if the sweep was stopped while it ran."""
+        from fuzzy_mujoco.config.plan_builder import with_output
+
         plan = self.context.plan
         values = plan.values(index)
         t0 = time.perf_counter()
-        cfg = result = None
+        run_plan = result = None
         try:
-            cfg = plan.config(index)
+            run_plan = plan.run_plan(index)
             wants_folder = self._wants_folder(index)
             if not wants_folder:  # metrics only: nothing to record (the metrics are taken online anyway)
-                cfg["output"]["timeseries"] = "off"
-            result = self.execute(cfg)
+                run_plan = with_output(run_plan, timeseries="off")
+            result = self.execute(run_plan)
             status, message, metrics = result.status, result.message, dict(result.metrics)
         except FuzzyMujocoError as exc:
             status, message, metrics = "failed", one_line(str(exc)), {}
@@ -235,8 +246,8 @@ class Runner:
             "wall_time_s": cell(wall),
             "message": one_line(message or ""),
         }
-        if cfg is not None and result is not None and wants_folder:
-            self._write_folder(index, cfg, result)
+        if run_plan is not None and result is not None and wants_folder:
+            self._write_folder(index, run_plan.cfg, result)
         return row
 
     def _wants_folder(self, index: int) -> bool:

@@ -44,7 +44,7 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, NamedTuple
 
 import numpy as np
 
@@ -119,6 +119,43 @@ def minors_and_D(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return minors, D
 
 
+class SinkOptions(NamedTuple):
+    """How a :class:`RerunSink` streams (a run's own: the plan gives ``every`` and the step).
+
+    Attributes
+    ----------
+    every
+        Stream every k-th step only (scalar streams): ``output.rerun_every``.
+    application_id, recording_id
+        rerun identifiers.
+    timestep
+        Physics step (s), to turn ``fps`` into a stride of rows; None: the experiment's plan's.
+    fps
+        Frames per second of simulated time for the 3D scene.
+    plant_rate
+        Samples per second of simulated time for the plant's D and leading minors.
+    flush_seconds
+        Least wall time between two sends (:meth:`RerunSink.write`); 0 sends every chunk as it comes.
+    flush_timeout
+        Longest wait (s) for the last data to leave in :meth:`RerunSink.close` (None: as long as it takes,
+        for ``save``).
+    """
+
+    every: int = 1
+    application_id: str = "fuzzy_mujoco"
+    recording_id: str | None = None
+    timestep: float | None = None
+    fps: float = FRAME_RATE
+    plant_rate: float = PLANT_RATE
+    flush_seconds: float = FLUSH_SECONDS
+    flush_timeout: float | None = None
+
+    @classmethod
+    def of(cls, plan: Any, **fields: Any) -> SinkOptions:
+        """The options of a run's plan (``every`` = ``output.rerun_every``, its step), with ``fields`` changed."""
+        return cls(every=plan.output.rerun_every, timestep=plan.sim.timestep)._replace(**fields)
+
+
 class RerunSink:
     """Sends recorded rows to a rerun recording.
 
@@ -131,24 +168,12 @@ class RerunSink:
         The ``.rrd`` file for ``save``.
     url
         gRPC URL for ``connect`` (rerun's default when None).
-    every
-        Stream every k-th step only (scalar streams).
-    application_id, recording_id
-        rerun identifiers.
     experiment
         The run's :class:`fuzzy_mujoco.sim.experiment.Experiment`: its compiled model gives the 3D
-        scene, its plant the true G(x) (for D and the leading minors), its info the series names.
-        Without it only the scalar streams are sent.
-    timestep
-        Physics step (s), to turn ``fps`` into a stride of rows.
-    fps
-        Frames per second of simulated time for the 3D scene.
-    plant_rate
-        Samples per second of simulated time for the plant's D and leading minors.
-    flush_seconds
-        Least wall time between two sends (:meth:`write`); 0 sends every chunk as it comes.
-    flush_timeout
-        Longest wait (s) for the last data to leave in :meth:`close` (None: as long as it takes, for ``save``).
+        scene, its plant the true G(x) (for D and the leading minors), its info the series names, its
+        plan the step. Without it only the scalar streams are sent.
+    options
+        :class:`SinkOptions` (stride, identifiers, rates, flush times).
     """
 
     def __init__(
@@ -156,27 +181,23 @@ class RerunSink:
         mode: str,
         path: str | Path | None = None,
         url: str | None = None,
-        every: int = 1,
-        application_id: str = "fuzzy_mujoco",
-        recording_id: str | None = None,
         experiment: Any = None,
-        timestep: float | None = None,
-        fps: float = FRAME_RATE,
-        plant_rate: float = PLANT_RATE,
-        flush_seconds: float = FLUSH_SECONDS,
-        flush_timeout: float | None = None,
+        options: SinkOptions | None = None,
     ):
         import rerun as rr
 
-        self.flush_timeout = flush_timeout
+        opts = options or SinkOptions()
+        self.flush_timeout = opts.flush_timeout
         self.rr = rr
-        self.every = max(1, int(every))
+        self.every = max(1, int(opts.every))
         self.experiment = experiment
+        timestep = opts.timestep
         if timestep is None and experiment is not None:
-            timestep = float(experiment.cfg["sim"]["timestep"])
+            timestep = experiment.plan.sim.timestep
+        fps, plant_rate = opts.fps, opts.plant_rate
         self.frame_every = max(1, int(round(1.0 / (fps * timestep)))) if timestep else 0
         self.plant_every = max(1, int(round(1.0 / (plant_rate * timestep)))) if timestep else 0
-        self.rec = rr.RecordingStream(application_id, recording_id=recording_id)
+        self.rec = rr.RecordingStream(opts.application_id, recording_id=opts.recording_id)
         try:
             if mode == "save":
                 self.rec.save(str(path))
@@ -199,7 +220,7 @@ class RerunSink:
         if model is not None and self.frame_every and timestep and model.nq == p:
             end_site = getattr(type(self.plant), "END_SITE", None)  # the plant says which site's path to draw
             self.scene = Scene3D(model, fps=1.0 / (self.frame_every * timestep), end_site=end_site)
-        self.flush_seconds = float(flush_seconds)
+        self.flush_seconds = float(opts.flush_seconds)
         self._named: set[str] = set()
         self._started = False
         self._pending: list[tuple[int, dict[str, np.ndarray]]] = []
@@ -366,10 +387,3 @@ class RerunSink:
 
 def _dtype(v: Any) -> np.dtype:
     return v.dtype if hasattr(v, "dtype") else np.asarray(v).dtype
-
-
-def sink_options(cfg: Mapping[str, Any]) -> dict[str, Any]:
-    """``every`` and ``timestep`` of a :class:`RerunSink` for a resolved config."""
-    from fuzzy_mujoco.config.loader import rerun_stride
-
-    return {"every": rerun_stride(cfg), "timestep": float(cfg["sim"]["timestep"])}

@@ -121,26 +121,20 @@ def _main() -> int:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     import rerun  # noqa: F401  (the slow part, done while the parent sets up)
 
-    from fuzzy_mujoco.config.loader import load_config, rerun_stride
+    from fuzzy_mujoco.config.loader import load_plan
     from fuzzy_mujoco.io.chunk_rows import chunk_window
     from fuzzy_mujoco.sim.experiment import Experiment
-    from fuzzy_mujoco.viz.rerun_log import RerunSink
+    from fuzzy_mujoco.viz.rerun_log import RerunSink, SinkOptions
 
     stdin = sys.stdin.buffer
     try:
         run_dir, recording_id = pickle.load(stdin)  # nosec B301  # stdin is a pipe written only by our parent (RrdWriter), never a file
     except EOFError:  # aborted before the run started
         return 0
-    cfg = load_config(Path(run_dir) / "config.yaml")
-    exp = Experiment.from_config(cfg)  # the 3D scene and the plant's D come from it (None: scalar streams only)
-    sink = RerunSink(
-        "save",
-        path=Path(run_dir) / "run.rrd",
-        every=rerun_stride(cfg),
-        recording_id=recording_id,
-        experiment=exp,
-        timestep=float(cfg["sim"]["timestep"]),
-    )
+    plan = load_plan(Path(run_dir) / "config.yaml")
+    exp = Experiment.from_config(plan)  # the 3D scene and the plant's D come from it (None: scalar streams only)
+    options = SinkOptions.of(plan, recording_id=recording_id)
+    sink = RerunSink("save", path=Path(run_dir) / "run.rrd", experiment=exp, options=options)
     while True:  # each block of rows passes through: the child's memory stays flat too
         try:
             lo, hi, rows = pickle.load(stdin)  # nosec B301  # stdin is a pipe written only by our parent (RrdWriter), never a file
