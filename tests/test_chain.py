@@ -183,11 +183,11 @@ def test_the_controller_object_holds_the_final_adaptive_state():
 def test_engine_selection_and_notices():
     cfg = load_config(overrides=["sim.duration=0.02"])
     assert run(cfg).extra["engine"] == "compiled"
-    seen = []
-    res = run({**cfg, "sim": {**cfg["sim"], "engine": "reference"}}, notice=seen.append)
-    assert res.extra["engine"] == "interpreted" and any("deprecated" in s for s in seen)
-    with pytest.raises(ConfigError, match="sim.engine"):
-        run(cfg, engine="fast")
+    assert run(cfg, engine="interpreted").extra["engine"] == "interpreted"
+    # the deprecated `reference` is the loader's alias (tests/test_schema.py); the engine takes resolved names only
+    for engine in ("fast", "reference"):
+        with pytest.raises(ConfigError, match="sim.engine"):
+            run(cfg, engine=engine)
 
 
 class _Subclassed(DirectController):

@@ -128,7 +128,7 @@ def prepare(
     if contact and prep.mode in ("connect", "spawn"):
         try:
             if prep.mode == "connect":
-                viewer.require_listening(prep.url)
+                viewer.require_listening(prep.url or viewer.DEFAULT_URL)
             else:
                 viewer.require_display("--rerun spawn")
         except FuzzyMujocoError as exc:

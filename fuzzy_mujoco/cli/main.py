@@ -317,7 +317,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
     prep = prepare(args.config, args.sets, contact=False)
     for w in prep.warnings:
         print(f"fuzzy-mujoco: warning: {w}", file=sys.stderr)
-    build_experiment(prep.cfg)
+    build_experiment(prep.plan)
     sys.stdout.write(dump_config(prep.cfg))
     return EXIT_OK
 

@@ -189,7 +189,7 @@ def make_plan(cfg: Mapping[str, Any], plant_cls: Any, stages: Mapping[str, Any])
         tolerance=float(metrics.get("tracking_tolerance", TRACKING_TOLERANCE)),
         plant=cfg["plant"],
         controller=cfg["controller"],
-        cfg=cfg,
+        cfg=dict(cfg) if not isinstance(cfg, dict) else cfg,
     )
 
 
