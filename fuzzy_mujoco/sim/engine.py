@@ -17,6 +17,7 @@ stops the run after one step.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping, MutableMapping
@@ -247,9 +248,10 @@ def run(
     ----------
     cfg
         The run's :class:`~fuzzy_mujoco.sim.run_plan.RunPlan`, or a resolved config
-        (:func:`fuzzy_mujoco.config.loader.load_config`) to make one of; ``experiment.plan`` if given.
+        (:func:`fuzzy_mujoco.config.loader.load_config`) to make one of.
     experiment
-        Prebuilt objects (plant, controller); built from the plan if omitted.
+        Prebuilt objects (plant, controller); built from the plan if omitted. Given with its own plan
+        (or that plan's config), nothing is built again.
     sinks
         Objects with ``write(buf, lo, hi)`` and ``close()``, fed every ``chunk`` steps with that chunk's
         rows (``buf[key][lo:hi]``, valid during the call: a sink copies what it keeps; e.g. rerun).
@@ -271,6 +273,8 @@ def run(
     """
     t_start = time.perf_counter()
     exp = experiment or Experiment.from_config(plan_of(cfg))
+    if cfg is not exp.plan and cfg is not exp.plan.cfg:  # another config for these objects: its stages, its steps
+        exp = dataclasses.replace(exp, plan=plan_of(cfg))
     lp = _setup(exp, bool(sinks), progress is not None, chunk, notice, engine)
     with capture_mujoco_warnings() as mjlog:
         outcome = _drive(lp, sinks, stop, progress, time.perf_counter() - t_start - sum(lp.t_load.values()))
