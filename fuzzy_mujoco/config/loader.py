@@ -379,4 +379,4 @@ def load_plan(
 
 def rerun_stride(cfg: Mapping[str, Any]) -> int:
     """The k of ``output.rerun_every`` (``auto``: the smallest k with k·dt ≥ 1 ms)."""
-    return output_options(cfg).rerun_every
+    return output_options(cfg, float(cfg["sim"]["timestep"])).rerun_every

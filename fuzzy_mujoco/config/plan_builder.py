@@ -59,8 +59,8 @@ def plant_info_of(plant_cls: Any) -> PlantInfo:
     )
 
 
-def sim_settings(cfg: Mapping[str, Any], period_steps: int) -> SimSettings:
-    """The resolved ``sim`` section (``sim.timestep`` read here, once per run)."""
+def sim_settings(cfg: Mapping[str, Any], period_steps: int = 1) -> SimSettings:
+    """The resolved ``sim`` section: ``sim.timestep`` is read here, once per run, and handed on from here."""
     sim = cfg["sim"]
     dt = float(sim["timestep"])
     limit = sim.get("torque_limit")
@@ -77,8 +77,9 @@ def sim_settings(cfg: Mapping[str, Any], period_steps: int) -> SimSettings:
     )
 
 
-def output_options(cfg: Mapping[str, Any]) -> OutputOptions:
-    """The ``output`` section: the series' stride, compression, rerun mode, URL and stride."""
+def output_options(cfg: Mapping[str, Any], timestep: float) -> OutputOptions:
+    """The ``output`` section: the series' stride, compression, rerun mode, URL and stride (``auto``: for
+    the physics step ``timestep``, s)."""
     out = cfg.get("output") or {}
     try:
         stride = parse_stride(out.get("timeseries", "full"))
@@ -86,14 +87,15 @@ def output_options(cfg: Mapping[str, Any]) -> OutputOptions:
         raise ConfigError(str(exc), key="output.timeseries") from None
     every = out.get("rerun_every", "auto")
     if every == "auto":
-        every = max(1, math.ceil(RERUN_AUTO_PERIOD / float(cfg["sim"]["timestep"]) - 1e-9))
+        every = max(1, math.ceil(RERUN_AUTO_PERIOD / timestep - 1e-9))
     return OutputOptions(
         stride, bool(out.get("compress", False)), str(out.get("rerun", "off")), out.get("rerun_url"), int(every)
     )
 
 
 def build_stages(cfg: Mapping[str, Any], plant_cls: Any) -> dict[str, Any]:
-    """Every realism stage of a resolved config, built once (raising the builder's ConfigError)."""
+    """The ``sim`` settings and every realism stage of a resolved config, built once (raising the builder's
+    ConfigError)."""
     from fuzzy_mujoco.sim.actuators import actuate, make_actuator
     from fuzzy_mujoco.sim.reference_build import make_reference
     from fuzzy_mujoco.sim.references import reference_params, sinusoid_reference
@@ -101,12 +103,18 @@ def build_stages(cfg: Mapping[str, Any], plant_cls: Any) -> dict[str, Any]:
     from fuzzy_mujoco.sim.trajectories import reference_eval
 
     degrees, nx = tuple(plant_cls.DEGREES), len(plant_cls.STATE_NAMES)
-    sim, p = cfg["sim"], len(degrees)
-    dt, seed = float(sim["timestep"]), sim.get("seed")
+    sim, p = sim_settings(cfg), len(degrees)
+    dt, seed = sim.timestep, sim.seed
     act = cfg.get("actuator") or {}
     ap = make_actuator(
-        cfg["controller"].get("period"), act.get("delay"), act.get("time_constant"), sim.get("torque_limit"), p, dt
+        cfg["controller"].get("period"),
+        act.get("delay"),
+        act.get("time_constant"),
+        cfg["sim"].get("torque_limit"),
+        p,
+        dt,
     )
+    sim = sim._replace(period_steps=int(ap.period))
     actuator = (
         Stage(C.clip_actuator, ap) if ap.delay == 0 and ap.lag == 0 else Stage(actuate, ap._replace(use_limit=True))
     )
@@ -117,14 +125,15 @@ def build_stages(cfg: Mapping[str, Any], plant_cls: Any) -> dict[str, Any]:
     if ref.get("type", "sinusoid") == "sinusoid":
         reference = Stage(sinusoid_reference, reference_params(ref, max(degrees)))
     else:
-        reference = Stage(reference_eval, make_reference(ref, p, float(sim["duration"])))
+        reference = Stage(reference_eval, make_reference(ref, p, sim.duration))
     return {
+        "sim": sim,
         "reference": reference,
         "sensor": sensor,
         "sensed": sp is not None,
         "actuator": actuator,
         "disturbance": disturbance_stage(cfg["disturbance"], p, seed),
-        "events": tuple(_events(cfg, plant_cls)),
+        "events": tuple(_events(cfg, plant_cls, sim)),
     }
 
 
@@ -144,7 +153,7 @@ def disturbance_stage(dc: Any, p: int, seed: int | None) -> Stage:
     return Stage(disturbance_sum, dp)
 
 
-def _events(cfg: Mapping[str, Any], plant_cls: Any) -> list[tuple[int, str, int, float]]:
+def _events(cfg: Mapping[str, Any], plant_cls: Any, sim: SimSettings) -> list[tuple[int, str, int, float]]:
     """Payload, joint terms and events: the arm only; the events scheduled on the model they will change."""
     pl = cfg["plant"]
     events = cfg.get("events") or []
@@ -161,9 +170,8 @@ def _events(cfg: Mapping[str, Any], plant_cls: Any) -> list[tuple[int, str, int,
     _offset(pl["payload"]["offset"], "plant.payload.offset")
     if not events:
         return []
-    sim = cfg["sim"]
-    model = model_from_config(pl, events, float(sim["timestep"]), sim["integrator"])
-    return event_schedule(events, model, float(sim["timestep"]), float(sim["duration"]))
+    model = model_from_config(pl, events, sim.timestep, sim.integrator)
+    return event_schedule(events, model, sim.timestep, sim.duration)
 
 
 def make_plan(cfg: Mapping[str, Any], plant_cls: Any, stages: Mapping[str, Any]) -> RunPlan:
@@ -174,7 +182,7 @@ def make_plan(cfg: Mapping[str, Any], plant_cls: Any, stages: Mapping[str, Any])
     from fuzzy_mujoco.io.metrics import TRACKING_TOLERANCE
 
     return RunPlan(
-        sim=sim_settings(cfg, stages["actuator"].params.period),
+        sim=stages["sim"],
         info=info,
         reference=stages["reference"],
         sensor=stages["sensor"],
@@ -185,7 +193,7 @@ def make_plan(cfg: Mapping[str, Any], plant_cls: Any, stages: Mapping[str, Any])
         lam=lam,
         tracker=tracker_params(lam, info.degrees, len(info.state_names)),
         event_list=tuple(cfg.get("events") or ()),
-        output=output_options(cfg),
+        output=output_options(cfg, stages["sim"].timestep),
         tolerance=float(metrics.get("tracking_tolerance", TRACKING_TOLERANCE)),
         plant=cfg["plant"],
         controller=cfg["controller"],
@@ -206,7 +214,7 @@ def build_plan(cfg: Mapping[str, Any] | RunPlan) -> RunPlan:
 def with_output(plan: RunPlan, **changes: Any) -> RunPlan:
     """The same run with ``output`` keys changed (``timeseries="off"``, ``rerun="save"``); its config too."""
     cfg = dict(plan.cfg, output=dict(plan.cfg["output"], **changes))  # the other sections are shared, unchanged
-    return dataclasses.replace(plan, output=output_options(cfg), cfg=cfg)
+    return dataclasses.replace(plan, output=output_options(cfg, plan.sim.timestep), cfg=cfg)
 
 
 def with_duration(plan: RunPlan, duration: float) -> RunPlan:
