@@ -7,15 +7,19 @@ import os
 import sys
 import warnings
 from collections.abc import Mapping, Sequence
-from typing import Any, Union
+from typing import TYPE_CHECKING, Any, Union
 
 import yaml
 
 from fuzzy_mujoco.errors import ConfigError, one_line
 
-ConfigLike = Union[str, "os.PathLike[str]", Mapping[str, Any], None]
-"""A YAML path, a packaged experiment name (``paper/ex1_controller3``), a config tree or a loaded config;
-None for the built-in defaults (Example 1 with controller 1)."""
+if TYPE_CHECKING:
+    from fuzzy_mujoco.sim.run_plan import RunPlan
+
+ConfigLike = Union[str, "os.PathLike[str]", Mapping[str, Any], "RunPlan", None]
+"""A YAML path, a packaged experiment name (``paper/ex1_controller3``), a config tree, a loaded config or
+a run's plan (:func:`fuzzy_mujoco.config.loader.load_plan`); None for the built-in defaults (Example 1 with
+controller 1)."""
 
 OverridesLike = Sequence[str] | Mapping[str, Any] | None
 """``["sim.duration=5", ...]`` (YAML values, as ``--set``) or ``{"sim.duration": 5, ...}`` (dotted keys)."""
@@ -81,7 +85,12 @@ def _load(config: ConfigLike, strings: list[str]) -> Any:
     """The :class:`~fuzzy_mujoco.sim.run_plan.RunPlan` of ``config`` with the overrides ``strings``."""
     from fuzzy_mujoco.api.catalog import config_source
     from fuzzy_mujoco.config.loader import load_plan, parse_override, resolve_plan, set_dotted
+    from fuzzy_mujoco.sim.run_plan import RunPlan
 
+    if isinstance(config, RunPlan):  # a loaded plan: as it is, or its config with the overrides
+        if not strings:
+            return config
+        config = config.cfg
     if config is None:
         return load_plan(None, strings)
     if isinstance(config, (str, os.PathLike)):

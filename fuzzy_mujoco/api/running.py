@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import os
 import signal
 import threading
 from collections.abc import Callable, Iterator, Mapping
@@ -123,7 +124,7 @@ def prepare(
     prep = Prepared(plan, warnings, plan.output.rerun, plan.output.rerun_url)
     if prep.mode == "connect":
         prep.url = prep.url or viewer.DEFAULT_URL
-        trusted = opts.url is not None or "output.rerun_url" in override_keys(strings) or isinstance(config, Mapping)
+        trusted = opts.url is not None or "output.rerun_url" in override_keys(strings) or not _is_path(config)
         viewer.check_url_allowed(prep.url, from_command_line=trusted)
     if contact and prep.mode in ("connect", "spawn"):
         try:
@@ -138,6 +139,11 @@ def prepare(
                 notice(f"{str(exc).split(';')[0]}; --rerun-fallback save: saving run.rrd instead")
             prep.fall_back_to_save()
     return prep
+
+
+def _is_path(config: ConfigLike) -> bool:
+    """Whether ``config`` names a file (whose rerun URL must stay on this machine unless the command line says)."""
+    return config is None or isinstance(config, (str, os.PathLike))
 
 
 def build_experiment(plan: Any) -> Any:

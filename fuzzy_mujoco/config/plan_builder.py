@@ -89,7 +89,12 @@ def output_options(cfg: Mapping[str, Any], timestep: float) -> OutputOptions:
     if every == "auto":
         every = max(1, math.ceil(RERUN_AUTO_PERIOD / timestep - 1e-9))
     return OutputOptions(
-        stride, bool(out.get("compress", False)), str(out.get("rerun", "off")), out.get("rerun_url"), int(every)
+        stride,
+        bool(out.get("compress", False)),
+        str(out.get("rerun", "off")),
+        out.get("rerun_url"),
+        int(every),
+        str(out.get("progress", "auto")),
     )
 
 

@@ -51,13 +51,15 @@ class Stage(NamedTuple):
 
 class OutputOptions(NamedTuple):
     """The ``output`` section: ``stride`` of ``output.timeseries`` (1 every step, K every K-th, 0 none),
-    ``compress``, the rerun mode and URL, and ``rerun_every`` (the scalar streams' stride, ``auto`` resolved)."""
+    ``compress``, the rerun mode and URL, ``rerun_every`` (the scalar streams' stride, ``auto`` resolved)
+    and ``progress`` (the CLI's bar: ``auto``, ``on`` or ``off``)."""
 
     stride: int
     compress: bool
     rerun: str
     rerun_url: str | None
     rerun_every: int
+    progress: str = "auto"
 
 
 @dataclass(frozen=True)

@@ -34,7 +34,9 @@ PENDING_SECTIONS = (
 "sections" turns them into typed sections, and empties this list as it does."""
 
 READ_BACK = ("viz/plot_text.py", "cli/main.py")
-"""Titles and units of a finished run, from its folder's ``config.yaml`` read back (not a run's input)."""
+"""A finished run's config read back: the titles of its plots (``viz/plot_text.py``), the units of the CLI's
+summary line; and ``fuzzy-mujoco run``'s probe for its progress bar (``cli/main.py``: pending, it can read
+``plan.output.progress`` and ``plan.sim.duration`` of ``api.configs.load_plan`` instead)."""
 
 COMPOSERS = ("study/conditions.py", "study/benchmark_suite.py")
 """The benchmark writes the raw config trees of its runs (``tree["sim"] = ...``): the loader's input, which it
@@ -62,7 +64,8 @@ def test_no_raw_read_of_the_run_config_below_config():
 def test_the_allow_list_names_only_files_that_still_read():
     """An emptied file leaves the list (so the list only shrinks to nothing)."""
     still = {h.split(":")[0] for h in raw_reads()}
-    assert [f for f in (*PENDING_SECTIONS, *READ_BACK, *COMPOSERS) if f not in still] == []
+    stale = [f for f in (*PENDING_SECTIONS, *READ_BACK, *COMPOSERS) if f not in still]
+    assert stale == [], f"these no longer read the config: remove them from the allow-lists: {stale}"
 
 
 def test_the_grep_finds_a_new_raw_read(tmp_path):
