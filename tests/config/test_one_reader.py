@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import fuzzy_mujoco as fm
 from fuzzy_mujoco.config.loader import load_config, load_plan
@@ -174,3 +175,19 @@ def test_load_config_is_the_plan_s_config():
     cfg = load_config(overrides=["sim.duration=0.1", "output.rerun_every=3"])
     assert plan.cfg == cfg and plan.output.rerun_every == 3 and plan.sim.duration == 0.1
     assert plan.controller_type == cfg["controller"]["type"] and plan.info.p == 2
+
+
+def test_the_plant_s_model_steps_the_plan_s_step(monkeypatch):
+    """A plant whose MJCF keeps a step of its own still steps ``sim.timestep``: the loop's dt and MuJoCo's
+    ``opt.timestep`` cannot disagree."""
+    from fuzzy_mujoco.plants.arm import ArmPlant
+
+    real = ArmPlant.__init__
+    monkeypatch.setattr(
+        ArmPlant, "__init__", lambda self, params, d, timestep, integ: real(self, params, d, 0.002, integ)
+    )
+    plan = load_plan(overrides=["sim.timestep=0.001", "sim.duration=0.01"])
+    exp = Experiment.from_config(plan)
+    assert exp.plant.model.opt.timestep == plan.sim.timestep == 0.001
+    t = run(plan, experiment=exp).series["t"]
+    assert len(t) == 10 and np.diff(t) == pytest.approx(np.full(9, 0.001))  # MuJoCo's clock at the plan's step
