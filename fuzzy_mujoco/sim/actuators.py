@@ -64,7 +64,7 @@ fifo : float64 (max(D, 1), nu)
 u_a : float64 (nu,)
     The lagged torque, zero at the start.
 use_limit : bool
-    True when ``sim.torque_limit`` is set; the chain's builder (:func:`fuzzy_mujoco.sim.stage_config.actuator_stage`)
+    True when ``sim.torque_limit`` is set; the chain's builder (:func:`fuzzy_mujoco.config.plan_builder.build_stages`)
     also sets it with a delay or a lag. Either way the applied u may differ from the command, which the
     chain then records as ``u_cmd``.
 """

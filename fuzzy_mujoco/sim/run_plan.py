@@ -122,4 +122,19 @@ class RunPlan:
 
     def fresh(self, stage: Stage) -> Stage:
         """A run's own copy of a stage's parameters (their state starts where the plan's does)."""
-        return Stage(stage.fn, copy.deepcopy(stage.params))
+        return Stage(stage.fn, fresh_copy(stage.params))
+
+
+def fresh_copy(value: Any) -> Any:
+    """A copy of stage parameters: every array copied, named tuples (nested too) rebuilt, scalars shared.
+
+    The parameters of a chain stage are named tuples of arrays and numbers (numba's contract), so this is
+    ``copy.deepcopy`` without its memo and dispatch (a fifth of its cost, once per stage and run)."""
+    if isinstance(value, np.ndarray):
+        return value.copy()
+    if isinstance(value, tuple):
+        items = [fresh_copy(v) for v in value]
+        return type(value)(*items) if hasattr(value, "_fields") else tuple(items)
+    if isinstance(value, (int, float, bool, str, type(None), np.generic)):
+        return value
+    return copy.deepcopy(value)
