@@ -168,5 +168,3 @@ class Experiment:
             disable_unused(plant, plan.event_list)  # MuJoCo stages the plant declares unused and its model leaves idle
         ctrl = make_controller(get_controller_class(plan.controller_type), plan.controller, plan.info)
         return cls(plan, plan.info, plant, ctrl)
-
-    from_plan = from_config
