@@ -22,21 +22,9 @@ RAW_READ = re.compile(r"""\bcfg\s*(\[|\.get\()|\[\s*["'](sim|timestep)["']\s*\]"
 """``cfg[...]``, ``cfg.get(...)`` (also ``self.cfg[...]``, ``exp.cfg[...]``), and any ``["sim"]`` or
 ``["timestep"]`` subscript: how a module would read the run config dict instead of its plan."""
 
-PENDING_SECTIONS = (
-    "controllers/computed_torque.py",
-    "controllers/fuzzy_inputs.py",
-    "controllers/fuzzy_terms.py",
-    "controllers/indirect.py",
-    "controllers/nussbaum.py",
-    "controllers/pd.py",
-    "controllers/smc.py",
-)
-"""Controllers still reading their OWN ``controller`` section as a dict (``self.cfg["kp"]``): the helper
-"sections" turns them into typed sections, and empties this list as it does."""
-
-READ_BACK = ("viz/plot_text.py", "cli/main.py")
+READ_BACK = ("viz/plot_text.py", "cli/run.py")
 """A finished run's config read back: the titles of its plots (``viz/plot_text.py``), the units of the CLI's
-summary line; and ``fuzzy-mujoco run``'s probe for its progress bar (``cli/main.py``: pending, it can read
+summary line; and ``fuzzy-mujoco run``'s probe for its progress bar (``cli/run.py``: pending, it can read
 ``plan.output.progress`` and ``plan.sim.duration`` of ``api.configs.load_plan`` instead)."""
 
 COMPOSERS = ("study/conditions.py", "study/benchmark_suite.py")
@@ -59,13 +47,13 @@ def raw_reads(pkg: Path = PKG, allowed: tuple[str, ...] = ("config/",)) -> list[
 
 
 def test_no_raw_read_of_the_run_config_below_config():
-    assert raw_reads(allowed=("config/", *PENDING_SECTIONS, *READ_BACK, *COMPOSERS)) == []
+    assert raw_reads(allowed=("config/", *READ_BACK, *COMPOSERS)) == []
 
 
 def test_the_allow_list_names_only_files_that_still_read():
     """An emptied file leaves the list (so the list only shrinks to nothing)."""
     still = {h.split(":")[0] for h in raw_reads()}
-    stale = [f for f in (*PENDING_SECTIONS, *READ_BACK, *COMPOSERS) if f not in still]
+    stale = [f for f in (*READ_BACK, *COMPOSERS) if f not in still]
     assert stale == [], f"these no longer read the config: remove them from the allow-lists: {stale}"
 
 
