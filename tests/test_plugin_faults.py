@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import fuzzy_mujoco as fm
+from fuzzy_mujoco.api import catalog
 from fuzzy_mujoco.config.loader import load_config
 from fuzzy_mujoco.controllers import controller as registry
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError, PluginError
@@ -90,7 +91,7 @@ def test_entry_point_naming_a_missing_module(broken):
     text = str(info.value)
     assert "'missing_module'" in text and "fm_no_such_module:Controller" in text and "package fm-broken" in text
     assert "stage import" in text and "ModuleNotFoundError" in text and "\n" not in text
-    lines = fm.api.catalog.plugin_status("controller")
+    lines = catalog.plugin_status("controller")
     marked = {s.name: s.problem for s in lines}
     assert "ModuleNotFoundError" in marked["missing_module"] and marked["faulty"] == ""
     assert "undeclared" in marked and "kq" in marked["undeclared"]
@@ -187,7 +188,7 @@ def test_a_stage_numba_cannot_compile(broken):
 
 
 def test_plant_entry_points_that_do_not_load_are_marked(broken):
-    marked = {s.name: s.problem for s in fm.api.catalog.plugin_status("plant")}
+    marked = {s.name: s.problem for s in catalog.plugin_status("plant")}
     assert "ModuleNotFoundError" in marked["missing_plant"] and marked["arm"] == ""
 
 
