@@ -274,6 +274,14 @@ def main(argv: list[str] | None = None) -> int:
     skip = set(filter(None, args.skip.split(",")))
     say(f"# scripts/bench_speed.py {' '.join(argv or sys.argv[1:])}  ({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
         f"{os.cpu_count()} cores, {load()})")  # fmt: skip
+    # the package's .pyc files, as `pip install .` writes them: with PYTHONDONTWRITEBYTECODE=1 an editable
+    # install would otherwise compile ~120 modules from source in every process (~0.15 s of a cached run)
+    import compileall
+
+    compileall.compile_dir(str(ROOT / "fuzzy_mujoco"), quiet=1)
+    say(
+        f"  (the package's bytecode compiled first, as an install does; PYTHONDONTWRITEBYTECODE={os.environ.get('PYTHONDONTWRITEBYTECODE', '')!r})"
+    )
     tmp = Path(tempfile.mkdtemp(prefix="fm-bench-speed-"))
     try:
         if "cold" not in skip:
