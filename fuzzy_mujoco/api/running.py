@@ -200,7 +200,7 @@ def _sinks(prep: Prepared, folder: Any, exp: Any, early: Any, opts: RerunOptions
         from fuzzy_mujoco.viz.rrd_writer import ProcessSink
 
         sink = early if early is not None else ProcessSink()
-        return [sink.attach(folder.path, recording_id=folder.leaf)]
+        return [sink.attach(folder.path, recording_id=folder.leaf, experiment=exp)]
     from fuzzy_mujoco.viz.rerun_log import SinkOptions
 
     options = SinkOptions(

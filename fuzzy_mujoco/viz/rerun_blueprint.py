@@ -16,7 +16,14 @@ def _visible(width: int, i: int) -> list[bool]:
 
 
 def build_blueprint(
-    p: int, *, nussbaum: bool, scene: bool, plant_name: str = "arm", extra: tuple[str, ...] = ()
+    p: int,
+    *,
+    nussbaum: bool,
+    scene: bool,
+    plant_name: str = "arm",
+    extra: tuple[str, ...] = (),
+    labels: tuple[str, ...] | None = None,
+    camera: tuple[list[float], list[float]] | None = None,
 ) -> Any:
     """The default layout: the panels of Figs. 2-7 in a grid of two columns, the 3D view beside.
 
@@ -32,6 +39,10 @@ def build_blueprint(
         ``arm`` names the error panels after the links, as the paper does.
     extra
         Paths of further streams, each a tab under the 3D view (e.g. ``/adaptation/k0``).
+    labels, camera
+        What the figures call each output, and the 3D view's (eye, target); None: from the plant registry
+        (:func:`~fuzzy_mujoco.viz.plot_text.output_label`, :func:`~fuzzy_mujoco.viz.rerun_scene.plant_camera`).
+        The writer child gets them from its parent, so that it never imports the plants.
     """
     import rerun as rr
     import rerun.blueprint as rrb
@@ -40,7 +51,7 @@ def build_blueprint(
     legend = rrb.PlotLegend(corner="RightTop", visible=True)
     panels = []
     for i in range(p):
-        who = output_label(plant_name, i)
+        who = labels[i] if labels is not None and i < len(labels) else output_label(plant_name, i)
         panels.append(
             rrb.TimeSeriesView(
                 name=f"({letters[i]}) e{i + 1} and ė{i + 1}, {who}",
@@ -91,7 +102,7 @@ def build_blueprint(
     ]
     side: list[Any] = []
     if scene:
-        eye, target = plant_camera(plant_name)
+        eye, target = camera if camera is not None else plant_camera(plant_name)
         trail_range = rrb.VisibleTimeRanges(
             timeline="sim_time",
             start=rrb.TimeRangeBoundary.cursor_relative(seconds=-TRAIL_SECONDS),

@@ -51,6 +51,7 @@ import numpy as np
 from fuzzy_mujoco.errors import FuzzyMujocoError
 from fuzzy_mujoco.io.chunk_rows import chunk_window
 from fuzzy_mujoco.viz.rerun_blueprint import build_blueprint
+from fuzzy_mujoco.viz.rrd_facts import PLANT_G, RecordingFacts, diagnostics_of, facts_of, gains, stride
 from fuzzy_mujoco.viz.rerun_scene import FRAME_RATE, TRAIL_SECONDS, Scene3D, _colors  # noqa: F401  (re-exported)
 
 PLANT_RATE = 10.0
@@ -83,7 +84,7 @@ STREAMS: dict[str, tuple[str, str]] = {
 }
 # Not streamed (``timeseries.npz`` has them): the timeline itself, the state x (y and ė carry it) and v
 # (eq. 27); each streamed column costs about 0.1 µs per step, which matters next to a compiled engine.
-NOT_STREAMED = ("t", "x", "v")
+NOT_STREAMED = ("t", "x", "v", PLANT_G)
 
 
 def minors_and_D(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -171,9 +172,12 @@ class RerunSink:
     experiment
         The run's :class:`fuzzy_mujoco.sim.experiment.Experiment`: its compiled model gives the 3D
         scene, its plant the true G(x) (for D and the leading minors), its info the series names, its
-        plan the step. Without it only the scalar streams are sent.
+        plan the step. Without it (and without ``facts``) only the scalar streams are sent.
     options
         :class:`SinkOptions` (stride, identifiers, rates, flush times).
+    facts
+        :class:`~fuzzy_mujoco.viz.rrd_facts.RecordingFacts` instead of ``experiment`` (the writer child's:
+        the plant's G then comes with the rows as ``plant_G``); None: :func:`facts_of` the experiment.
     """
 
     def __init__(
@@ -183,6 +187,7 @@ class RerunSink:
         url: str | None = None,
         experiment: Any = None,
         options: SinkOptions | None = None,
+        facts: RecordingFacts | None = None,
     ):
         import rerun as rr
 
@@ -191,12 +196,10 @@ class RerunSink:
         self.rr = rr
         self.every = max(1, int(opts.every))
         self.experiment = experiment
-        timestep = opts.timestep
-        if timestep is None and experiment is not None:
-            timestep = experiment.plan.sim.timestep
-        fps, plant_rate = opts.fps, opts.plant_rate
-        self.frame_every = max(1, int(round(1.0 / (fps * timestep)))) if timestep else 0
-        self.plant_every = max(1, int(round(1.0 / (plant_rate * timestep)))) if timestep else 0
+        self.facts = facts if facts is not None else facts_of(experiment)
+        timestep = opts.timestep if opts.timestep is not None else self.facts.timestep
+        self.frame_every = stride(opts.fps, timestep)
+        self.plant_every = stride(opts.plant_rate, timestep)
         self.rec = rr.RecordingStream(opts.application_id, recording_id=opts.recording_id)
         try:
             if mode == "save":
@@ -215,11 +218,8 @@ class RerunSink:
             raise FuzzyMujocoError(f"--rerun {mode}: cannot start rerun: {exc}") from None
         self.scene: Scene3D | None = None
         self.plant = getattr(experiment, "plant", None)
-        p = getattr(getattr(experiment, "info", None), "p", None)
-        model = getattr(self.plant, "model", None)
-        if model is not None and self.frame_every and timestep and model.nq == p:
-            end_site = getattr(type(self.plant), "END_SITE", None)  # the plant says which site's path to draw
-            self.scene = Scene3D(model, fps=1.0 / (self.frame_every * timestep), end_site=end_site)
+        if self.facts.model is not None and self.frame_every and timestep:  # the plant says which site to trail
+            self.scene = Scene3D(self.facts.model, fps=1.0 / (self.frame_every * timestep), end_site=self.facts.end_site)
         self.flush_seconds = float(opts.flush_seconds)
         self._named: set[str] = set()
         self._started = False
@@ -250,7 +250,7 @@ class RerunSink:
         """First data: the blueprint (now that the diagnostics are known) and the static geometry."""
         self._started = True
         p = int(np.shape(buf["e"])[1]) if "e" in buf else 1
-        plant_name = getattr(self.plant, "name", "")
+        plant_name = self.facts.plant_name
         extra = tuple(
             path
             for k, path, _ in self._streams(buf)
@@ -264,13 +264,15 @@ class RerunSink:
                     scene=self.scene is not None,
                     plant_name=plant_name,
                     extra=extra,
+                    labels=self.facts.labels,
+                    camera=self.facts.camera,
                 )
             )
         except Exception as exc:  # a viewer that went away must not end the run
             raise FuzzyMujocoError(f"rerun: cannot send the blueprint: {exc}") from None
         if self.scene is not None:
             self.scene.log_static(self.rec)
-        if self.plant is not None:
+        if self.facts.diagnostics:
             self.rec.log(
                 "/plant/D",
                 self.rr.SeriesLines(names=[f"D{i + 1}{i + 1}" for i in range(p)], colors=_colors(p)),
@@ -282,29 +284,12 @@ class RerunSink:
                 static=True,
             )
 
-    def _plant_diagnostics(self, x: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """(D diagonal, leading minors), each (n, p), of the true G at the states ``x`` (n, r).
-
-        :func:`minors_and_D` on the stacked ``plant.gain_matrix(x_k)``; rows whose G cannot be
-        evaluated (non-finite states near divergence) are NaN. (None, None) if no row can.
-        """
-        n = x.shape[0]
-        Gs, ok = [], np.zeros(n, bool)
-        plant: Any = self.plant
-        for k in range(n):
-            try:
-                G = np.asarray(plant.gain_matrix(x[k]), dtype=float)
-            except Exception:  # a plugin plant without G, or a state near divergence  # nosec B112  # a plant without G(x) just logs no G for that frame
-                continue
-            if G.ndim == 2 and G.shape[0] == G.shape[1] and np.all(np.isfinite(G)):
-                Gs.append(G)
-                ok[k] = True
-        if not Gs:
-            return None, None
-        minors_ok, D_ok = minors_and_D(np.stack(Gs))
-        minors, D = np.full((n, minors_ok.shape[1]), np.nan), np.full((n, minors_ok.shape[1]), np.nan)
-        minors[ok], D[ok] = minors_ok, D_ok
-        return D, minors
+    def _plant_diagnostics(self, buf: Mapping[str, Any], rows: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """(D diagonal, leading minors), each (n, p), of the true G at ``rows``: the rows' ``plant_G`` (the
+        writer child's) or the plant's G at the states ``x`` (:func:`~fuzzy_mujoco.viz.rrd_facts.gains`);
+        rows whose G cannot be evaluated are NaN. (None, None) if no row can."""
+        G = np.asarray(buf[PLANT_G][rows], float) if PLANT_G in buf else gains(self.plant, np.asarray(buf["x"][rows]))
+        return diagnostics_of(G)
 
     # the sink protocol ------------------------------------------------------------------------------
     def write(self, buf: Mapping[str, Any], lo: int, hi: int) -> None:
@@ -355,10 +340,11 @@ class RerunSink:
                 self.scene.send(self.rec, indexes, buf["y"][frames], "actual")
                 if "yd" in buf:
                     self.scene.send(self.rec, indexes, buf["yd"][frames], "desired")
-        if self.plant is not None and self.plant_every and "x" in buf:
+        has_g = PLANT_G in buf or (self.plant is not None and "x" in buf)
+        if self.facts.diagnostics and self.plant_every and has_g:
             prows = np.arange(lo + (-lo) % self.plant_every, hi, self.plant_every)
             if prows.size:
-                D, minors = self._plant_diagnostics(buf["x"][prows])
+                D, minors = self._plant_diagnostics(buf, prows)
                 if minors is not None:
                     indexes = [
                         rr.TimeColumn("sim_time", duration=buf["t"][prows]),

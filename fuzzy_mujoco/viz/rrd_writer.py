@@ -4,8 +4,12 @@ Importing rerun alone costs about 0.25 s, more than a compiled 20 s run of contr
 simulating process that would add ~40 % to the run. :class:`ProcessSink` starts
 ``python -m fuzzy_mujoco.viz.rrd_writer`` as early as the CLI knows it will save (the child imports rerun
 while the parent validates the config and sets up), :meth:`ProcessSink.attach` then names the run
-folder (the child rebuilds the experiment from its resolved ``config.yaml``), and each new block of
-rows is streamed to it through a pipe. A thread in the parent does the blocking
+folder and hands over the few facts of the run the recording is laid out from
+(:class:`~fuzzy_mujoco.viz.rrd_facts.RecordingFacts`: plant name, output labels, camera, the compiled
+``MjModel``; the options' stride and step), and each new block of rows is streamed to it through a pipe,
+with the plant's true G(x) at the plant-diagnostic rows evaluated in the parent. The child never rebuilds
+the experiment: it imports rerun, numpy, mujoco and the ``viz`` modules, never numba, the stages or the
+config loader (a debug hook, ``FUZZY_MUJOCO_RRD_MODULES=path``, writes its ``sys.modules`` there at the end). A thread in the parent does the blocking
 pipe writes, so the simulation never waits for the child. The child ignores SIGINT and SIGTERM: an
 interrupted run still closes the recording properly.
 
@@ -30,6 +34,10 @@ from typing import IO, Any, Mapping, cast
 import numpy as np
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
+from fuzzy_mujoco.viz.rrd_facts import PLANT_G, gains
+
+MODULES_HOOK = "FUZZY_MUJOCO_RRD_MODULES"
+"""Debug hook: a path where the child writes the names of the modules it imported (tests read it)."""
 
 QUEUE_CHUNKS = 32
 """Chunks waiting for the pipe at most (~13 MB of Example 1's rows at 2000-step chunks): memory stays flat."""
@@ -74,14 +82,29 @@ class ProcessSink:
         self._pipe_error: BaseException | None = None
         self._thread = threading.Thread(target=self._pump, name="rrd-pipe", daemon=True)
         self._thread.start()
+        self._plant: Any = None
+        self._plant_every = 0
         if run_dir is not None:
             self.attach(run_dir)
 
-    def attach(self, run_dir: str | Path, recording_id: str | None = None) -> ProcessSink:
-        """Name the run folder whose ``config.yaml`` the child builds its recording from (made absolute:
-        the child's cwd is not the parent's) and the recording's id (default: the folder's name)."""
+    def attach(self, run_dir: str | Path, recording_id: str | None = None, experiment: Any = None) -> ProcessSink:
+        """Name the run folder (made absolute: the child's cwd is not the parent's), the recording's id
+        (default: the folder's name) and the run's experiment, whose facts and options the child gets
+        (None: built here from the folder's resolved ``config.yaml``)."""
+        from fuzzy_mujoco.viz.rerun_log import PLANT_RATE, SinkOptions
+        from fuzzy_mujoco.viz.rrd_facts import facts_of, stride
+
         path = Path(run_dir).resolve()
-        self._queue.put((str(path), recording_id or path.name))
+        if experiment is None:
+            from fuzzy_mujoco.config.loader import load_plan
+            from fuzzy_mujoco.sim.experiment import Experiment
+
+            experiment = Experiment.from_config(load_plan(path / "config.yaml"))
+        facts = facts_of(experiment)
+        options = SinkOptions.of(experiment.plan, recording_id=recording_id or path.name)
+        self._plant = experiment.plant if facts.diagnostics else None
+        self._plant_every = stride(PLANT_RATE, options.timestep)
+        self._queue.put((str(path), facts, options))
         return self
 
     def abort(self) -> None:
@@ -104,7 +127,10 @@ class ProcessSink:
     def write(self, buf: Mapping[str, Any], lo: int, hi: int) -> None:
         # copies: the engine reuses its chunk buffers once this returns; the pump pickles them later. The
         # queue is bounded, so a slow child holds the run back instead of the rows piling up in memory.
-        self._queue.put((lo, hi, {k: np.array(v[lo:hi]) for k, v in buf.items()}))
+        rows = {k: np.array(v[lo:hi]) for k, v in buf.items() if k != "x"}
+        if self._plant is not None and self._plant_every and "x" in buf and hi > lo:
+            rows[PLANT_G] = _plant_rows(self._plant, buf["x"], lo, hi, self._plant_every)
+        self._queue.put((lo, hi, rows))
 
     def close(self) -> None:
         self._queue.put(None)
@@ -116,25 +142,32 @@ class ProcessSink:
             raise FuzzyMujocoError(f"--rerun save: writing run.rrd failed: {last}")
 
 
+def _plant_rows(plant: Any, x: Any, lo: int, hi: int, every: int) -> np.ndarray:
+    """The plant's G (hi - lo, p, p) at the rows of [lo, hi) that are multiples of ``every`` (the
+    sink's plant-diagnostic rows), NaN elsewhere and where G cannot be evaluated."""
+    steps = np.arange(lo + (-lo) % every, hi, every)
+    G = gains(plant, np.asarray(x[steps])) if steps.size else None
+    if G is None:
+        return np.full((hi - lo, 1, 1), np.nan)
+    out = np.full((hi - lo, *G.shape[1:]), np.nan)
+    out[steps - lo] = G
+    return out
+
+
 def _main() -> int:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when the run ends
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     import rerun  # noqa: F401  (the slow part, done while the parent sets up)
 
-    from fuzzy_mujoco.config.loader import load_plan
     from fuzzy_mujoco.io.chunk_rows import chunk_window
-    from fuzzy_mujoco.sim.experiment import Experiment
-    from fuzzy_mujoco.viz.rerun_log import RerunSink, SinkOptions
+    from fuzzy_mujoco.viz.rerun_log import RerunSink
 
     stdin = sys.stdin.buffer
     try:
-        run_dir, recording_id = pickle.load(stdin)  # nosec B301  # stdin is a pipe written only by our parent (RrdWriter), never a file
+        run_dir, facts, options = pickle.load(stdin)  # nosec B301  # stdin is a pipe written only by our parent (RrdWriter), never a file
     except EOFError:  # aborted before the run started
         return 0
-    plan = load_plan(Path(run_dir) / "config.yaml")
-    exp = Experiment.from_config(plan)  # the 3D scene and the plant's D come from it (None: scalar streams only)
-    options = SinkOptions.of(plan, recording_id=recording_id)
-    sink = RerunSink("save", path=Path(run_dir) / "run.rrd", experiment=exp, options=options)
+    sink = RerunSink("save", path=Path(run_dir) / "run.rrd", options=options, facts=facts)
     while True:  # each block of rows passes through: the child's memory stays flat too
         try:
             lo, hi, rows = pickle.load(stdin)  # nosec B301  # stdin is a pipe written only by our parent (RrdWriter), never a file
@@ -142,6 +175,8 @@ def _main() -> int:
             break
         sink.write(chunk_window(rows, lo), lo, hi)
     sink.close()
+    if hook := os.environ.get(MODULES_HOOK):
+        Path(hook).write_text("\n".join(sorted(sys.modules)))
     return 0
 
 

@@ -1,0 +1,67 @@
+"""The ``run.rrd`` writer child stays light: it gets the run's facts from its parent, never rebuilds the
+experiment (no numba, no stages, no config loader), and still writes the plant's D and leading minors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fuzzy_mujoco.cli.main import main
+from fuzzy_mujoco.viz import rrd_writer
+
+HEAVY = ("numba", "fuzzy_mujoco.sim", "fuzzy_mujoco.config", "fuzzy_mujoco.controllers", "fuzzy_mujoco.plants")
+
+
+@pytest.fixture(scope="module")
+def child_run(tmp_path_factory):
+    """Controller 3 on Example 1 for 1 s at 1 ms with --rerun save, the child's modules listed."""
+    tmp = tmp_path_factory.mktemp("child")
+    listing = tmp / "modules.txt"
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv(rrd_writer.MODULES_HOOK, str(listing))
+        out = tmp / "c3"
+        argv = ["run", "--quiet", "--rerun", "save", "--out", str(out)]
+        for s in ("controller.type=nussbaum", "sim.duration=1.0", "sim.timestep=0.001"):
+            argv += ["--set", s]
+        assert main(argv) in (0, 3)
+    return out, set(listing.read_text().split())
+
+
+def test_the_writer_child_imports_neither_numba_nor_the_stages(child_run):
+    _, modules = child_run
+    assert "rerun" in modules and "numpy" in modules  # the hook saw the child's real imports
+    heavy = sorted(m for m in modules if any(m == h or m.startswith(h + ".") for h in HEAVY))
+    assert heavy == []
+
+
+def test_the_childs_plant_diagnostics_are_the_plants_true_D_and_minors(child_run):
+    from rerun.chunk import RrdReader
+
+    from fuzzy_mujoco.config.loader import load_plan
+    from fuzzy_mujoco.sim.experiment import Experiment
+    from fuzzy_mujoco.viz.rerun_log import PLANT_RATE, minors_and_D
+
+    out, _ = child_run
+    plan = load_plan(out / "config.yaml")
+    plant = Experiment.from_config(plan).plant
+    with np.load(out / "timeseries.npz") as z:
+        x = z["x"]
+    every = int(round(1.0 / (PLANT_RATE * plan.sim.timestep)))
+    rows = np.arange(0, len(x), every)
+    minors, D = minors_and_D(np.stack([plant.gain_matrix(x[k]) for k in rows]))
+
+    def read(path):
+        steps, vals = [], []
+        for chunk in RrdReader(out / "run.rrd").stream().to_chunks():
+            if chunk.entity_path == path and not chunk.is_static:
+                batch = chunk.to_record_batch()
+                steps += batch.column("step").to_pylist()
+                vals += batch.column("Scalars:scalars").to_pylist()
+        order = np.argsort(steps)
+        return np.asarray(steps)[order], np.asarray(vals, float)[order]
+
+    steps_D, got_D = read("/plant/D")
+    steps_m, got_m = read("/plant/minors")
+    assert steps_D.tolist() == rows.tolist() == steps_m.tolist()
+    np.testing.assert_array_equal(got_D, D)
+    np.testing.assert_allclose(got_m, minors, rtol=1e-12)
