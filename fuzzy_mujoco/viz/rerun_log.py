@@ -51,8 +51,16 @@ import numpy as np
 from fuzzy_mujoco.errors import FuzzyMujocoError
 from fuzzy_mujoco.io.chunk_rows import chunk_window
 from fuzzy_mujoco.viz.rerun_blueprint import build_blueprint
-from fuzzy_mujoco.viz.rrd_facts import PLANT_G, RecordingFacts, diagnostics_of, facts_of, gains, stride
 from fuzzy_mujoco.viz.rerun_scene import FRAME_RATE, TRAIL_SECONDS, Scene3D, _colors  # noqa: F401  (re-exported)
+from fuzzy_mujoco.viz.rrd_facts import (  # noqa: F401  (minors_and_D re-exported)
+    PLANT_G,
+    RecordingFacts,
+    diagnostics_of,
+    facts_of,
+    gains,
+    minors_and_D,
+    stride,
+)
 
 PLANT_RATE = 10.0
 """Samples per second of simulated time of the plant's true D and leading minors (each costs G(x), its
@@ -85,39 +93,6 @@ STREAMS: dict[str, tuple[str, str]] = {
 # Not streamed (``timeseries.npz`` has them): the timeline itself, the state x (y and ė carry it) and v
 # (eq. 27); each streamed column costs about 0.1 µs per step, which matters next to a compiled engine.
 NOT_STREAMED = ("t", "x", "v", PLANT_G)
-
-
-def minors_and_D(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Leading principal minors Δ_k and the diagonal of D of eq. 57 for a stack of matrices at once.
-
-    The vectorised form of :func:`fuzzy_mujoco.paper.decomposition.leading_principal_minors` and
-    :func:`~fuzzy_mujoco.paper.decomposition.sign_pattern_D` (tests hold them equal): ``D_kk = sign(Δ_k/Δ_{k-1})``
-    with Δ_0 = 1, and D is NaN from the first minor that is zero by the same tolerance
-    (``|Δ_k| <= MINOR_RTOL·‖G‖₂^k``), where Lemma 2 does not apply.
-
-    Parameters
-    ----------
-    G
-        (n, p, p) finite matrices.
-
-    Returns
-    -------
-    minors, D : np.ndarray
-        Both (n, p).
-    """
-    from fuzzy_mujoco.paper.decomposition import MINOR_RTOL
-
-    G = np.asarray(G, float)
-    p = G.shape[-1]
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        minors = np.stack([np.linalg.det(G[:, :k, :k]) for k in range(1, p + 1)], axis=1)
-        norm = np.linalg.norm(G, 2, axis=(1, 2))
-        scale = norm[:, None] ** np.arange(1, p + 1)
-    zero = ~(np.abs(minors) > MINOR_RTOL * scale)  # also NaN
-    prev = np.concatenate([np.ones((len(G), 1)), minors[:, :-1]], axis=1)
-    D = np.sign(minors) * np.sign(prev)
-    D[np.cumsum(zero, axis=1) > 0] = np.nan
-    return minors, D
 
 
 class SinkOptions(NamedTuple):
@@ -219,7 +194,9 @@ class RerunSink:
         self.scene: Scene3D | None = None
         self.plant = getattr(experiment, "plant", None)
         if self.facts.model is not None and self.frame_every and timestep:  # the plant says which site to trail
-            self.scene = Scene3D(self.facts.model, fps=1.0 / (self.frame_every * timestep), end_site=self.facts.end_site)
+            self.scene = Scene3D(
+                self.facts.model, fps=1.0 / (self.frame_every * timestep), end_site=self.facts.end_site
+            )
         self.flush_seconds = float(opts.flush_seconds)
         self._named: set[str] = set()
         self._started = False
@@ -284,7 +261,9 @@ class RerunSink:
                 static=True,
             )
 
-    def _plant_diagnostics(self, buf: Mapping[str, Any], rows: np.ndarray) -> tuple[np.ndarray | None, np.ndarray | None]:
+    def _plant_diagnostics(
+        self, buf: Mapping[str, Any], rows: np.ndarray
+    ) -> tuple[np.ndarray | None, np.ndarray | None]:
         """(D diagonal, leading minors), each (n, p), of the true G at ``rows``: the rows' ``plant_G`` (the
         writer child's) or the plant's G at the states ``x`` (:func:`~fuzzy_mujoco.viz.rrd_facts.gains`);
         rows whose G cannot be evaluated are NaN. (None, None) if no row can."""

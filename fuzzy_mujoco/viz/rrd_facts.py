@@ -78,7 +78,20 @@ def stride(rate: float, timestep: float | None) -> int:
 
 def gains(plant: Any, x: np.ndarray) -> np.ndarray | None:
     """The plant's true G at the states ``x`` (n, r), (n, p, p); NaN rows where G cannot be evaluated (a
-    plugin plant without G, a non-finite state near divergence). None if no row can."""
+    plugin plant without G, a non-finite state near divergence). None if no row can.
+
+    One call of the plant's vectorised ``gain_matrices`` when it has one (the built-in plants: the same G
+    to round-off, 200x cheaper than the arm's per-state ``gain_matrix``), else ``gain_matrix`` per row."""
+    many = getattr(plant, "gain_matrices", None)
+    if many is not None and len(x):
+        try:
+            Gs = np.asarray(many(x), dtype=float)
+        except Exception:  # nosec B110  # a state near divergence: the per-row path below keeps the others
+            Gs = None
+        if Gs is not None and Gs.ndim == 3 and Gs.shape[0] == len(x) and Gs.shape[1] == Gs.shape[2]:
+            Gs = Gs.copy()
+            Gs[~np.all(np.isfinite(Gs), axis=(1, 2))] = np.nan
+            return Gs if np.isfinite(Gs).any() else None
     out: np.ndarray | None = None
     for k in range(len(x)):
         try:
@@ -96,9 +109,7 @@ def gains(plant: Any, x: np.ndarray) -> np.ndarray | None:
 
 def diagnostics_of(G: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray | None]:
     """(D diagonal, leading minors), each (n, p), of the stack G (n, p, p) whose NaN rows stay NaN:
-    :func:`~fuzzy_mujoco.viz.rerun_log.minors_and_D` on the finite rows. (None, None) if none is."""
-    from fuzzy_mujoco.viz.rerun_log import minors_and_D
-
+    :func:`minors_and_D` on the finite rows. (None, None) if none is."""
     if G is None or G.ndim != 3 or not len(G):
         return None, None
     ok = np.all(np.isfinite(G), axis=(1, 2))
@@ -109,3 +120,36 @@ def diagnostics_of(G: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray 
     minors, D = np.full((n, p), np.nan), np.full((n, p), np.nan)
     minors[ok], D[ok] = minors_ok, D_ok
     return D, minors
+
+
+def minors_and_D(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Leading principal minors Δ_k and the diagonal of D of eq. 57 for a stack of matrices at once.
+
+    The vectorised form of :func:`fuzzy_mujoco.paper.decomposition.leading_principal_minors` and
+    :func:`~fuzzy_mujoco.paper.decomposition.sign_pattern_D` (tests hold them equal): ``D_kk = sign(Δ_k/Δ_{k-1})``
+    with Δ_0 = 1, and D is NaN from the first minor that is zero by the same tolerance
+    (``|Δ_k| <= MINOR_RTOL·‖G‖₂^k``), where Lemma 2 does not apply.
+
+    Parameters
+    ----------
+    G
+        (n, p, p) finite matrices.
+
+    Returns
+    -------
+    minors, D : np.ndarray
+        Both (n, p).
+    """
+    from fuzzy_mujoco.paper.decomposition import MINOR_RTOL
+
+    G = np.asarray(G, float)
+    p = G.shape[-1]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        minors = np.stack([np.linalg.det(G[:, :k, :k]) for k in range(1, p + 1)], axis=1)
+        norm = np.linalg.norm(G, 2, axis=(1, 2))
+        scale = norm[:, None] ** np.arange(1, p + 1)
+    zero = ~(np.abs(minors) > MINOR_RTOL * scale)  # also NaN
+    prev = np.concatenate([np.ones((len(G), 1)), minors[:, :-1]], axis=1)
+    D = np.sign(minors) * np.sign(prev)
+    D[np.cumsum(zero, axis=1) > 0] = np.nan
+    return minors, D

@@ -39,8 +39,12 @@ from fuzzy_mujoco.viz.rrd_facts import PLANT_G, gains
 MODULES_HOOK = "FUZZY_MUJOCO_RRD_MODULES"
 """Debug hook: a path where the child writes the names of the modules it imported (tests read it)."""
 
-QUEUE_CHUNKS = 32
-"""Chunks waiting for the pipe at most (~13 MB of Example 1's rows at 2000-step chunks): memory stays flat."""
+QUEUE_CHUNKS = 64
+"""Chunks waiting for the pipe at most (~25 MB of Example 1's rows at 2000-step chunks): memory stays flat,
+and a 20 s run never waits for the child, which is still importing rerun when the first chunks come."""
+
+UNSENT = ("x", "v")
+"""Rows the child never streams (the plant's G at x goes as ``plant_G``): not copied, not pickled."""
 
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent.parent
 """The folder that holds the ``fuzzy_mujoco`` package the parent runs: the child's cwd and first path entry."""
@@ -127,7 +131,7 @@ class ProcessSink:
     def write(self, buf: Mapping[str, Any], lo: int, hi: int) -> None:
         # copies: the engine reuses its chunk buffers once this returns; the pump pickles them later. The
         # queue is bounded, so a slow child holds the run back instead of the rows piling up in memory.
-        rows = {k: np.array(v[lo:hi]) for k, v in buf.items() if k != "x"}
+        rows = {k: np.array(v[lo:hi]) for k, v in buf.items() if k not in UNSENT}
         if self._plant is not None and self._plant_every and "x" in buf and hi > lo:
             rows[PLANT_G] = _plant_rows(self._plant, buf["x"], lo, hi, self._plant_every)
         self._queue.put((lo, hi, rows))
@@ -157,6 +161,9 @@ def _plant_rows(plant: Any, x: Any, lo: int, hi: int, every: int) -> np.ndarray:
 def _main() -> int:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides when the run ends
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    # pyarrow imports pandas (~0.7 s) the first time rerun hands it an array, only to ask whether it is a
+    # DataFrame: a recording never needs it, so pyarrow is told there is none (an ImportError it expects).
+    sys.modules.setdefault("pandas", None)  # type: ignore[arg-type]
     import rerun  # noqa: F401  (the slow part, done while the parent sets up)
 
     from fuzzy_mujoco.io.chunk_rows import chunk_window
@@ -176,7 +183,7 @@ def _main() -> int:
         sink.write(chunk_window(rows, lo), lo, hi)
     sink.close()
     if hook := os.environ.get(MODULES_HOOK):
-        Path(hook).write_text("\n".join(sorted(sys.modules)))
+        Path(hook).write_text("\n".join(sorted(k for k, v in sys.modules.items() if v is not None)))
     return 0
 
 

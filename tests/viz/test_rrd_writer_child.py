@@ -9,7 +9,14 @@ import pytest
 from fuzzy_mujoco.cli.main import main
 from fuzzy_mujoco.viz import rrd_writer
 
-HEAVY = ("numba", "fuzzy_mujoco.sim", "fuzzy_mujoco.config", "fuzzy_mujoco.controllers", "fuzzy_mujoco.plants")
+HEAVY = (
+    "numba",
+    "pandas",
+    "fuzzy_mujoco.sim",
+    "fuzzy_mujoco.config",
+    "fuzzy_mujoco.controllers",
+    "fuzzy_mujoco.plants",
+)
 
 
 @pytest.fixture(scope="module")
@@ -28,6 +35,7 @@ def child_run(tmp_path_factory):
 
 
 def test_the_writer_child_imports_neither_numba_nor_the_stages(child_run):
+    """Nor pandas, which pyarrow would import (~0.7 s) to ask whether an array is a DataFrame."""
     _, modules = child_run
     assert "rerun" in modules and "numpy" in modules  # the hook saw the child's real imports
     heavy = sorted(m for m in modules if any(m == h or m.startswith(h + ".") for h in HEAVY))
@@ -64,4 +72,4 @@ def test_the_childs_plant_diagnostics_are_the_plants_true_D_and_minors(child_run
     steps_m, got_m = read("/plant/minors")
     assert steps_D.tolist() == rows.tolist() == steps_m.tolist()
     np.testing.assert_array_equal(got_D, D)
-    np.testing.assert_allclose(got_m, minors, rtol=1e-12)
+    np.testing.assert_allclose(got_m, minors, rtol=1e-9)  # gain_matrices: the same G to round-off
