@@ -1,4 +1,4 @@
-"""Mutation score of the maths, the controllers, the plants and the chain, per module, within a time budget.
+"""Mutation score of the maths, the controllers, the plants, the chain, the sweeps and their results, per module.
 
     python scripts/mutation_score.py                       # every module, 30 min budget, table on stdout
     python scripts/mutation_score.py --budget 600 --only paper/  --json mutation.json
@@ -41,28 +41,42 @@ sys.dont_write_bytecode = True  # a mutant of the same size in the same second m
 ROOT = Path(__file__).resolve().parents[1]
 T = "tests/"
 SHARED_SCALE = T + "test_chain.py::test_shared_scale_equals_dense_pi_law"
+KEY_DOCS = T + "test_schema.py::test_every_resolved_key_is_in_the_table_with_a_doc"  # DEFAULTS, DOCS, UNITS
 # Fast subsets: under NUMBA_DISABLE_JIT a closed-loop run is ~100x slower, so the long convergence runs
 # (test_controller3_converges_on_example1, ..._finds_the_reversed_direction: 35 s and 18 s) are left out.
 NOT_SLOW = ["-k", "not converges_on_example1 and not finds_the_reversed_direction"]
 CONTROLLER_TESTS = [T + "test_controllers_indirect_nussbaum.py", T + "test_tracking.py",
                     T + "test_anchors.py::test_controller1_torque_is_eq39_by_hand", T + "test_mutation_kills.py",
-                    *NOT_SLOW]
-PLANT_TESTS = [T + "test_plant.py", T + "test_academic.py", T + "test_anchors.py", T + "test_mutation_kills.py"]
+                    T + "test_controller_laws_by_hand.py", KEY_DOCS, *NOT_SLOW]
+PLANT_TESTS = [T + "test_plant.py", T + "test_academic.py", T + "test_anchors.py", T + "test_mutation_kills.py",
+               T + "test_plant_declarations.py", KEY_DOCS]
 CHAIN_TESTS = [T + "test_chain.py::test_divergence_messages_agree_with_the_record",
                T + "test_chain.py::test_nussbaum_divergence_messages_follow_from_N3",
                T + "test_chain.py::test_the_controller_object_holds_the_final_adaptive_state",
                T + "test_mutation_kills.py::test_clip_actuator_closed_form",
                T + "test_mutation_kills.py::test_a_run_with_a_torque_limit_records_u_clipped_and_u_cmd",
-               T + "test_controllers_indirect_nussbaum.py", T + "test_tracking.py", *NOT_SLOW]
+               T + "test_controllers_indirect_nussbaum.py", T + "test_tracking.py", T + "test_chain_sensor_stage.py",
+               *NOT_SLOW]
+# The sweep and results modules: sweeps of a few 0.05 s runs (interpreted: ~0.1 s each). Left out: the
+# two signal-and-resume runs of test_sweep_run (~100 s each interpreted), the Ray tests (a Ray start per
+# mutant) and the peak-memory runs of test_flat_memory (~110 s each).
+SWEEP_K = ["-k", "not a_signal_keeps and not ray and not peak_memory"]
+SPEC_TESTS = [T + "test_sweep_spec.py", T + "test_sweep_resume.py", T + "test_sweep_results_checks.py"]
+TABLE_TESTS = [T + "test_sweep_resume.py", T + "test_sweep_results_checks.py", T + "test_sweep_run.py",
+               T + "test_sweep_crash.py", *SWEEP_K]
+POOL_TESTS = [T + "test_sweep_crash.py", T + "test_sweep_crash_reason.py", *SWEEP_K]
+METRICS_TESTS = [T + "test_metrics_window.py", T + "test_flat_memory.py", T + "test_sweep_results_checks.py", *SWEEP_K]
+RESULT_TESTS = [T + "test_api.py", T + "test_run_folder_reader.py", T + "test_sweep_results_checks.py",
+                "-k", "not import_is_cheap"]
 
 MODULES: dict[str, list[str]] = {
-    # the paper's maths (goal >= 90%)
+    # the paper's maths (goal >= 92%)
     "paper/fuzzy_basis.py": [T + "test_fuzzy.py", T + "test_mutation_kills.py", SHARED_SCALE],
     "paper/adaptation_law.py": [T + "test_adaptation.py", T + "test_anchors.py", T + "test_mutation_kills.py", SHARED_SCALE],
     "paper/robust_terms.py": [T + "test_adaptation.py", T + "test_mutation_kills.py"],
     "paper/nussbaum_functions.py": [T + "test_nussbaum.py", T + "test_mutation_kills.py"],
     "paper/decomposition.py": [T + "test_decomposition.py", T + "test_mutation_kills.py"],
-    # the controllers, the plants, the chain (goal >= 80% overall)
+    # the controllers, the plants, the chain (goal >= 88%)
     "controllers/fuzzy_terms.py": CONTROLLER_TESTS,
     "controllers/direct.py": CONTROLLER_TESTS,
     "controllers/indirect.py": CONTROLLER_TESTS,
@@ -71,6 +85,20 @@ MODULES: dict[str, list[str]] = {
     "plants/arm.py": PLANT_TESTS,
     "plants/academic.py": PLANT_TESTS,
     "sim/chain.py": CHAIN_TESTS,
+    # the sweeps and their results (goal >= 85%)
+    "study/spec.py": SPEC_TESTS,
+    "study/expand.py": SPEC_TESTS,
+    "study/resume.py": TABLE_TESTS,
+    "study/results.py": TABLE_TESTS,
+    "study/pool.py": POOL_TESTS,
+    "io/metrics.py": METRICS_TESTS,
+    "io/result.py": RESULT_TESTS,
+}
+# issue 20's targets, by group of modules (a module belongs to the first group whose prefix it starts with)
+GROUPS: dict[str, tuple[tuple[str, ...], float]] = {
+    "paper maths": (("paper/",), 0.92),
+    "chain and controllers": (("controllers/", "plants/", "sim/"), 0.88),
+    "sweeps and results": (("study/", "io/"), 0.85),
 }
 PAPER = tuple(m for m in MODULES if m.startswith("paper/"))
 
@@ -252,10 +280,19 @@ def main(argv: list[str] | None = None) -> int:
         n = sum(r["tested"] for r in rs)
         return round(k / n, 4) if n else None
 
-    summary = {"paper": total([r for r in ok if r["module"] in PAPER]), "overall": total(ok),
+    groups = {name: total([r for r in ok if r["module"].startswith(prefixes)])
+              for name, (prefixes, _) in GROUPS.items()}
+    summary = {"paper": groups["paper maths"], "groups": groups, "overall": total(ok),
                "budget_s": a.budget, "elapsed_s": round(time.monotonic() - t_start, 1), "seed": a.seed}
-    print(f"paper maths {summary['paper']:.1%}   overall {summary['overall']:.1%}   "
-          f"({summary['elapsed_s']:.0f} s)" if ok else "no mutant was run")
+    for name, (_, goal) in GROUPS.items():
+        if groups[name] is not None:
+            verdict = "met" if groups[name] >= goal else "not met"
+            print(f"{name:24s} {groups[name]:6.1%}   (target >= {goal:.0%}: {verdict})")
+    for r in ok:
+        goal = next(g for prefixes, g in GROUPS.values() if r["module"].startswith(prefixes))
+        if r["score"] < goal:
+            print(f"  below its group's target: {r['module']} {r['score']:.1%} < {goal:.0%}")
+    print(f"overall {summary['overall']:.1%}   ({summary['elapsed_s']:.0f} s)" if ok else "no mutant was run")
     for r in results:
         if "error" in r:
             print(f"  ERROR {r['module']}: {r['error']}")
