@@ -412,8 +412,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         print(f"fuzzy-mujoco: error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_ENVIRONMENT if isinstance(exc, UnsuitableEnvironment) else EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("fuzzy-mujoco: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:  # the text, where there is one, says what was stopped (a Ray connect)
+        print(f"fuzzy-mujoco: interrupted{': ' + one_line(str(exc)) if str(exc) else ''}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except Exception as exc:  # a bug: one line, the traceback only on request
         if os.environ.get("FUZZY_MUJOCO_DEBUG"):

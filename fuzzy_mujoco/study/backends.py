@@ -21,10 +21,12 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import copy
+import logging
 import os
 import signal
 import socket
 import threading
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -161,6 +163,52 @@ class _ConnectTimeout(BaseException):
     """Raised by the connection timer (a BaseException, so Ray's own ``except Exception`` cannot eat it)."""
 
 
+class ConnectInterrupted(KeyboardInterrupt):
+    """SIGINT/SIGTERM while Ray connects to ``--ray-address``; its text names the address (the CLI prints it)."""
+
+
+class _NoSigtermWarning(logging.Filter):
+    """Drops Ray's "SIGTERM handler is not set because current thread is not the main thread" warning."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return "not the main thread" not in record.getMessage()
+
+
+def _join_cluster(ray: Any, kwargs: dict[str, Any], limit: float, where: str) -> None:
+    """``ray.init(address=...)`` on a helper thread, the calling thread waiting in short joins.
+
+    Ray's connection to a silent address blocks in C++ (gRPC retries, ~40 s) where no Python signal
+    handler or timer can run; waiting here instead keeps Ctrl-C and :data:`RAY_CONNECT_S` exact. A
+    connection given up on keeps trying on its daemon thread, which the process's exit ends. (Joining a
+    cluster starts no Ray server in this process, so the thread's end does not matter to Ray.)
+    """
+    box: dict[str, BaseException] = {}
+
+    def connect() -> None:
+        try:
+            ray.init(log_to_driver=False, configure_logging=False, **kwargs)
+        except BaseException as exc:  # noqa: BLE001 - handed to the waiting thread
+            box["exc"] = exc
+
+    log = logging.getLogger("ray._private.worker")
+    quiet = _NoSigtermWarning()
+    log.addFilter(quiet)  # Ray's warning that it set no SIGTERM handler: ours stays, as intended
+    thread = threading.Thread(target=connect, name="ray-connect", daemon=True)
+    deadline = time.monotonic() + limit
+    thread.start()
+    try:
+        while thread.is_alive():
+            thread.join(POLL_S)
+            if thread.is_alive() and time.monotonic() > deadline:
+                raise _ConnectTimeout
+    except KeyboardInterrupt:
+        raise ConnectInterrupted(f"{where}: stopped while connecting to Ray; nothing was written") from None
+    finally:
+        log.removeFilter(quiet)
+    if "exc" in box:
+        raise box["exc"]
+
+
 def start_ray(address: str | None, workers: int, stop: threading.Event | None = None) -> bool:
     """Connect to the cluster at ``address``, or start a local instance; True if this call started it.
 
@@ -198,13 +246,18 @@ def start_ray(address: str | None, workers: int, stop: threading.Event | None = 
     def too_long(signum: int, frame: Any) -> None:
         raise _ConnectTimeout
 
+    joining = main and bool(address)  # a cluster's address: connect on a helper thread (_join_cluster)
     if main:
         old = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
-        old[signal.SIGALRM] = signal.signal(signal.SIGALRM, too_long)
-        signal.setitimer(signal.ITIMER_REAL, limit)
+        if not joining:
+            old[signal.SIGALRM] = signal.signal(signal.SIGALRM, too_long)
+            signal.setitimer(signal.ITIMER_REAL, limit)
     where = f"--ray-address {address}" if address else "--backend ray (a local instance)"
     try:
-        ray.init(log_to_driver=False, configure_logging=False, **kwargs)
+        if joining:
+            _join_cluster(ray, kwargs, limit, where)
+        else:
+            ray.init(log_to_driver=False, configure_logging=False, **kwargs)
     except _ConnectTimeout:
         raise FuzzyMujocoError(f"{where}: Ray did not connect within {limit:.0f} s") from None
     except (KeyboardInterrupt, FuzzyMujocoError):
@@ -213,7 +266,8 @@ def start_ray(address: str | None, workers: int, stop: threading.Event | None = 
         raise FuzzyMujocoError(f"{where}: Ray could not connect: {one_line(str(exc))[:200]}") from None
     finally:
         if main:
-            signal.setitimer(signal.ITIMER_REAL, 0)
+            if not joining:
+                signal.setitimer(signal.ITIMER_REAL, 0)
             for sig, handler in old.items():
                 signal.signal(sig, handler)
     return True
