@@ -57,17 +57,25 @@ CHAIN_TESTS = [T + "test_chain.py::test_divergence_messages_agree_with_the_recor
                T + "test_mutation_kills.py::test_a_run_with_a_torque_limit_records_u_clipped_and_u_cmd",
                T + "test_controllers_indirect_nussbaum.py", T + "test_tracking.py", T + "test_chain_sensor_stage.py",
                *NOT_SLOW]
-# The sweep and results modules: sweeps of a few 0.05 s runs (interpreted: ~0.1 s each). Left out: the
-# two signal-and-resume runs of test_sweep_run (~100 s each interpreted), the Ray tests (a Ray start per
-# mutant) and the peak-memory runs of test_flat_memory (~110 s each).
-SWEEP_K = ["-k", "not a_signal_keeps and not ray and not peak_memory"]
-SPEC_TESTS = [T + "test_sweep_spec.py", T + "test_sweep_resume.py", T + "test_sweep_results_checks.py"]
-TABLE_TESTS = [T + "test_sweep_resume.py", T + "test_sweep_results_checks.py", T + "test_sweep_run.py",
-               T + "test_sweep_crash.py", *SWEEP_K]
-POOL_TESTS = [T + "test_sweep_crash.py", T + "test_sweep_crash_reason.py", *SWEEP_K]
-METRICS_TESTS = [T + "test_metrics_window.py", T + "test_flat_memory.py", T + "test_sweep_results_checks.py", *SWEEP_K]
-RESULT_TESTS = [T + "test_api.py", T + "test_run_folder_reader.py", T + "test_sweep_results_checks.py",
-                "-k", "not import_is_cheap"]
+# The sweep and results modules: unit tests of the table's rules, and sweeps of a few 0.05 s runs
+# (interpreted: ~0.1 s each). Left out: the signal-and-resume runs of test_sweep_run (~100 s each
+# interpreted), the Ray tests (a Ray start per mutant), the CLI subprocesses and the peak-memory runs.
+RUN, CRASH = T + "test_sweep_run.py::", T + "test_sweep_crash.py::"
+CHECKS = T + "test_sweep_results_checks.py"
+SPEC_TESTS = [T + "test_sweep_spec.py", CHECKS, "-k", "not the_cli_reports"]
+RESUME_TESTS = [CHECKS, T + "test_sweep_resume.py"]
+RESULTS_TESTS = [CHECKS, T + "test_sweep_resume.py", RUN + "test_the_table_has_one_row_per_run_with_the_documented_columns",
+                 RUN + "test_a_diverging_run_is_a_row_and_the_sweep_goes_on", RUN + "test_load_sweep_and_parquet_hold_the_csv",
+                 RUN + "test_a_symlink_planted_as_the_table_is_refused"]
+POOL_TESTS = [T + "test_sweep_crash_reason.py", CRASH + "test_work_requeues_the_rest_of_a_batch_and_retries_the_crashed_run_alone_last",
+              CRASH + "test_a_run_that_kills_its_worker_is_a_failed_row_and_the_sweep_finishes",
+              CRASH + "test_a_worker_that_dies_once_is_replaced_and_the_run_completes"]
+FLAT = T + "test_flat_memory.py::"
+METRICS_TESTS = [T + "test_metrics_window.py", FLAT + "test_online_metrics_are_the_whole_series_metrics_whatever_the_chunks",
+                 FLAT + "test_a_run_stopped_before_the_tail_window_has_its_last_row_as_tail",
+                 FLAT + "test_a_run_stopped_inside_the_tail_window_keeps_the_planned_window",
+                 FLAT + "test_every_k_keeps_every_kth_step_and_off_none_with_the_same_metrics"]
+RESULT_TESTS = [T + "test_api.py", T + "test_run_folder_reader.py", "-k", "not import_is_cheap"]
 
 MODULES: dict[str, list[str]] = {
     # the paper's maths (goal >= 92%)
@@ -88,8 +96,8 @@ MODULES: dict[str, list[str]] = {
     # the sweeps and their results (goal >= 85%)
     "study/spec.py": SPEC_TESTS,
     "study/expand.py": SPEC_TESTS,
-    "study/resume.py": TABLE_TESTS,
-    "study/results.py": TABLE_TESTS,
+    "study/resume.py": RESUME_TESTS,
+    "study/results.py": RESULTS_TESTS,
     "study/pool.py": POOL_TESTS,
     "io/metrics.py": METRICS_TESTS,
     "io/result.py": RESULT_TESTS,
@@ -167,7 +175,7 @@ def _run_child(shadow: Path, tests: list[str], timeout: float) -> tuple[str, flo
     pid = os.fork()
     if pid == 0:  # the child: import fuzzy_mujoco from the shadow copy, run pytest, exit with its code
         try:
-            os.chdir(tempfile.mkdtemp(prefix="mut-cwd-"))
+            os.chdir(tempfile.mkdtemp(prefix="mut-cwd-", dir=shadow))  # removed with the shadow
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, 1)
             os.dup2(devnull, 2)
