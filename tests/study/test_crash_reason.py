@@ -13,11 +13,11 @@ import signal
 from pathlib import Path
 
 import pytest
-from tests.support.sweep import rows
 
 from fuzzy_mujoco.study import pool
 from fuzzy_mujoco.study.driver import run_sweep
 from fuzzy_mujoco.study.worker import CRASH_ENV
+from tests.support.sweep import rows
 
 SPEC = {
     "base": "paper/ex1_controller1",
