@@ -85,7 +85,8 @@ CHAIN_TESTS = [T + "sim/test_chain.py::test_divergence_messages_agree_with_the_r
                T + "sim/test_actuators.py::test_clip_actuator_closed_form",
                T + "sim/test_actuators.py::test_a_run_with_a_torque_limit_records_u_clipped_and_u_cmd",
                T + "controllers/test_indirect_nussbaum.py", T + "paper/test_filtered_error.py",
-               T + "sim/test_chain_sensor_stage.py", *NOT_SLOW]
+               T + "sim/test_chain_sensor_stage.py",
+               T + "sim/test_chain.py::test_the_controller_state_advances_by_the_updates_length_once_per_update", *NOT_SLOW]
 # The sweep and results modules: unit tests of the table's rules, and sweeps of a few 0.05 s runs
 # (interpreted: ~0.1 s each). Left out: the signal-and-resume runs of test_sweep_run (~100 s each
 # interpreted), the Ray tests (a Ray start per mutant), the CLI subprocesses and the peak-memory runs.
@@ -109,7 +110,7 @@ RESULT_TESTS = [T + "api/test_running.py", T + "io/test_run_folder.py", "-k", "n
 
 MODULES: dict[str, list[str]] = {
     # the paper's maths (goal >= 92%)
-    "paper/fuzzy_basis.py": [T + "paper/test_fuzzy_basis.py", *KILLS, SHARED_SCALE],
+    "paper/fuzzy_basis.py": [T + "paper/test_fuzzy_basis.py", *KILLS, SHARED_SCALE, T + "paper/test_universe_bounds.py"],
     "paper/adaptation_law.py": [T + "paper/test_adaptation_law.py", *ANCHORS, *KILLS, SHARED_SCALE],
     "paper/robust_terms.py": [T + "paper/test_adaptation_law.py", *KILLS],
     "paper/nussbaum_functions.py": [T + "paper/test_nussbaum_functions.py", *KILLS],
