@@ -199,16 +199,19 @@ def mutants(source: str) -> list[tuple[int, str, str]]:
     return out
 
 
-def _run_child(shadow: Path, tests: list[str], timeout: float) -> tuple[str, float]:
-    """Run ``tests`` against the shadow package in a forked child: 'killed', 'survived' or 'timeout'."""
+def _run_child(shadow: Path, tests: list[str], timeout: float, report: Path | None = None) -> tuple[str, float]:
+    """Run ``tests`` against the shadow package in a forked child: 'killed', 'survived' or 'timeout'.
+
+    With ``report``, pytest's output (with the failed test's id) goes to that file instead of nowhere.
+    """
     t0 = time.monotonic()
     pid = os.fork()
     if pid == 0:  # the child: import fuzzy_mujoco from the shadow copy, run pytest, exit with its code
         try:
             os.chdir(tempfile.mkdtemp(prefix="mut-cwd-", dir=shadow))  # removed with the shadow
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, 1)
-            os.dup2(devnull, 2)
+            out = os.open(str(report) if report else os.devnull, os.O_WRONLY | os.O_CREAT | os.O_TRUNC)
+            os.dup2(out, 1)
+            os.dup2(out, 2)
             sys.path.insert(0, str(shadow))
             os.environ["PYTHONPATH"] = str(shadow)
             import pytest
@@ -217,7 +220,7 @@ def _run_child(shadow: Path, tests: list[str], timeout: float) -> tuple[str, flo
             # tests package (tests/__init__.py), and the checkout's fuzzy_mujoco must not win there
             import fuzzy_mujoco  # noqa: F401
 
-            code = pytest.main(["-x", "-q", "-p", "no:cacheprovider", "-p", "no:randomly", "-n", "0", f"--rootdir={ROOT}",
+            code = pytest.main(["-x", "-q", "-rf", "-p", "no:cacheprovider", "-p", "no:randomly", "-n", "0", f"--rootdir={ROOT}",
                                 "-c", str(ROOT / "pyproject.toml"), "-o", "addopts=",
                                 *[str(ROOT / t) if t.startswith(T) else t for t in tests]])
             os._exit(int(code))
@@ -288,12 +291,44 @@ def score_module(shadow: Path, rel: str, tests: list[str], budget: float, seed: 
     return res
 
 
+def retest(shadow: Path, listing: Path, log=print) -> list[dict]:
+    """Run each survivor listed in ``listing`` (this script's output) again, alone, against its module's subset.
+
+    A survivor is found again by its mutated code (its line may have moved); the first failing test that
+    kills it is named. Returns one dict per survivor: module, line, mutation, outcome, killed_by.
+    """
+    import re
+
+    listed = [m.groups() for m in re.finditer(r"^\s+survived\s+(\S+?):(\d+)\s+(.*)$", listing.read_text(), re.M)]
+    cache: dict[str, list[tuple[int, str, str]]] = {}
+    out = []
+    for rel, line, snippet in listed:
+        path = shadow / "fuzzy_mujoco" / rel
+        original = path.read_text()
+        found = [m for m in cache.setdefault(rel, mutants(original)) if m[1] == snippet] if rel in MODULES else []
+        row = {"module": rel, "line": int(line), "mutation": snippet, "outcome": "not found", "killed_by": ""}
+        if found:
+            row["line"], _, code = min(found, key=lambda m: abs(m[0] - int(line)))
+            path.write_text(code)
+            report = shadow / "report.txt"
+            try:
+                row["outcome"], _ = _run_child(shadow, MODULES[rel], 600.0, report)
+            finally:
+                path.write_text(original)
+            failed = [ln.split(" ")[1] for ln in report.read_text(errors="replace").splitlines() if ln.startswith("FAILED ")]
+            row["killed_by"] = failed[0] if failed else ""
+        out.append(row)
+        log(f"  {row['outcome']:9s} {rel}:{row['line']}  {snippet}  {row['killed_by']}")
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--budget", type=float, default=1800.0, help="seconds for all modules together (default 1800)")
     ap.add_argument("--only", default="", help="comma-separated prefixes of modules (e.g. paper/,plants/arm.py)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the mutant sample (default 0)")
     ap.add_argument("--json", metavar="PATH", help="write the scores and survivors as JSON")
+    ap.add_argument("--retest", metavar="LISTING", help="run each survivor of an earlier output again (no sampling)")
     a = ap.parse_args(argv)
     mods = {m: t for m, t in MODULES.items() if not a.only or any(m.startswith(p) for p in a.only.split(","))}
     if not mods:
@@ -309,6 +344,11 @@ def main(argv: list[str] | None = None) -> int:
         shutil.copytree(ROOT / "fuzzy_mujoco", shadow / "fuzzy_mujoco", symlinks=True,
                         ignore=shutil.ignore_patterns("__pycache__"))
         _check_shadow(shadow)
+        if a.retest:
+            rows = retest(shadow, Path(a.retest))
+            if a.json:
+                Path(a.json).write_text(json.dumps(rows, indent=1, ensure_ascii=False))
+            return 0
         results, t_start, left = [], time.monotonic(), a.budget
         for k, (rel, tests) in enumerate(mods.items()):
             share = left / (len(mods) - k)
