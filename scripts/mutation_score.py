@@ -41,7 +41,9 @@ sys.dont_write_bytecode = True  # a mutant of the same size in the same second m
 ROOT = Path(__file__).resolve().parents[1]
 T = "tests/"
 SHARED_SCALE = T + "sim/test_chain.py::test_shared_scale_equals_dense_pi_law"
-KEY_DOCS = T + "config/test_schema.py::test_every_resolved_key_is_in_the_table_with_a_doc"  # DEFAULTS, DOCS, UNITS
+# the declared keys' defaults, docs and units: each has a doc, and docs/config.md is the table they generate
+KEY_DOCS = [T + "config/test_schema.py::test_every_resolved_key_is_in_the_table_with_a_doc",
+            T + "config/test_schema.py::test_readme_key_table_is_the_generated_one"]
 # The hand-written anchors and the mutant-killing tests, by node id in the files of what they test
 ANCHORS = [T + "paper/test_adaptation_law.py::test_eq42_integrand_uses_abs_S_in_the_e_modification",
            T + "paper/test_adaptation_law.py::test_remark3_theta_uses_abs_S_in_c",
@@ -75,10 +77,10 @@ KILLS = [T + "paper/test_robust_terms.py",
 NOT_SLOW = ["-k", "not converges_on_example1 and not finds_the_reversed_direction and not told_apart_by_a_run"]
 CONTROLLER_TESTS = [T + "controllers/test_indirect_nussbaum.py", T + "paper/test_filtered_error.py",
                     T + "controllers/test_direct.py::test_controller1_torque_is_eq39_by_hand", *KILLS,
-                    T + "controllers/test_pd_law.py", T + "controllers/test_fuzzy_defaults_by_hand.py", KEY_DOCS,
+                    T + "controllers/test_pd_law.py", T + "controllers/test_fuzzy_defaults_by_hand.py", *KEY_DOCS,
                     *NOT_SLOW]
 PLANT_TESTS = [T + "plants/test_arm.py", T + "plants/test_academic.py", *ANCHORS, *KILLS,
-               T + "plants/test_declarations.py", KEY_DOCS]
+               T + "plants/test_declarations.py", *KEY_DOCS]
 CHAIN_TESTS = [T + "sim/test_chain.py::test_divergence_messages_agree_with_the_record",
                T + "sim/test_chain.py::test_nussbaum_divergence_messages_follow_from_N3",
                T + "sim/test_chain.py::test_the_controller_object_holds_the_final_adaptive_state",
