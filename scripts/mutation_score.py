@@ -42,53 +42,75 @@ ROOT = Path(__file__).resolve().parents[1]
 T = "tests/"
 SHARED_SCALE = T + "sim/test_chain.py::test_shared_scale_equals_dense_pi_law"
 # the declared keys' defaults, docs and units: each has a doc, and docs/config.md is the table they generate
-KEY_DOCS = [T + "config/test_schema.py::test_every_resolved_key_is_in_the_table_with_a_doc",
-            T + "config/test_schema.py::test_readme_key_table_is_the_generated_one"]
+KEY_DOCS = [
+    T + "config/test_schema.py::test_every_resolved_key_is_in_the_table_with_a_doc",
+    T + "config/test_schema.py::test_readme_key_table_is_the_generated_one",
+]
 # The hand-written anchors and the mutant-killing tests, by node id in the files of what they test
-ANCHORS = [T + "paper/test_adaptation_law.py::test_eq42_integrand_uses_abs_S_in_the_e_modification",
-           T + "paper/test_adaptation_law.py::test_remark3_theta_uses_abs_S_in_c",
-           T + "paper/test_shared_scale_pi.py::test_shared_scale_pi_step_by_hand_with_negative_S",
-           T + "sim/test_references.py::test_square_wave_phase_is_added_closed_form",
-           T + "sim/test_references.py::test_disturbance_stages_phase_is_added_closed_form",
-           T + "sim/test_references.py::test_sinusoid_disturbance_phase_closed_form",
-           T + "plants/test_arm.py::test_rk4_holds_u_constant_across_its_substeps",
-           T + "controllers/test_direct.py::test_controller1_torque_is_eq39_by_hand"]
-KILLS = [T + "paper/test_robust_terms.py",
-         T + "paper/test_fuzzy_basis.py::test_two_fuzzy_sets_are_a_valid_universe",
-         T + "paper/test_fuzzy_basis.py::test_many_sets_take_the_bisection_path_and_match_the_closed_form",
-         T + "paper/test_fuzzy_basis.py::test_too_wide_a_universe_says_how_to_fix_it",
-         T + "paper/test_shared_scale_pi.py::test_running_q_is_recomputed_exactly_every_RECOMPUTE_EVERY_updates",
-         T + "paper/test_nussbaum_functions.py::test_nussbaum_value_dispatches_every_code_to_its_function",
-         T + "controllers/test_indirect_nussbaum.py::test_controller3_on_the_arm_defaults_to_its_recommended_step",
-         T + "plants/test_arm.py::test_arm_plant_from_config_is_eq76_with_its_params",
-         T + "plants/test_academic.py::test_academic_F_accepts_any_shape_of_four_numbers",
-         T + "controllers/test_pd.py",
-         T + "controllers/test_direct.py::test_fuzzy_controller_positive_keys_refuse_zero",
-         T + "controllers/test_direct.py::test_fuzzy_controllers_default_to_a_1_ms_step",
-         T + "paper/test_decomposition.py::test_an_integer_matrix_decomposes_like_its_float_copy",
-         T + "paper/test_decomposition.py::test_zero_and_singular_matrices_cite_lemma_2",
-         T + "paper/test_decomposition.py::test_decomposition_errors_name_the_function",
-         T + "sim/test_actuators.py::test_clip_actuator_closed_form",
-         T + "sim/test_actuators.py::test_a_run_with_a_torque_limit_records_u_clipped_and_u_cmd"]
+ANCHORS = [
+    T + "paper/test_adaptation_law.py::test_eq42_integrand_uses_abs_S_in_the_e_modification",
+    T + "paper/test_adaptation_law.py::test_remark3_theta_uses_abs_S_in_c",
+    T + "paper/test_shared_scale_pi.py::test_shared_scale_pi_step_by_hand_with_negative_S",
+    T + "sim/test_references.py::test_square_wave_phase_is_added_closed_form",
+    T + "sim/test_references.py::test_disturbance_stages_phase_is_added_closed_form",
+    T + "sim/test_references.py::test_sinusoid_disturbance_phase_closed_form",
+    T + "plants/test_arm.py::test_rk4_holds_u_constant_across_its_substeps",
+    T + "controllers/test_direct.py::test_controller1_torque_is_eq39_by_hand",
+]
+KILLS = [
+    T + "paper/test_robust_terms.py",
+    T + "paper/test_fuzzy_basis.py::test_two_fuzzy_sets_are_a_valid_universe",
+    T + "paper/test_fuzzy_basis.py::test_many_sets_take_the_bisection_path_and_match_the_closed_form",
+    T + "paper/test_fuzzy_basis.py::test_too_wide_a_universe_says_how_to_fix_it",
+    T + "paper/test_shared_scale_pi.py::test_running_q_is_recomputed_exactly_every_RECOMPUTE_EVERY_updates",
+    T + "paper/test_nussbaum_functions.py::test_nussbaum_value_dispatches_every_code_to_its_function",
+    T + "controllers/test_indirect_nussbaum.py::test_controller3_on_the_arm_defaults_to_its_recommended_step",
+    T + "plants/test_arm.py::test_arm_plant_from_config_is_eq76_with_its_params",
+    T + "plants/test_academic.py::test_academic_F_accepts_any_shape_of_four_numbers",
+    T + "controllers/test_pd.py",
+    T + "controllers/test_direct.py::test_fuzzy_controller_positive_keys_refuse_zero",
+    T + "controllers/test_direct.py::test_fuzzy_controllers_default_to_a_1_ms_step",
+    T + "paper/test_decomposition.py::test_an_integer_matrix_decomposes_like_its_float_copy",
+    T + "paper/test_decomposition.py::test_zero_and_singular_matrices_cite_lemma_2",
+    T + "paper/test_decomposition.py::test_decomposition_errors_name_the_function",
+    T + "sim/test_actuators.py::test_clip_actuator_closed_form",
+    T + "sim/test_actuators.py::test_a_run_with_a_torque_limit_records_u_clipped_and_u_cmd",
+]
 # Fast subsets: under NUMBA_DISABLE_JIT a closed-loop run is ~100x slower, so the long convergence runs
 # (test_controller3_converges_on_example1, ..._finds_the_reversed_direction: 35 s and 18 s) are left out.
 # (test_table1_choices_3_and_4_are_told_apart_by_a_run, a closed-loop run, came into the controllers' file from
 # the planted-bug tests, which were in no subset: left out so the subsets stay what they were)
 NOT_SLOW = ["-k", "not converges_on_example1 and not finds_the_reversed_direction and not told_apart_by_a_run"]
-CONTROLLER_TESTS = [T + "controllers/test_indirect_nussbaum.py", T + "paper/test_filtered_error.py",
-                    T + "controllers/test_direct.py::test_controller1_torque_is_eq39_by_hand", *KILLS,
-                    T + "controllers/test_pd_law.py", T + "controllers/test_fuzzy_defaults_by_hand.py", *KEY_DOCS,
-                    *NOT_SLOW]
-PLANT_TESTS = [T + "plants/test_arm.py", T + "plants/test_academic.py", *ANCHORS, *KILLS,
-               T + "plants/test_declarations.py", *KEY_DOCS]
-CHAIN_TESTS = [T + "sim/test_chain.py::test_divergence_messages_agree_with_the_record",
-               T + "sim/test_chain.py::test_nussbaum_divergence_messages_follow_from_N3",
-               T + "sim/test_chain.py::test_the_controller_object_holds_the_final_adaptive_state",
-               T + "sim/test_actuators.py::test_clip_actuator_closed_form",
-               T + "sim/test_actuators.py::test_a_run_with_a_torque_limit_records_u_clipped_and_u_cmd",
-               T + "controllers/test_indirect_nussbaum.py", T + "paper/test_filtered_error.py",
-               T + "sim/test_chain_sensor_stage.py",
-               T + "sim/test_chain.py::test_the_controller_state_advances_by_the_updates_length_once_per_update", *NOT_SLOW]
+CONTROLLER_TESTS = [
+    T + "controllers/test_indirect_nussbaum.py",
+    T + "paper/test_filtered_error.py",
+    T + "controllers/test_direct.py::test_controller1_torque_is_eq39_by_hand",
+    *KILLS,
+    T + "controllers/test_pd_law.py",
+    T + "controllers/test_fuzzy_defaults_by_hand.py",
+    *KEY_DOCS,
+    *NOT_SLOW,
+]
+PLANT_TESTS = [
+    T + "plants/test_arm.py",
+    T + "plants/test_academic.py",
+    *ANCHORS,
+    *KILLS,
+    T + "plants/test_declarations.py",
+    *KEY_DOCS,
+]
+CHAIN_TESTS = [
+    T + "sim/test_chain.py::test_divergence_messages_agree_with_the_record",
+    T + "sim/test_chain.py::test_nussbaum_divergence_messages_follow_from_N3",
+    T + "sim/test_chain.py::test_the_controller_object_holds_the_final_adaptive_state",
+    T + "sim/test_actuators.py::test_clip_actuator_closed_form",
+    T + "sim/test_actuators.py::test_a_run_with_a_torque_limit_records_u_clipped_and_u_cmd",
+    T + "controllers/test_indirect_nussbaum.py",
+    T + "paper/test_filtered_error.py",
+    T + "sim/test_chain_sensor_stage.py",
+    T + "sim/test_chain.py::test_the_controller_state_advances_by_the_updates_length_once_per_update",
+    *NOT_SLOW,
+]
 # The sweep and results modules: unit tests of the table's rules, and sweeps of a few 0.05 s runs
 # (interpreted: ~0.1 s each). Left out: the signal-and-resume runs of test_sweep_run (~100 s each
 # interpreted), the Ray tests (a Ray start per mutant), the CLI subprocesses and the peak-memory runs.
@@ -96,23 +118,39 @@ RUN, CRASH = T + "study/test_sweep_run.py::", T + "study/test_sweep_crash.py::"
 RULES = T + "study/test_table_rules.py"
 SPEC_TESTS = [T + "study/test_spec.py", RULES, "-k", "not the_cli_reports"]
 RESUME_TESTS = [RULES, T + "study/test_resume.py"]
-RESULTS_TESTS = [RULES, T + "study/test_resume.py", RUN + "test_the_table_has_one_row_per_run_with_the_documented_columns",
-                 RUN + "test_a_diverging_run_is_a_row_and_the_sweep_goes_on", RUN + "test_load_sweep_and_parquet_hold_the_csv",
-                 RUN + "test_a_symlink_planted_as_the_table_is_refused"]
-POOL_TESTS = [T + "study/test_crash_reason.py",
-              CRASH + "test_work_requeues_the_rest_of_a_batch_and_retries_the_crashed_run_alone_last",
-              CRASH + "test_a_run_that_kills_its_worker_is_a_failed_row_and_the_sweep_finishes",
-              CRASH + "test_a_worker_that_dies_once_is_replaced_and_the_run_completes"]
+RESULTS_TESTS = [
+    RULES,
+    T + "study/test_resume.py",
+    RUN + "test_the_table_has_one_row_per_run_with_the_documented_columns",
+    RUN + "test_a_diverging_run_is_a_row_and_the_sweep_goes_on",
+    RUN + "test_load_sweep_and_parquet_hold_the_csv",
+    RUN + "test_a_symlink_planted_as_the_table_is_refused",
+]
+POOL_TESTS = [
+    T + "study/test_crash_reason.py",
+    CRASH + "test_work_requeues_the_rest_of_a_batch_and_retries_the_crashed_run_alone_last",
+    CRASH + "test_a_run_that_kills_its_worker_is_a_failed_row_and_the_sweep_finishes",
+    CRASH + "test_a_worker_that_dies_once_is_replaced_and_the_run_completes",
+]
 FLAT = T + "io/test_flat_memory.py::"
-METRICS_TESTS = [T + "io/test_metrics_window.py", FLAT + "test_online_metrics_are_the_whole_series_metrics_whatever_the_chunks",
-                 FLAT + "test_a_run_stopped_before_the_tail_window_has_its_last_row_as_tail",
-                 FLAT + "test_a_run_stopped_inside_the_tail_window_keeps_the_planned_window",
-                 "-k", "not the_cli_fm_run_and_a_sweep and not keeps_mujoco_s_warnings"]
+METRICS_TESTS = [
+    T + "io/test_metrics_window.py",
+    FLAT + "test_online_metrics_are_the_whole_series_metrics_whatever_the_chunks",
+    FLAT + "test_a_run_stopped_before_the_tail_window_has_its_last_row_as_tail",
+    FLAT + "test_a_run_stopped_inside_the_tail_window_keeps_the_planned_window",
+    "-k",
+    "not the_cli_fm_run_and_a_sweep and not keeps_mujoco_s_warnings",
+]
 RESULT_TESTS = [T + "api/test_running.py", T + "io/test_run_folder.py", "-k", "not import_is_cheap"]
 
 MODULES: dict[str, list[str]] = {
     # the paper's maths (goal >= 92%)
-    "paper/fuzzy_basis.py": [T + "paper/test_fuzzy_basis.py", *KILLS, SHARED_SCALE, T + "paper/test_universe_bounds.py"],
+    "paper/fuzzy_basis.py": [
+        T + "paper/test_fuzzy_basis.py",
+        *KILLS,
+        SHARED_SCALE,
+        T + "paper/test_universe_bounds.py",
+    ],
     "paper/adaptation_law.py": [T + "paper/test_adaptation_law.py", *ANCHORS, *KILLS, SHARED_SCALE],
     "paper/robust_terms.py": [T + "paper/test_adaptation_law.py", *KILLS],
     "paper/nussbaum_functions.py": [T + "paper/test_nussbaum_functions.py", *KILLS],
@@ -151,6 +189,7 @@ def _patch_numba() -> None:
         def deco(fn):
             fn.py_func = fn
             return fn
+
         if len(args) == 1 and callable(args[0]) and not kwargs:
             return deco(args[0])
         return deco
@@ -195,8 +234,11 @@ def mutants(source: str) -> list[tuple[int, str, str]]:
         pos = positions.get(m.original_node)
         line = pos.start.line if pos else 0
         new = deep_replace(module, m.original_node, m.mutated_node)
-        snippet = module.code_for_node(m.original_node).strip().splitlines()[0][:80] + "  ->  " + \
-            module.code_for_node(m.mutated_node).strip().splitlines()[0][:80]
+        snippet = (
+            module.code_for_node(m.original_node).strip().splitlines()[0][:80]
+            + "  ->  "
+            + module.code_for_node(m.mutated_node).strip().splitlines()[0][:80]
+        )
         out.append((line, snippet, new.code))
     return out
 
@@ -222,9 +264,25 @@ def _run_child(shadow: Path, tests: list[str], timeout: float, report: Path | No
             # tests package (tests/__init__.py), and the checkout's fuzzy_mujoco must not win there
             import fuzzy_mujoco  # noqa: F401
 
-            code = pytest.main(["-x", "-q", "-rf", "-p", "no:cacheprovider", "-p", "no:randomly", "-n", "0", f"--rootdir={ROOT}",
-                                "-c", str(ROOT / "pyproject.toml"), "-o", "addopts=",
-                                *[str(ROOT / t) if t.startswith(T) else t for t in tests]])
+            code = pytest.main(
+                [
+                    "-x",
+                    "-q",
+                    "-rf",
+                    "-p",
+                    "no:cacheprovider",
+                    "-p",
+                    "no:randomly",
+                    "-n",
+                    "0",
+                    f"--rootdir={ROOT}",
+                    "-c",
+                    str(ROOT / "pyproject.toml"),
+                    "-o",
+                    "addopts=",
+                    *[str(ROOT / t) if t.startswith(T) else t for t in tests],
+                ]
+            )
             os._exit(int(code))
         except BaseException:  # noqa: BLE001 - any failure of the child is a killed mutant
             os._exit(99)
@@ -253,8 +311,7 @@ def _check_shadow(shadow: Path) -> None:
         raise SystemExit(f"mutation_score: the shadow copy {shadow} is not the fuzzy_mujoco the child imports")
 
 
-def score_module(shadow: Path, rel: str, tests: list[str], budget: float, seed: int,
-                 log=print) -> dict:
+def score_module(shadow: Path, rel: str, tests: list[str], budget: float, seed: int, log=print) -> dict:
     path = shadow / "fuzzy_mujoco" / rel
     original = path.read_text()
     clean, t_clean = _run_child(shadow, tests, 600.0)
@@ -264,8 +321,17 @@ def score_module(shadow: Path, rel: str, tests: list[str], budget: float, seed: 
     allm = mutants(original)
     order = list(range(len(allm)))
     random.Random(f"{seed}:{rel}").shuffle(order)
-    res = {"module": rel, "tests": tests, "mutants_total": len(allm), "killed": 0, "survived": 0, "timeout": 0,
-           "invalid": 0, "survivors": [], "clean_test_s": round(t_clean, 2)}
+    res = {
+        "module": rel,
+        "tests": tests,
+        "mutants_total": len(allm),
+        "killed": 0,
+        "survived": 0,
+        "timeout": 0,
+        "invalid": 0,
+        "survivors": [],
+        "clean_test_s": round(t_clean, 2),
+    }
     t_end = time.monotonic() + budget
     try:
         for i in order:
@@ -288,8 +354,10 @@ def score_module(shadow: Path, rel: str, tests: list[str], budget: float, seed: 
     run = res["killed"] + res["survived"] + res["timeout"]
     res["tested"] = run
     res["score"] = round((res["killed"] + res["timeout"]) / run, 4) if run else None
-    log(f"{rel:32s} {res['score'] if run else float('nan'):7.1%}  killed {res['killed'] + res['timeout']:4d}"
-        f" / {run:4d} run  ({len(allm)} mutants, tests {t_clean:.1f} s)")
+    log(
+        f"{rel:32s} {res['score'] if run else float('nan'):7.1%}  killed {res['killed'] + res['timeout']:4d}"
+        f" / {run:4d} run  ({len(allm)} mutants, tests {t_clean:.1f} s)"
+    )
     return res
 
 
@@ -317,7 +385,9 @@ def retest(shadow: Path, listing: Path, log=print) -> list[dict]:
                 row["outcome"], _ = _run_child(shadow, MODULES[rel], 600.0, report)
             finally:
                 path.write_text(original)
-            failed = [ln.split(" ")[1] for ln in report.read_text(errors="replace").splitlines() if ln.startswith("FAILED ")]
+            failed = [
+                ln.split(" ")[1] for ln in report.read_text(errors="replace").splitlines() if ln.startswith("FAILED ")
+            ]
             row["killed_by"] = failed[0] if failed else ""
         out.append(row)
         log(f"  {row['outcome']:9s} {rel}:{row['line']}  {snippet}  {row['killed_by']}")
@@ -343,8 +413,9 @@ def main(argv: list[str] | None = None) -> int:
 
     with tempfile.TemporaryDirectory(prefix="mut-shadow-") as tmp:
         shadow = Path(tmp)
-        shutil.copytree(ROOT / "fuzzy_mujoco", shadow / "fuzzy_mujoco", symlinks=True,
-                        ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copytree(
+            ROOT / "fuzzy_mujoco", shadow / "fuzzy_mujoco", symlinks=True, ignore=shutil.ignore_patterns("__pycache__")
+        )
         _check_shadow(shadow)
         if a.retest:
             rows = retest(shadow, Path(a.retest))
@@ -364,10 +435,17 @@ def main(argv: list[str] | None = None) -> int:
         n = sum(r["tested"] for r in rs)
         return round(k / n, 4) if n else None
 
-    groups = {name: total([r for r in ok if r["module"].startswith(prefixes)])
-              for name, (prefixes, _) in GROUPS.items()}
-    summary = {"paper": groups["paper maths"], "groups": groups, "overall": total(ok),
-               "budget_s": a.budget, "elapsed_s": round(time.monotonic() - t_start, 1), "seed": a.seed}
+    groups = {
+        name: total([r for r in ok if r["module"].startswith(prefixes)]) for name, (prefixes, _) in GROUPS.items()
+    }
+    summary = {
+        "paper": groups["paper maths"],
+        "groups": groups,
+        "overall": total(ok),
+        "budget_s": a.budget,
+        "elapsed_s": round(time.monotonic() - t_start, 1),
+        "seed": a.seed,
+    }
     for name, (_, goal) in GROUPS.items():
         if groups[name] is not None:
             verdict = "met" if groups[name] >= goal else "not met"
