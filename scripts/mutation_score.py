@@ -197,8 +197,9 @@ def _patch_numba() -> None:
     numba.njit = numba.jit = plain  # type: ignore[assignment]
 
 
-def mutants(source: str) -> list[tuple[int, str, str]]:
-    """(line, original snippet, mutated file) for every mutation mutmut 3's operators make in ``source``."""
+def mutants(source: str, only: set[str] | None = None) -> list[tuple[int, str, str]]:
+    """(line, original snippet, mutated file) for every mutation mutmut 3's operators make in ``source``
+    (with ``only``: for the mutations whose snippet is in it; the others' files are not built)."""
     import libcst as cst
     from libcst.metadata import MetadataWrapper, PositionProvider
     from mutmut.mutation.file_mutation import NEVER_MUTATE_FUNCTION_NAMES, MutationVisitor, deep_replace
@@ -233,13 +234,14 @@ def mutants(source: str) -> list[tuple[int, str, str]]:
     for m in visitor.mutations:
         pos = positions.get(m.original_node)
         line = pos.start.line if pos else 0
-        new = deep_replace(module, m.original_node, m.mutated_node)
         snippet = (
             module.code_for_node(m.original_node).strip().splitlines()[0][:80]
             + "  ->  "
             + module.code_for_node(m.mutated_node).strip().splitlines()[0][:80]
         )
-        out.append((line, snippet, new.code))
+        if only is not None and snippet not in only:
+            continue
+        out.append((line, snippet, deep_replace(module, m.original_node, m.mutated_node).code))
     return out
 
 
@@ -375,7 +377,8 @@ def retest(shadow: Path, listing: Path, log=print) -> list[dict]:
     for rel, line, snippet in listed:
         path = shadow / "fuzzy_mujoco" / rel
         original = path.read_text()
-        found = [m for m in cache.setdefault(rel, mutants(original)) if m[1] == snippet] if rel in MODULES else []
+        wanted = {s for r, _, s in listed if r == rel}
+        found = [m for m in cache.setdefault(rel, mutants(original, wanted)) if m[1] == snippet] if rel in MODULES else []
         row = {"module": rel, "line": int(line), "mutation": snippet, "outcome": "not found", "killed_by": ""}
         if found:
             row["line"], _, code = min(found, key=lambda m: abs(m[0] - int(line)))
