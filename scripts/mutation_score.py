@@ -378,7 +378,9 @@ def retest(shadow: Path, listing: Path, log=print) -> list[dict]:
         path = shadow / "fuzzy_mujoco" / rel
         original = path.read_text()
         wanted = {s for r, _, s in listed if r == rel}
-        found = [m for m in cache.setdefault(rel, mutants(original, wanted)) if m[1] == snippet] if rel in MODULES else []
+        found = (
+            [m for m in cache.setdefault(rel, mutants(original, wanted)) if m[1] == snippet] if rel in MODULES else []
+        )
         row = {"module": rel, "line": int(line), "mutation": snippet, "outcome": "not found", "killed_by": ""}
         if found:
             row["line"], _, code = min(found, key=lambda m: abs(m[0] - int(line)))
