@@ -259,3 +259,57 @@ def test_a_list_entry_swept_by_index_starts_from_the_default_list_copied_per_run
     default = list(ArmPlant.X0_DEFAULT)
     assert [plan.config(i)["plant"]["x0"] for i in range(2)] == [[0.1, *default[1:]], [-0.2, *default[1:]]]
     assert list(ArmPlant.X0_DEFAULT) == default  # the default itself is untouched
+
+
+@pytest.mark.parametrize(
+    "base_series, swept, expected",
+    [
+        ("full", None, [True, True]),
+        ("off", None, [False, False]),
+        (None, None, [False, False]),
+        ("off", ["full", "off"], [True, False]),
+        ("full", ["off", "every:10"], [False, True]),
+    ],
+)
+def test_a_run_asks_for_series_when_its_output_timeseries_is_not_off(base_series, swept, expected):
+    from fuzzy_mujoco.study.driver import load_spec
+    from fuzzy_mujoco.study.expand import Plan
+
+    base: dict = {"plant": {"type": "arm"}}
+    if base_series is not None:
+        base["output"] = {"timeseries": base_series}
+    grid = {"output.timeseries": swept} if swept else {"controller.k1": [0.1, 0.2]}
+    plan = Plan(load_spec({"base": base, "grid": grid}))
+    assert [plan.asks_series(i) for i in range(2)] == expected
+
+
+def test_a_plan_keeps_each_base_it_read_and_reads_a_kept_one_instead_of_the_file(tmp_path):
+    from fuzzy_mujoco.study.driver import load_spec
+    from fuzzy_mujoco.study.expand import Plan
+
+    cfg = tmp_path / "base.yaml"
+    cfg.write_text("controller:\n  k1: 0.7\n")
+    spec = load_spec({"base": str(cfg), "grid": {"controller.k0": [0.1]}})
+    plan = Plan(spec)
+    assert spec.bases[str(cfg)] == {"controller": {"k1": 0.7}}  # what sweep.yaml stores
+    assert plan.config(0)["controller"]["k1"] == [0.7, 0.7]
+    cfg.write_text("controller:\n  k1: 0.9\n")  # the file changed after the sweep started: the kept copy wins
+    again = Plan(spec)
+    assert again.config(0)["controller"]["k1"] == [0.7, 0.7]
+
+
+@pytest.mark.parametrize("kind, args", [("normal", [1.0, 0.5]), ("loguniform", [0.01, 10.0]), ("uniform", [-1.0, 2.0])])
+def test_each_distribution_draws_from_the_documented_seed_sequence(kind, args):
+    import zlib
+
+    import numpy as np
+
+    from fuzzy_mujoco.study.expand import draw
+
+    rng = np.random.default_rng(np.random.SeedSequence([7, 3, zlib.crc32(b"plant.params.me")]))
+    expected = {
+        "normal": lambda: rng.normal(args[0], args[1]),
+        "loguniform": lambda: math.exp(rng.uniform(math.log(args[0]), math.log(args[1]))),
+        "uniform": lambda: rng.uniform(args[0], args[1]),
+    }[kind]()
+    assert draw(kind, args, 7, 3, "plant.params.me") == float(expected)
