@@ -17,7 +17,7 @@ from pathlib import Path
 PKG = Path(__file__).resolve().parent
 
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("errors", "keys", "jit", "cfuncs", "plugin_origin", "_layout"),
+    ("errors", "keys", "jit", "cfuncs", "plugin_origin", "registry", "_layout"),
     ("paper",),
     ("io",),
     ("plants", "controllers"),
@@ -30,6 +30,31 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 """Top-level modules and subpackages, bottom first. ``io`` (metrics, series, the sign report) sits below the
 plants and the engine that feed it; ``config`` sits above ``sim``: the loader builds the stages' typed
 parameters, so it knows the stages, not the other way round."""
+
+
+WHY_NINE = """\
+Issue 18 counted 13 layers for the 15 top-level modules and packages of the time; `fuzzy_mujoco._layout.LAYERS` declares
+9, and the checks hold every module to them (every import counts: lazy ones, and modules imported by name
+through `importlib.import_module` or a registry's built-ins module). Layers were merged where a boundary
+carried no rule, and kept where it does:
+
+- **Merged.** Layer 0 holds every leaf that imports nothing but `errors` and its neighbours (`errors`,
+  `keys`, `jit`, `cfuncs`, `plugin_origin`, `registry`, `_layout`): one layer each would order
+  modules that do not depend on one another and forbid nothing that matters. `plants` and `controllers`
+  share a layer: both are plugins on the same footing, and the model-based baselines read eq. 76 / 79 from
+  the plant modules (never the other way). `api` and `study` share one: `fm.sweep` is the study's
+  driver seen through the API, and the study reads the API's config and catalog helpers; they are one
+  public surface. `cli`, `__init__` and `__main__` share the top.
+- **Kept.** `paper` (the maths) imports no MuJoCo and no config, so it is testable alone against the
+  paper. `io` (metrics, series, the sign report) sits below the plants and the chain that feed it.
+  `sim` sits below `config`: the loader builds the stages' typed parameters, so it knows the stages,
+  not the other way round (the raw-dict coupling issue 18 removes). `viz` reads resolved configs, so it
+  sits above `config`; the API, the studies and the CLI are on top. Merging any two of these would let
+  an edge the design forbids (`sim` → `config.loader`, say) pass the check unseen.
+
+The remaining upward edges are listed under Figures (at most 2 allowed); the only cycles allowed are a
+registry's own (its built-ins module imports the built-in classes, which register themselves)."""
+"""Why :data:`LAYERS` has 9 layers (issue 18 asked): printed in docs/architecture.md."""
 
 
 @dataclass
@@ -118,7 +143,8 @@ def _resolve(node: ast.ImportFrom, here: str, is_pkg: bool) -> str | None:
 
 
 def imports_of(path: Path, here: str, mods: dict[str, Path]) -> set[str]:
-    """Modules of the package that ``path`` imports anywhere (functions included; TYPE_CHECKING blocks not)."""
+    """Modules of the package that ``path`` imports anywhere (functions included; TYPE_CHECKING blocks not),
+    by an import statement or by name (:data:`BY_NAME`)."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
     skip: set[int] = set()
     for node in ast.walk(tree):
@@ -136,10 +162,27 @@ def imports_of(path: Path, here: str, mods: dict[str, Path]) -> set[str]:
             base = _resolve(node, here, is_pkg)
             if base is not None:
                 names = [base] + [f"{base}.{a.name}" if base else a.name for a in node.names]
+        elif isinstance(node, ast.Call) and _call_name(node) in BY_NAME:
+            names = [
+                a.value[len(PKG.name) + 1 :]
+                for a in node.args
+                if isinstance(a, ast.Constant) and isinstance(a.value, str) and a.value.startswith(PKG.name + ".")
+            ]
         for n in names:
             if n in mods:
                 found.add(n)
     return found
+
+
+BY_NAME = ("import_module", "Registry")
+"""Calls whose string arguments import a module by name: ``importlib.import_module("fuzzy_mujoco.x")`` and a
+:class:`~fuzzy_mujoco.registry.Registry`'s built-ins module. They count as imports (the registry's own cycle
+would otherwise hide in a string); a name computed at run time cannot be seen and is not counted."""
+
+
+def _call_name(node: ast.Call) -> str:
+    f = node.func
+    return f.attr if isinstance(f, ast.Attribute) else (f.id if isinstance(f, ast.Name) else "")
 
 
 def graph(pkg: Path = PKG) -> Graph:
@@ -205,6 +248,7 @@ def markdown(pkg: Path = PKG) -> str:
                 doc = first_line(g.modules[m]).replace("|", PIPE)
                 out.append(f"| `{name}` | {doc} |")
         out.append("")
+    out += ["## Why 9 layers", "", WHY_NINE, ""]
     n_edges = sum(len(v) for v in g.edges.values())
     out += ["## Figures", "", f"- {len(g.modules)} modules in {len(LAYERS)} layers, {n_edges} import edges."]
     out.append(

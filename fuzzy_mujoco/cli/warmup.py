@@ -24,11 +24,13 @@ from multiprocessing import get_context
 def builtin_chains(controllers: Sequence[str] | None = None, plants: Sequence[str] | None = None,
                    paper: bool = True) -> list[tuple[str, list[str]]]:  # fmt: skip
     """(label, config overrides or ``@paper/NAME``) of every chain :func:`warm` compiles."""
-    from fuzzy_mujoco.controllers import builtin  # noqa: F401  (registers the built-ins)
-    from fuzzy_mujoco.controllers.controller import _REGISTRY as CONTROLLERS
+    from fuzzy_mujoco.controllers.controller import CONTROLLERS as CTRL_REGISTRY
     from fuzzy_mujoco.errors import ConfigError
-    from fuzzy_mujoco.plants import builtin_plants  # noqa: F401
-    from fuzzy_mujoco.plants.plant import _PLANTS as PLANTS
+    from fuzzy_mujoco.plants.plant import PLANTS as PLANT_REGISTRY
+
+    CTRL_REGISTRY.names()  # registers the built-ins (the classes loaded here; entry points stay unloaded)
+    PLANT_REGISTRY.names()
+    CONTROLLERS, PLANTS = CTRL_REGISTRY.classes, PLANT_REGISTRY.classes
 
     for given, known, what in ((controllers, CONTROLLERS, "--controller"), (plants, PLANTS, "--plant")):
         for name in given or ():
@@ -48,15 +50,15 @@ def warm_one(label: str, spec: list[str]) -> tuple[str, str, float]:
     """Run one chain for one step; (label, ``compiled`` | ``cached`` | ``failed: ...``, seconds)."""
     t0 = time.perf_counter()
     try:
-        from fuzzy_mujoco.config.loader import load_config
+        from fuzzy_mujoco.config.loader import load_config, load_plan
         from fuzzy_mujoco.errors import ConfigError
         from fuzzy_mujoco.io.resources import config_path
         from fuzzy_mujoco.sim.engine import run
 
         path, sets = (config_path(spec[0][1:]), []) if spec and spec[0].startswith("@") else (None, spec)
         try:
-            base = load_config(path, sets)
-            cfg = load_config(path, [*sets, f"sim.duration={float(base['sim']['timestep'])}", "output.timeseries=off"])
+            step = load_plan(path, sets).sim.timestep
+            cfg = load_config(path, [*sets, f"sim.duration={step}", "output.timeseries=off"])
         except ConfigError as exc:  # a pairing the controller does not support: nothing to compile
             return label, f"skipped: {str(exc).splitlines()[0]}"[:200], time.perf_counter() - t0
         res = run(cfg, engine="compiled")

@@ -36,9 +36,10 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from numba import njit
 
 from fuzzy_mujoco.errors import AssetError, ConfigError
+from fuzzy_mujoco.jit import interpreted
+from fuzzy_mujoco.paper.arm_eq76 import M_eq76
 from fuzzy_mujoco.plants.arm import (
     UNMODELLED_PARAMS,
     ArmParams,
@@ -148,45 +149,40 @@ def build_unmodelled_arm(
     return model
 
 
-def is_nominal(cfg: Mapping[str, Any]) -> bool:
-    """True when a resolved config has no joint terms, no payload and no events (the rigid eq.-76 arm)."""
-    pl = cfg["plant"]
-    params = pl.get("params") or {}
+def is_nominal(pc: Mapping[str, Any], events: Sequence[Mapping[str, Any]] | None) -> bool:
+    """True when a plant section has no joint terms and no payload, and there are no events (the rigid eq.-76 arm)."""
+    params = pc.get("params") or {}
     joint = any(float(v) != 0.0 for k in UNMODELLED_PARAMS for v in np.ravel(params.get(k, 0.0)))
-    return not joint and float((pl.get("payload") or {}).get("mass", 0.0)) == 0.0 and not cfg.get("events")
+    return not joint and float((pc.get("payload") or {}).get("mass", 0.0)) == 0.0 and not events
 
 
-def model_from_config(cfg: Mapping[str, Any]) -> mujoco.MjModel:
-    """The arm's MjModel of a resolved config with ``plant.params.{damping,frictionloss,armature}``, the
-    payload, and the payload body that its events need, written into the MjSpec before compiling.
+def model_from_config(
+    pc: Mapping[str, Any], events: Sequence[Mapping[str, Any]] | None, timestep: float, integrator: str
+) -> mujoco.MjModel:
+    """The arm's MjModel of a resolved ``plant`` section with ``params.{damping,frictionloss,armature}``, the
+    payload, and the payload body that the ``events`` need, written into the MjSpec before compiling.
 
     Friction loss is MuJoCo's friction-loss constraint: the asset and the chain never set
     ``mjDSBL_FRICTIONLOSS``, and this function clears it in case a modified asset does.
     """
-    pl = cfg["plant"]
-    params = pl["params"]
-    um = unmodelled_from_config(
-        {k: params[k] for k in UNMODELLED_PARAMS if k in params}, pl.get("payload"), cfg.get("events")
-    )
+    params = pc["params"]
+    um = unmodelled_from_config({k: params[k] for k in UNMODELLED_PARAMS if k in params}, pc.get("payload"), events)
     model = build_unmodelled_arm(
-        ArmParams(**rigid_params(params)),
-        pl["control_direction"],
-        float(cfg["sim"]["timestep"]),
-        cfg["sim"]["integrator"],
-        um,
+        ArmParams(**rigid_params(params)), pc["control_direction"], float(timestep), integrator, um
     )
     model.opt.disableflags &= ~int(mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS)
     return model
 
 
-def realise(plant: Any, cfg: Mapping[str, Any]) -> None:
-    """Give a built arm plant the model of :func:`model_from_config` (fresh data, reset to ``plant.x0``);
-    nothing for a nominal config or another plant."""
-    if cfg["plant"]["type"] != "arm" or is_nominal(cfg):
+def realise(plant: Any, plan: Any) -> None:
+    """Give a built arm plant the model of :func:`model_from_config` for a run's plan (fresh data, reset to
+    ``plant.x0``); nothing for a nominal arm or another plant."""
+    pc, events = plan.plant, plan.event_list
+    if pc["type"] != "arm" or is_nominal(pc, events):
         return
-    plant.model = model_from_config(cfg)
+    plant.model = model_from_config(pc, events, plan.sim.timestep, plan.sim.integrator)
     plant.data = mujoco.MjData(plant.model)
-    plant.reset(np.asarray(cfg["plant"]["x0"], float))
+    plant.reset(np.asarray(pc["x0"], float))
 
 
 def release_sameframe(model: mujoco.MjModel) -> None:
@@ -211,12 +207,9 @@ def payload_mass_matrix(
     q: np.ndarray, p: ArmParams, mass: float, r: Sequence[float], armature: Sequence[float] = (0.0, 0.0)
 ) -> np.ndarray:
     """M(q) of eq. (76) plus the point mass's contribution and the armature on the diagonal (kg·m²)."""
-    d1, d2, d3, d4 = payload_coefficients(p, mass, r)
-    c, s = math.cos(float(q[1])), math.sin(float(q[1]))
-    dm12 = d2 + d3 * c + d4 * s
-    return arm_mass_matrix(q, p) + np.array(
-        [[d1 + 2 * d3 * c + 2 * d4 * s + armature[0], dm12], [dm12, d2 + armature[1]]]
-    )
+    # M(q) is linear in a1..a4: the point mass adds eq. 76's M(q) of its own Δa1..Δa4
+    dm11, dm12, dm22 = interpreted(M_eq76)(payload_coefficients(p, mass, r), float(q[1]))
+    return arm_mass_matrix(q, p) + np.array([[dm11 + armature[0], dm12], [dm12, dm22 + armature[1]]], float)
 
 
 # ---- events ----------------------------------------------------------------------------------------
@@ -332,19 +325,6 @@ def event_arrays(schedule: Sequence[tuple[int, str, int, float]]) -> tuple[np.nd
 
 
 def event_views(model: mujoco.MjModel) -> tuple[np.ndarray, ...]:
-    """Flat writable views of the EVENT_FIELDS of ``model`` (they alias the C arrays)."""
+    """Flat writable views of the EVENT_FIELDS of ``model`` (they alias the C arrays); the chain's events
+    stage (:func:`fuzzy_mujoco.sim.chain.apply_events`) writes the schedule through them."""
     return tuple(getattr(model, f).reshape(-1) for f in EVENT_FIELDS)
-
-
-@njit(cache=True, nogil=True)
-def apply_due_events(k, steps, fields, idx, values, cursor, views):
-    """Apply every scheduled change with step ≤ ``k`` not yet applied; ``cursor`` int64 (1,) advances.
-
-    Call at the start of physics step k, before the controller and ``mj_step``; ``views`` is
-    :func:`event_views` (a tuple of six flat float64 arrays aliasing the model).
-    """
-    c = cursor[0]
-    while c < steps.shape[0] and steps[c] <= k:
-        views[fields[c]][idx[c]] = values[c]
-        c += 1
-    cursor[0] = c

@@ -22,7 +22,7 @@ def test_an_event_the_run_never_reaches_is_refused_at_load(t: str) -> None:
 
 def test_the_last_step_and_the_first_still_take_an_event() -> None:
     cfg = load_config(overrides=["sim.duration=1.0", "events=[{t: 0.5, set: {plant.payload.mass: 1.0}}]"], notices=[])
-    model = model_from_config(cfg)
+    model = model_from_config(cfg["plant"], cfg["events"], cfg["sim"]["timestep"], cfg["sim"]["integrator"])
     ev = [{"t": 0.999, "set": {"plant.payload.mass": 1.0}}, {"t": 0.0, "set": {"plant.payload.mass": 2.0}}]
     steps = [e[0] for e in event_schedule(ev, model, 1e-3, duration=1.0)]
     assert sorted(set(steps)) == [0, 999]  # the run's steps are 0..999
@@ -31,7 +31,7 @@ def test_the_last_step_and_the_first_still_take_an_event() -> None:
 
 def test_an_event_is_written_at_the_start_of_its_step_not_before_not_after() -> None:
     cfg = load_config(overrides=["sim.duration=1.0", "events=[{t: 0.5, set: {plant.payload.mass: 1.0}}]"], notices=[])
-    model = model_from_config(cfg)
+    model = model_from_config(cfg["plant"], cfg["events"], cfg["sim"]["timestep"], cfg["sim"]["integrator"])
     events = [{"t": t, "set": {"plant.payload.mass": m}} for t, m in ((0.15, 1.0), (0.1505, 2.0), (0.0, 3.0))]
     sched = event_schedule(events, model, 1e-3, duration=1.0)
     assert [(e[0], e[3]) for e in sched] == [(0, 3.0), (150, 1.0), (151, 2.0)]  # step ceil(t/h)
