@@ -189,11 +189,13 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     sets = list(args.sets) + ([f"sim.engine={args.engine}"] if args.engine else [])
     opts = _rerun_options(args)
-    # The bar is drawn when output.progress says so; its duration comes from the resolved config.
-    cfg_probe = api.configs.load(args.config, api.configs.override_strings(sets))[0]
-    wanted = cfg_probe["output"]["progress"]
+    # The bar is drawn when output.progress says so; its duration comes from the run's plan. The plan is
+    # resolved again by api.run from the same config: handing it this one would make a file's rerun URL
+    # look as if the command line had given it (api.running.prepare trusts only what is not a path).
+    probe = api.configs.load_plan(args.config, api.configs.override_strings(sets))[0]
+    wanted = probe.output.progress
     show = not args.quiet and (wanted == "on" or (wanted == "auto" and sys.stderr.isatty()))
-    progress = Progress(show, cfg_probe["sim"]["duration"])
+    progress = Progress(show, probe.sim.duration)
     profiler = None
     if args.profile:
         import cProfile

@@ -24,8 +24,7 @@ RAW_READ = re.compile(r"""\bcfg\s*(\[|\.get\()|\[\s*["'](sim|timestep)["']\s*\]"
 
 READ_BACK = ("viz/plot_text.py", "cli/run.py")
 """A finished run's config read back: the titles of its plots (``viz/plot_text.py``), the units of the CLI's
-summary line; and ``fuzzy-mujoco run``'s probe for its progress bar (``cli/run.py``: pending, it can read
-``plan.output.progress`` and ``plan.sim.duration`` of ``api.configs.load_plan`` instead)."""
+summary line (``cli/run.py``; its progress-bar probe reads the plan)."""
 
 COMPOSERS = ("study/conditions.py", "study/benchmark_suite.py")
 """The benchmark writes the raw config trees of its runs (``tree["sim"] = ...``): the loader's input, which it
