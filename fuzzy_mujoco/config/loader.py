@@ -15,7 +15,6 @@ Notices that are not errors (a deprecated value, a step above the controller's s
 from __future__ import annotations
 
 import copy
-import dataclasses
 import ipaddress
 import warnings as _warnings
 from collections.abc import Mapping
@@ -24,7 +23,14 @@ from typing import Any
 
 from fuzzy_mujoco.config import schema
 from fuzzy_mujoco.config.bounded_yaml import parse_yaml, read_yaml
-from fuzzy_mujoco.config.plan_builder import build_stages, make_plan, output_options, plant_info_of
+from fuzzy_mujoco.config.plan_builder import (
+    build_stages,
+    key_tree_of,
+    make_plan,
+    output_options,
+    plant_info_of,
+    resolve_controller,
+)
 from fuzzy_mujoco.config.schema import ENGINES, INTEGRATORS, RERUN_MODES, Vec  # noqa: F401  (re-exported)
 from fuzzy_mujoco.config.stage_checks import (
     check_disturbance_list,
@@ -242,11 +248,9 @@ def resolve_plan(
         raw = copy.deepcopy(dict(raw))
         plant_cls, ctrl_cls = _plugins(raw)
         plant_cls = plant_cls.for_config(raw.get("plant") or {}, base_dir)  # its shape may depend on its keys
-        keys = schema.key_tree(schema.config_keys(plant_cls, ctrl_cls))
+        keys = key_tree_of(plant_cls, ctrl_cls)
         ctx = Context(p=plant_cls.P, n_state=len(plant_cls.STATE_NAMES), tree=keys)
         ctx.hint = lambda path: _owner_hint(path, ctrl_cls.name, plant_cls.name)
-        keys["controller"]["type"] = dataclasses.replace(keys["controller"]["type"], default=ctrl_cls.name)
-        keys["plant"]["type"] = dataclasses.replace(keys["plant"]["type"], default=plant_cls.name)
         terms = pop_disturbance_list(raw)
         cfg = validate(raw, keys, ctx)
         if terms is not None:
@@ -256,7 +260,7 @@ def resolve_plan(
         _resolve_timestep(cfg, plant_cls, ctrl_cls)
         resolve_reference_file(cfg, base_dir)
         stages = build_stages(cfg, plant_cls)  # validation is construction: each stage once, for the run
-        cfg["controller"] = ctrl_cls.resolve(cfg["controller"], plant_info_of(plant_cls))
+        cfg["controller"] = resolve_controller(ctrl_cls, cfg["controller"], plant_info_of(plant_cls))
         plan = make_plan(cfg, plant_cls, stages)
     except ConfigError as exc:
         if exc.source is None:

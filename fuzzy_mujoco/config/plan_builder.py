@@ -27,7 +27,9 @@ sweep sets per run), else 0. The streams of the sensor and of each white term di
 
 from __future__ import annotations
 
+import copy
 import dataclasses
+import json
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -226,3 +228,39 @@ def with_duration(plan: RunPlan, duration: float) -> RunPlan:
     """The same run over ``duration`` s (its stages built again: a reference must cover the new span)."""
     cfg = dict(plan.cfg, sim=dict(plan.cfg["sim"], duration=float(duration)))
     return build_plan(cfg)
+
+
+_KEY_TREES: dict[tuple[Any, Any], dict[str, Any]] = {}
+_CONTROLLERS: dict[tuple[Any, str, str], dict[str, Any]] = {}
+MEMO_SIZE = 64  # key trees (per plant and controller class) and resolved controller sections kept per process
+
+
+def key_tree_of(plant_cls: Any, ctrl_cls: Any) -> dict[str, Any]:
+    """The key tree of a config with this plant and controller (pure in the two classes: built once each;
+    the validator only reads it)."""
+    tag = (plant_cls, ctrl_cls)
+    keys = _KEY_TREES.get(tag)
+    if keys is None:
+        from fuzzy_mujoco.config import schema
+
+        keys = schema.key_tree(schema.config_keys(plant_cls, ctrl_cls))
+        keys["controller"]["type"] = dataclasses.replace(keys["controller"]["type"], default=ctrl_cls.name)
+        keys["plant"]["type"] = dataclasses.replace(keys["plant"]["type"], default=plant_cls.name)
+        if len(_KEY_TREES) >= MEMO_SIZE:
+            _KEY_TREES.clear()
+        _KEY_TREES[tag] = keys
+    return keys
+
+
+def resolve_controller(ctrl_cls: Any, section: dict[str, Any], info: Any) -> dict[str, Any]:
+    """``ctrl_cls.resolve(section, info)``, once per distinct checked section (a sweep's runs that vary only
+    the plant, the reference or the seed share it); each caller gets its own copy."""
+    try:
+        tag = (ctrl_cls, json.dumps(section, default=repr), repr(info))
+    except (TypeError, ValueError):  # not plain data: resolve it every time
+        return ctrl_cls.resolve(section, info)
+    if tag not in _CONTROLLERS:
+        if len(_CONTROLLERS) >= MEMO_SIZE:
+            _CONTROLLERS.clear()
+        _CONTROLLERS[tag] = ctrl_cls.resolve(section, info)
+    return copy.deepcopy(_CONTROLLERS[tag])

@@ -49,7 +49,7 @@ def probe(context: Context, runner_cls: type[Runner], first: int) -> dict[str, s
     try:
         from fuzzy_mujoco.config.plan_builder import with_duration, with_output
 
-        plan = context.plan.run_plan(first)
+        plan = context.plan.run_plan(first, keep=True)  # the worker that runs it reuses it
         result = runner_cls(context, None).execute(
             with_output(with_duration(plan, 2 * plan.sim.timestep), timeseries="off")
         )

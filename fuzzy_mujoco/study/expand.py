@@ -180,10 +180,13 @@ class Plan:
         """The resolved config of run ``run``; ConfigError naming the run and the key if it is invalid."""
         return self.run_plan(run).cfg
 
-    def run_plan(self, run: int) -> RunPlan:
+    def run_plan(self, run: int, keep: bool = False) -> RunPlan:
         """The :class:`~fuzzy_mujoco.sim.run_plan.RunPlan` of run ``run`` (its stages built once, while it is
-        validated); ConfigError naming the run and the key if it is invalid."""
-        cached = self._cache.pop(run, None)
+        validated); ConfigError naming the run and the key if it is invalid.
+
+        A plan kept by :meth:`validate` is handed out once; ``keep=True`` leaves it kept (the driver's probe
+        of a run, so the worker that runs it later does not build it again)."""
+        cached = self._cache.get(run) if keep else self._cache.pop(run, None)
         if cached is not None:
             return cached
         source = f"{self.spec.source}: run {run}"
