@@ -230,25 +230,26 @@ def with_duration(plan: RunPlan, duration: float) -> RunPlan:
     return build_plan(cfg)
 
 
-_KEY_TREES: dict[tuple[Any, Any], dict[str, Any]] = {}
+_KEY_TREES: dict[tuple[Any, Any], tuple[Any, dict[str, Any]]] = {}
 _CONTROLLERS: dict[tuple[Any, str, str], dict[str, Any]] = {}
 MEMO_SIZE = 64  # key trees (per plant and controller class) and resolved controller sections kept per process
 
 
 def key_tree_of(plant_cls: Any, ctrl_cls: Any) -> dict[str, Any]:
-    """The key tree of a config with this plant and controller (pure in the two classes: built once each;
-    the validator only reads it)."""
-    tag = (plant_cls, ctrl_cls)
-    keys = _KEY_TREES.get(tag)
-    if keys is None:
-        from fuzzy_mujoco.config import schema
+    """The key tree of a config with this plant and controller (pure in the two classes and the schema's
+    keys: built once each; the validator only reads it)."""
+    from fuzzy_mujoco.config import schema
 
-        keys = schema.key_tree(schema.config_keys(plant_cls, ctrl_cls))
-        keys["controller"]["type"] = dataclasses.replace(keys["controller"]["type"], default=ctrl_cls.name)
-        keys["plant"]["type"] = dataclasses.replace(keys["plant"]["type"], default=plant_cls.name)
-        if len(_KEY_TREES) >= MEMO_SIZE:
-            _KEY_TREES.clear()
-        _KEY_TREES[tag] = keys
+    tag = (plant_cls, ctrl_cls)
+    kept = _KEY_TREES.get(tag)
+    if kept is not None and kept[0] is schema.BASE_KEYS:  # the schema itself unchanged (tests patch it)
+        return kept[1]
+    keys = schema.key_tree(schema.config_keys(plant_cls, ctrl_cls))
+    keys["controller"]["type"] = dataclasses.replace(keys["controller"]["type"], default=ctrl_cls.name)
+    keys["plant"]["type"] = dataclasses.replace(keys["plant"]["type"], default=plant_cls.name)
+    if len(_KEY_TREES) >= MEMO_SIZE:
+        _KEY_TREES.clear()
+    _KEY_TREES[tag] = (schema.BASE_KEYS, keys)
     return keys
 
 

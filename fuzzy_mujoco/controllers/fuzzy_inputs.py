@@ -133,8 +133,25 @@ def _plain(section: Any) -> dict[str, Any]:
     return section.to_dict() if isinstance(section, Section) else dict(section)
 
 
+_BASES: dict[tuple[Any, ...], FuzzyBasis] = {}  # read-only bases by their inputs (a sweep's runs share them)
+
+
 def build_basis(names: Sequence[str], universes: Mapping[str, Mapping[str, Any]]) -> FuzzyBasis:
-    """The FuzzyBasis of one fuzzy system from its input names and their universes."""
+    """The FuzzyBasis of one fuzzy system from its input names and their universes (built once per distinct
+    universes in a process: a basis is never changed after it is built, its users copy what they keep)."""
+    try:
+        tag = tuple((n, float(universes[n]["lo"]), float(universes[n]["hi"]), int(universes[n]["n_sets"]),
+                     str(universes[n]["kind"])) for n in names)  # fmt: skip
+    except (KeyError, TypeError, ValueError):
+        return _build_basis(names, universes)
+    if tag not in _BASES:
+        if len(_BASES) >= 256:
+            _BASES.clear()
+        _BASES[tag] = _build_basis(names, universes)
+    return _BASES[tag]
+
+
+def _build_basis(names: Sequence[str], universes: Mapping[str, Mapping[str, Any]]) -> FuzzyBasis:
     us = []
     for name in names:
         u = universes[name]

@@ -63,3 +63,18 @@ def test_key_tree_and_controller_section_resolved_once_for_runs_that_share_them(
     r.setdefault("controller", {})["k0"] = 0.5  # another section: resolved anew
     loader.resolve_plan(r)
     assert calls == {"keys": 1, "resolve": 2}
+
+
+def test_fuzzy_basis_built_once_per_distinct_universes(monkeypatch):
+    from fuzzy_mujoco.controllers import fuzzy_inputs
+
+    fuzzy_inputs._BASES.clear()
+    built = []
+    real = fuzzy_inputs._build_basis
+    monkeypatch.setattr(fuzzy_inputs, "_build_basis", lambda n, u: built.append(tuple(n)) or real(n, u))
+    u = {"x1": {"lo": -1.0, "hi": 1.0, "n_sets": 3, "kind": "gaussian"}}
+    a = fuzzy_inputs.build_basis(["x1"], u)
+    assert fuzzy_inputs.build_basis(["x1"], copy.deepcopy(u)) is a
+    u["x1"]["hi"] = 2.0
+    b = fuzzy_inputs.build_basis(["x1"], u)
+    assert b is not a and len(built) == 2
