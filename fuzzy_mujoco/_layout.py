@@ -17,7 +17,7 @@ from pathlib import Path
 PKG = Path(__file__).resolve().parent
 
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("errors", "keys", "jit", "cfuncs", "plugin_origin", "registry", "process_exit", "_layout"),
+    ("errors", "keys", "jit", "cfuncs", "plugin_origin", "registry", "process_exit", "isolated_child", "_layout"),
     ("paper",),
     ("io",),
     ("plants", "controllers"),

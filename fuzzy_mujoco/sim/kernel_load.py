@@ -25,6 +25,8 @@ import numpy as np
 from numba.core.compiler_lock import global_compiler_lock
 from numba.core.dispatcher import Dispatcher
 
+from fuzzy_mujoco import isolated_child
+
 
 def _mentions_nrt(data: Any, depth: int = 0) -> bool:
     """Whether a cache entry's payload names NRT's symbols: the machine code and the bitcode (bytes, in
@@ -308,9 +310,12 @@ def precompile_stages(args: tuple) -> None:
 
 def _start_child(jobs: list[tuple[str, str, tuple]]) -> subprocess.Popen | None:
     try:
-        payload = pickle.dumps((list(sys.path), jobs))
+        payload = pickle.dumps((isolated_child.absolute_path(list(sys.path)), jobs))
+        # -P, in the package's folder: a module planted in the user's working folder is never imported
         child = subprocess.Popen(  # nosec B603 - this interpreter, this module, no shell
-            [sys.executable, "-m", __name__],
+            isolated_child.child_command(__name__),
+            cwd=isolated_child.PACKAGE_ROOT,
+            env=isolated_child.child_env(),
             stdin=subprocess.PIPE,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,

@@ -33,6 +33,7 @@ from typing import IO, Any, Mapping, cast
 
 import numpy as np
 
+from fuzzy_mujoco import isolated_child
 from fuzzy_mujoco.errors import FuzzyMujocoError
 from fuzzy_mujoco.viz.rrd_facts import PLANT_G, gains
 
@@ -46,21 +47,15 @@ and a 20 s run never waits for the child, which is still importing rerun when th
 UNSENT = ("x", "v")
 """Rows the child never streams (the plant's G at x goes as ``plant_G``): not copied, not pickled."""
 
-PACKAGE_ROOT = Path(__file__).resolve().parent.parent.parent
-"""The folder that holds the ``fuzzy_mujoco`` package the parent runs: the child's cwd and first path entry."""
-
 
 def child_command() -> list[str]:
     """``python -P -m fuzzy_mujoco.viz.rrd_writer`` (``-P``: the working folder is not on ``sys.path``)."""
-    return [sys.executable, "-P", "-m", "fuzzy_mujoco.viz.rrd_writer"]
+    return isolated_child.child_command("fuzzy_mujoco.viz.rrd_writer")
 
 
 def child_env() -> dict[str, str]:
-    """The parent's environment with ``PYTHONPATH`` = the package root, then the absolute entries only
-    (an empty or relative entry would mean the working folder again)."""
-    kept = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p and os.path.isabs(p)]
-    entries = [str(PACKAGE_ROOT)] + [p for p in kept if p != str(PACKAGE_ROOT)]
-    return {**os.environ, "PYTHONPATH": os.pathsep.join(entries)}
+    """The parent's environment with ``PYTHONPATH`` = the package root first (:mod:`fuzzy_mujoco.isolated_child`)."""
+    return isolated_child.child_env()
 
 
 class ProcessSink:
@@ -79,7 +74,7 @@ class ProcessSink:
             stdin=subprocess.PIPE,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
-            cwd=PACKAGE_ROOT,
+            cwd=isolated_child.PACKAGE_ROOT,
             env=child_env(),
         )
         self._queue: queue.Queue = queue.Queue(maxsize=QUEUE_CHUNKS)

@@ -42,7 +42,7 @@ def test_the_child_command_is_isolated():
     assert cmd[:2] == [sys.executable, "-P"]
     env = rrd_writer.child_env()
     entries = env["PYTHONPATH"].split(os.pathsep)
-    assert entries[0] == str(rrd_writer.PACKAGE_ROOT) and all(os.path.isabs(p) for p in entries)
+    assert entries[0] == str(rrd_writer.isolated_child.PACKAGE_ROOT) and all(os.path.isabs(p) for p in entries)
 
 
 @pytest.mark.parametrize("name", ["config.yaml", "metrics.json", "timeseries.npz"])
