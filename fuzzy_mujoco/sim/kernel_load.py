@@ -299,7 +299,7 @@ def precompile_stages(args: tuple) -> None:
         try:
             if cached_entry(d, sig) is None:
                 d.compile(sig)
-        except Exception:  # noqa: BLE001 - the loop's compile meets the same stage and reports properly
+        except Exception:  # noqa: BLE001  # nosec B110 - the loop's compile meets the same stage and reports properly
             pass
     if child is not None:
         try:
