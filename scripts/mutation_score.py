@@ -155,6 +155,10 @@ MODULES: dict[str, list[str]] = {
     "paper/robust_terms.py": [T + "paper/test_adaptation_law.py", *KILLS],
     "paper/nussbaum_functions.py": [T + "paper/test_nussbaum_functions.py", *KILLS],
     "paper/decomposition.py": [T + "paper/test_decomposition.py", *KILLS],
+    # split from fuzzy_basis (the compiled core) and the plants (eq. 76, eq. 79) in this work
+    "paper/rule_base.py": [T + "paper/test_fuzzy_basis.py", *KILLS, SHARED_SCALE],
+    "paper/arm_eq76.py": [T + "paper/test_arm_eq76.py", T + "plants/test_declarations.py"],
+    "paper/academic_eq79.py": [T + "paper/test_arm_eq76.py", T + "plants/test_declarations.py"],
     # the controllers, the plants, the chain (goal >= 88%)
     "controllers/fuzzy_terms.py": CONTROLLER_TESTS,
     "controllers/direct.py": CONTROLLER_TESTS,
