@@ -11,7 +11,7 @@ import pytest
 
 from fuzzy_mujoco.controllers.baselines_math import make_smc, smc_stage
 from fuzzy_mujoco.jit import interpreted
-from fuzzy_mujoco.paper.academic_eq79 import G_eq79
+from fuzzy_mujoco.paper.academic_eq79 import F_eq79, G_eq79
 from fuzzy_mujoco.paper.arm_eq76 import C_eq76, M_eq76, a_eq76, g_eq76, h_eq76
 from fuzzy_mujoco.plants.academic import AcademicPlant
 from fuzzy_mujoco.plants.arm import ArmParams, ArmPlant, arm_coefficients, arm_coriolis_matrix, arm_mass_matrix
@@ -88,3 +88,17 @@ def test_eq79_G_by_hand_and_its_batch():
     plant = AcademicPlant({}, -1, 1e-3, "Euler")
     np.testing.assert_allclose(plant.gain_matrices(xs), -want, atol=1e-15)
     np.testing.assert_array_equal(plant.gain_matrices(xs), [plant.gain_matrix(x) for x in xs])
+
+
+def test_eq79_F_by_hand():
+    # eq. (79): F(x) = (x21 - 0.3 sin(x11 x12) + x12^2, x22^2 + x11 + x12^2), at states chosen so each term
+    # (and its sign) shows: sin(pi/2) = 1, sin(-pi/2) = -1
+    xs = [(1.0, math.pi / 2, 2.0, 3.0), (-1.0, math.pi / 2, -0.5, -2.0), (0.0, 0.0, 0.0, 0.0)]
+    want = [
+        (2.0 - 0.3 + math.pi**2 / 4, 9.0 + 1.0 + math.pi**2 / 4),
+        (-0.5 + 0.3 + math.pi**2 / 4, 4.0 - 1.0 + math.pi**2 / 4),
+        (0.0, 0.0),
+    ]
+    for fn in (F_eq79, interpreted(F_eq79)):
+        for x, w in zip(xs, want):
+            np.testing.assert_allclose(fn(np.array(x)), w, rtol=1e-14, atol=1e-15)
