@@ -320,7 +320,9 @@ def _start_child(jobs: list[tuple[str, str, tuple]]) -> subprocess.Popen | None:
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
         )
-        assert child.stdin is not None  # nosec B101 - stdin=PIPE
+        if child.stdin is None:  # stdin=PIPE always opens one; a plain raise survives python -O
+            child.kill()
+            raise OSError("the compile child has no stdin pipe")
         child.stdin.write(payload)
         child.stdin.close()
         return child
