@@ -38,10 +38,9 @@ Two more numba details this module takes care of:
   gives each dispatcher a uuid made of its qualified name and a hash of its bytecode and of every
   dispatcher it calls, so a cached loop is found in the next process (the loop for a set of stages is
   its own function, :func:`fuzzy_mujoco.sim.chain.compiled_loop`);
-- the kernels never allocate, so numba's reference counting is switched off (``_nrt=False``: an atomic
-  increment and decrement per array argument of every call, ~40% of the controller's time when
-  measured) and helpers are inlined (``forceinline``). Both are numba target options; without them the
-  code is the same, only slower.
+- the kernels never allocate, so numba's reference counting is off (``_nrt=False``: an atomic increment
+  and decrement per array argument of every call, ~40% of the controller's time) and helpers are
+  inlined (``forceinline``): numba target options; without them the code is the same, only slower.
 """
 
 from __future__ import annotations
@@ -63,11 +62,18 @@ from numba.core.options import DefaultOptions
 from numba.core.registry import CPUDispatcher
 from numba.extending import intrinsic
 
-_FAST: dict[str, Any] = {k: v for k, v in (("_nrt", False),) if hasattr(DefaultOptions, k)}
+_FAST: dict[str, Any] = {"_nrt": False} if hasattr(DefaultOptions, "_nrt") else {}
 _INLINE: dict[str, Any] = {"forceinline": True} if hasattr(DefaultOptions, "forceinline") else {}
 _NO_WRAPPERS: dict[str, Any] = {
     k: True for k in ("no_cpython_wrapper", "no_cfunc_wrapper") if hasattr(DefaultOptions, k)
 }
+_NO_CFUNC: dict[str, Any] = {k: v for k, v in _NO_WRAPPERS.items() if k == "no_cfunc_wrapper"}
+try:  # numba's compiler pipeline as jit_codegen knows it; else numba's own libraries: the same arithmetic
+    from fuzzy_mujoco import jit_codegen
+
+    _LINK_ONLY, _COLD_WRAPPER = ({"pipeline_class": c} for c in jit_codegen.COMPILERS)
+except Exception:  # noqa: BLE001 - another numba: every library emitted and optimised as numba does
+    jit_codegen, _LINK_ONLY, _COLD_WRAPPER = None, {}, {}  # type: ignore[assignment]
 
 
 def _plain(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -97,9 +103,10 @@ def _njit(cache: bool = False, **options: Any) -> Callable[..., Any]:
     return deco
 
 
-kernel = _njit(cache=True, nogil=True, error_model="numpy", **_FAST)
+kernel = _njit(cache=True, nogil=True, error_model="numpy", **_FAST, **_NO_CFUNC, **_COLD_WRAPPER)
 """Decorator of the loop (error_model "numpy": x/0 gives inf or nan, never raises; nogil: a sink's worker
-thread, or another run's thread, works on the other core while a chunk is simulated). Called as
+thread, or another run's thread, works on the other core while a chunk is simulated; no C wrapper, and
+its CPython wrapper compiled unoptimised: :mod:`fuzzy_mujoco.jit_codegen`). Called as
 ``kernel(fn, draws_from=stages)`` its cache is also keyed by the sources of those stages' packages."""
 
 _PACKAGE = __name__.partition(".")[0]
@@ -185,6 +192,12 @@ class _SourceKeyedImpl(CompileResultCacheImpl):
     def __init__(self, py_func: Callable[..., Any], packages: tuple[str, ...] = ()) -> None:
         super().__init__(py_func)
         self._locator = _SourceKeyedLocator(self._locator, packages)
+
+    def rebuild(self, target_context: Any, payload: Any) -> Any:
+        """numba's, a link-only entry (:mod:`fuzzy_mujoco.jit_codegen`) loaded as IR, not emitted."""
+        if jit_codegen is None:
+            return super().rebuild(target_context, payload)
+        return jit_codegen.rebuild(target_context, payload)
 
 
 class SourceKeyedCache(FunctionCache):
@@ -276,11 +289,10 @@ def _stable(d: Dispatcher) -> Dispatcher:
 
 
 class HelperDispatcher(CPUDispatcher):
-    """A :func:`helper`'s dispatcher: compiled without numba's CPython and C wrappers, which only a call from
-    Python needs (numba lowers, optimises and emits both for every compiled function: a seventh of a
-    chain's compile, ``scripts/bench_speed.py``; the loop and the stages inline the helper anyway). A call
-    from Python runs :attr:`python_twin`, the same source compiled with the wrappers under its own cache
-    files, so a helper stays callable from Python (tests, set-up code) with the same machine arithmetic."""
+    """A :func:`helper`'s or :func:`stage`'s dispatcher: compiled without numba's CPython and C wrappers,
+    which only a call from Python needs (the loop inlines the function anyway). A call from Python runs
+    :attr:`python_twin`, the same source compiled with the wrappers under its own cache files, so it stays
+    callable from Python (tests, set-up code) with the same machine arithmetic."""
 
     _fm_twin: Any = None
 
@@ -292,29 +304,33 @@ class HelperDispatcher(CPUDispatcher):
             f = self.py_func
             g = pytypes.FunctionType(f.__code__, f.__globals__, f.__name__, f.__defaults__, f.__closure__)
             g.__qualname__, g.__doc__ = f.__qualname__ + "_from_python", f.__doc__  # its own cache files
-            twin = self._fm_twin = _njit(cache=True, error_model="numpy", **_FAST, **_INLINE)(g)
+            twin = self._fm_twin = _njit(cache=True, error_model="numpy", **_FAST, **_INLINE, **_COLD_WRAPPER)(g)
         return twin
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
         return self.python_twin(*args, **kwargs)
 
 
-def helper(fn: Callable[..., Any]) -> Dispatcher:
-    """Decorator of a per-step function that other stages call (inlined into its caller; no CPython
-    wrapper: :class:`HelperDispatcher`)."""
-    d = _njit(cache=True, error_model="numpy", **_FAST, **_INLINE, **_NO_WRAPPERS)(fn)
+def _link_only(fn: Callable[..., Any]) -> Dispatcher:
+    d = _njit(cache=True, error_model="numpy", **_FAST, **_INLINE, **_NO_WRAPPERS, **_LINK_ONLY)(fn)
     if not _DISABLED and _NO_WRAPPERS and type(d) is CPUDispatcher:
         d.__class__ = HelperDispatcher
     return d
+
+
+def helper(fn: Callable[..., Any]) -> Dispatcher:
+    """Decorator of a per-step function stages call: inlined, no wrappers, link-only (:func:`stage`)."""
+    return _link_only(fn)
 
 
 def stage(fn: Callable[..., Any]) -> Dispatcher:
     """Decorator of a stage the loop receives as an argument (a controller's torque, a plant's forces).
 
     Use it for every function handed to :func:`fuzzy_mujoco.sim.chain.run_chain`; it makes the loop's
-    disk cache work across processes (see the module docstring). Helpers it calls are ``@helper``.
+    disk cache work across processes (see the module docstring). Helpers it calls are ``@helper``. Like a
+    helper it has no wrappers and a link-only library (a call from Python runs its twin).
     """
-    return _stable(_njit(cache=True, error_model="numpy", **_FAST, **_INLINE)(fn))
+    return _stable(_link_only(fn))
 
 
 def stabilise(d: Dispatcher) -> Dispatcher:

@@ -61,7 +61,7 @@ from tloop.loop import make
 
 loop = make(stabilise(torque))
 out = {"stage": torque(3.0), "loop": loop(torque, 3.0)}
-d = {"stage": torque, "loop": loop}
+d = {"stage": getattr(torque, "python_twin", torque), "loop": loop}  # a call from Python runs the twin
 out["hits"] = {k: sum(v.stats.cache_hits.values()) for k, v in d.items()}
 out["misses"] = {k: sum(v.stats.cache_misses.values()) for k, v in d.items()}
 print(json.dumps(out))
