@@ -185,7 +185,7 @@ def load(disp: Any, args: tuple, notice: Callable[[str], None] | None, what: str
     if sig is None:
         return disp, {}
     if notice is not None:
-        notice(compile_message(what))
+        notice(compile_message(what, first=_shared_stages_missing(args)))
     t1 = time.perf_counter()
     try:
         precompile_stages(args)
@@ -199,17 +199,39 @@ def load(disp: Any, args: tuple, notice: Callable[[str], None] | None, what: str
     return entry, {"compile_s": took, "cache_load_s": t1 - t0}
 
 
-COMPILE_SECONDS = (10, 40)
-"""What one chain's first compile takes on this project's 2-core machines (``scripts/bench.py``, cold rows):
-about 10 s idle with the shared stages cached, up to 40 s for the first one on a loaded machine."""
+COMPILE_SECONDS = (4, 7)
+"""What compiling one chain takes on an idle 2-core machine (s, wall, in two processes): a further
+controller (the stages every chain shares already cached) and the first chain after install (nothing
+cached); measured by ``scripts/bench_speed.py`` (cold section), docs/speed.md. A busy machine takes longer:
+:func:`compile_message` scales the figure by the load."""
 
 
-def compile_message(what: str = "") -> str:
-    lo, hi = COMPILE_SECONDS
+def _shared_stages_missing(args: tuple) -> bool:
+    """Whether the stage every chain shares (``mj_step``) is neither in memory nor in the disk cache: the
+    first chain compiled into this cache (True too when ``args`` are not a chain's)."""
+    try:
+        disp, sig = stage_signatures(args)[-1]
+        return cached_entry(disp, sig) is None
+    except Exception:  # noqa: BLE001 - not a chain's arguments: assume the longer compile
+        return True
+
+
+def compile_message(what: str = "", first: bool = True) -> str:
+    """The notice before a compile: what, and about how long (:data:`COMPILE_SECONDS`, scaled by the
+    1-minute load average when the machine is busier than its cores)."""
+    est = COMPILE_SECONDS[1] if first else COMPILE_SECONDS[0]
     chain = f" for {what}" if what else ""
+    try:
+        cores, load = len(os.sched_getaffinity(0)), os.getloadavg()[0]
+    except (AttributeError, OSError):
+        cores, load = os.cpu_count() or 1, 0.0
+    factor = (load + 1.0) / max(cores, 1)
+    when = f"about {est:.0f} s"
+    if factor > 1.2:
+        when += f" idle, ~{est * factor:.0f} s at this load ({load:.1f} on {cores} cores)"
     return (
-        f"compiling the simulation kernels{chain} with numba (once per controller; {lo}-{hi} s on 2 cores, "
-        "then cached; `fuzzy-mujoco warmup` compiles every built-in ahead)..."
+        f"compiling the simulation kernels{chain} with numba, once per controller, then cached ({when}; "
+        "`fuzzy-mujoco warmup` compiles every built-in ahead)..."
     )
 
 
