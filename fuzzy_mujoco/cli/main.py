@@ -158,6 +158,17 @@ def _handlers() -> dict[str, Callable[[argparse.Namespace], int]]:
     }
 
 
+def _silence_stdout() -> None:
+    """Point stdout at ``os.devnull`` after its reader went away, so the interpreter's last flush of what
+    is still buffered does not raise ``BrokenPipeError`` again (the recipe of Python's ``signal`` docs)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # no real stdout (an in-process caller's replacement)
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - lives as long as the process
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``fuzzy-mujoco`` console script; returns the exit code (:data:`EXIT_CODES`)."""
     from fuzzy_mujoco.api.words import cli_words
@@ -182,6 +193,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         print(f"fuzzy-mujoco: error: {one_line(str(exc))}", file=sys.stderr)
         return EXIT_ENVIRONMENT if isinstance(exc, UnsuitableEnvironment) else EXIT_BAD_INPUT
+    except BrokenPipeError:  # whoever read our output stopped reading (``| head``): not an error of ours
+        _silence_stdout()
+        return EXIT_OK
     except KeyboardInterrupt as exc:  # the text, where there is one, says what was stopped (a Ray connect)
         print(f"fuzzy-mujoco: interrupted{': ' + one_line(str(exc)) if str(exc) else ''}", file=sys.stderr)
         return EXIT_INTERRUPTED
