@@ -180,16 +180,23 @@ def _join_cluster(ray: Any, kwargs: dict[str, Any], limit: float, where: str) ->
 
     Ray's connection to a silent address blocks in C++ (gRPC retries, ~40 s) where no Python signal
     handler or timer can run; waiting here instead keeps Ctrl-C and :data:`RAY_CONNECT_S` exact. A
-    connection given up on keeps trying on its daemon thread, which the process's exit ends. (Joining a
-    cluster starts no Ray server in this process, so the thread's end does not matter to Ray.)
+    connection given up on keeps trying on its daemon thread (Ray's retries: 1-2.5 min for an address
+    that accepts and never answers), which the process's exit ends; if it does connect after all, it
+    disconnects at once, so a later sweep in the same session never finds itself on a cluster it was
+    told had failed. (Joining a cluster starts no Ray server in this process, so the thread's end does
+    not matter to Ray.)
     """
     box: dict[str, BaseException] = {}
+    abandoned = threading.Event()
 
     def connect() -> None:
         try:
             ray.init(log_to_driver=False, configure_logging=False, **kwargs)
         except BaseException as exc:  # noqa: BLE001 - handed to the waiting thread
             box["exc"] = exc
+            return
+        if abandoned.is_set():  # connected after the caller gave up and reported the failure
+            ray.shutdown()
 
     log = logging.getLogger("ray._private.worker")
     quiet = _NoSigtermWarning()
@@ -205,6 +212,7 @@ def _join_cluster(ray: Any, kwargs: dict[str, Any], limit: float, where: str) ->
     except KeyboardInterrupt:
         raise ConnectInterrupted(f"{where}: stopped while connecting to Ray; nothing was written") from None
     finally:
+        abandoned.set()  # read by the thread only if it is still connecting (a give-up or a signal)
         log.removeFilter(quiet)
     if "exc" in box:
         raise box["exc"]
