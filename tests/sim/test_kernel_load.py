@@ -66,3 +66,16 @@ def test_a_run_under_numba_disable_jit_completes():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["completed", "compiled", "10"]
+
+
+def test_the_compile_notice_gives_the_measured_estimate_scaled_by_the_load(monkeypatch):
+    further, first = kernel_load.COMPILE_SECONDS
+    monkeypatch.setattr(kernel_load.os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
+    monkeypatch.setattr(kernel_load.os, "getloadavg", lambda: (0.3, 0.3, 0.3))
+    idle = kernel_load.compile_message("controller 'x'", first=True)
+    assert f"about {first:.0f} s" in idle and "at this load" not in idle and "controller 'x'" in idle
+    assert f"about {further:.0f} s" in kernel_load.compile_message(first=False)
+    monkeypatch.setattr(kernel_load.os, "getloadavg", lambda: (5.0, 5.0, 5.0))
+    busy = kernel_load.compile_message(first=True)
+    assert f"~{first * 3:.0f} s at this load (5.0 on 2 cores)" in busy  # (5 + 1) / 2 cores
+    assert kernel_load._shared_stages_missing((np.float64(1.0),))  # not a chain's arguments: the longer one
