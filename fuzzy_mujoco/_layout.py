@@ -17,7 +17,18 @@ from pathlib import Path
 PKG = Path(__file__).resolve().parent
 
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("errors", "keys", "jit", "cfuncs", "plugin_origin", "registry", "process_exit", "isolated_child", "_layout"),
+    (
+        "errors",
+        "keys",
+        "jit",
+        "jit_codegen",
+        "cfuncs",
+        "plugin_origin",
+        "registry",
+        "process_exit",
+        "isolated_child",
+        "_layout",
+    ),
     ("paper",),
     ("io",),
     ("plants", "controllers"),

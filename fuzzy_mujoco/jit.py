@@ -67,7 +67,7 @@ _INLINE: dict[str, Any] = {"forceinline": True} if hasattr(DefaultOptions, "forc
 _NO_WRAPPERS: dict[str, Any] = {
     k: True for k in ("no_cpython_wrapper", "no_cfunc_wrapper") if hasattr(DefaultOptions, k)
 }
-_NO_CFUNC: dict[str, Any] = {k: v for k, v in _NO_WRAPPERS.items() if k == "no_cfunc_wrapper"}
+_NO_CFUNC = {k: v for k, v in _NO_WRAPPERS.items() if k == "no_cfunc_wrapper"}  # the loop: no C wrapper
 try:  # numba's compiler pipeline as jit_codegen knows it; else numba's own libraries: the same arithmetic
     from fuzzy_mujoco import jit_codegen
 
@@ -279,8 +279,7 @@ def _code_hash(fn: Callable[..., Any], seen: set[int] | None = None) -> str:
 def _stable(d: Dispatcher) -> Dispatcher:
     """Give ``d`` a uuid that is the same in every process for the same code (see the module docstring)."""
     try:
-        # numba keeps it as _MemoMixin.__uuid; set once, so the hash is computed once per dispatcher, not
-        # at every run (compiled_loop stabilises every stage: ~1.5 ms a run)
+        # numba keeps it as _MemoMixin.__uuid; set once: the hash once per dispatcher, not per run (~1.5 ms)
         if getattr(d, "_MemoMixin__uuid", None) is None and getattr(d, "_Dispatcher__uuid", None) is None:
             d._set_uuid(f"{d.py_func.__module__}.{d.py_func.__qualname__}:{_code_hash(d.py_func)}")  # type: ignore[attr-defined]
     except Exception:  # noqa: BLE001  # nosec B110  # numba without these internals: only an uncached loop, same results
@@ -311,7 +310,7 @@ class HelperDispatcher(CPUDispatcher):
         return self.python_twin(*args, **kwargs)
 
 
-def _link_only(fn: Callable[..., Any]) -> Dispatcher:
+def _link_only(fn: Callable[..., Any]) -> Dispatcher:  # no wrappers, a link-only library, a twin for Python
     d = _njit(cache=True, error_model="numpy", **_FAST, **_INLINE, **_NO_WRAPPERS, **_LINK_ONLY)(fn)
     if not _DISABLED and _NO_WRAPPERS and type(d) is CPUDispatcher:
         d.__class__ = HelperDispatcher
