@@ -294,6 +294,18 @@ def _jobs() -> int:
         return 1
 
 
+MIN_OTHER_STAGES = 3
+"""A second process compiles the torque stage only while this one has at least this many other stages to
+compile: the child's start (~1.5 s of imports and numba's set-up) is more than a further controller's
+``advance`` (~0.3 s), so a further controller (the shared stages cached) compiles in one process."""
+
+
+def child_worth_it(calls: list[tuple[Any, tuple]], torque: Any) -> bool:
+    """Whether the stages still to compile (``calls``: (dispatcher, signature)) include the torque stage
+    and at least :data:`MIN_OTHER_STAGES` others for this process to compile meanwhile."""
+    return any(d is torque for d, _ in calls) and sum(d is not torque for d, _ in calls) >= MIN_OTHER_STAGES
+
+
 def precompile_stages(args: tuple) -> None:
     """Compile the loop's stages before the loop, the controller's torque in a second process when there
     is a core for it (its share of a chain's compile is the largest: 20-35 %), the rest here meanwhile.
@@ -308,19 +320,17 @@ def precompile_stages(args: tuple) -> None:
         return
     seen: set[tuple[int, tuple]] = set()
     calls = [c for c in calls if (id(c[0]), c[1]) not in seen and not seen.add((id(c[0]), c[1]))]  # type: ignore[func-returns-value]
+    calls = [c for c in calls if cached_entry(*c) is None]  # what is on disk loads now (as the loop would)
     child = None
     torque = args[0].torque
     where = _importable(torque)
-    if _jobs() > 1 and where is not None and len(calls) > 1:
-        mine = [c for c in calls if c[0] is torque]
-        if mine and cached_entry(torque, mine[0][1]) is None:
-            child = _start_child([(*where, sig) for _, sig in mine])
-            if child is not None:
-                calls = [c for c in calls if c[0] is not torque]
+    if _jobs() > 1 and where is not None and child_worth_it(calls, torque):
+        child = _start_child([(*where, sig) for d, sig in calls if d is torque])
+        if child is not None:
+            calls = [c for c in calls if c[0] is not torque]
     for d, sig in calls:
         try:
-            if cached_entry(d, sig) is None:
-                d.compile(sig)
+            d.compile(sig)
         except Exception:  # noqa: BLE001  # nosec B110 - the loop's compile meets the same stage and reports properly
             pass
     if child is not None:

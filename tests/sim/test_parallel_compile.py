@@ -63,3 +63,19 @@ def test_only_importable_dispatchers_go_to_the_child():
 
     assert kernel_load._importable(local_stage) is None
     assert kernel_load._importable(C.clip_actuator) == ("fuzzy_mujoco.sim.chain", "clip_actuator")
+
+
+def test_a_second_process_only_while_this_one_has_other_stages_to_compile():
+    args = _args()
+    calls = kernel_load.stage_signatures(args)
+    torque = args[0].torque
+    first = calls  # nothing cached: the torque and 8 other stages
+    further = [c for c in calls if c[0] is torque or c[0] is args[0].advance]  # the shared stages cached
+    assert kernel_load.child_worth_it(first, torque)
+    assert not kernel_load.child_worth_it(further, torque)  # the child's start costs more than advance
+    assert not kernel_load.child_worth_it([c for c in calls if c[0] is not torque], torque)  # torque cached
+    k = kernel_load.MIN_OTHER_STAGES
+    others = [c for c in calls if c[0] is not torque]
+    mine = [c for c in calls if c[0] is torque]
+    assert kernel_load.child_worth_it(mine + others[:k], torque)
+    assert not kernel_load.child_worth_it(mine + others[: k - 1], torque)
