@@ -26,6 +26,7 @@ from numba.core.compiler_lock import global_compiler_lock
 from numba.core.dispatcher import Dispatcher
 
 from fuzzy_mujoco import isolated_child
+from fuzzy_mujoco.jit import HelperDispatcher
 
 
 def _mentions_nrt(data: Any, depth: int = 0) -> bool:
@@ -111,7 +112,10 @@ def entry_point(disp: Any, args: tuple) -> Callable[..., Any]:
     """The machine code of ``disp`` for arguments of these types (an overload it already has), else ``disp``.
 
     numba's ``typeof`` of a chain's ~70 arrays costs ~0.5 ms; a sweep worker asks once per run, so the
-    answer is kept per dispatcher and :func:`_fingerprint` of the arguments (~5x cheaper to compute)."""
+    answer is kept per dispatcher and :func:`_fingerprint` of the arguments (~5x cheaper to compute). A
+    helper or stage has no CPython wrapper: its Python twin's entry point is the one to call."""
+    if isinstance(disp, HelperDispatcher):
+        disp = disp.python_twin
     try:
         key = (id(disp), _fingerprint(args))
         hit = _ENTRIES.get(key)

@@ -48,3 +48,16 @@ def test_an_argument_numba_types_by_value_skips_the_memo():
     total(*args)
     sig = tuple(total.typeof_pyval(a) for a in args)
     assert kernel_load.entry_point(total, args) is total.overloads[sig].entry_point
+
+
+def test_the_entry_point_of_a_stage_without_wrappers_is_its_python_twins():
+    from fuzzy_mujoco.sim.chain import clip_actuator
+
+    u, ua = np.array([2.0, -3.0]), np.zeros(2)
+    ap = namedtuple("AP", "limit use_limit")(np.array([1.0, 1.0]), True)
+    clip_actuator(ap, u, ua)  # a call from Python (the env's reference stage does this)
+    entry = kernel_load.entry_point(clip_actuator, (ap, u, ua))
+    assert entry is not clip_actuator and entry is not clip_actuator.python_twin  # the machine code itself
+    out = np.zeros(2)
+    entry(ap, u, out)  # the stage's own overload has no wrapper: calling it would crash the process
+    np.testing.assert_array_equal(out, [1.0, -1.0])
