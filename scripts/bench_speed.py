@@ -95,7 +95,9 @@ def cold(tmp: Path, controllers: list[str]) -> None:
     say(
         f"  {'the same first run, compiled in one process':50s} wall {wall:6.1f} s   CPU {cpu:6.1f} s (FUZZY_MUJOCO_COMPILE_JOBS=1)"
     )
-    say(f"  ({load()}; the torque stage compiles in a second process: wall < CPU on an idle 2-core machine)")
+    say(
+        f"  ({load()}; the first chain's torque stage compiles in a second process (wall < CPU on an idle 2-core machine); a further controller, with the shared stages cached, in one)"
+    )
 
 
 def cached(tmp: Path, repeats: int) -> None:
