@@ -31,18 +31,30 @@ def mujoco_address(name: str) -> int:
         When no MuJoCo shared library sits beside the ``mujoco`` package or it exports no ``name``.
     """
     if name not in _ADDRESSES:
-        import mujoco
-
-        here = os.path.dirname(mujoco.__file__)
-        libs = sorted(glob.glob(os.path.join(here, "libmujoco.so*")))
-        libs += sorted(glob.glob(os.path.join(here, "libmujoco*.dylib")))
-        if not libs:
-            raise OSError(f"no libmujoco.so* beside {mujoco.__file__}")
-        address = ctypes.cast(getattr(ctypes.CDLL(libs[0]), name), ctypes.c_void_p).value
+        lib = mujoco_library()
+        address = ctypes.cast(getattr(lib, name), ctypes.c_void_p).value
         if not address:
-            raise OSError(f"{libs[0]} exports no {name}")
+            raise OSError(f"{lib._name} exports no {name}")
         _ADDRESSES[name] = int(address)
     return _ADDRESSES[name]
+
+
+def mujoco_library() -> ctypes.CDLL:
+    """The MuJoCo shared library the ``mujoco`` package loaded (the one beside it).
+
+    Raises
+    ------
+    OSError
+        When no MuJoCo shared library sits beside the ``mujoco`` package.
+    """
+    import mujoco
+
+    here = os.path.dirname(mujoco.__file__)
+    libs = sorted(glob.glob(os.path.join(here, "libmujoco.so*")))
+    libs += sorted(glob.glob(os.path.join(here, "libmujoco*.dylib")))
+    if not libs:
+        raise OSError(f"no libmujoco.so* beside {mujoco.__file__}")
+    return ctypes.CDLL(libs[0])
 
 
 def call_c_pp(fn: int, a: int, b: int) -> None:

@@ -33,6 +33,7 @@ from fuzzy_mujoco.sim import chain as C
 from fuzzy_mujoco.sim import kernel_load
 from fuzzy_mujoco.sim.assemble import Assembled, assemble
 from fuzzy_mujoco.sim.experiment import Experiment, plan_of
+from fuzzy_mujoco.sim.mj_stages import timers_off
 from fuzzy_mujoco.sim.plugin_check import fault_of
 from fuzzy_mujoco.sim.run_finish import Online, Outcome, finish_run, metrics_plan
 from fuzzy_mujoco.sim.run_plan import RunPlan
@@ -270,7 +271,7 @@ def run(
     if cfg is not exp.plan and cfg is not exp.plan.cfg:  # another config for these objects: its stages, its steps
         exp = dataclasses.replace(exp, plan=plan_of(cfg))
     lp = _setup(exp, bool(sinks), progress is not None, chunk, notice, engine)
-    with capture_mujoco_warnings() as mjlog:
+    with capture_mujoco_warnings() as mjlog, timers_off():  # MuJoCo's profiling timers: 30-45 % of a step
         outcome = _drive(lp, sinks, stop, progress, time.perf_counter() - t_start - sum(lp.t_load.values()))
     outcome.timing.update(cache_load_s=lp.t_load.get("cache_load_s", 0.0), compile_s=lp.t_load.get("compile_s", 0.0))
     tm = time.perf_counter()

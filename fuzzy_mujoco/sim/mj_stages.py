@@ -15,11 +15,23 @@ contact for ``constraint``, and no event that writes a friction loss later). Oth
 is ignored for that stage and the step is MuJoCo's full one. With nothing to do the skipped stages
 contribute exactly zero, so the series are bit-identical (``tests/paper/test_golden.py``,
 ``tests/sim/test_mj_stages.py``).
+
+MuJoCo's profiling timers are a per-step cost of the same kind: ``mj_step`` reads the clock through the
+global ``mjcb_time`` twice for each of its ~15 timed sub-stages (``TM_START``/``TM_END``) to fill
+``mjData.timer``, and the ``mujoco`` Python bindings install such a callback on import. On the arm that
+is 30-45 % of the step (``scripts/bench_speed.py``, section 3). :func:`timers_off` clears ``mjcb_time``
+while a run steps (the physics does not read the timers: ``tests/paper/test_golden.py``), and puts the
+previous callback back after; ``mjData.timer`` then stays as it was. ``FUZZY_MUJOCO_MJ_TIMERS=1`` keeps
+them running (for MuJoCo's own profile of a run).
 """
 
 from __future__ import annotations
 
-from typing import Any, Mapping, Sequence
+import contextlib
+import ctypes
+import os
+import threading
+from typing import Any, Iterator, Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -68,3 +80,43 @@ def disable_unused(plant: Any, events: Sequence[Mapping[str, Any]] | None = None
     for s in stages:
         plant.model.opt.disableflags |= STAGE_FLAGS[s]
     return stages
+
+
+_TIMER_LOCK = threading.Lock()
+_TIMER_STATE: dict[str, Any] = {"depth": 0, "saved": None, "slot": None}
+
+
+def _timer_slot() -> ctypes.c_void_p | None:
+    """The library's ``mjcb_time`` pointer (None when this MuJoCo does not export it)."""
+    if _TIMER_STATE["slot"] is None:
+        from fuzzy_mujoco.cfuncs import mujoco_library
+
+        try:
+            _TIMER_STATE["slot"] = ctypes.c_void_p.in_dll(mujoco_library(), "mjcb_time")
+        except (OSError, ValueError):
+            _TIMER_STATE["slot"] = False
+    slot = _TIMER_STATE["slot"]
+    return None if slot is False else slot  # (a c_void_p holding NULL is falsy)
+
+
+@contextlib.contextmanager
+def timers_off() -> Iterator[None]:
+    """MuJoCo's profiling timers (``mjcb_time``) cleared inside the block, the previous callback restored
+    after it (nested or from several threads: cleared from the first entry to the last exit). A no-op with
+    ``FUZZY_MUJOCO_MJ_TIMERS=1``."""
+    slot = None if os.environ.get("FUZZY_MUJOCO_MJ_TIMERS") == "1" else _timer_slot()
+    if slot is None:
+        yield
+        return
+    with _TIMER_LOCK:
+        if _TIMER_STATE["depth"] == 0:
+            _TIMER_STATE["saved"] = slot.value
+            slot.value = None
+        _TIMER_STATE["depth"] += 1
+    try:
+        yield
+    finally:
+        with _TIMER_LOCK:
+            _TIMER_STATE["depth"] -= 1
+            if _TIMER_STATE["depth"] == 0:
+                slot.value = _TIMER_STATE["saved"]

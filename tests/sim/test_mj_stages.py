@@ -66,3 +66,50 @@ def test_disable_unused_sets_exactly_the_safe_bits():
     p = _plant(HINGE.format(attr='frictionloss="0.1"'))
     assert disable_unused(p) == ("contact",)
     assert p.model.opt.disableflags == STAGE_FLAGS["contact"]
+
+
+def _timer_callback() -> int | None:
+    from fuzzy_mujoco.sim.mj_stages import _timer_slot
+
+    slot = _timer_slot()
+    assert slot is not None  # this MuJoCo exports mjcb_time
+    return slot.value
+
+
+def test_a_run_steps_without_mujocos_profiling_timers_and_restores_them(monkeypatch):
+    monkeypatch.delenv("FUZZY_MUJOCO_MJ_TIMERS", raising=False)
+    before = _timer_callback()
+    assert before  # the mujoco bindings install one: what a run saves is real
+    cfg = load_config(None, ["sim.duration=0.05"])
+    exp = Experiment.from_config(cfg)
+    seen = []
+
+    class Sink:
+        def write(self, buf, lo, hi):
+            seen.append(_timer_callback())
+
+        def close(self):
+            pass
+
+    res = run(cfg, experiment=exp, sinks=(Sink(),))
+    assert res.metrics["status"] == "completed"
+    step = exp.plant.data.timer[int(mujoco.mjtTimer.mjTIMER_STEP)]
+    assert step.number == 50 and step.duration == 0.0  # stepped, never timed
+    assert _timer_callback() == before  # put back after the run
+    mujoco.mj_step(exp.plant.model, exp.plant.data)
+    assert step.duration > 0.0  # MuJoCo times its steps again outside a run
+    assert seen and seen == [None] * len(seen)  # cleared while the run goes (a sink sees it between chunks)
+
+
+def test_timers_off_nests_and_can_be_kept_on(monkeypatch):
+    from fuzzy_mujoco.sim.mj_stages import timers_off
+
+    before = _timer_callback()
+    with timers_off():
+        with timers_off():
+            assert _timer_callback() is None
+        assert _timer_callback() is None
+    assert _timer_callback() == before
+    monkeypatch.setenv("FUZZY_MUJOCO_MJ_TIMERS", "1")
+    with timers_off():
+        assert _timer_callback() == before
