@@ -8,7 +8,8 @@
    ``python -c "import mujoco, numba, numpy"``, alternated, median of ``--repeats``.
 3. **Full series end to end and the C floor**: in this process, per repeat and back to back, MuJoCo's
    own C loop ``mj_step(m, d, nstep=N)`` on the plant's model as MuJoCo builds it (the floor), the same
-   with the stages the plant declares unused switched off, the compiled bare ``mj_step`` loop, and whole
+   with the stages the plant declares unused switched off, and also MuJoCo's profiling timers (as a run
+   steps: :func:`fuzzy_mujoco.sim.mj_stages.timers_off`), the compiled bare ``mj_step`` loop, and whole
    ``fm.run`` calls of controller 1 over N steps writing a run folder with ``output.timeseries: full``
    and ``off``. Ratios are per repeat (drift of a shared machine cancels), then the median; CPU is this
    process's CPU time, robust to other processes' load.
@@ -139,11 +140,19 @@ def floors(tmp: Path, steps: int, repeats: int) -> None:
         fn()
         return (time.perf_counter() - w) / steps * 1e6, (time.process_time() - c) / steps * 1e6
 
-    def c_floor(flags: int | None):
+    try:  # MuJoCo's profiling timers, which a run switches off (absent from a checkout before that)
+        from fuzzy_mujoco.sim.mj_stages import timers_off
+    except ImportError:
+        timers_off = None
+
+    def c_floor(flags: int | None, timers: bool = True):
         plant = Experiment.from_config(cfg).plant
         if flags is not None:
             plant.model.opt.disableflags = flags
-        return clocks(lambda: mujoco.mj_step(plant.model, plant.data, nstep=steps))
+        if timers or timers_off is None:
+            return clocks(lambda: mujoco.mj_step(plant.model, plant.data, nstep=steps))
+        with timers_off():
+            return clocks(lambda: mujoco.mj_step(plant.model, plant.data, nstep=steps))
 
     def compiled_floor():
         plant = Experiment.from_config(cfg).plant
@@ -160,6 +169,7 @@ def floors(tmp: Path, steps: int, repeats: int) -> None:
         for name, fn in (
             ("C floor mj_step(nstep=N)", lambda: c_floor(0)),
             ("C floor, unused stages off", lambda: c_floor(None)),
+            *((("C floor, stages and timers off", lambda: c_floor(None, timers=False)),) if timers_off else ()),
             ("compiled bare mj_step loop", compiled_floor),
             ("fm.run, timeseries full", lambda i=i: whole("full", i)),
             ("fm.run, timeseries off", lambda i=i: whole("off", i)),

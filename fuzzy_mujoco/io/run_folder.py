@@ -163,7 +163,9 @@ def dump_config(cfg: Mapping[str, Any]) -> str:
     """The resolved config as YAML text (plain types only, in the schema's key order): ``config.yaml``."""
     import yaml
 
-    return yaml.safe_dump(_plain(cfg), sort_keys=False, default_flow_style=None)
+    # libyaml's emitter when PyYAML has it (the same text, ~4x faster: 5 ms of a run's fixed cost otherwise)
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+    return yaml.dump(_plain(cfg), Dumper=dumper, sort_keys=False, default_flow_style=None)
 
 
 def _plain(v: Any) -> Any:

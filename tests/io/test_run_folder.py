@@ -79,3 +79,19 @@ def test_load_run_compare_and_plot_read_through_the_same_bounded_reader(tmp_path
     assert "theta_norm" in read_series(d / "timeseries.npz")
     assert [p.name for p in seen] == ["timeseries.npz"] * 3
 
+
+@pytest.mark.parametrize(
+    "sets", [[], ["controller.type=nussbaum", "plant.type=academic"], ["reference.amplitude=[0.5, 0.25]"]]
+)
+def test_config_yaml_is_pyyamls_safe_dump_whichever_emitter(sets):
+    """libyaml's emitter (when PyYAML has it) writes the built-in configs' very text, and any config reads
+    back equal (it folds long escaped non-ASCII strings at other places than PyYAML's own emitter)."""
+    import yaml
+
+    from fuzzy_mujoco.config.loader import load_config
+    from fuzzy_mujoco.io.run_folder import _plain, dump_config
+
+    cfg = load_config(None, sets)
+    assert dump_config(cfg) == yaml.safe_dump(_plain(cfg), sort_keys=False, default_flow_style=None)
+    odd = {**cfg, "note": "θ₀ = 0 — a long line " * 8, "rows": [[1e-300, float("inf"), -0.0]] * 3}
+    assert yaml.safe_load(dump_config(odd)) == _plain(odd)
