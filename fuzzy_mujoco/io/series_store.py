@@ -1,8 +1,8 @@
 """Recorded series on disk as a run goes: flat memory however long the run (issue 10).
 
 :class:`SeriesSpool` appends each chunk of rows (every step, or every K-th) to one anonymous file per
-run, one block per series: a file created in the temporary folder and unlinked at once, so nothing is
-left behind even if the process dies, and its pages live in the kernel's page cache, not in the process
+run, one block per series: a file created in the temporary folder without a name (``O_TMPFILE``, else
+unlinked at once), so nothing is left behind even if the process dies, and its pages live in the kernel's page cache, not in the process
 (its RSS does not grow with the run). :meth:`SeriesSpool.finish` hands back a :class:`DiskSeries`, a read-only-looking mapping
 key → array that loads a series from its file only when asked for it (``result.series["e"]``).
 
@@ -104,6 +104,7 @@ class DiskSeries(MutableMapping):
         self._finalizer = weakref.finalize(self, _close, self._fd)
         self._npz: tuple[NpzLayout, dict[str, int]] | None = None  # the file is laid out as the .npz
         self._npz_size = 0  # its size once finish_zip has written the directory
+        self._named = False  # the file itself became a run's timeseries.npz (later saves copy it)
 
     def shape(self, key: str) -> tuple[int, ...]:
         """The full shape of series ``key`` without reading it."""
@@ -180,6 +181,47 @@ class DiskSeries(MutableMapping):
         return f"DiskSeries({', '.join(f'{k}{self.shape(k)}' for k in self)})"
 
 
+def _anonymous_file(folder: str | Path | None) -> int:
+    """A read-write file without a name in ``folder`` (default: the temporary folder), gone with its
+    descriptor: ``O_TMPFILE`` where the system has it (such a file can later be given a name, see
+    :func:`_link_into`), else a ``mkstemp`` file unlinked at once."""
+    where = str(folder) if folder is not None else tempfile.gettempdir()
+    flag = getattr(os, "O_TMPFILE", 0)
+    if flag:
+        try:
+            return os.open(where, flag | os.O_RDWR, 0o644)
+        except OSError:
+            pass  # a file system without it: the portable way
+    try:
+        fd, path = tempfile.mkstemp(prefix="fm-series-", suffix=".f8", dir=folder)
+    except OSError as exc:
+        raise FuzzyMujocoError(f"cannot create the series spool file: {exc.strerror or exc}") from None
+    try:
+        os.unlink(path)  # anonymous: removed with its descriptor, whatever happens
+    except OSError:
+        os.close(fd)
+        raise
+    return fd
+
+
+def _link_into(fd: int, path: Path) -> bool:
+    """Give the anonymous file ``fd`` the name ``path`` (Linux: ``linkat`` through ``/proc/self/fd``);
+    False where that cannot be done (not an ``O_TMPFILE`` file, another file system, no ``/proc``)."""
+    if not getattr(os, "O_TMPFILE", 0):
+        return False
+    try:
+        fds = os.open("/proc/self/fd", os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        return False
+    try:  # with a dir_fd, os.link is linkat(..., AT_SYMLINK_FOLLOW) (without one, link(2), which cannot follow)
+        os.link(str(fd), path, src_dir_fd=fds, follow_symlinks=True)
+    except OSError:
+        return False
+    finally:
+        os.close(fds)
+    return True
+
+
 class SeriesSpool:
     """Appends rows of named float64 series to one anonymous file, keeping every ``stride``-th step.
 
@@ -217,19 +259,11 @@ class SeriesSpool:
         self.rows = 0
         self.offset = 0
         self.segments: dict[str, list[tuple[int, int]]] = {k: [] for k in self.shapes}
-        try:
-            fd, path = tempfile.mkstemp(prefix="fm-series-", suffix=".f8", dir=folder)
-        except OSError as exc:
-            raise FuzzyMujocoError(f"cannot create the series spool file: {exc.strerror or exc}") from None
-        self._fd = [fd]
-        self._finalizer = weakref.finalize(self, _close, self._fd)
         self.layout = NpzLayout(self.shapes, capacity) if capacity is not None and not compress else None
         self.crcs = {k: self.layout.initial_crc(k) for k in self.shapes} if self.layout else {}
-        try:
-            os.unlink(path)  # anonymous: removed with its descriptor, whatever happens
-        except OSError:
-            self.discard()
-            raise
+        fd = _anonymous_file(folder)
+        self._fd = [fd]
+        self._finalizer = weakref.finalize(self, _close, self._fd)
 
     def append(self, chunk: Mapping[str, np.ndarray], lo: int) -> None:
         """Append the kept rows of a chunk whose first row is step ``lo`` (every array has the same rows)."""
@@ -324,6 +358,13 @@ def write_npz(path: str | Path, series: Mapping[str, Any], compress: bool | None
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     disk = series if isinstance(series, DiskSeries) and not compress and series.laid_out() else None
     try:
+        if disk is not None and not disk._named:
+            disk.npz_size()  # the headers and the zip directory written into the spool
+            if _link_into(disk._fd[0], tmp):  # the spool itself becomes the file: no copy (like O_EXCL: no
+                disk._named = True  # link over an existing name); later saves of this result copy it
+                os.fsync(disk._fd[0])
+                os.replace(tmp, path)
+                return path
         fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0), 0o644)
         if disk is not None:  # the spool is the .npz already: one copy in the kernel
             try:

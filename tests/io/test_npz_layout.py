@@ -65,3 +65,40 @@ def test_npy_header_is_numpys_own(shape):
     h = npy_header(shape)
     assert b.getvalue()[: len(h)] == h
     assert npy_header((3,), len(npy_header((123456,)))).endswith(b" \n")  # fewer rows: same length, padded
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "O_TMPFILE"), reason="O_TMPFILE is Linux's")
+def test_the_first_save_names_the_spool_itself_and_later_saves_copy_it(tmp_path, monkeypatch):
+    import os
+
+    ds, data = _spool(9, 9)
+    copies = []
+    real_copy = series_store.copy_file
+    monkeypatch.setattr(series_store, "copy_file", lambda *a: copies.append(a) or real_copy(*a))
+    first = write_npz(tmp_path / "a.npz", ds)
+    assert os.stat(first).st_ino == os.fstat(ds._fd[0]).st_ino and not copies  # no byte copied
+    assert oct(os.stat(first).st_mode & 0o777) == oct(0o644 & ~_umask())
+    second = write_npz(tmp_path / "b.npz", ds)
+    assert os.stat(second).st_ino != os.stat(first).st_ino and len(copies) == 1  # its own file
+    for path in (first, second):
+        with zipfile.ZipFile(path) as z:
+            assert z.testzip() is None
+        got = np.load(path)
+        assert all(np.array_equal(got[k], v) for k, v in data.items())
+    del ds  # the spool's descriptor closed: the named file stays
+    assert np.array_equal(np.load(first)["e"], data["e"])
+
+
+def test_a_spool_that_cannot_be_named_is_copied(tmp_path, monkeypatch):
+    ds, data = _spool(5, 5)
+    monkeypatch.setattr(series_store, "_link_into", lambda fd, path: False)  # e.g. another file system
+    got = np.load(write_npz(tmp_path / "x.npz", ds))
+    assert np.array_equal(got["theta"], data["theta"])
+
+
+def _umask() -> int:
+    import os
+
+    m = os.umask(0)
+    os.umask(m)
+    return m
