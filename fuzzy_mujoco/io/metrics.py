@@ -251,6 +251,15 @@ def chunk_moments(t, e, u, tail_from, skip_first, out):
     return n_tail
 
 
+def _column_max(a: np.ndarray) -> np.ndarray:
+    """``np.max(a, axis=0)`` (NaN propagates the same), over a contiguous transpose: numpy reduces the
+    columns of a narrow (n, p) array ~15x slower than the rows of its (p, n) copy (0.3 ms a chunk)."""
+    a = np.asarray(a)
+    if a.ndim < 2:
+        return np.max(a, axis=0)
+    return np.max(np.ascontiguousarray(np.moveaxis(a, 0, -1)), axis=-1)
+
+
 class OnlineMetrics:
     """The figures of :func:`compute_metrics`, accumulated chunk by chunk as a run goes (flat memory).
 
@@ -308,7 +317,7 @@ class OnlineMetrics:
                 self._add("e2_tail", m[5])
                 self._max("abs_e_tail", m[6])
             if "theta_norm" in chunk:
-                self._max("theta_norm", np.max(chunk["theta_norm"], axis=0))
+                self._max("theta_norm", _column_max(chunk["theta_norm"]))
             if "N" in chunk:
                 self._max("abs_N", np.max(np.abs(chunk["N"])))
             if self.limit is not None and "u_cmd" in chunk:

@@ -237,3 +237,17 @@ def test_mujoco_warnings_go_to_the_capture_of_the_thread_that_caused_them():
         t.join(10)
     assert logs == {"a": ["from a"], "b": ["from b"]}
     assert mujoco.get_mju_user_warning() is original
+
+
+@pytest.mark.parametrize("shape", [(7,), (9, 2), (5, 3, 2), (0, 2)])
+def test_the_column_max_is_numpys_max_over_rows_nan_included(shape):
+    from fuzzy_mujoco.io.metrics import _column_max
+
+    a = np.random.default_rng(1).normal(size=shape)
+    if a.size:
+        a.reshape(-1)[a.size // 2] = np.nan
+    if a.shape[0] == 0:
+        with pytest.raises(ValueError):
+            _column_max(a)
+        return
+    np.testing.assert_array_equal(_column_max(a), np.max(a, axis=0))
