@@ -183,6 +183,12 @@ def floors(tmp: Path, steps: int, repeats: int) -> None:
         rb = statistics.median(v[1] / b[1] for v, b in zip(vals, bare))
         say(f"  {name:32s} {med[0]:12.3f} {med[1]:12.3f} {r[0]:11.2f}x {r[1]:10.2f}x {rb:12.2f}x")
     say(f"  (goals: full <= 1.15x the compiled bare step and the C floor, off <= 1.05x; {load()})")
+    if "C floor, stages and timers off" in rows:  # the physics a run really pays for: what the chain costs on top
+        same = rows["C floor, stages and timers off"]
+        for name in ("fm.run, timeseries full", "fm.run, timeseries off"):
+            r = statistics.median(v[1] / f[1] for v, f in zip(rows[name], same))
+            extra = statistics.median(v[1] - f[1] for v, f in zip(rows[name], same))
+            say(f"  {name} / C floor with the same stages and timers off: {r:.2f}x CPU (+{extra:.2f} us/step)")
     ratio = {n: statistics.median(v[1] / b[1] for v, b in zip(vals, bare)) for n, vals in rows.items()}
     cfloor = {n: statistics.median(v[1] / f[1] for v, f in zip(vals, floor)) for n, vals in rows.items()}
     goal("full series / bare compiled step (CPU)", ratio["fm.run, timeseries full"], 1.15, "{:.2f}x")
