@@ -120,6 +120,7 @@ def build_stages(cfg: Mapping[str, Any], plant_cls: Any) -> dict[str, Any]:
         cfg["sim"].get("torque_limit"),
         p,
         dt,
+        horizon=sim.n_steps,
     )
     sim = sim._replace(period_steps=int(ap.period))
     actuator = (

@@ -268,7 +268,7 @@ BASE_KEYS: tuple[Key, ...] = (
     Key(
         "actuator.delay",
         0.0,
-        "command delay, a multiple of `sim.timestep`: a FIFO that applies zeros until the first command arrives",
+        "command delay, a multiple of `sim.timestep`, at most `sim.duration`: a FIFO that applies zeros until the first command arrives",
         unit="s",
         rule="nonnegative",
     ),

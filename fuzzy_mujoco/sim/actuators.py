@@ -122,13 +122,29 @@ def steps_of(value: Any, dt: float, key: str, allow_zero: bool) -> int:
 
 
 def make_actuator(
-    controller_period: Any, delay: Any, time_constant: Any, torque_limit: Any, nu: int, dt: float
+    controller_period: Any,
+    delay: Any,
+    time_constant: Any,
+    torque_limit: Any,
+    nu: int,
+    dt: float,
+    *,
+    horizon: int | None = None,
 ) -> ActuatorParams:
     """Build the actuator stages from ``controller.period``, ``actuator.delay``,
     ``actuator.time_constant`` and ``sim.torque_limit`` (each may be None) for ``nu`` inputs, step ``dt``.
+
+    ``horizon`` (steps, the run's length) bounds the delay: its ring buffer holds D commands, so a
+    delay of 1e9 s would ask for terabytes, and a delay longer than the run never delivers a command.
     """
     period = 1 if controller_period is None else steps_of(controller_period, dt, "controller.period", False)
     n_delay = 0 if delay is None else steps_of(delay, dt, "actuator.delay", True)
+    if horizon is not None and n_delay > horizon:
+        raise ConfigError(
+            f"expected at most the run's length, sim.duration = {horizon * dt:g} s (a longer delay never "
+            f"delivers a command), got {delay!r}",
+            key="actuator.delay",
+        )
     tau = 0.0 if time_constant is None else time_constant
     if isinstance(tau, bool) or not isinstance(tau, numbers.Real) or not math.isfinite(tau) or tau < 0:
         raise ConfigError(f"expected a finite number of seconds >= 0, got {tau!r}", key="actuator.time_constant")
