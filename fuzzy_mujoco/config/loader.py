@@ -32,6 +32,7 @@ from fuzzy_mujoco.config.plan_builder import (
     resolve_controller,
 )
 from fuzzy_mujoco.config.schema import ENGINES, INTEGRATORS, RERUN_MODES, Vec  # noqa: F401  (re-exported)
+from fuzzy_mujoco.config.section_memo import validate_config
 from fuzzy_mujoco.config.stage_checks import (
     check_disturbance_list,
     pop_disturbance_list,
@@ -42,7 +43,6 @@ from fuzzy_mujoco.config.validator import (
     count_nodes,
     suggest,
     url_host,
-    validate,
 )
 from fuzzy_mujoco.controllers import (
     available_controllers,
@@ -252,7 +252,7 @@ def resolve_plan(
         ctx = Context(p=plant_cls.P, n_state=len(plant_cls.STATE_NAMES), tree=keys)
         ctx.hint = lambda path: _owner_hint(path, ctrl_cls.name, plant_cls.name)
         terms = pop_disturbance_list(raw)
-        cfg = validate(raw, keys, ctx)
+        cfg = validate_config(raw, keys, ctx)  # each distinct section walked once per process
         if terms is not None:
             cfg["disturbance"] = check_disturbance_list(terms, keys, ctx)
         plant_cls.validate_params(cfg["plant"]["params"])

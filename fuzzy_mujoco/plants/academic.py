@@ -29,7 +29,7 @@ from fuzzy_mujoco.jit import interpreted, stage
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.paper.academic_eq79 import F_eq79, G_eq79
 from fuzzy_mujoco.plants.arm import _INTEGRATORS, _check_control_direction, check_sim
-from fuzzy_mujoco.plants.plant import Plant, register_plant
+from fuzzy_mujoco.plants.plant import Plant, asset_spec, register_plant
 
 ASSET_NAME = "academic_mimo.xml"
 JOINT_NAMES = ("y1", "y2")
@@ -81,10 +81,7 @@ def build_academic_model(timestep: float = 1e-3, integrator: str = "Euler") -> m
     """
     check_sim(timestep, integrator)
     path = asset_path(ASSET_NAME)
-    try:
-        spec = mujoco.MjSpec.from_file(str(path))
-    except Exception as exc:  # mujoco raises ValueError with a multi-line message
-        raise AssetError(f"{path}: cannot parse: {' '.join(str(exc).split())}") from None
+    spec = asset_spec(path)  # parsed once per process, copied (AssetError if it does not parse)
     spec.option.timestep = float(timestep)
     spec.option.integrator = _INTEGRATORS[integrator]
     try:

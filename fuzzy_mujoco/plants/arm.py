@@ -23,7 +23,7 @@ from fuzzy_mujoco.jit import interpreted, stage
 from fuzzy_mujoco.keys import Vec
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.paper.arm_eq76 import C_eq76, M_eq76, a_eq76, g_eq76, h_eq76
-from fuzzy_mujoco.plants.plant import Plant, register_plant
+from fuzzy_mujoco.plants.plant import Plant, asset_spec, register_plant
 
 ASSET_NAME = "two_link_arm.xml"
 
@@ -211,10 +211,7 @@ def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1) -> mu
     p.validate()
     direction = _check_control_direction(control_direction)
     path = asset_path(ASSET_NAME)
-    try:
-        spec = mujoco.MjSpec.from_file(str(path))
-    except Exception as exc:  # mujoco raises ValueError with a multi-line message
-        raise AssetError(f"{path}: cannot parse: {' '.join(str(exc).split())}") from None
+    spec = asset_spec(path)  # parsed once per process, copied (AssetError if it does not parse)
 
     link1, link2 = spec.body("link1"), spec.body("link2")
     geom1 = spec.geom("link1_visual")

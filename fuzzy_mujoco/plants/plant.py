@@ -296,6 +296,38 @@ def timestep_advice(plant_cls: Any, ctrl_cls: Any) -> tuple[float | None, float 
     return rec, stable
 
 
+_SPECS: dict[tuple[str, int, int], mujoco.MjSpec] = {}
+SPECS_KEPT = 8  # parsed MJCF files kept per process (each a few kB)
+
+
+def asset_spec(path: str | Path) -> mujoco.MjSpec:
+    """A fresh :class:`mujoco.MjSpec` of the MJCF file at ``path``: a copy of the file parsed once per process.
+
+    A sweep builds a model per run when a physical parameter varies; parsing the XML was half of it. The
+    copy is independent (what a caller writes into it never reaches the kept parse) and compiles to the
+    same model, array by array, as ``MjSpec.from_file`` (tests/plants/test_asset_spec.py). The file is
+    parsed again when its size or modification time changes. AssetError (one line) if it does not parse.
+    """
+    from fuzzy_mujoco.errors import AssetError
+
+    text = str(path)
+    try:
+        st = Path(text).stat()
+        tag = (text, st.st_mtime_ns, st.st_size)
+    except OSError:
+        tag = (text, -1, -1)
+    spec = _SPECS.get(tag)
+    if spec is None:
+        try:
+            spec = mujoco.MjSpec.from_file(text)
+        except Exception as exc:  # mujoco raises ValueError with a multi-line message
+            raise AssetError(f"{text}: cannot parse: {' '.join(str(exc).split())}") from None
+        if len(_SPECS) >= SPECS_KEPT:
+            _SPECS.clear()
+        _SPECS[tag] = spec
+    return spec.copy()
+
+
 def build_plant(plan: Any) -> Plant:
     """Build and reset the plant of a run's :class:`~fuzzy_mujoco.sim.run_plan.RunPlan`, checked
     (:func:`check_plant`); its model's step is the plan's ``sim.timestep`` (the step's one source)."""

@@ -35,6 +35,7 @@ from fuzzy_mujoco.sim.run_plan import RunPlan
 from fuzzy_mujoco.study.spec import Spec, parse_key
 
 KEEP_RESOLVED = 5000  # run plans validate() keeps for the runs (≈10 kB each, a reference.file's table more)
+VALUES_KEPT = 64  # runs whose swept values values() keeps (each asked for a few times in a row)
 MAX_SHAPES = 16  # kinds of run (controller type, plant type) validate() notes for --resume's header check
 
 
@@ -118,6 +119,7 @@ class Plan:
         for ref in refs:
             self._base(ref)
         self._cache: dict[int, RunPlan] = {}
+        self._values: dict[int, dict[str, Any]] = {}
         self.shapes: dict[str, int] = {}  # (controller type, plant type) → its first run, from validate()
 
     def __getstate__(self) -> dict[str, Any]:
@@ -125,6 +127,7 @@ class Plan:
         # spawned workers resolve again from the index
         state = dict(self.__dict__)
         state["_cache"] = {}
+        state["_values"] = {}
         return state
 
     def _base(self, ref: Any) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -150,7 +153,19 @@ class Plan:
         return self.spec.n_runs
 
     def values(self, run: int) -> dict[str, Any]:
-        """The swept values of run ``run``: each grid key's value and each sampled key's draw."""
+        """The swept values of run ``run``: each grid key's value and each sampled key's draw.
+
+        A run asks for its values a few times (its row, its config, whether it records series): the
+        last few runs' values are kept (the draws are pure in the seed, the sample and the key)."""
+        kept = self._values.get(run)
+        if kept is None:
+            kept = self._values_of(run)
+            if len(self._values) >= VALUES_KEPT:
+                self._values.clear()
+            self._values[run] = kept
+        return {k: copy.deepcopy(v) if isinstance(v, (dict, list)) else v for k, v in kept.items()}
+
+    def _values_of(self, run: int) -> dict[str, Any]:
         if not 0 <= run < len(self):
             raise IndexError(run)
         point, sample = divmod(run, self.spec.n)
