@@ -14,7 +14,6 @@ Notices that are not errors (a deprecated value, a step above the controller's s
 
 from __future__ import annotations
 
-import copy
 import ipaddress
 import warnings as _warnings
 from collections.abc import Mapping
@@ -32,7 +31,7 @@ from fuzzy_mujoco.config.plan_builder import (
     resolve_controller,
 )
 from fuzzy_mujoco.config.schema import ENGINES, INTEGRATORS, RERUN_MODES, Vec  # noqa: F401  (re-exported)
-from fuzzy_mujoco.config.section_memo import validate_config
+from fuzzy_mujoco.config.section_memo import plain_copy, validate_config
 from fuzzy_mujoco.config.stage_checks import (
     check_disturbance_list,
     pop_disturbance_list,
@@ -245,14 +244,15 @@ def resolve_plan(
     built once while validating (a builder's ConfigError names its key), ``RunPlan.cfg`` the resolved config."""
     try:
         count_nodes(raw)  # bounded before any copy or walk of a shared or self-containing structure
-        raw = copy.deepcopy(dict(raw))
+        raw = plain_copy(dict(raw))  # copy.deepcopy, faster for plain data
         plant_cls, ctrl_cls = _plugins(raw)
         plant_cls = plant_cls.for_config(raw.get("plant") or {}, base_dir)  # its shape may depend on its keys
         keys = key_tree_of(plant_cls, ctrl_cls)
         ctx = Context(p=plant_cls.P, n_state=len(plant_cls.STATE_NAMES), tree=keys)
         ctx.hint = lambda path: _owner_hint(path, ctrl_cls.name, plant_cls.name)
         terms = pop_disturbance_list(raw)
-        cfg = validate_config(raw, keys, ctx)  # each distinct section walked once per process
+        # each distinct section walked once per process; controller read only, until resolve_controller replaces it
+        cfg = validate_config(raw, keys, ctx, shared=("controller",))
         if terms is not None:
             cfg["disturbance"] = check_disturbance_list(terms, keys, ctx)
         plant_cls.validate_params(cfg["plant"]["params"])

@@ -27,7 +27,6 @@ sweep sets per run), else 0. The streams of the sensor and of each white term di
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import json
 import math
@@ -256,12 +255,16 @@ def key_tree_of(plant_cls: Any, ctrl_cls: Any) -> dict[str, Any]:
 def resolve_controller(ctrl_cls: Any, section: dict[str, Any], info: Any) -> dict[str, Any]:
     """``ctrl_cls.resolve(section, info)``, once per distinct checked section (a sweep's runs that vary only
     the plant, the reference or the seed share it); each caller gets its own copy."""
+    from fuzzy_mujoco.config.section_memo import plain_copy
+
+    # ``section`` may be the loader's memo of checked sections (section_memo): read only; a class's
+    # resolve, which may fill it in place, gets a copy
     try:
         tag = (ctrl_cls, json.dumps(section, default=repr), repr(info))
     except (TypeError, ValueError):  # not plain data: resolve it every time
-        return ctrl_cls.resolve(section, info)
+        return ctrl_cls.resolve(plain_copy(section), info)
     if tag not in _CONTROLLERS:
         if len(_CONTROLLERS) >= MEMO_SIZE:
             _CONTROLLERS.clear()
-        _CONTROLLERS[tag] = ctrl_cls.resolve(section, info)
-    return copy.deepcopy(_CONTROLLERS[tag])
+        _CONTROLLERS[tag] = ctrl_cls.resolve(plain_copy(section), info)
+    return plain_copy(_CONTROLLERS[tag])  # copy.deepcopy, faster for plain data

@@ -29,8 +29,38 @@ from fuzzy_mujoco.errors import ConfigError
 ENABLED = True  # False: every section walked every time (the reference the tests and the bench compare with)
 MEMO_SIZE = 256  # checked sections kept per process
 MAX_TAG = 20_000  # characters of a section's repr worth keeping; a larger section is checked every time
+MAX_DEPTH = 64  # levels plain_copy rebuilds itself; deeper, copy.deepcopy
 _PLAIN = (str, int, float, bool, type(None))
 _MEMO: dict[tuple[Any, ...], tuple[Any, Any, list[str]]] = {}  # key → (key tree, checked value, notices)
+
+
+def plain_copy(value: Any, memo: dict[int, Any] | None = None, depth: int = 0) -> Any:
+    """``copy.deepcopy(value)``, several times faster for plain data: dicts, lists and tuples rebuilt (an
+    object met twice copied once, so shared parts stay shared, as deepcopy keeps them), strings, numbers,
+    booleans and None kept (they are immutable); anything else, and anything nested deeper than
+    :data:`MAX_DEPTH`, by ``copy.deepcopy`` with the same memo."""
+    t = type(value)
+    if t in _PLAIN:
+        return value
+    if memo is None:
+        memo = {}
+    got = memo.get(id(value))
+    if got is not None:
+        return got
+    if depth >= MAX_DEPTH or t not in (dict, list, tuple):
+        return copy.deepcopy(value, memo)
+    if t is tuple:
+        out: Any = tuple(plain_copy(v, memo, depth + 1) for v in value)
+        memo[id(value)] = out
+        return out
+    out = {} if t is dict else []
+    memo[id(value)] = out
+    if t is dict:
+        for k, v in value.items():
+            out[k] = plain_copy(v, memo, depth + 1)
+    else:
+        out.extend([plain_copy(v, memo, depth + 1) for v in value])
+    return out
 
 
 def plain_tag(value: Any, budget: int = MAX_TAG) -> str | None:
@@ -54,8 +84,9 @@ def plain_tag(value: Any, budget: int = MAX_TAG) -> str | None:
     return text if len(text) <= budget else None
 
 
-def _section(name: str, raw: Any, node: Mapping[str, Any], ctx: Context) -> Any:
-    """``validate(raw, node, ctx, name)``, from the memo when this section was checked before."""
+def _section(name: str, raw: Any, node: Mapping[str, Any], ctx: Context, share: bool = False) -> Any:
+    """``validate(raw, node, ctx, name)``, from the memo when this section was checked before (``share``:
+    the memo's own object, which the caller must only read)."""
     tag = plain_tag(raw) if ENABLED else None
     if tag is None:
         return validate(raw, node, ctx, name)
@@ -63,18 +94,20 @@ def _section(name: str, raw: Any, node: Mapping[str, Any], ctx: Context) -> Any:
     hit = _MEMO.get(key)
     if hit is not None and hit[0] is ctx.tree:
         ctx.notices.extend(hit[2])
-        return copy.deepcopy(hit[1])
+        return hit[1] if share else plain_copy(hit[1])
     before = len(ctx.notices)
     out = validate(raw, node, ctx, name)
     if len(_MEMO) >= MEMO_SIZE:
         _MEMO.clear()
-    _MEMO[key] = (ctx.tree, copy.deepcopy(out), list(ctx.notices[before:]))
+    _MEMO[key] = (ctx.tree, plain_copy(out), list(ctx.notices[before:]))
     return out
 
 
-def validate_config(tree: Any, keys: Mapping[str, Any], ctx: Context) -> dict[str, Any]:
+def validate_config(tree: Any, keys: Mapping[str, Any], ctx: Context, shared: tuple[str, ...] = ()) -> dict[str, Any]:
     """:func:`~fuzzy_mujoco.config.validator.validate` of a whole config (``prefix`` empty), each top-level
-    section through the memo."""
+    section through the memo. The sections named in ``shared`` may be the memo's own objects: the caller
+    reads them and replaces them, never changes them (the loader does so with ``controller``, which
+    :func:`~fuzzy_mujoco.config.plan_builder.resolve_controller` replaces by its own copy)."""
     if not isinstance(tree, dict):
         return validate(tree, keys, ctx)  # its own error
     for k in tree:
@@ -86,7 +119,7 @@ def validate_config(tree: Any, keys: Mapping[str, Any], ctx: Context) -> dict[st
         if isinstance(node, Key):
             out[k] = check_value(tree.get(k, copy.deepcopy(node.default)), node, ctx)
         else:
-            out[k] = _section(k, tree.get(k, {}), node, ctx)
+            out[k] = _section(k, tree.get(k, {}), node, ctx, k in shared)
     return out
 
 

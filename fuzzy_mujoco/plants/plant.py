@@ -304,9 +304,11 @@ def asset_spec(path: str | Path) -> mujoco.MjSpec:
     """A fresh :class:`mujoco.MjSpec` of the MJCF file at ``path``: a copy of the file parsed once per process.
 
     A sweep builds a model per run when a physical parameter varies; parsing the XML was half of it. The
-    copy is independent (what a caller writes into it never reaches the kept parse) and compiles to the
-    same model, array by array, as ``MjSpec.from_file`` (tests/plants/test_asset_spec.py). The file is
-    parsed again when its size or modification time changes. AssetError (one line) if it does not parse.
+    copy is independent (what a caller writes into it never reaches the kept parse). A parse is kept only
+    if a copy of it compiles to the very model of a fresh parse, array by array (:func:`_copies_faithfully`:
+    MuJoCo 4.0's ``MjSpec.copy`` drops an actuator whose joint does not exist, for one); otherwise each
+    call parses the file again, as before. The file is parsed again when its size or modification time
+    changes. AssetError (one line) if it does not parse.
     """
     from fuzzy_mujoco.errors import AssetError
 
@@ -317,15 +319,42 @@ def asset_spec(path: str | Path) -> mujoco.MjSpec:
     except OSError:
         tag = (text, -1, -1)
     spec = _SPECS.get(tag)
-    if spec is None:
-        try:
-            spec = mujoco.MjSpec.from_file(text)
-        except Exception as exc:  # mujoco raises ValueError with a multi-line message
-            raise AssetError(f"{text}: cannot parse: {' '.join(str(exc).split())}") from None
+    if spec is not None:
+        return spec.copy()
+    try:
+        spec = mujoco.MjSpec.from_file(text)
+    except Exception as exc:  # mujoco raises ValueError with a multi-line message
+        raise AssetError(f"{text}: cannot parse: {' '.join(str(exc).split())}") from None
+    if _copies_faithfully(spec, text):
         if len(_SPECS) >= SPECS_KEPT:
             _SPECS.clear()
         _SPECS[tag] = spec
-    return spec.copy()
+        return spec.copy()
+    return spec
+
+
+def model_arrays(model: mujoco.MjModel) -> dict[str, bytes]:
+    """Every array and number of a compiled model, its options and its statistics, as bytes (to compare)."""
+    out = {}
+    for owner, prefix in ((model, ""), (model.opt, "opt."), (model.stat, "stat.")):
+        for name in dir(owner):
+            if name.startswith("_"):
+                continue
+            try:
+                value = getattr(owner, name)
+            except Exception:  # noqa: BLE001, S112  # nosec B112 - a field this model does not have
+                continue
+            if isinstance(value, (np.ndarray, int, float)):
+                out[prefix + name] = np.asarray(value).tobytes()
+    return out
+
+
+def _copies_faithfully(spec: mujoco.MjSpec, path: str) -> bool:
+    """Whether a copy of ``spec`` compiles to the model of a fresh parse of ``path`` (False if either fails)."""
+    try:
+        return model_arrays(spec.copy().compile()) == model_arrays(mujoco.MjSpec.from_file(path).compile())
+    except Exception:  # noqa: BLE001 - a file that does not compile: not kept, its own error comes later
+        return False
 
 
 def build_plant(plan: Any) -> Plant:

@@ -30,6 +30,7 @@ from fuzzy_mujoco.config.loader import (
     resolve_config,
     resolve_plan,
 )
+from fuzzy_mujoco.config.section_memo import plain_copy
 from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
 from fuzzy_mujoco.sim.run_plan import RunPlan
 from fuzzy_mujoco.study.spec import Spec, parse_key
@@ -104,6 +105,40 @@ def _set_path(tree: dict[str, Any], path: list[str | int], value: Any, resolved:
     node[path[-1]] = copy.deepcopy(value)
 
 
+def _own_path(tree: dict[str, Any], path: list[str | int]) -> None:
+    """Replace each mapping or list on the way to ``path``'s last part by a shallow copy of it (in place),
+    so :func:`_set_path` changes this tree only; stops where the way ends (``_set_path`` reports that)."""
+    node: Any = tree
+    for part in path[:-1]:
+        if type(node) is dict and isinstance(part, str):
+            child = node.get(part)
+        elif type(node) is list and type(part) is int and 0 <= part < len(node):
+            child = node[part]
+        else:
+            return
+        if type(child) is dict:
+            child = node[part] = dict(child)
+        elif type(child) is list:
+            child = node[part] = list(child)
+        else:
+            return
+        node = child
+
+
+def shares_parts(tree: Any) -> bool:
+    """Whether one mapping or list appears twice in ``tree`` (a YAML anchor and its alias)."""
+    seen: set[int] = set()
+    stack = [tree]
+    while stack:
+        v = stack.pop()
+        if isinstance(v, (dict, list)):
+            if id(v) in seen:
+                return True
+            seen.add(id(v))
+            stack.extend(v.values() if isinstance(v, dict) else v)
+    return False
+
+
 def _has(node: Any, part: str | int) -> bool:
     return part in node if isinstance(node, dict) else isinstance(part, int) and part < len(node)
 
@@ -115,6 +150,7 @@ class Plan:
         self.spec = spec
         self._paths = {k: parse_key(k, k, spec.source) for k in spec.swept_keys if k != "base"}
         self._bases: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {}
+        self._shared: dict[str, bool] = {}  # whether a base's tree holds one mapping or list in two places
         refs = next((a.values[a.keys.index("base")] for a in spec.axes if "base" in a.keys), [spec.base])
         for ref in refs:
             self._base(ref)
@@ -147,6 +183,7 @@ class Plan:
             label = f"{self.spec.source}: base {ref}" if isinstance(ref, str) else f"{self.spec.source}: base"
             resolved = resolve_config(raw, source=label, base_dir=self.spec.folder)
             self._bases[tag] = (raw, resolved)
+            self._shared[tag] = shares_parts(raw)
         return self._bases[tag]
 
     def __len__(self) -> int:
@@ -180,15 +217,27 @@ class Plan:
         return out
 
     def raw_config(self, run: int, values: Mapping[str, Any] | None = None) -> dict[str, Any]:
-        """The raw config tree of run ``run`` (base, overrides, swept values, ``sim.seed``)."""
+        """The raw config tree of run ``run`` (base, overrides, swept values, ``sim.seed``).
+
+        Only the mappings and lists on the way to a swept key are copied; the rest is shared with the
+        base's tree, so copy it before changing it (:func:`~fuzzy_mujoco.config.loader.resolve_plan`
+        does). A base that shares a part between two places (YAML anchors) is copied whole, as before,
+        so a swept value set in the shared part reaches both places."""
         values = self.values(run) if values is None else values
-        raw, resolved = self._base(values.get("base", self.spec.base))
-        raw = copy.deepcopy(raw)
+        ref = values.get("base", self.spec.base)
+        raw, resolved = self._base(ref)
+        whole = self._shared.get(repr(ref), True)
+        raw = plain_copy(raw) if whole else dict(raw)
         for key, value in values.items():
             if key != "base":
+                if not whole:
+                    _own_path(raw, self._paths[key])
                 _set_path(raw, self._paths[key], value, resolved, key)
         if "sim.seed" not in values:
-            raw.setdefault("sim", {})["seed"] = run_seed(self.spec.seed, run)
+            sim = raw.setdefault("sim", {})
+            if not whole and type(sim) is dict:
+                sim = raw["sim"] = dict(sim)
+            sim["seed"] = run_seed(self.spec.seed, run)
         return raw
 
     def config(self, run: int) -> dict[str, Any]:

@@ -94,7 +94,10 @@ def test_a_bad_swept_value_gives_the_same_error_with_or_without_the_memo(monkeyp
         monkeypatch.setattr(section_memo, "ENABLED", memo)
         with pytest.raises(ConfigError) as err:
             plan.validate()
-        assert str(err.value) == "<spec>: run 1: controller.k0: expected a number or a list of one number per output, got 'x'"
+        assert (
+            str(err.value)
+            == "<spec>: run 1: controller.k0: expected a number or a list of one number per output, got 'x'"
+        )
 
 
 @pytest.mark.parametrize("value", [1, 1.0, True, (1.0,), [1.0], {"a": 1}, {1: 2}, np.float64(1.0), "1"])

@@ -3,29 +3,13 @@
 from __future__ import annotations
 
 import mujoco
-import numpy as np
 import pytest
 
 from fuzzy_mujoco.errors import AssetError
 from fuzzy_mujoco.io.resources import asset_path
 from fuzzy_mujoco.plants import academic, arm, plant
 from fuzzy_mujoco.plants.arm import ArmParams, build_arm_model
-
-
-def model_arrays(m: mujoco.MjModel) -> dict[str, bytes]:
-    """Every array of a compiled model (and of its options and statistics), as bytes."""
-    out = {}
-    for owner, prefix in ((m, ""), (m.opt, "opt."), (m.stat, "stat.")):
-        for name in dir(owner):
-            if name.startswith("_"):
-                continue
-            try:
-                v = getattr(owner, name)
-            except Exception:  # noqa: BLE001, S112 - a property that does not apply to this model  # nosec B112
-                continue
-            if isinstance(v, (np.ndarray, int, float)) and not isinstance(v, bool):
-                out[prefix + name] = np.asarray(v).tobytes()
-    return out
+from fuzzy_mujoco.plants.plant import model_arrays
 
 
 @pytest.mark.parametrize("name", [arm.ASSET_NAME, academic.ASSET_NAME])
@@ -59,3 +43,13 @@ def test_an_edited_file_is_parsed_again_and_a_bad_one_is_a_one_line_asset_error(
     with pytest.raises(AssetError) as err:
         plant.asset_spec(f)
     assert str(f) in str(err.value) and "cannot parse" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_file_whose_copy_would_differ_is_parsed_every_time(tmp_path):
+    """MjSpec.copy drops an actuator whose joint does not exist: such a parse is never kept."""
+    xml = asset_path(arm.ASSET_NAME).read_text().replace('joint="elbow"/>', 'joint="no_such_joint"/>')
+    f = tmp_path / "arm.xml"
+    f.write_text(xml)
+    assert mujoco.MjSpec.from_file(str(f)).copy().actuator("elbow_motor") is None  # MuJoCo's quirk
+    assert plant.asset_spec(f).actuator("elbow_motor") is not None
+    assert not any(tag[0] == str(f) for tag in plant._SPECS)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from fuzzy_mujoco.config.loader import resolve_plan
 from fuzzy_mujoco.study.driver import load_spec
 from fuzzy_mujoco.study.expand import VALUES_KEPT, Plan
 
@@ -20,3 +21,41 @@ def test_kept_values_are_the_drawn_values_and_each_caller_gets_its_own_copy():
     v["controller.k0"][0] = -1.0
     assert plan.values(1) == plan._values_of(1) != v
     assert len(plan._values) <= VALUES_KEPT
+
+
+def _studies():
+    from pathlib import Path
+
+    from fuzzy_mujoco.io.resources import config_path
+
+    return sorted(Path(config_path("studies/robustness.yaml")).parent.glob("*.yaml"))
+
+
+def test_raw_config_copies_only_the_way_to_the_swept_keys_and_equals_a_whole_copy():
+    import copy
+
+    for path in _studies():
+        plan = Plan(load_spec(path))
+        bases = copy.deepcopy(plan._bases)
+        runs = range(0, len(plan), max(1, len(plan) // 40))
+        cow = [plan.raw_config(i) for i in runs]
+        for raw in cow:
+            resolve_plan(raw)  # the loader copies before it changes anything
+        assert plan._bases == bases, path.name  # the base trees untouched
+        plan._shared = dict.fromkeys(plan._shared, True)  # the whole copy, as before
+        assert [plan.raw_config(i) for i in runs] == cow, path.name
+
+
+def test_a_base_that_shares_a_part_gets_the_swept_value_in_both_places():
+    from fuzzy_mujoco.study.expand import shares_parts
+
+    assert shares_parts({"a": (x := [1]), "b": x}) and not shares_parts({"a": [1], "b": [1]})
+    plan = Plan(load_spec({"base": "paper/ex1_controller1", "grid": {"plant.params.me": [2.1]}}))
+    tag = repr("paper/ex1_controller1")
+    raw = plan._bases[tag][0]
+    raw["alias_of_plant"] = raw["plant"]  # what yaml.safe_load gives for an anchor and its alias
+    plan._shared[tag] = shares_parts(raw)
+    got = plan.raw_config(0)
+    assert got["plant"]["params"]["me"] == got["alias_of_plant"]["params"]["me"] == 2.1
+    assert got["plant"] is got["alias_of_plant"] and got["plant"] is not raw["plant"]
+    assert raw["plant"].get("params", {}).get("me") != 2.1
