@@ -342,7 +342,7 @@ def model_arrays(model: mujoco.MjModel) -> dict[str, bytes]:
                 continue
             try:
                 value = getattr(owner, name)
-            except Exception:  # noqa: BLE001, S112  # nosec B112 - a field this model does not have
+            except Exception:  # noqa: BLE001, S112  # nosec B112  # a field this model does not have
                 continue
             if isinstance(value, (np.ndarray, int, float)):
                 out[prefix + name] = np.asarray(value).tobytes()

@@ -17,10 +17,12 @@ SIGKILL, takes its workers with it.
 from __future__ import annotations
 
 import ctypes
+import math
 import multiprocessing as mp
 import os
 import signal
 import threading
+import time
 from collections import deque
 from collections.abc import Iterator
 from multiprocessing.connection import Connection, wait
@@ -177,6 +179,8 @@ def run_processes(
     ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
     event = ctx.Event()
     slots = [_Slot(ctx, context, runner_cls, event) for _ in range(workers)]
+    # the cgroup's OOM-kill count from before a death (crash_reason): read at most every POLL_S
+    oom, oom_at, readable = None, -math.inf, True
     try:
         while True:
             for i, slot in enumerate(slots):
@@ -193,7 +197,9 @@ def run_processes(
                 if stop.is_set() or not work.queue:
                     return
                 continue  # a batch went back to the queue: its worker is replaced on the next pass
-            oom = _cgroup_oom_kills()
+            if readable and time.monotonic() - oom_at >= POLL_S:  # not each row: a read is ~0.15 ms
+                oom, oom_at = _cgroup_oom_kills(), time.monotonic()
+                readable = oom is not None  # where it cannot be read, it never will be
             ready = set(wait([s.conn for s in busy] + [s.proc.sentinel for s in busy], timeout=POLL_S))
             if stop.is_set():
                 event.set()

@@ -59,3 +59,16 @@ def test_a_base_that_shares_a_part_gets_the_swept_value_in_both_places():
     assert got["plant"]["params"]["me"] == got["alias_of_plant"]["params"]["me"] == 2.1
     assert got["plant"] is got["alias_of_plant"] and got["plant"] is not raw["plant"]
     assert raw["plant"].get("params", {}).get("me") != 2.1
+
+
+def test_the_oom_count_is_read_at_most_every_poll_not_every_row(tmp_path, monkeypatch):
+    from fuzzy_mujoco.study import pool
+    from fuzzy_mujoco.study.driver import run_sweep
+
+    reads = []
+    monkeypatch.setattr(pool, "_cgroup_oom_kills", lambda: reads.append(1))  # None: unreadable here
+    spec = {"base": "paper/ex1_controller1", "overrides": ["sim.duration=0.002"],
+            "samples": {"n": 40, "seed": 1, "controller.k0": {"uniform": [0.1, 0.2]}}}  # fmt: skip
+    out = run_sweep(spec, out=tmp_path / "s", workers=2)
+    assert out.counts == {"completed": 40}
+    assert len(reads) == 1  # unreadable once: never read again (it was read before every row's wait)
