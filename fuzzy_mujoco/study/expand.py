@@ -234,10 +234,9 @@ class Plan:
                     _own_path(raw, self._paths[key])
                 _set_path(raw, self._paths[key], value, resolved, key)
         if "sim.seed" not in values:
-            sim = raw.setdefault("sim", {})
-            if not whole and type(sim) is dict:
-                sim = raw["sim"] = dict(sim)
-            sim["seed"] = run_seed(self.spec.seed, run)
+            if not whole:
+                _own_path(raw, ["sim", "seed"])
+            raw.setdefault("sim", {})["seed"] = run_seed(self.spec.seed, run)
         return raw
 
     def config(self, run: int) -> dict[str, Any]:
