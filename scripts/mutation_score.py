@@ -15,17 +15,22 @@ package, i.e. all its maths. So this script keeps mutmut's operators and replace
 - heavy imports (numpy, mujoco, numba, pytest, hypothesis) are done once; each mutant runs in a forked
   child that imports ``fuzzy_mujoco`` from the shadow copy and runs that module's fast test subset
   (``-x``: the first failure kills the mutant);
-- a mutant that does not compile is not counted; one that runs past 3x the clean time (+5 s) is killed.
+- a mutant that does not compile is not counted; one that runs past 3x the clean time (+20 s) is killed.
 
-Mutants are sampled (seeded, the same sample every run) when a module has more than its share of the
-budget allows; the score is killed / (killed + survived) over the mutants run, and ``--json`` writes it
-with every survivor (line and the mutated code). The equivalent survivors are discussed in docs/testing.md.
+Budget by mutants: every module's subset runs clean first (its time is the cost of one mutant), then each
+module runs the same number of sampled mutants (seeded, the same sample every run), the largest number
+whose estimated time fits the budget, capped by the module's own count and never fewer than ``--floor``
+(so a module whose clean run is slow is still scored); the plan is redone after each module from the time
+left and the measured cost of a mutant. The score is killed / (killed + survived) over the mutants run,
+and ``--json`` writes it with every survivor (line and the mutated code). The survivors are judged in
+docs/mutation_survivors.md.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import random
 import shutil
@@ -39,6 +44,7 @@ os.environ["NUMBA_DISABLE_JIT"] = "1"  # before numba is imported, here or in a 
 sys.dont_write_bytecode = True  # a mutant of the same size in the same second must not reuse a stale .pyc
 
 ROOT = Path(__file__).resolve().parents[1]
+MIN_MUTANTS = 5  # every module scored runs at least this many mutants (or all it has), whatever the budget
 T = "tests/"
 SHARED_SCALE = T + "sim/test_chain.py::test_shared_scale_equals_dense_pi_law"
 # the declared keys' defaults, docs and units: each has a doc, and docs/config.md is the table they generate
@@ -91,6 +97,17 @@ CONTROLLER_TESTS = [
     *KEY_DOCS,
     *NOT_SLOW,
 ]
+
+
+def _without(tests: list[str], *names: str) -> list[str]:
+    """``tests`` with the closed-loop runs named by ``names`` left out too (a module they do not exercise
+    need not pay for them: each is 6-16 s interpreted, and a surviving mutant pays every test of its subset)."""
+    head, expr = tests[: tests.index("-k")], tests[tests.index("-k") + 1]
+    return [*head, "-k", " and ".join([expr, *(f"not {n}" for n in names)])]
+
+
+# PD: its own law and defaults, and the generated key table (the closed-loop fuzzy runs never reach it)
+PD_TESTS = [T + "controllers/test_pd.py", T + "controllers/test_pd_law.py", *KEY_DOCS]
 PLANT_TESTS = [
     T + "plants/test_arm.py",
     T + "plants/test_academic.py",
@@ -116,10 +133,12 @@ CHAIN_TESTS = [
 # interpreted), the Ray tests (a Ray start per mutant), the CLI subprocesses and the peak-memory runs.
 RUN, CRASH = T + "study/test_sweep_run.py::", T + "study/test_sweep_crash.py::"
 RULES = T + "study/test_table_rules.py"
-SPEC_TESTS = [T + "study/test_spec.py", RULES, "-k", "not the_cli_reports"]
-RESUME_TESTS = [RULES, T + "study/test_resume.py"]
+SPEC_ERRORS, RESUME_TABLE = T + "study/test_spec_errors.py", T + "study/test_resume_table.py"
+SPEC_TESTS = [T + "study/test_spec.py", RULES, SPEC_ERRORS, "-k", "not the_cli_reports"]
+RESUME_TESTS = [RULES, RESUME_TABLE, T + "study/test_resume.py"]
 RESULTS_TESTS = [
     RULES,
+    RESUME_TABLE,
     T + "study/test_resume.py",
     RUN + "test_the_table_has_one_row_per_run_with_the_documented_columns",
     RUN + "test_a_diverging_run_is_a_row_and_the_sweep_goes_on",
@@ -160,11 +179,11 @@ MODULES: dict[str, list[str]] = {
     "paper/arm_eq76.py": [T + "paper/test_arm_eq76.py", T + "plants/test_declarations.py"],
     "paper/academic_eq79.py": [T + "paper/test_arm_eq76.py", T + "plants/test_declarations.py"],
     # the controllers, the plants, the chain (goal >= 88%)
-    "controllers/fuzzy_terms.py": CONTROLLER_TESTS,
-    "controllers/direct.py": CONTROLLER_TESTS,
-    "controllers/indirect.py": CONTROLLER_TESTS,
-    "controllers/nussbaum.py": CONTROLLER_TESTS,
-    "controllers/pd.py": CONTROLLER_TESTS,
+    "controllers/fuzzy_terms.py": _without(CONTROLLER_TESTS, "on_the_academic_plant_stays_bounded", "zeta_advances"),
+    "controllers/direct.py": _without(CONTROLLER_TESTS, "on_the_academic_plant_stays_bounded", "zeta_advances"),
+    "controllers/indirect.py": _without(CONTROLLER_TESTS, "zeta_advances"),
+    "controllers/nussbaum.py": _without(CONTROLLER_TESTS, "on_the_academic_plant_stays_bounded", "zbar_x_is"),
+    "controllers/pd.py": PD_TESTS,
     "plants/arm.py": PLANT_TESTS,
     "plants/academic.py": PLANT_TESTS,
     "sim/chain.py": CHAIN_TESTS,
@@ -317,13 +336,24 @@ def _check_shadow(shadow: Path) -> None:
         raise SystemExit(f"mutation_score: the shadow copy {shadow} is not the fuzzy_mujoco the child imports")
 
 
-def score_module(shadow: Path, rel: str, tests: list[str], budget: float, seed: int, log=print) -> dict:
+def score_module(
+    shadow: Path,
+    rel: str,
+    tests: list[str],
+    count: int,
+    t_clean: float,
+    seed: int,
+    cap_s: float = math.inf,
+    floor: int = MIN_MUTANTS,
+    log=print,
+) -> dict:
+    """Run ``count`` sampled mutants of ``rel`` (seeded: the same sample every run) against ``tests``.
+
+    ``t_clean`` is the subset's clean time (the timeout of a mutant is 3x it + 20 s). After ``cap_s`` seconds
+    no further mutant starts (a guard against a module much slower than planned; the floor is run anyway)."""
     path = shadow / "fuzzy_mujoco" / rel
     original = path.read_text()
-    clean, t_clean = _run_child(shadow, tests, 600.0)
-    if clean != "survived":
-        return {"module": rel, "error": "the test subset fails on the unmutated code", "tests": tests}
-    timeout = 3.0 * t_clean + 5.0
+    timeout = 3.0 * t_clean + 20.0  # generous: a slow machine must not turn a survivor into a "timeout" kill
     allm = mutants(original)
     order = list(range(len(allm)))
     random.Random(f"{seed}:{rel}").shuffle(order)
@@ -331,6 +361,7 @@ def score_module(shadow: Path, rel: str, tests: list[str], budget: float, seed: 
         "module": rel,
         "tests": tests,
         "mutants_total": len(allm),
+        "planned": count,
         "killed": 0,
         "survived": 0,
         "timeout": 0,
@@ -338,10 +369,11 @@ def score_module(shadow: Path, rel: str, tests: list[str], budget: float, seed: 
         "survivors": [],
         "clean_test_s": round(t_clean, 2),
     }
-    t_end = time.monotonic() + budget
+    t0 = time.monotonic()
     try:
         for i in order:
-            if time.monotonic() + t_clean > t_end:
+            done = res["killed"] + res["survived"] + res["timeout"]
+            if done >= count or (done >= floor and time.monotonic() - t0 > cap_s):
                 break
             line, snippet, code = allm[i]
             try:
@@ -359,12 +391,32 @@ def score_module(shadow: Path, rel: str, tests: list[str], budget: float, seed: 
         path.write_text(original)
     run = res["killed"] + res["survived"] + res["timeout"]
     res["tested"] = run
+    res["elapsed_s"] = round(time.monotonic() - t0, 1)
     res["score"] = round((res["killed"] + res["timeout"]) / run, 4) if run else None
     log(
         f"{rel:32s} {res['score'] if run else float('nan'):7.1%}  killed {res['killed'] + res['timeout']:4d}"
         f" / {run:4d} run  ({len(allm)} mutants, tests {t_clean:.1f} s)"
     )
     return res
+
+
+def share_mutants(cost: dict[str, float], total: dict[str, int], budget: float, floor: int) -> dict[str, int]:
+    """How many mutants each module runs: one number n for all (budget by mutants, not by time, so a module
+    whose tests are slow is sampled as much as a quick one), capped by each module's own count, the largest
+    n whose estimated time sum(min(n, total) * cost) fits ``budget``; never fewer than ``floor`` (or all the
+    module has). A module with fewer mutants than n leaves its time to the others."""
+
+    def need(n: int) -> float:
+        return sum(min(n, total[m]) * cost[m] for m in cost)
+
+    lo, hi = 0, max(total.values(), default=0)
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if need(mid) <= budget:
+            lo = mid
+        else:
+            hi = mid - 1
+    return {m: min(total[m], max(lo, floor)) for m in cost}
 
 
 def retest(shadow: Path, listing: Path, log=print) -> list[dict]:
@@ -408,9 +460,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--budget", type=float, default=1800.0, help="seconds for all modules together (default 1800)")
     ap.add_argument("--only", default="", help="comma-separated prefixes of modules (e.g. paper/,plants/arm.py)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the mutant sample (default 0)")
+    ap.add_argument(
+        "--floor",
+        type=int,
+        default=MIN_MUTANTS,
+        help=f"mutants every module runs at least, whatever the budget (default {MIN_MUTANTS})",
+    )
     ap.add_argument("--json", metavar="PATH", help="write the scores and survivors as JSON")
     ap.add_argument("--retest", metavar="LISTING", help="run each survivor of an earlier output again (no sampling)")
     a = ap.parse_args(argv)
+    sys.stdout.reconfigure(line_buffering=True)  # type: ignore[union-attr] - each line seen as it comes (a pipe)
     mods = {m: t for m, t in MODULES.items() if not a.only or any(m.startswith(p) for p in a.only.split(","))}
     if not mods:
         ap.error(f"--only {a.only!r} matches none of {', '.join(MODULES)}")
@@ -431,12 +490,42 @@ def main(argv: list[str] | None = None) -> int:
             if a.json:
                 Path(a.json).write_text(json.dumps(rows, indent=1, ensure_ascii=False))
             return 0
-        results, t_start, left = [], time.monotonic(), a.budget
-        for k, (rel, tests) in enumerate(mods.items()):
-            share = left / (len(mods) - k)
-            t0 = time.monotonic()
-            results.append(score_module(shadow, rel, tests, share, a.seed))
-            left -= time.monotonic() - t0
+        results, t_start = [], time.monotonic()
+        # 1. every module's clean run first (a module whose subset fails is reported, not scored), and its
+        # number of mutants; modules that share a subset share its clean run
+        clean: dict[tuple[str, ...], tuple[str, float]] = {}
+        t_clean, total = {}, {}
+        for rel, tests in mods.items():
+            if tuple(tests) not in clean:
+                clean[tuple(tests)] = _run_child(shadow, tests, 600.0)
+            outcome, t_clean[rel] = clean[tuple(tests)]
+            if outcome != "survived":
+                results.append({"module": rel, "error": "the test subset fails on the unmutated code", "tests": tests})
+                continue
+            total[rel] = len(mutants((shadow / "fuzzy_mujoco" / rel).read_text()))
+        print(f"clean runs: {sum(t for _, t in clean.values()):.0f} s for {len(clean)} subsets", flush=True)
+        # 2. the modules in turn; the sample of those left is planned again after each, from the time left and
+        # the measured cost of a mutant against its clean time (a killed mutant stops at its first failure)
+        ratio_num = ratio_den = 0.0
+        todo = [m for m in mods if m in total]
+        for k, rel in enumerate(todo):
+            ratio = min(1.5, max(0.2, ratio_num / ratio_den)) if ratio_den else 1.0
+            left = todo[k:]
+            cost = {m: max(0.05, t_clean[m] * ratio) for m in left}
+            plan = share_mutants(cost, {m: total[m] for m in left}, a.budget - (time.monotonic() - t_start), a.floor)
+            res = score_module(
+                shadow,
+                rel,
+                mods[rel],
+                plan[rel],
+                t_clean[rel],
+                a.seed,
+                cap_s=2.0 * plan[rel] * cost[rel] + 10.0,
+                floor=a.floor,
+            )
+            results.append(res)
+            ratio_num += res["elapsed_s"]
+            ratio_den += t_clean[rel] * max(1, res["tested"])
     ok = [r for r in results if r.get("tested")]
 
     def total(rs):

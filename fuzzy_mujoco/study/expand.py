@@ -138,10 +138,13 @@ class Plan:
                 raw = config_tree(ref, self.spec.folder, where, self.spec.source) if ref is not None else {}
             if isinstance(ref, str):
                 self.spec.bases.setdefault(ref, copy.deepcopy(raw))  # sweep.yaml keeps what was read
+            label = f"{self.spec.source}: base {ref}" if isinstance(ref, str) else f"{self.spec.source}: base"
             for text in self.spec.overrides:
                 parts, value = parse_override(text)
-                _set_path(raw, list(parts), value, {}, ".".join(parts))
-            label = f"{self.spec.source}: base {ref}" if isinstance(ref, str) else f"{self.spec.source}: base"
+                try:
+                    _set_path(raw, list(parts), value, {}, ".".join(parts))
+                except ConfigError as exc:  # e.g. a key below a number: name the spec, as resolve_config does
+                    raise ConfigError(exc.message, key=exc.key, source=label) from None
             resolved = resolve_config(raw, source=label, base_dir=self.spec.folder)
             self._bases[tag] = (raw, resolved)
         return self._bases[tag]
