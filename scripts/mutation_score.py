@@ -38,6 +38,8 @@ import signal
 import sys
 import tempfile
 import time
+from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 os.environ["NUMBA_DISABLE_JIT"] = "1"  # before numba is imported, here or in a child
@@ -220,9 +222,12 @@ def _patch_numba() -> None:
     numba.njit = numba.jit = plain  # type: ignore[assignment]
 
 
-def mutants(source: str, only: set[str] | None = None) -> list[tuple[int, str, str]]:
-    """(line, original snippet, mutated file) for every mutation mutmut 3's operators make in ``source``
-    (with ``only``: for the mutations whose snippet is in it; the others' files are not built)."""
+def mutants(source: str, only: set[str] | None = None) -> list[tuple[int, str, Callable[[], str]]]:
+    """(line, original snippet, a function building the mutated file) for every mutation mutmut 3's operators
+    make in ``source`` (with ``only``: for the mutations whose snippet is in it).
+
+    A mutated file is built only when it is run: writing out a whole module per mutant is ~50 ms, so building
+    every file of a module of 700 mutants up front (to count them) took half a minute of the budget."""
     import libcst as cst
     from libcst.metadata import MetadataWrapper, PositionProvider
     from mutmut.mutation.file_mutation import NEVER_MUTATE_FUNCTION_NAMES, MutationVisitor, deep_replace
@@ -264,8 +269,12 @@ def mutants(source: str, only: set[str] | None = None) -> list[tuple[int, str, s
         )
         if only is not None and snippet not in only:
             continue
-        out.append((line, snippet, deep_replace(module, m.original_node, m.mutated_node).code))
+        out.append((line, snippet, partial(_mutated_code, deep_replace, module, m.original_node, m.mutated_node)))
     return out
+
+
+def _mutated_code(deep_replace, module, original, mutated) -> str:
+    return deep_replace(module, original, mutated).code
 
 
 def _run_child(shadow: Path, tests: list[str], timeout: float, report: Path | None = None) -> tuple[str, float]:
@@ -345,6 +354,7 @@ def score_module(
     seed: int,
     cap_s: float = math.inf,
     floor: int = MIN_MUTANTS,
+    allm: list | None = None,
     log=print,
 ) -> dict:
     """Run ``count`` sampled mutants of ``rel`` (seeded: the same sample every run) against ``tests``.
@@ -354,7 +364,7 @@ def score_module(
     path = shadow / "fuzzy_mujoco" / rel
     original = path.read_text()
     timeout = 3.0 * t_clean + 20.0  # generous: a slow machine must not turn a survivor into a "timeout" kill
-    allm = mutants(original)
+    allm = mutants(original) if allm is None else allm
     order = list(range(len(allm)))
     random.Random(f"{seed}:{rel}").shuffle(order)
     res = {
@@ -375,7 +385,8 @@ def score_module(
             done = res["killed"] + res["survived"] + res["timeout"]
             if done >= count or (done >= floor and time.monotonic() - t0 > cap_s):
                 break
-            line, snippet, code = allm[i]
+            line, snippet, build = allm[i]
+            code = build()
             try:
                 compile(code, str(path), "exec")
             except SyntaxError:
@@ -439,7 +450,8 @@ def retest(shadow: Path, listing: Path, log=print) -> list[dict]:
         )
         row = {"module": rel, "line": int(line), "mutation": snippet, "outcome": "not found", "killed_by": ""}
         if found:
-            row["line"], _, code = min(found, key=lambda m: abs(m[0] - int(line)))
+            row["line"], _, build = min(found, key=lambda m: abs(m[0] - int(line)))
+            code = build()
             path.write_text(code)
             report = shadow / "report.txt"
             try:
@@ -494,7 +506,7 @@ def main(argv: list[str] | None = None) -> int:
         # 1. every module's clean run first (a module whose subset fails is reported, not scored), and its
         # number of mutants; modules that share a subset share its clean run
         clean: dict[tuple[str, ...], tuple[str, float]] = {}
-        t_clean, total = {}, {}
+        t_clean, total, all_mutants = {}, {}, {}
         for rel, tests in mods.items():
             if tuple(tests) not in clean:
                 clean[tuple(tests)] = _run_child(shadow, tests, 600.0)
@@ -502,7 +514,8 @@ def main(argv: list[str] | None = None) -> int:
             if outcome != "survived":
                 results.append({"module": rel, "error": "the test subset fails on the unmutated code", "tests": tests})
                 continue
-            total[rel] = len(mutants((shadow / "fuzzy_mujoco" / rel).read_text()))
+            all_mutants[rel] = mutants((shadow / "fuzzy_mujoco" / rel).read_text())
+            total[rel] = len(all_mutants[rel])
         print(f"clean runs: {sum(t for _, t in clean.values()):.0f} s for {len(clean)} subsets", flush=True)
         # 2. the modules in turn; the sample of those left is planned again after each, from the time left and
         # the measured cost of a mutant against its clean time (a killed mutant stops at its first failure)
@@ -522,6 +535,7 @@ def main(argv: list[str] | None = None) -> int:
                 a.seed,
                 cap_s=2.0 * plan[rel] * cost[rel] + 10.0,
                 floor=a.floor,
+                allm=all_mutants.pop(rel),
             )
             results.append(res)
             ratio_num += res["elapsed_s"]
