@@ -286,6 +286,7 @@ def _run_child(shadow: Path, tests: list[str], timeout: float, report: Path | No
     pid = os.fork()
     if pid == 0:  # the child: import fuzzy_mujoco from the shadow copy, run pytest, exit with its code
         try:
+            _die_with_parent()
             os.chdir(tempfile.mkdtemp(prefix="mut-cwd-", dir=shadow))  # removed with the shadow
             out = os.open(str(report) if report else os.devnull, os.O_WRONLY | os.O_CREAT | os.O_TRUNC)
             os.dup2(out, 1)
@@ -321,21 +322,35 @@ def _run_child(shadow: Path, tests: list[str], timeout: float, report: Path | No
         except BaseException:  # noqa: BLE001 - any failure of the child is a killed mutant
             os._exit(99)
     deadline = t0 + timeout
-    while True:
-        done, status = os.waitpid(pid, os.WNOHANG)
-        if done:
-            code = os.waitstatus_to_exitcode(status)
-            return ("survived" if code == 0 else "killed"), time.monotonic() - t0
-        if time.monotonic() > deadline:
-            os.kill(pid, signal.SIGKILL)
-            os.waitpid(pid, 0)
-            return "timeout", time.monotonic() - t0
-        time.sleep(0.02)
+    try:
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                code = os.waitstatus_to_exitcode(status)
+                return ("survived" if code == 0 else "killed"), time.monotonic() - t0
+            if time.monotonic() > deadline:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+                return "timeout", time.monotonic() - t0
+            time.sleep(0.02)
+    except BaseException:  # Ctrl-C or SIGTERM of this script: the child goes too (then the shadow is removed)
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        raise
+
+
+def _die_with_parent() -> None:
+    """Linux: the child is killed if this script dies without a word (SIGKILL), not left running pytest."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
 
 
 def _check_shadow(shadow: Path) -> None:
     pid = os.fork()
     if pid == 0:
+        _die_with_parent()
         sys.path.insert(0, str(shadow))
         import fuzzy_mujoco
 
@@ -481,6 +496,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", metavar="PATH", help="write the scores and survivors as JSON")
     ap.add_argument("--retest", metavar="LISTING", help="run each survivor of an earlier output again (no sampling)")
     a = ap.parse_args(argv)
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # unwinds: file restored, child killed, shadow removed
     sys.stdout.reconfigure(line_buffering=True)  # type: ignore[union-attr] - each line seen as it comes (a pipe)
     mods = {m: t for m, t in MODULES.items() if not a.only or any(m.startswith(p) for p in a.only.split(","))}
     if not mods:
