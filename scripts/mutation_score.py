@@ -96,6 +96,7 @@ CONTROLLER_TESTS = [
     *KILLS,
     T + "controllers/test_pd_law.py",
     T + "controllers/test_fuzzy_defaults_by_hand.py",
+    T + "controllers/test_zbar_modes.py",
     *KEY_DOCS,
     *NOT_SLOW,
 ]

@@ -106,7 +106,9 @@ class ResultsTable:
                 keep.append(r)
         self.header = order_columns(set(header), self.swept) if header else []
         self._file: Any = None
-        if header and (damaged or len(keep) != len(rows) or header != self.header):
+        # --resume rewrites a kept file in the canonical order (check_table has dropped every other row);
+        # reading a finished table back (the CLI's summary, with no swept keys) never writes
+        if plan is not None and header and (damaged or header != self.header):
             self._rewrite(keep)
 
     def _trusted(

@@ -70,3 +70,25 @@ def test_a_kept_file_in_another_column_order_is_rewritten_before_rows_are_append
     header, rows = read_rows(tmp_path / "results.csv")
     assert header == HEADER  # the canonical order: wall_time_s before message
     assert rows == [_row(0), _row(1), _row(2)]  # each cell under its own column, the appended row too
+
+
+def test_reading_a_finished_table_back_leaves_the_file_as_it_is(tmp_path):
+    """The CLI's summary reads the table back with no swept keys (``--rank-by`` another metric); that must
+    not rewrite results.csv (it had moved the swept column among the metrics, and left the Parquet stale)."""
+    table = ResultsTable(tmp_path, SWEPT)
+    for run in range(3):
+        table.append(_row(run))
+    table.finalise()
+    before = (tmp_path / "results.csv").read_bytes()
+    rows = ResultsTable(tmp_path, []).rows()
+    assert [r["run"] for r in rows] == ["0", "1", "2"] and rows[1]["controller.k1"] == "0.2"
+    assert (tmp_path / "results.csv").read_bytes() == before
+    assert before.splitlines()[0].decode() == ",".join(HEADER)
+
+
+def test_a_resumed_file_with_every_row_kept_in_the_canonical_order_is_not_rewritten(plan, tmp_path):
+    path = tmp_path / "results.csv"
+    path.write_text(_text(HEADER, [_row(0), _row(2)]))
+    stat = path.stat()
+    table = ResultsTable(tmp_path, SWEPT, plan=plan, known=KNOWN, notice=lambda text: pytest.fail(text))
+    assert table.done == {0, 2} and path.stat().st_ino == stat.st_ino  # appended to in place, not replaced

@@ -147,3 +147,20 @@ def test_a_swept_runs_relative_files_are_found_beside_the_spec_whatever_the_work
         cfg = plan.config(run)
         assert cfg["controller"]["kp"] == [[50.0, 80.0][run]] * 2  # a scalar applies to both joints
         assert str(folder / "ref.csv") in str(cfg["reference"]["file"])
+
+
+@pytest.mark.parametrize(
+    "base, where",
+    [
+        ("paper/ex1_controller1", "base paper/ex1_controller1"),  # a named base: the error names it
+        ({"plant": {"type": "arm"}, "controller": {"type": "pd"}}, "base"),  # an inline mapping: just "base"
+        (None, "base"),  # no base (the defaults): "base", never "base None"
+    ],
+)
+def test_a_bad_base_is_named_by_its_reference_or_as_the_inline_base(base, where):
+    from fuzzy_mujoco.study.expand import Plan
+
+    raw = {"overrides": ["sim.timestep=-1.0"], **({"base": base} if base is not None else {})}
+    with pytest.raises(ConfigError) as err:
+        Plan(check_spec(raw, source=SRC))
+    assert err.value.source == f"{SRC}: {where}" and err.value.key == "sim.timestep"
