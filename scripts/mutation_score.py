@@ -117,6 +117,7 @@ PLANT_TESTS = [
     *ANCHORS,
     *KILLS,
     T + "plants/test_declarations.py",
+    T + "plants/test_unmodelled_support.py",
     *KEY_DOCS,
 ]
 CHAIN_TESTS = [
@@ -157,13 +158,20 @@ POOL_TESTS = [
 FLAT = T + "io/test_flat_memory.py::"
 METRICS_TESTS = [
     T + "io/test_metrics_window.py",
+    T + "io/test_metrics_verdict.py",
     FLAT + "test_online_metrics_are_the_whole_series_metrics_whatever_the_chunks",
     FLAT + "test_a_run_stopped_before_the_tail_window_has_its_last_row_as_tail",
     FLAT + "test_a_run_stopped_inside_the_tail_window_keeps_the_planned_window",
     "-k",
     "not the_cli_fm_run_and_a_sweep and not keeps_mujoco_s_warnings",
 ]
-RESULT_TESTS = [T + "api/test_running.py", T + "io/test_run_folder.py", "-k", "not import_is_cheap"]
+RESULT_TESTS = [
+    T + "io/test_result_frame.py",
+    T + "api/test_running.py",
+    T + "io/test_run_folder.py",
+    "-k",
+    "not import_is_cheap",
+]
 
 MODULES: dict[str, list[str]] = {
     # the paper's maths (goal >= 92%)
