@@ -118,6 +118,7 @@ PLANT_TESTS = [
     *KILLS,
     T + "plants/test_declarations.py",
     T + "plants/test_unmodelled_support.py",
+    T + "plants/test_academic_asset.py",
     *KEY_DOCS,
 ]
 CHAIN_TESTS = [
