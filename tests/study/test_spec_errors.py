@@ -132,7 +132,7 @@ def test_a_swept_runs_relative_files_are_found_beside_the_spec_whatever_the_work
 
     folder = tmp_path / "study"
     folder.mkdir()
-    rows = "\n".join(f"{t / 10:.1f},{0.1 * t / 10:.4f},{-0.2 * t / 10:.4f}" for t in range(0, 21))
+    rows = "\n".join(f"{t / 10:.1f},{0.1 * t / 10:.4f},{-0.2 * t / 10:.4f}" for t in range(21))
     (folder / "ref.csv").write_text("t,yd1,yd2\n" + rows + "\n")
     (folder / "base.yaml").write_text(
         "plant: {type: arm}\ncontroller: {type: pd}\nsim: {duration: 1.0}\n"
