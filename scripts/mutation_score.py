@@ -1,7 +1,10 @@
 """Mutation score of the maths, the controllers, the plants, the chain, the sweeps and their results, per module.
 
     python scripts/mutation_score.py                       # every module, 30 min budget, table on stdout
+    python scripts/mutation_score.py --budget 2900 --json /tmp/mutation.json | tee docs/mutation_all.txt
     python scripts/mutation_score.py --budget 600 --only paper/  --json mutation.json
+    python scripts/mutation_score.py --retest docs/mutation_all.txt   # each survivor alone: which test kills it
+    python scripts/mutation_score.py --budget 0 --floor 0             # clean runs only: every subset passes?
 
 How: mutmut 3's mutation operators (``mutmut.mutation.mutators``: numbers, names, operators, comparisons,
 assignments, call arguments, strings, ...) applied one at a time to a whole file, mutmut 2 style. mutmut 3's
@@ -486,7 +489,8 @@ def retest(shadow: Path, listing: Path, log=print) -> list[dict]:
             failed = [
                 ln.split(" ")[1] for ln in report.read_text(errors="replace").splitlines() if ln.startswith("FAILED ")
             ]
-            row["killed_by"] = failed[0] if failed else ""
+            # pytest names it relative to the child's working folder (inside the shadow): from tests/ on
+            row["killed_by"] = failed[0][failed[0].find(T) :] if failed and T in failed[0] else "".join(failed[:1])
         out.append(row)
         log(f"  {row['outcome']:9s} {rel}:{row['line']}  {snippet}  {row['killed_by']}")
     return out
