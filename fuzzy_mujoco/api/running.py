@@ -362,6 +362,8 @@ def _save(result: RunResult, cfg: dict[str, Any], folder: Any, sinks: list[Any],
         from fuzzy_mujoco.io.run_folder import write_run
 
         try:
+            for s in sinks:  # the rrd writer child closes run.rrd while the run's own files are written
+                getattr(s, "finish", lambda: None)()
             write_run(folder.path, result)
             problems = _close_sinks(sinks, notice)
             result.run_dir = folder.commit()

@@ -185,6 +185,19 @@ def _rerun_options(args: argparse.Namespace) -> Any:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """``fuzzy-mujoco run``: :func:`fuzzy_mujoco.api.run` with a progress bar and a summary line."""
+    early = bool(args.rerun) and args.rerun[0] == "save"
+    if early:  # the writer child imports rerun while this process imports the simulation (docs/rrd_writer.md)
+        from fuzzy_mujoco.viz import rrd_writer
+
+        rrd_writer.start_early(env={"RUST_LOG": os.environ.get("RUST_LOG", "off")})
+    try:
+        return _run(args)
+    finally:
+        if early:  # not taken when the run failed to start: the child has written nothing
+            rrd_writer.discard_early()
+
+
+def _run(args: argparse.Namespace) -> int:
     from fuzzy_mujoco import api
 
     sets = list(args.sets) + ([f"sim.engine={args.engine}"] if args.engine else [])

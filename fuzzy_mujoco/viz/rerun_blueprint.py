@@ -7,7 +7,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from fuzzy_mujoco.viz.plot_text import output_label
 from fuzzy_mujoco.viz.rerun_scene import E_COLOR, E_DOT_COLOR, TRAIL_SECONDS, Scene3D, plant_camera
 
 
@@ -51,7 +50,12 @@ def build_blueprint(
     legend = rrb.PlotLegend(corner="RightTop", visible=True)
     panels = []
     for i in range(p):
-        who = labels[i] if labels is not None and i < len(labels) else output_label(plant_name, i)
+        if labels is not None and i < len(labels):
+            who = labels[i]
+        else:  # (the writer child always has the labels: it never imports plot_text, nor yaml with it)
+            from fuzzy_mujoco.viz.plot_text import output_label
+
+            who = output_label(plant_name, i)
         panels.append(
             rrb.TimeSeriesView(
                 name=f"({letters[i]}) e{i + 1} and ė{i + 1}, {who}",

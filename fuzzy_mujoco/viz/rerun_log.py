@@ -46,12 +46,10 @@ import time
 from pathlib import Path
 from typing import Any, Mapping, NamedTuple
 
-import numpy as np
-
 from fuzzy_mujoco.errors import FuzzyMujocoError
-from fuzzy_mujoco.io.chunk_rows import chunk_window
 from fuzzy_mujoco.viz.rerun_blueprint import build_blueprint
 from fuzzy_mujoco.viz.rerun_scene import FRAME_RATE, TRAIL_SECONDS, Scene3D, _colors  # noqa: F401  (re-exported)
+from fuzzy_mujoco.viz.rrd_batch import NOT_STREAMED, STREAMS, Batch, RowSelector, concat, poses_of, stream_of  # noqa: F401
 from fuzzy_mujoco.viz.rrd_facts import (  # noqa: F401  (minors_and_D re-exported)
     PLANT_G,
     RecordingFacts,
@@ -73,26 +71,6 @@ bound keeps the sink's memory flat however fast the engine is (~10 MB for Exampl
 FLUSH_SECONDS = 0.25
 """Least wall time between two sends to rerun: a live viewer updates four times a second, and a fast
 engine (a 20 s run in 0.2 s) sends a few large batches instead of one per 2000-step chunk."""
-
-# series key → (entity path, per-output series name prefix)
-STREAMS: dict[str, tuple[str, str]] = {
-    "e": ("/errors/e", "e"),
-    "e_dot": ("/errors/e_dot", "ė"),
-    "S": ("/errors/S", "S"),
-    "y": ("/outputs/y", "y"),
-    "yd": ("/outputs/yd", "y_d"),
-    "u": ("/control/u", "u"),
-    "d": ("/control/d", "d"),
-    "theta_norm": ("/adaptation/theta_norm", "‖θ‖"),
-    "k0": ("/adaptation/k0", "k0"),
-    "n_active": ("/adaptation/n_active", "active rules"),
-    "zeta": ("/nussbaum/zeta", "ζ"),
-    "N": ("/nussbaum/N", "N(ζ)"),
-    "zeta_dot": ("/nussbaum/zeta_dot", "ζ̇"),
-}
-# Not streamed (``timeseries.npz`` has them): the timeline itself, the state x (y and ė carry it) and v
-# (eq. 27); each streamed column costs about 0.1 µs per step, which matters next to a compiled engine.
-NOT_STREAMED = ("t", "x", "v", PLANT_G)
 
 
 class SinkOptions(NamedTuple):
@@ -193,14 +171,18 @@ class RerunSink:
             raise FuzzyMujocoError(f"--rerun {mode}: cannot start rerun: {exc}") from None
         self.scene: Scene3D | None = None
         self.plant = getattr(experiment, "plant", None)
-        if self.facts.model is not None and self.frame_every and timestep:  # the plant says which site to trail
-            self.scene = Scene3D(
-                self.facts.model, fps=1.0 / (self.frame_every * timestep), end_site=self.facts.end_site
-            )
+        if self.frame_every and timestep:  # the plant says which site to trail
+            fps = 1.0 / (self.frame_every * timestep)
+            if self.facts.model is not None:
+                self.scene = Scene3D(self.facts.model, fps=fps, end_site=self.facts.end_site)
+            elif self.facts.scene is not None:  # the writer child's: the frames come posed
+                self.scene = Scene3D(fps=fps, layout=self.facts.scene)
+        poser = self.scene.poser if self.scene is not None else None
+        self.selector = RowSelector(self.every, self.frame_every if poser else 0, self.plant_every, poser, self.plant)
         self.flush_seconds = float(opts.flush_seconds)
         self._named: set[str] = set()
         self._started = False
-        self._pending: list[tuple[int, dict[str, np.ndarray]]] = []
+        self._pending: list[tuple[int, int, Batch]] = []
         self._pending_rows = 0
         self._last_send = -math.inf
 
@@ -215,29 +197,22 @@ class RerunSink:
         self.rec.log(path, self.rr.SeriesLines(names=names, colors=colors, aggregation_policy="MinMax"), static=True)
         self._named.add(key)
 
-    def _streams(self, buf: Mapping[str, Any]) -> list[tuple[str, str, str]]:
-        """(key, path, prefix) of every buffer key that is streamed, in a stable order."""
-        out = [(k, path, prefix) for k, (path, prefix) in STREAMS.items() if k in buf]
-        for k in buf:
-            if k not in STREAMS and k not in NOT_STREAMED and np.issubdtype(_dtype(buf[k]), np.number):
-                out.append((k, f"/adaptation/{k}", k))
-        return out
-
-    def _start(self, buf: Mapping[str, Any]) -> None:
+    def _start(self, batch: Batch) -> None:
         """First data: the blueprint (now that the diagnostics are known) and the static geometry."""
         self._started = True
-        p = int(np.shape(buf["e"])[1]) if "e" in buf else 1
+        values = batch.scalars.values
+        p = int(values["e"].shape[1]) if "e" in values else 1
         plant_name = self.facts.plant_name
         extra = tuple(
-            path
-            for k, path, _ in self._streams(buf)
-            if (path.startswith("/adaptation/") and k != "theta_norm") or k == "zeta_dot"
+            stream_of(k)[0]
+            for k in values
+            if (stream_of(k)[0].startswith("/adaptation/") and k != "theta_norm") or k == "zeta_dot"
         )
         try:
             self.rec.send_blueprint(
                 build_blueprint(
                     p,
-                    nussbaum="zeta" in buf and "N" in buf,
+                    nussbaum="zeta" in values and "N" in values,
                     scene=self.scene is not None,
                     plant_name=plant_name,
                     extra=extra,
@@ -261,30 +236,26 @@ class RerunSink:
                 static=True,
             )
 
-    def _plant_diagnostics(
-        self, buf: Mapping[str, Any], rows: np.ndarray
-    ) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """(D diagonal, leading minors), each (n, p), of the true G at ``rows``: the rows' ``plant_G`` (the
-        writer child's) or the plant's G at the states ``x`` (:func:`~fuzzy_mujoco.viz.rrd_facts.gains`);
-        rows whose G cannot be evaluated are NaN. (None, None) if no row can."""
-        G = np.asarray(buf[PLANT_G][rows], float) if PLANT_G in buf else gains(self.plant, np.asarray(buf["x"][rows]))
-        return diagnostics_of(G)
-
     # the sink protocol ------------------------------------------------------------------------------
     def write(self, buf: Mapping[str, Any], lo: int, hi: int) -> None:
         """Take rows [lo, hi) (``buf[key][lo:hi]``); send what is pending at most every ``flush_seconds``.
 
-        The first rows go out at once (a live viewer shows the layout and the start of the run);
-        later ones are copied and coalesced until ``flush_seconds`` of wall time have passed since the
-        last send (or :data:`MAX_PENDING_ROWS` are held), so a fast engine pays the per-call overhead of
-        a few large batches rather than of one per chunk, in bounded memory. :meth:`close` sends the
-        rest. ``buf`` need hold rows [lo, hi) only during this call (the engine's chunk rows).
+        The rows sent (every k-th step, the 3D frames posed, the plant's G: :class:`RowSelector`) are
+        chosen and copied now; the first go out at once (a live viewer shows the layout and the start of
+        the run); later ones are coalesced until ``flush_seconds`` of wall time have passed since the
+        last send (or :data:`MAX_PENDING_ROWS` rows are held), so a fast engine pays the per-call
+        overhead of a few large batches rather than of one per chunk, in bounded memory. :meth:`close`
+        sends the rest. ``buf`` need hold rows [lo, hi) only during this call (the engine's chunk rows).
         """
+        self.write_batch(self.selector.select(buf, lo, hi), lo, hi)
+
+    def write_batch(self, batch: Batch, lo: int, hi: int) -> None:
+        """Take the :class:`Batch` of rows [lo, hi) (chosen elsewhere: the writer child's); as :meth:`write`."""
         if not self._started:
-            self._start(buf)
+            self._start(batch)
         if hi <= lo:
             return
-        self._pending.append((lo, {k: np.array(v[lo:hi]) for k, v in buf.items()}))
+        self._pending.append((lo, hi, batch))
         self._pending_rows += hi - lo
         now = time.monotonic()
         if now - self._last_send >= self.flush_seconds or self._pending_rows >= MAX_PENDING_ROWS:
@@ -294,43 +265,34 @@ class RerunSink:
     def _flush_pending(self) -> None:
         if not self._pending:
             return
-        lo = self._pending[0][0]
-        parts = [rows for _, rows in self._pending]
-        rows = {k: np.concatenate([p[k] for p in parts]) if len(parts) > 1 else parts[0][k] for k in parts[0]}
+        lo, hi = self._pending[0][0], self._pending[-1][1]
+        batch = concat([b for _, _, b in self._pending])
         self._pending, self._pending_rows = [], 0
-        self._send(chunk_window(rows, lo), lo, lo + len(rows["t"]))
+        self._send(batch, lo, hi)
 
-    def _send(self, buf: Mapping[str, Any], lo: int, hi: int) -> None:
-        """Send rows [lo, hi): scalars every k-th step, the 3D scene and the plant's D at their rates."""
+    def _send(self, batch: Batch, lo: int, hi: int) -> None:
+        """Send the batch of rows [lo, hi): scalars every k-th step, the 3D scene and the plant's D at their rates."""
         rr = self.rr
-        start = lo + (-lo) % self.every
-        rows = slice(start, hi, self.every)  # a view of the buffers, no copy
-        idx = np.arange(start, hi, self.every)
-        if idx.size:
-            indexes = [rr.TimeColumn("sim_time", duration=buf["t"][rows]), rr.TimeColumn("step", sequence=idx)]
-            for key, path, prefix in self._streams(buf):
-                vals = np.asarray(buf[key][rows], float).reshape(len(idx), -1)
+        sc = batch.scalars
+        if sc.steps.size:
+            indexes = [rr.TimeColumn("sim_time", duration=sc.t), rr.TimeColumn("step", sequence=sc.steps)]
+            for key, vals in sc.values.items():
+                path, prefix = stream_of(key)
                 self._names(key, path, prefix, vals.shape[1])
                 self.rec.send_columns(path, indexes=indexes, columns=rr.Scalars.columns(scalars=vals))
-        if self.scene is not None and "y" in buf:
-            frames = np.arange(lo + (-lo) % self.frame_every, hi, self.frame_every)
-            if frames.size:
-                indexes = [rr.TimeColumn("sim_time", duration=buf["t"][frames]), rr.TimeColumn("step", sequence=frames)]
-                self.scene.send(self.rec, indexes, buf["y"][frames], "actual")
-                if "yd" in buf:
-                    self.scene.send(self.rec, indexes, buf["yd"][frames], "desired")
-        has_g = PLANT_G in buf or (self.plant is not None and "x" in buf)
-        if self.facts.diagnostics and self.plant_every and has_g:
-            prows = np.arange(lo + (-lo) % self.plant_every, hi, self.plant_every)
-            if prows.size:
-                D, minors = self._plant_diagnostics(buf, prows)
-                if minors is not None:
-                    indexes = [
-                        rr.TimeColumn("sim_time", duration=buf["t"][prows]),
-                        rr.TimeColumn("step", sequence=prows),
-                    ]
-                    self.rec.send_columns("/plant/D", indexes=indexes, columns=rr.Scalars.columns(scalars=D))
-                    self.rec.send_columns("/plant/minors", indexes=indexes, columns=rr.Scalars.columns(scalars=minors))
+        fr = batch.frames
+        if self.scene is not None and fr is not None and fr.steps.size:
+            indexes = [rr.TimeColumn("sim_time", duration=fr.t), rr.TimeColumn("step", sequence=fr.steps)]
+            for which in ("actual", "desired"):
+                if f"{which}.starts" in fr.values:
+                    self.scene.send(self.rec, indexes, poses_of(fr, which), which)
+        pl = batch.plant
+        if self.facts.diagnostics and pl is not None and pl.steps.size:
+            D, minors = diagnostics_of(pl.values["G"])
+            if minors is not None:
+                indexes = [rr.TimeColumn("sim_time", duration=pl.t), rr.TimeColumn("step", sequence=pl.steps)]
+                self.rec.send_columns("/plant/D", indexes=indexes, columns=rr.Scalars.columns(scalars=D))
+                self.rec.send_columns("/plant/minors", indexes=indexes, columns=rr.Scalars.columns(scalars=minors))
 
     def close(self) -> None:
         """Send the pending rows, flush everything and finish the file, so that it reads back whole."""
@@ -348,7 +310,3 @@ class RerunSink:
             self.rec.disconnect()
         except Exception as exc:  # e.g. "gRPC has been unable to connect": one line, never a traceback
             raise FuzzyMujocoError(f"the rerun viewer did not take the recording: {str(exc).splitlines()[0]}") from None
-
-
-def _dtype(v: Any) -> np.dtype:
-    return v.dtype if hasattr(v, "dtype") else np.asarray(v).dtype

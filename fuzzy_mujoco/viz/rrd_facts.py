@@ -2,10 +2,11 @@
 child gets from its parent instead of rebuilding the experiment.
 
 :func:`facts_of` reads them from the parent's :class:`~fuzzy_mujoco.sim.experiment.Experiment` (the plant's
-name, output labels, camera and end site, the compiled ``MjModel`` for the 3D scene); the plant's true G(x)
-is evaluated in the parent at the plant-diagnostic rows (:func:`gains`) and travels with the rows as
-:data:`PLANT_G`, so the child imports only rerun, numpy, mujoco (to pose the scene) and the ``viz`` modules:
-no numba, no stages, no config loader.
+name, output labels, camera and end site, the compiled ``MjModel`` for the 3D scene, which the parent
+turns into a :class:`~fuzzy_mujoco.viz.rerun_scene.SceneLayout` for the child); the plant's true G(x) is
+evaluated in the parent at the plant-diagnostic rows (:func:`gains`) and the frames are posed there
+(:mod:`fuzzy_mujoco.viz.rrd_batch`), so the child imports only rerun, numpy and the ``viz`` modules: no
+MuJoCo, no numba, no stages, no config loader.
 """
 
 from __future__ import annotations
@@ -37,6 +38,9 @@ class RecordingFacts(NamedTuple):
         Stream the plant's D and leading minors (the sink has the plant, or the rows carry :data:`PLANT_G`).
     timestep
         Physics step (s).
+    scene
+        The 3D scene as data (:class:`~fuzzy_mujoco.viz.rerun_scene.SceneLayout`) instead of ``model``: the
+        writer child's, whose frames come posed from its parent (so it never imports MuJoCo).
     """
 
     plant_name: str = ""
@@ -46,6 +50,7 @@ class RecordingFacts(NamedTuple):
     end_site: str | None = None
     diagnostics: bool = False
     timestep: float | None = None
+    scene: Any = None
 
 
 def facts_of(experiment: Any) -> RecordingFacts:

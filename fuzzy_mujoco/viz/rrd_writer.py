@@ -21,6 +21,8 @@ entries, led by the parent's own copy of the package, so the child runs the same
 
 from __future__ import annotations
 
+import gc
+import importlib.abc
 import os
 import pickle  # nosec B403  # pickle only on the pipe from our own parent process (see below)
 import queue
@@ -31,11 +33,8 @@ import threading
 from pathlib import Path
 from typing import IO, Any, Mapping, cast
 
-import numpy as np
-
 from fuzzy_mujoco import isolated_child
 from fuzzy_mujoco.errors import FuzzyMujocoError
-from fuzzy_mujoco.viz.rrd_facts import PLANT_G, gains
 
 MODULES_HOOK = "FUZZY_MUJOCO_RRD_MODULES"
 """Debug hook: a path where the child writes the names of the modules it imported (tests read it)."""
@@ -43,9 +42,6 @@ MODULES_HOOK = "FUZZY_MUJOCO_RRD_MODULES"
 QUEUE_CHUNKS = 64
 """Chunks waiting for the pipe at most (~25 MB of Example 1's rows at 2000-step chunks): memory stays flat,
 and a 20 s run never waits for the child, which is still importing rerun when the first chunks come."""
-
-UNSENT = ("x", "v")
-"""Rows the child never streams (the plant's G at x goes as ``plant_G``): not copied, not pickled."""
 
 
 def child_command() -> list[str]:
@@ -56,6 +52,43 @@ def child_command() -> list[str]:
 def child_env() -> dict[str, str]:
     """The parent's environment with ``PYTHONPATH`` = the package root first (:mod:`fuzzy_mujoco.isolated_child`)."""
     return isolated_child.child_env()
+
+
+_EARLY: list[subprocess.Popen] = []
+"""A child started by :func:`start_early` that no :class:`ProcessSink` has taken yet (at most one)."""
+
+
+def _spawn(env: Mapping[str, str] | None = None) -> subprocess.Popen:
+    return subprocess.Popen(  # nosec B603  # argv is child_command(): this interpreter, isolated, our module
+        child_command(),
+        stdin=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        cwd=isolated_child.PACKAGE_ROOT,
+        env={**child_env(), **(env or {})},
+    )
+
+
+def start_early(env: Mapping[str, str] | None = None) -> None:
+    """Start the writer child now, for the next :class:`ProcessSink` to take: the CLI calls it before it
+    imports the simulation (~0.5 s), so that the child's imports of rerun and numpy overlap the parent's.
+
+    Until a sink takes it, the child only imports: it writes nothing before its parent names the run
+    folder, so :func:`discard_early` may simply kill it. ``env`` is added to the child's environment
+    (e.g. ``RUST_LOG``, which rerun reads once, as it loads)."""
+    if not _EARLY:
+        _EARLY.append(_spawn(env))
+
+
+def discard_early() -> None:
+    """End a child of :func:`start_early` that no sink took (the run failed to start, or did not save)."""
+    while _EARLY:
+        proc = _EARLY.pop()
+        proc.kill()
+        proc.wait()
+        for stream in (proc.stdin, proc.stderr):
+            if stream is not None:
+                stream.close()
 
 
 class ProcessSink:
@@ -69,20 +102,13 @@ class ProcessSink:
     """
 
     def __init__(self, run_dir: str | Path | None = None):
-        self._proc = subprocess.Popen(  # nosec B603  # argv is child_command(): this interpreter, isolated, our module
-            child_command(),
-            stdin=subprocess.PIPE,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            cwd=isolated_child.PACKAGE_ROOT,
-            env=child_env(),
-        )
+        self._proc = _EARLY.pop() if _EARLY else _spawn()  # the CLI's early child, if it started one
         self._queue: queue.Queue = queue.Queue(maxsize=QUEUE_CHUNKS)
         self._pipe_error: BaseException | None = None
         self._thread = threading.Thread(target=self._pump, name="rrd-pipe", daemon=True)
         self._thread.start()
-        self._plant: Any = None
-        self._plant_every = 0
+        self._selector: Any = None
+        self._finished = False
         if run_dir is not None:
             self.attach(run_dir)
 
@@ -90,8 +116,10 @@ class ProcessSink:
         """Name the run folder (made absolute: the child's cwd is not the parent's), the recording's id
         (default: the folder's name) and the run's experiment, whose facts and options the child gets
         (None: built here from the folder's resolved ``config.yaml``)."""
-        from fuzzy_mujoco.viz.rerun_log import PLANT_RATE, SinkOptions
-        from fuzzy_mujoco.viz.rrd_facts import facts_of, stride
+        from fuzzy_mujoco.viz.rerun_log import SinkOptions
+        from fuzzy_mujoco.viz.rerun_scene import ScenePoser
+        from fuzzy_mujoco.viz.rrd_batch import RowSelector
+        from fuzzy_mujoco.viz.rrd_facts import facts_of
 
         path = Path(run_dir).resolve()
         if experiment is None:
@@ -101,14 +129,18 @@ class ProcessSink:
             experiment = Experiment.from_config(load_plan(path / "config.yaml"))
         facts = facts_of(experiment)
         options = SinkOptions.of(experiment.plan, recording_id=recording_id or path.name)
-        self._plant = experiment.plant if facts.diagnostics else None
-        self._plant_every = stride(PLANT_RATE, options.timestep)
+        timestep = options.timestep if options.timestep is not None else facts.timestep
+        # the frames are posed and G evaluated here: the child gets the scene as data, never the model
+        poser = ScenePoser(facts.model, facts.end_site) if facts.model is not None else None
+        plant = experiment.plant if facts.diagnostics else None
+        self._selector = RowSelector.of(options, timestep, poser, plant)
+        facts = facts._replace(model=None, scene=poser.layout if poser is not None else None)
         self._queue.put((str(path), facts, options))
         return self
 
     def abort(self) -> None:
         """End the child without a recording (the run never started)."""
-        self._queue.put(None)
+        self.finish()
         self._thread.join()
         self._proc.wait()
 
@@ -124,15 +156,22 @@ class ProcessSink:
                 pass
 
     def write(self, buf: Mapping[str, Any], lo: int, hi: int) -> None:
-        # copies: the engine reuses its chunk buffers once this returns; the pump pickles them later. The
-        # queue is bounded, so a slow child holds the run back instead of the rows piling up in memory.
-        rows = {k: np.array(v[lo:hi]) for k, v in buf.items() if k not in UNSENT}
-        if self._plant is not None and self._plant_every and "x" in buf and hi > lo:
-            rows[PLANT_G] = _plant_rows(self._plant, buf["x"], lo, hi, self._plant_every)
-        self._queue.put((lo, hi, rows))
+        # the rows the recording is sent, copied (the engine reuses its chunk buffers once this returns; the
+        # pump pickles them later): every k-th step, the frames posed, G at the plant's rows. The queue is
+        # bounded, so a slow child holds the run back instead of the rows piling up in memory.
+        if self._selector is None:
+            raise FuzzyMujocoError("rrd writer: write before attach")
+        self._queue.put((lo, hi, self._selector.select(buf, lo, hi)))
+
+    def finish(self) -> None:
+        """No more rows: the child may send its last batch and close the file while this process writes
+        its own files (:meth:`close` then waits for it)."""
+        if not self._finished:
+            self._finished = True
+            self._queue.put(None)
 
     def close(self) -> None:
-        self._queue.put(None)
+        self.finish()
         self._thread.join()
         err = cast(IO[bytes], self._proc.stderr).read().decode(errors="replace").strip()  # stderr=PIPE
         rc = self._proc.wait()
@@ -141,16 +180,17 @@ class ProcessSink:
             raise FuzzyMujocoError(f"--rerun save: writing run.rrd failed: {last}")
 
 
-def _plant_rows(plant: Any, x: Any, lo: int, hi: int, every: int) -> np.ndarray:
-    """The plant's G (hi - lo, p, p) at the rows of [lo, hi) that are multiples of ``every`` (the
-    sink's plant-diagnostic rows), NaN elsewhere and where G cannot be evaluated."""
-    steps = np.arange(lo + (-lo) % every, hi, every)
-    G = gains(plant, np.asarray(x[steps])) if steps.size else None
-    if G is None:
-        return np.full((hi - lo, 1, 1), np.nan)
-    out = np.full((hi - lo, *G.shape[1:]), np.nan)
-    out[steps - lo] = G
-    return out
+class _NoPandas(importlib.abc.MetaPathFinder):
+    """An import finder for which pandas does not exist (``import pandas`` raises ``ModuleNotFoundError``).
+
+    Not ``sys.modules["pandas"] = None``: pyarrow's compiled ``import pandas`` takes that None for the
+    module and fails on ``None.__version__``, an AttributeError rerun turns into a warning (~0.14 s of
+    ``inspect.stack``) while dropping the value it was converting (the plot legends' corner)."""
+
+    def find_spec(self, name: str, path: Any = None, target: Any = None) -> None:
+        if name == "pandas" or name.startswith("pandas."):
+            raise ModuleNotFoundError(f"No module named {name!r} (not needed to write run.rrd)", name=name)
+        return None
 
 
 def _main() -> int:
@@ -158,11 +198,14 @@ def _main() -> int:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     # pyarrow imports pandas (~0.7 s) the first time rerun hands it an array, only to ask whether it is a
     # DataFrame: a recording never needs it, so pyarrow is told there is none (an ImportError it expects).
-    sys.modules.setdefault("pandas", None)  # type: ignore[arg-type]
+    sys.meta_path.insert(0, _NoPandas())
+    gc.disable()  # rerun's import makes ~1500 classes: no collection scans them meanwhile (~7 % of it)
     import rerun  # noqa: F401  (the slow part, done while the parent sets up)
 
-    from fuzzy_mujoco.io.chunk_rows import chunk_window
     from fuzzy_mujoco.viz.rerun_log import RerunSink
+
+    gc.freeze()  # what is imported stays; later collections scan only the run's own objects
+    gc.enable()
 
     stdin = sys.stdin.buffer
     try:
@@ -172,10 +215,10 @@ def _main() -> int:
     sink = RerunSink("save", path=Path(run_dir) / "run.rrd", options=options, facts=facts)
     while True:  # each block of rows passes through: the child's memory stays flat too
         try:
-            lo, hi, rows = pickle.load(stdin)  # nosec B301  # stdin is a pipe written only by our parent (RrdWriter), never a file
+            lo, hi, batch = pickle.load(stdin)  # nosec B301  # stdin is a pipe written only by our parent (RrdWriter), never a file
         except EOFError:
             break
-        sink.write(chunk_window(rows, lo), lo, hi)
+        sink.write_batch(batch, lo, hi)
     sink.close()
     if hook := os.environ.get(MODULES_HOOK):
         Path(hook).write_text("\n".join(sorted(k for k, v in sys.modules.items() if v is not None)))
