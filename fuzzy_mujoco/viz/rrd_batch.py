@@ -156,6 +156,7 @@ class RowSelector:
         if self.plant_every and has_g:
             prows = self._steps(lo, hi, self.plant_every)
             if prows.size:
+                G: np.ndarray | None
                 if PLANT_G in buf:
                     G = np.asarray(buf[PLANT_G][prows], float)
                 else:

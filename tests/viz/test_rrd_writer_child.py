@@ -1,5 +1,6 @@
 """The ``run.rrd`` writer child stays light: it gets the run's facts from its parent, never rebuilds the
-experiment (no numba, no stages, no config loader), and still writes the plant's D and leading minors."""
+experiment (no numba, no stages, no config loader), gets the 3D frames posed (no MuJoCo), and still writes
+the plant's D and leading minors, and the same recording as a sink in the simulating process."""
 
 from __future__ import annotations
 
@@ -10,6 +11,8 @@ from fuzzy_mujoco.cli.main import main
 from fuzzy_mujoco.viz import rrd_writer
 
 HEAVY = (
+    "mujoco",  # the parent poses the frames (viz/rrd_batch.py)
+    "yaml",
     "numba",
     "pandas",
     "fuzzy_mujoco.sim",
@@ -34,7 +37,7 @@ def child_run(tmp_path_factory):
     return out, set(listing.read_text().split())
 
 
-def test_the_writer_child_imports_neither_numba_nor_the_stages(child_run):
+def test_the_writer_child_imports_neither_mujoco_nor_numba_nor_the_stages(child_run):
     """Nor pandas, which pyarrow would import (~0.7 s) to ask whether an array is a DataFrame."""
     _, modules = child_run
     assert "rerun" in modules and "numpy" in modules  # the hook saw the child's real imports
@@ -73,3 +76,57 @@ def test_the_childs_plant_diagnostics_are_the_plants_true_D_and_minors(child_run
     assert steps_D.tolist() == rows.tolist() == steps_m.tolist()
     np.testing.assert_array_equal(got_D, D)
     np.testing.assert_allclose(got_m, minors, rtol=1e-9)  # gain_matrices: the same G to round-off
+
+
+def _fingerprint(rrd) -> dict[str, list[str]]:
+    """Every row of every entity (its timelines and components, no row ids), sorted: what a viewer shows."""
+    import json
+
+    from rerun.chunk import RrdReader
+
+    out: dict[str, list[str]] = {}
+    for chunk in RrdReader(rrd).stream().to_chunks():
+        if chunk.entity_path == "/__properties":  # the recording's start time
+            continue
+        cols = chunk.to_record_batch().to_pydict()
+        cols = {k: v for k, v in cols.items() if "RowId" not in k}
+        n = len(next(iter(cols.values())))
+        rows = out.setdefault(f"{chunk.entity_path} static={chunk.is_static}", [])
+        rows += [json.dumps({k: v[i] for k, v in cols.items()}, sort_keys=True, default=str) for i in range(n)]
+    return {k: sorted(v) for k, v in out.items()}
+
+
+def test_the_childs_recording_is_the_one_a_sink_in_the_simulating_process_writes(child_run, tmp_path):
+    """The parent's row choice and posing (rrd_batch) against RerunSink's own, with the model, in one process."""
+    from fuzzy_mujoco.config.loader import load_plan
+    from fuzzy_mujoco.sim.engine import run as simulate
+    from fuzzy_mujoco.sim.experiment import Experiment
+    from fuzzy_mujoco.viz.rerun_log import RerunSink, SinkOptions
+
+    out, _ = child_run
+    plan = load_plan(out / "config.yaml")
+    exp = Experiment.from_config(plan)
+    here = tmp_path / "here.rrd"
+    sink = RerunSink("save", path=here, experiment=exp, options=SinkOptions.of(plan, recording_id=out.name))
+    simulate(plan, experiment=exp, sinks=(sink,))
+    sink.close()
+    child, ours = _fingerprint(out / "run.rrd"), _fingerprint(here)
+    assert any(k.startswith("/scene/actual/link2/") for k in child) and "/plant/D static=False" in child
+    assert child.keys() == ours.keys()
+    for k in ours:
+        assert child[k] == ours[k], k
+
+
+def test_the_childs_blueprint_keeps_the_legend_corner(child_run):
+    """pyarrow's check for pandas once failed in the child (``sys.modules["pandas"] = None``), and rerun
+    dropped the first value it was converting, with a warning: the plot legends' corner."""
+    from rerun.chunk import RrdReader
+
+    out, _ = child_run
+    reader = RrdReader(out / "run.rrd")
+    corners = []
+    for chunk in reader.stream(store=reader.blueprints()[0]).to_chunks():
+        batch = chunk.to_record_batch()
+        if "PlotLegend:corner" in batch.schema.names:
+            corners += batch.column("PlotLegend:corner").to_pylist()
+    assert corners and all(c for c in corners)  # each panel's legend has its corner (RightTop)
