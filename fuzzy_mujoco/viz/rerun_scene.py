@@ -181,24 +181,33 @@ class ScenePoser:
         return SceneLayout(world=world, moving=moving, joints=joints, trail=self.site is not None)
 
     def poses(self, q: np.ndarray) -> Poses:
-        """The :class:`Poses` of each row of ``q`` (n, nq): ``mj_kinematics`` per row."""
+        """The :class:`Poses` of each row of ``q`` (n, nq): ``mj_kinematics`` per row.
+
+        ~8 µs a row (the 20 s of Example 1: 1200 rows, 10 ms): MjData's arrays are fetched once (each
+        attribute access makes a new array object), the orientations converted after the loop."""
         m, d, mj = self.model, self.data, self.mj
         q = np.asarray(q, float)
         n, ng = q.shape[0], len(self.moving)
-        pos, quat, zaxis = np.empty((n, ng, 3)), np.empty((n, ng, 4)), np.empty((n, ng, 3))
+        ids = np.asarray(self.moving, dtype=np.intp)
+        qpos, xpos, xmat, xanchor = d.qpos, d.geom_xpos, d.geom_xmat, d.xanchor
+        site_xpos = d.site_xpos
+        pos, mat = np.empty((n, ng, 3)), np.empty((n, ng, 9))
         anchors = np.empty((n, m.njnt, 3))
         ends = np.empty((n, 3)) if self.site is not None else None
-        ids = self.moving
+        kinematics = mj.mj_kinematics
         for k in range(n):
-            d.qpos[:] = q[k]
-            mj.mj_kinematics(m, d)
-            pos[k] = d.geom_xpos[ids]
-            zaxis[k] = d.geom_xmat[ids][:, 2::3]  # the third column of each row-major 3x3
-            for i, g in enumerate(ids):
-                mj.mju_mat2Quat(quat[k, i], d.geom_xmat[g])
-            anchors[k] = d.xanchor
+            qpos[:] = q[k]
+            kinematics(m, d)
+            pos[k] = xpos[ids]
+            mat[k] = xmat[ids]
+            anchors[k] = xanchor
             if ends is not None:
-                ends[k] = d.site_xpos[self.site]
+                ends[k] = site_xpos[self.site]
+        quat = np.empty((n, ng, 4))
+        for k in range(n):
+            for i in range(ng):
+                mj.mju_mat2Quat(quat[k, i], mat[k, i])
+        zaxis = mat[:, :, 2::3]  # the third column of each row-major 3x3
         starts = pos - self.half_length[None, :, None] * zaxis  # capsules run along +z from their start
         return Poses(starts, _quat_xyzw(quat), anchors, ends)
 
