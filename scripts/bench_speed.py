@@ -183,15 +183,19 @@ def floors(tmp: Path, steps: int, repeats: int) -> None:
 def rerun(tmp: Path, repeats: int, long: int) -> None:
     say(f"## 4. rerun save on paper/ex1_controller3 (whole command; {load()})")
     times: dict[str, list[float]] = {"off": [], "save": []}
+    cpus: dict[str, list[float]] = {"off": [], "save": []}
     subprocess.run(fm_run("paper/ex1_controller3", "--out", str(tmp / "rr-warm")), check=True)
     for i in range(repeats):
         for mode in ("off", "save") if i % 2 == 0 else ("save", "off"):
-            w, _, _ = child(fm_run("paper/ex1_controller3", "--rerun", mode, "--out", str(tmp / f"rr-{mode}{i}")))
+            w, c, _ = child(fm_run("paper/ex1_controller3", "--rerun", mode, "--out", str(tmp / f"rr-{mode}{i}")))
             times[mode].append(w)
+            cpus[mode].append(c)  # the command's and its writer child's
     m_off, m_save = statistics.median(times["off"]), statistics.median(times["save"])
+    c_off, c_save = statistics.median(cpus["off"]), statistics.median(cpus["save"])
     say(
         f"  off {m_off:.2f} s, save {m_save:.2f} s (medians of {repeats}): save adds {100 * (m_save / m_off - 1):+.0f} % (goal <= 20 %)"
     )
+    say(f"  CPU (the command and its writer child): off {c_off:.2f} s, save {c_save:.2f} s ({c_save - c_off:+.2f} s; {load()})")
     goal("--rerun save / --rerun off, whole command (wall)", 100 * (m_save / m_off - 1), 20, "{:+.0f} %")
     rss = {}
     for n, dur in (("20 s", 20), (f"{20 * long} s", 20 * long)):

@@ -1,17 +1,18 @@
 """Writing ``run.rrd`` in a child process, so that rerun's import and encoding run on the other core.
 
-Importing rerun alone costs about 0.25 s, more than a compiled 20 s run of controller 3; in the
-simulating process that would add ~40 % to the run. :class:`ProcessSink` starts
-``python -m fuzzy_mujoco.viz.rrd_writer`` as early as the CLI knows it will save (the child imports rerun
-while the parent validates the config and sets up), :meth:`ProcessSink.attach` then names the run
+Importing rerun alone costs about 0.6 s of CPU, more than a compiled 20 s run of controller 3. The CLI
+starts ``python -m fuzzy_mujoco.viz.rrd_writer`` (:func:`start_early`) before it imports the simulation, so
+the child imports rerun while the parent imports, validates the config and sets up; :class:`ProcessSink`
+takes that child (or starts one, from :func:`fuzzy_mujoco.api.run`), :meth:`ProcessSink.attach` names the run
 folder and hands over the few facts of the run the recording is laid out from
-(:class:`~fuzzy_mujoco.viz.rrd_facts.RecordingFacts`: plant name, output labels, camera, the compiled
-``MjModel``; the options' stride and step), and each new block of rows is streamed to it through a pipe,
-with the plant's true G(x) at the plant-diagnostic rows evaluated in the parent. The child never rebuilds
-the experiment: it imports rerun, numpy, mujoco and the ``viz`` modules, never numba, the stages or the
-config loader (a debug hook, ``FUZZY_MUJOCO_RRD_MODULES=path``, writes its ``sys.modules`` there at the end). A thread in the parent does the blocking
-pipe writes, so the simulation never waits for the child. The child ignores SIGINT and SIGTERM: an
-interrupted run still closes the recording properly.
+(:class:`~fuzzy_mujoco.viz.rrd_facts.RecordingFacts`: plant name, output labels, camera, the 3D scene as a
+:class:`~fuzzy_mujoco.viz.rerun_scene.SceneLayout`; the options' stride and step). Each new block of rows
+becomes, in the parent, the :class:`~fuzzy_mujoco.viz.rrd_batch.Batch` the recording is sent (every k-th
+step, the 3D frames posed, the plant's true G(x) at the diagnostic rows), piped to the child. The child
+never rebuilds the experiment: it imports rerun, numpy and the ``viz`` modules, never MuJoCo, numba, the
+stages or the config loader (a debug hook, ``FUZZY_MUJOCO_RRD_MODULES=path``, writes its ``sys.modules``
+there at the end). A thread in the parent does the blocking pipe writes, so the simulation never waits for
+the child. The child ignores SIGINT and SIGTERM: an interrupted run still closes the recording properly.
 
 The child starts isolated from the working folder (``python -P``, so neither the working folder nor a script
 folder is put on ``sys.path``, and ``cwd`` fixed to the folder that holds the package): a ``rerun.py`` or
