@@ -138,12 +138,13 @@ class RowSelector:
     def select(self, buf: Mapping[str, Any], lo: int, hi: int) -> Batch:
         """The :class:`Batch` of rows [lo, hi) of ``buf`` (``buf[key][steps]``, valid during the call)."""
         idx = self._steps(lo, hi, self.every)
+        rows = slice(lo + (-lo) % self.every, hi, self.every)  # a strided view of the chunk: one copy per key
         values = {}
         for key in streamed(buf):
-            v = np.asarray(buf[key][idx], float)
+            v = np.array(buf[key][rows], float)
             values[key] = v.reshape(len(idx), int(np.prod(v.shape[1:], dtype=int)))
         t = buf["t"]
-        batch = Batch(Part(idx, np.asarray(t[idx], float), values))
+        batch = Batch(Part(idx, np.array(t[rows], float), values))
         if self.poser is not None and self.frame_every and "y" in buf:
             frames = self._steps(lo, hi, self.frame_every)
             if frames.size:
