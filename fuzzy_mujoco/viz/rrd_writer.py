@@ -41,7 +41,7 @@ MODULES_HOOK = "FUZZY_MUJOCO_RRD_MODULES"
 """Debug hook: a path where the child writes the names of the modules it imported (tests read it)."""
 
 QUEUE_CHUNKS = 64
-"""Chunks waiting for the pipe at most (~25 MB of Example 1's rows at 2000-step chunks): memory stays flat,
+"""Chunks waiting for the pipe at most (~5 MB of Example 1's batches at 2000-step chunks): memory stays flat,
 and a 20 s run never waits for the child, which is still importing rerun when the first chunks come."""
 
 
