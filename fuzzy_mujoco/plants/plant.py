@@ -296,6 +296,67 @@ def timestep_advice(plant_cls: Any, ctrl_cls: Any) -> tuple[float | None, float 
     return rec, stable
 
 
+_SPECS: dict[tuple[str, int, int], mujoco.MjSpec] = {}
+SPECS_KEPT = 8  # parsed MJCF files kept per process (each a few kB)
+
+
+def asset_spec(path: str | Path) -> mujoco.MjSpec:
+    """A fresh :class:`mujoco.MjSpec` of the MJCF file at ``path``: a copy of the file parsed once per process.
+
+    A sweep builds a model per run when a physical parameter varies; parsing the XML was half of it. The
+    copy is independent (what a caller writes into it never reaches the kept parse). A parse is kept only
+    if a copy of it compiles to the very model of a fresh parse, array by array (:func:`_copies_faithfully`:
+    MuJoCo 4.0's ``MjSpec.copy`` drops an actuator whose joint does not exist, for one); otherwise each
+    call parses the file again, as before. The file is parsed again when its size or modification time
+    changes. AssetError (one line) if it does not parse.
+    """
+    from fuzzy_mujoco.errors import AssetError
+
+    text = str(path)
+    try:
+        st = Path(text).stat()
+        tag = (text, st.st_mtime_ns, st.st_size)
+    except OSError:
+        tag = (text, -1, -1)
+    spec = _SPECS.get(tag)
+    if spec is not None:
+        return spec.copy()
+    try:
+        spec = mujoco.MjSpec.from_file(text)
+    except Exception as exc:  # mujoco raises ValueError with a multi-line message
+        raise AssetError(f"{text}: cannot parse: {' '.join(str(exc).split())}") from None
+    if _copies_faithfully(spec, text):
+        if len(_SPECS) >= SPECS_KEPT:
+            _SPECS.clear()
+        _SPECS[tag] = spec
+        return spec.copy()
+    return spec
+
+
+def model_arrays(model: mujoco.MjModel) -> dict[str, bytes]:
+    """Every array and number of a compiled model, its options and its statistics, as bytes (to compare)."""
+    out = {}
+    for owner, prefix in ((model, ""), (model.opt, "opt."), (model.stat, "stat.")):
+        for name in dir(owner):
+            if name.startswith("_"):
+                continue
+            try:
+                value = getattr(owner, name)
+            except Exception:  # noqa: BLE001, S112  # nosec B112  # a field this model does not have
+                continue
+            if isinstance(value, (np.ndarray, int, float)):
+                out[prefix + name] = np.asarray(value).tobytes()
+    return out
+
+
+def _copies_faithfully(spec: mujoco.MjSpec, path: str) -> bool:
+    """Whether a copy of ``spec`` compiles to the model of a fresh parse of ``path`` (False if either fails)."""
+    try:
+        return model_arrays(spec.copy().compile()) == model_arrays(mujoco.MjSpec.from_file(path).compile())
+    except Exception:  # noqa: BLE001 - a file that does not compile: not kept, its own error comes later
+        return False
+
+
 def build_plant(plan: Any) -> Plant:
     """Build and reset the plant of a run's :class:`~fuzzy_mujoco.sim.run_plan.RunPlan`, checked
     (:func:`check_plant`); its model's step is the plan's ``sim.timestep`` (the step's one source)."""
