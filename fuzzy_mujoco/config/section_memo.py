@@ -22,9 +22,7 @@ import copy
 from collections.abc import Mapping
 from typing import Any
 
-from fuzzy_mujoco.config.schema import Key
-from fuzzy_mujoco.config.validator import Context, check_value, suggest, validate
-from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.config.validator import Context, validate
 
 ENABLED = True  # False: every section walked every time (the reference the tests and the bench compare with)
 MEMO_SIZE = 256  # checked sections kept per process
@@ -108,19 +106,7 @@ def validate_config(tree: Any, keys: Mapping[str, Any], ctx: Context, shared: tu
     section through the memo. The sections named in ``shared`` may be the memo's own objects: the caller
     reads them and replaces them, never changes them (the loader does so with ``controller``, which
     :func:`~fuzzy_mujoco.config.plan_builder.resolve_controller` replaces by its own copy)."""
-    if not isinstance(tree, dict):
-        return validate(tree, keys, ctx)  # its own error
-    for k in tree:
-        if not isinstance(k, str) or k not in keys:
-            where = str(k)
-            raise ConfigError(f"unknown key{suggest(str(k), list(keys))}{ctx.hint(where)}", key=where)
-    out: dict[str, Any] = {}
-    for k, node in keys.items():
-        if isinstance(node, Key):
-            out[k] = check_value(tree.get(k, copy.deepcopy(node.default)), node, ctx)
-        else:
-            out[k] = _section(k, tree.get(k, {}), node, ctx, k in shared)
-    return out
+    return validate(tree, keys, ctx, section=lambda k, raw, node: _section(k, raw, node, ctx, k in shared))
 
 
 def clear() -> None:

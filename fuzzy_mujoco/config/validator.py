@@ -297,8 +297,19 @@ def check_value(value: Any, key: Key, ctx: Context, path: str | None = None) -> 
     return out
 
 
-def validate(tree: Any, keys: Mapping[str, Any], ctx: Context, prefix: str = "") -> dict[str, Any]:
-    """Check ``tree`` against the key tree ``keys``; return every key, given or defaulted, checked."""
+def validate(
+    tree: Any,
+    keys: Mapping[str, Any],
+    ctx: Context,
+    prefix: str = "",
+    section: Callable[[str, Any, Mapping[str, Any]], Any] | None = None,
+) -> dict[str, Any]:
+    """Check ``tree`` against the key tree ``keys``; return every key, given or defaulted, checked.
+
+    ``section(name, raw, node)``, when given, checks each nested mapping of this level instead of a
+    recursive ``validate`` (:func:`fuzzy_mujoco.config.section_memo.validate_config` checks the top-level
+    sections through its memo so).
+    """
     if not isinstance(tree, dict):
         raise ConfigError(f"expected a mapping, got {short_repr(tree)}", key=prefix or None)
     for k in tree:
@@ -309,6 +320,8 @@ def validate(tree: Any, keys: Mapping[str, Any], ctx: Context, prefix: str = "")
     for k, node in keys.items():
         if isinstance(node, Key):
             out[k] = check_value(tree.get(k, copy.deepcopy(node.default)), node, ctx)
+        elif section is not None:
+            out[k] = section(f"{prefix}.{k}" if prefix else k, tree.get(k, {}), node)
         else:
             out[k] = validate(tree.get(k, {}), node, ctx, f"{prefix}.{k}" if prefix else k)
     return out

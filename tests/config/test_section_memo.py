@@ -62,13 +62,25 @@ def test_every_packaged_studys_run_plans_equal_the_full_walk(path, monkeypatch):
     assert memo == full
 
 
+def _spy(walked: list, real):
+    """``validate`` that records each section it walks (a call with ``section``: the whole config's top
+    level, whose sections go through the memo, is not a walk)."""
+
+    def spy(t, k, c, p="", **kw):
+        if not kw:
+            walked.append(p)
+        return real(t, k, c, p, **kw)
+
+    return spy
+
+
 def test_a_hit_gives_the_notices_again_and_its_own_copy(monkeypatch):
     raw = read_yaml(config_path("paper/ex1_controller1.yaml"))
     raw.setdefault("output", {})["timeseries"] = "full"
     section_memo.clear()
     walked = []
     real = section_memo.validate
-    monkeypatch.setattr(section_memo, "validate", lambda t, k, c, p="": walked.append(p) or real(t, k, c, p))
+    monkeypatch.setattr(section_memo, "validate", _spy(walked, real))
     a = loader.resolve_config(copy.deepcopy(raw), notices=[])
     first = len(walked)
     b = loader.resolve_config(copy.deepcopy(raw), notices=[])
@@ -118,6 +130,6 @@ def test_a_new_key_tree_never_matches_an_old_entry(monkeypatch):
     plan_builder._KEY_TREES.clear()  # the next config gets a new tree object
     walked = []
     real = section_memo.validate
-    monkeypatch.setattr(section_memo, "validate", lambda t, k, c, p="": walked.append(p) or real(t, k, c, p))
+    monkeypatch.setattr(section_memo, "validate", _spy(walked, real))
     loader.resolve_config(copy.deepcopy(raw))
     assert "controller" in walked
