@@ -100,6 +100,8 @@ CONTROLLER_TESTS = [
     T + "controllers/test_pd_law.py",
     T + "controllers/test_fuzzy_defaults_by_hand.py",
     T + "controllers/test_zbar_modes.py",
+    T + "controllers/test_zeta_rate.py",
+    T + "controllers/test_zeta_leakage_run.py",
     *KEY_DOCS,
     *NOT_SLOW,
 ]
@@ -121,6 +123,7 @@ PLANT_TESTS = [
     *KILLS,
     T + "plants/test_declarations.py",
     T + "plants/test_unmodelled_support.py",
+    T + "plants/test_arm_integrator.py",
     T + "plants/test_academic_asset.py",
     *KEY_DOCS,
 ]
@@ -134,6 +137,8 @@ CHAIN_TESTS = [
     T + "paper/test_filtered_error.py",
     T + "sim/test_chain_sensor_stage.py",
     T + "sim/test_chain.py::test_the_controller_state_advances_by_the_updates_length_once_per_update",
+    T + "sim/test_events.py",  # the events stage (apply_events) and the event step
+    T + "sim/test_wiring.py",  # the controller period's update and advance steps
     *NOT_SLOW,
 ]
 # The sweep and results modules: unit tests of the table's rules, and sweeps of a few 0.05 s runs
@@ -184,11 +189,12 @@ MODULES: dict[str, list[str]] = {
         *KILLS,
         SHARED_SCALE,
         T + "paper/test_universe_bounds.py",
+        T + "paper/test_universe_direct.py",
     ],
     "paper/adaptation_law.py": [T + "paper/test_adaptation_law.py", *ANCHORS, *KILLS, SHARED_SCALE],
     "paper/robust_terms.py": [T + "paper/test_adaptation_law.py", *KILLS],
     "paper/nussbaum_functions.py": [T + "paper/test_nussbaum_functions.py", *KILLS],
-    "paper/decomposition.py": [T + "paper/test_decomposition.py", *KILLS],
+    "paper/decomposition.py": [T + "paper/test_decomposition.py", T + "paper/test_minor_tolerance.py", *KILLS],
     # split from fuzzy_basis (the compiled core) and the plants (eq. 76, eq. 79) in this work
     "paper/rule_base.py": [T + "paper/test_fuzzy_basis.py", *KILLS, SHARED_SCALE],
     "paper/arm_eq76.py": [T + "paper/test_arm_eq76.py", T + "plants/test_declarations.py"],
@@ -204,7 +210,7 @@ MODULES: dict[str, list[str]] = {
     "sim/chain.py": CHAIN_TESTS,
     # the sweeps and their results (goal >= 85%)
     "study/spec.py": SPEC_TESTS,
-    "study/expand.py": SPEC_TESTS,
+    "study/expand.py": [*SPEC_TESTS[:-2], T + "study/test_sweep_fast.py", *SPEC_TESTS[-2:]],
     "study/resume.py": RESUME_TESTS,
     "study/results.py": RESULTS_TESTS,
     "study/pool.py": POOL_TESTS,
