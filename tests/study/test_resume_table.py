@@ -10,19 +10,9 @@ import io
 import pytest
 
 from fuzzy_mujoco.study.results import ResultsTable, read_rows
+from tests.study.conftest import HEADER, SWEPT  # the shared grid; its plan is conftest's fixture
 
-GRID = {"base": "paper/ex1_controller1", "grid": {"controller.k1": [0.1, 0.2, 0.3]}}
-SWEPT = ["controller.k1"]
-HEADER = ["run", "controller.k1", "status", "t_end", "rms_error.0", "wall_time_s", "message"]
 KNOWN = {"rms_error.0"}
-
-
-@pytest.fixture(scope="module")
-def plan():
-    from fuzzy_mujoco.study.driver import load_spec
-    from fuzzy_mujoco.study.expand import Plan
-
-    return Plan(load_spec(GRID))
 
 
 def _row(run: int, **cells: str) -> dict[str, str]:

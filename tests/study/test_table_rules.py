@@ -11,6 +11,7 @@ import pytest
 
 from fuzzy_mujoco.errors import FuzzyMujocoError
 from fuzzy_mujoco.study.results import parse_cell, read_table
+from tests.study.conftest import HEADER, SWEPT  # the shared grid; its plan is conftest's fixture
 
 
 @pytest.mark.parametrize(
@@ -40,18 +41,6 @@ def test_a_folder_without_results_csv_is_not_a_sweep(tmp_path):
 
 
 # ---- resume: results.csv read back as untrusted input (study/resume.py's rules) -------------------------
-
-GRID = {"base": "paper/ex1_controller1", "grid": {"controller.k1": [0.1, 0.2, 0.3]}}
-SWEPT = ["controller.k1"]
-HEADER = ["run", "controller.k1", "status", "t_end", "rms_error.0", "wall_time_s", "message"]
-
-
-@pytest.fixture(scope="module")
-def plan():
-    from fuzzy_mujoco.study.driver import load_spec
-    from fuzzy_mujoco.study.expand import Plan
-
-    return Plan(load_spec(GRID))
 
 
 def _row(run: int, **cells: str) -> dict[str, str]:
