@@ -23,7 +23,7 @@ from fuzzy_mujoco.jit import interpreted, stage
 from fuzzy_mujoco.keys import Vec
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.paper.arm_eq76 import C_eq76, M_eq76, a_eq76, g_eq76, h_eq76
-from fuzzy_mujoco.plants.plant import Plant, asset_spec, register_plant
+from fuzzy_mujoco.plants.plant import Plant, asset_spec, new_data, register_plant
 
 ASSET_NAME = "two_link_arm.xml"
 
@@ -343,7 +343,7 @@ class ArmPlant(Plant):
         self.params = ArmParams(**rigid_params(self.section))
         self.control_direction = control_direction
         self.model = build_arm_model(self.params, control_direction, timestep, integrator)
-        self.data = mujoco.MjData(self.model)
+        self.data = new_data(self.model)  # a sweep worker's recycled MjData when one fits
 
     @classmethod
     def validate_params(cls, params):

@@ -48,6 +48,7 @@ from fuzzy_mujoco.plants.arm import (
     check_sim,
     rigid_params,
 )
+from fuzzy_mujoco.plants.plant import new_data, recycle_data
 
 PAYLOAD_BODY = "payload"
 SITE = "end_point"
@@ -181,7 +182,8 @@ def realise(plant: Any, plan: Any) -> None:
     if pc["type"] != "arm" or is_nominal(pc, events):
         return
     plant.model = model_from_config(pc, events, plan.sim.timestep, plan.sim.integrator)
-    plant.data = mujoco.MjData(plant.model)
+    recycle_data(plant.data)  # the nominal model's, built a moment ago for this plant only
+    plant.data = new_data(plant.model)
     plant.reset(np.asarray(pc["x0"], float))
 
 

@@ -311,6 +311,8 @@ def _setup(
         # from the disk cache, or compiled now (with a notice); later runs (a sweep worker's) skip the typing
         what = f"controller {plan.controller_type!r} on plant {plan.plant_type!r}"
         loop, t_load = kernel_load.load(disp, args + (0, 0), notice, what)
+    elif compiled:  # its machine code found by an earlier run of this process: called directly from the start
+        loop = kernel_load.known_entry(disp, args + (0, 0)) or disp
     rec = Recorder(n_steps, asm, plan.output.stride, compress=plan.output.compress)  # sinks read each chunk
     online = Online(metrics_plan(plan, asm.params.reference), exp)
     return _Loop(exp, asm, compiled, loop, disp, args, rec, online, plan.sim.divergence_bound, t_load)

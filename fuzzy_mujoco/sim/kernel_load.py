@@ -135,6 +135,27 @@ def entry_point(disp: Any, args: tuple) -> Callable[..., Any]:
     return entry
 
 
+def _remember(disp: Any, args: tuple, entry: Callable[..., Any]) -> None:
+    """Note ``entry`` as the machine code of ``disp`` for arguments of these types (for :func:`known_entry`)."""
+    try:
+        _ENTRIES[(id(disp), _fingerprint(args))] = (disp, entry)
+    except TypeError:  # an argument numba types by value: asked each time
+        pass
+
+
+def known_entry(disp: Any, args: tuple) -> Callable[..., Any] | None:
+    """The machine code :func:`entry_point` already found for ``disp`` and arguments of these types, else
+    None: a later run of a process (a sweep worker's) calls it directly, without numba's dispatch of its
+    first call (typing the ~70 arguments, ~0.3 ms a run)."""
+    if isinstance(disp, HelperDispatcher):
+        disp = disp.python_twin
+    try:
+        hit = _ENTRIES.get((id(disp), _fingerprint(args)))
+    except TypeError:
+        return None
+    return hit[1] if hit is not None and hit[0] is disp else None
+
+
 def signature(disp: Any, args: tuple) -> tuple | None:
     """numba's argument types of ``disp(*args)`` (None if numba's internals are not as expected)."""
     try:
@@ -185,6 +206,7 @@ def load(disp: Any, args: tuple, notice: Callable[[str], None] | None, what: str
     sig = signature(disp, args)
     entry = cached_entry(disp, sig) if sig is not None else None
     if entry is not None:
+        _remember(disp, args, entry)
         return entry, {"cache_load_s": time.perf_counter() - t0}
     if sig is None:
         return disp, {}
@@ -195,6 +217,7 @@ def load(disp: Any, args: tuple, notice: Callable[[str], None] | None, what: str
         precompile_stages(args)
         disp.compile(sig)
         entry = disp.overloads[sig].entry_point
+        _remember(disp, args, entry)
     except KeyError:  # numba keyed it otherwise: the dispatcher finds it at the first call
         entry = disp
     took = time.perf_counter() - t1

@@ -199,6 +199,7 @@ class Runner:
         import numpy as np
 
         from fuzzy_mujoco.config.plan_builder import build_plan
+        from fuzzy_mujoco.plants.plant import recycle_data
         from fuzzy_mujoco.sim.experiment import Experiment
 
         plan = build_plan(plan)
@@ -209,7 +210,7 @@ class Runner:
         exp = Experiment.from_config(plan, plant=plant)
         self._plants[key] = exp.plant
         while len(self._plants) > PLANTS_KEPT:
-            self._plants.popitem(last=False)
+            recycle_data(self._plants.popitem(last=False)[1].data)  # no run uses it again: its MjData may
         return exp
 
     def run(self, index: int) -> dict[str, str] | None:
