@@ -30,7 +30,7 @@ from collections.abc import Iterator
 from typing import Any
 
 from fuzzy_mujoco.errors import FuzzyMujocoError, one_line
-from fuzzy_mujoco.study.pool import POLL_S, Work, run_processes
+from fuzzy_mujoco.study.pool import POLL_S, Pool, Work, run_processes
 from fuzzy_mujoco.study.worker import Context, EventStop, Runner, metric_cells
 
 LOCAL_MODES = ("process", "thread")
@@ -109,13 +109,15 @@ def run_local(
     workers: int,
     stop: threading.Event,
     mode: str = LOCAL_DEFAULT,
+    pool: Pool | None = None,
 ) -> Iterator[list[dict[str, str]]]:
-    """Run the batches of ``work`` on ``workers`` local processes or threads; yield rows as they come."""
+    """Run the batches of ``work`` on ``workers`` local processes (``pool``'s, if given) or threads; yield
+    rows as they come."""
     if mode not in LOCAL_MODES:
         raise FuzzyMujocoError(f"local mode: expected one of {', '.join(LOCAL_MODES)}, got {mode!r}")
     if workers == 1 or mode == "thread":
         return run_threads(context, runner_cls, work, workers, stop)
-    return run_processes(context, runner_cls, work, workers, stop)
+    return run_processes(context, runner_cls, work, workers, stop, pool)
 
 
 def default_workers() -> int:

@@ -26,8 +26,8 @@ from fuzzy_mujoco.errors import ConfigError, FuzzyMujocoError
 from fuzzy_mujoco.io.safe_write import atomic_write_bytes
 from fuzzy_mujoco.study import backends
 from fuzzy_mujoco.study.execution import BACKENDS, Execution, ExecutionOptions
-from fuzzy_mujoco.study.expand import Plan
-from fuzzy_mujoco.study.pool import Work
+from fuzzy_mujoco.study.expand import KEEP_RESOLVED, MAX_SHAPES, Plan
+from fuzzy_mujoco.study.pool import Pool, Work
 from fuzzy_mujoco.study.results import CSV_NAME, SPEC_NAME, ResultsTable, load_sweep, read_table
 from fuzzy_mujoco.study.spec import MAX_STORED_BYTES, Spec, check_spec, read_spec, set_spec_key
 from fuzzy_mujoco.study.worker import Context, Runner
@@ -91,8 +91,11 @@ def _spec_text(spec: Spec) -> str:
     return yaml.safe_dump(spec.to_mapping(), sort_keys=False, default_flow_style=None, allow_unicode=True)
 
 
-def _prepare(spec: Any, sets: Any, resume: Any) -> tuple[Spec, Plan, Path | None]:
-    """Check the spec and every run (writing nothing); the folder to resume, or None for a new sweep."""
+def _prepare(spec: Any, sets: Any, resume: Any, defer: bool = False) -> tuple[Spec, Plan, Path | None]:
+    """Check the spec and every run (writing nothing); the folder to resume, or None for a new sweep.
+
+    ``defer``: of a new sweep of at least :data:`POOL_CHECK_MIN` runs, check only run 0 here; the worker
+    processes check the rest (:func:`_check_in_pool`)."""
     if resume is not None:
         folder = Path(resume)
         stored = _stored_spec(folder)
@@ -111,9 +114,39 @@ def _prepare(spec: Any, sets: Any, resume: Any) -> tuple[Spec, Plan, Path | None
         raise FuzzyMujocoError("a sweep needs SPEC.yaml (or --resume DIR)")
     checked = load_spec(spec, sets)
     plan = Plan(checked)
-    plan.validate()
+    plan.validate(iter(range(1)) if defer and len(plan) >= POOL_CHECK_MIN else None)
     _check_storable(checked)
     return checked, plan, None
+
+
+POOL_CHECK_MIN = 64  # runs from which a new sweep on local worker processes has its workers check them
+
+
+def _pooled_check(where: Execution, resume: Any, workers: int) -> bool:
+    """Whether the workers check the runs (:func:`_check_in_pool`): a new sweep on several local processes."""
+    mode = where.local_mode or backends.LOCAL_DEFAULT
+    return where.backend == "local" and mode == "process" and resume is None and workers > 1
+
+
+def _check_in_pool(plan: Plan, work: Work, pool: Pool, stop: threading.Event) -> None:
+    """Check every run but run 0 (the driver's) in the pool's workers, each its share, keeping the plans it
+    will run. The first bad run raises its own error, checked again here (as :meth:`Plan.validate` would
+    raise it); the workers' warnings are given here. If a worker dies, every run is checked here."""
+    import warnings
+
+    got = pool.check(work, KEEP_RESOLVED, stop)
+    if got is None:
+        plan.validate()
+        return
+    bad, shapes, notes = got
+    if bad is not None:
+        plan.validate(iter([bad]))
+        plan.validate()  # not reached unless that run passes here: then the serial check decides
+    for kind, run in shapes.items():
+        if len(plan.shapes) < MAX_SHAPES:
+            plan.shapes.setdefault(kind, run)
+    for category, text in notes:
+        warnings.warn(text, category, stacklevel=4)
 
 
 def _check_storable(checked: Spec) -> None:
@@ -144,17 +177,17 @@ def _create(spec: Any, out: Any, checked: Spec) -> Path:
     return folder
 
 
-def _probe(plan: Plan, folder: Path) -> set[str]:
+def _probe(plan: Plan, folder: Path | None) -> set[str]:
     """The metric columns runs of ``plan`` write, from 2-step probes (one per kind of run when resuming).
 
     The first probe also loads the compiled kernels here, so forked workers start warm. Probes use the
     package's own :class:`Runner`, not ``runner``: a custom runner sees only the sweep's runs.
     """
-    resuming = (folder / CSV_NAME).is_file()
+    resuming = folder is not None and (folder / CSV_NAME).is_file()
     firsts = sorted(set(plan.shapes.values()) if resuming else set(list(plan.shapes.values())[:1]))
     known: set[str] = set()
     for run in firsts or ([0] if len(plan) else []):
-        known |= set(backends.probe(Context(plan, str(folder)), Runner, run) or ())
+        known |= set(backends.probe(Context(plan, str(folder or "")), Runner, run) or ())
     return known
 
 
@@ -238,28 +271,46 @@ def run_sweep(
     backend, ray_address, local_mode = where.backend, where.ray_address, where.local_mode
     if backend == "ray" and ray_address:
         backends.check_reachable(ray_address)  # first: an address where nothing listens fails in a second
-    checked, plan, folder = _prepare(spec, sets, resume)
     workers = where.workers or backends.default_workers()
+    pooled = _pooled_check(where, resume, workers)
+    checked, plan, folder = _prepare(spec, sets, resume, defer=pooled)
+    pooled = pooled and folder is None and len(plan) >= POOL_CHECK_MIN  # as _prepare decided
     stop = threading.Event()
     old = _install_stop(stop)
     started = False
+    pool: Pool | None = None
     try:
         if backend == "ray":  # before the folder: a cluster that cannot be reached leaves nothing behind
             started = backends.start_ray(ray_address, workers, stop)
+        context = Context(plan, str(folder or ""), checked.per_run_folders)
+        todo = list(range(len(plan)))
+        work = Work(todo, backends.batch_size(len(todo), workers), context)
+        if pooled:  # the kernels loaded here first (the probe), so the workers fork warm
+            known = _probe(plan, None)
+            pool = Pool(context, runner, workers)
+            _check_in_pool(plan, work, pool, stop)
         if folder is None:
             folder = _create(spec, out, checked)
-        table = ResultsTable(folder, checked.swept_keys, plan=plan, known=_probe(plan, folder), notice=notice)
-        todo = [i for i in range(len(plan)) if i not in table.done]
-        context = Context(plan, str(folder), checked.per_run_folders)
+        if pool is not None:
+            if not pool.start(str(folder), stop):
+                pool.close()  # a worker died: fresh ones, forked now, know the folder
+                pool = None
+        else:
+            known = _probe(plan, folder)
+        context.out_dir = str(folder)
+        table = ResultsTable(folder, checked.swept_keys, plan=plan, known=known, notice=notice)
+        if table.done:
+            todo = [i for i in range(len(plan)) if i not in table.done]
+            work = Work(todo, backends.batch_size(len(todo), workers), context)
         bar = Progress(len(plan), len(table.done), progress)
         bad = ran = 0
         t0 = time.perf_counter()
         try:
-            work = Work(todo, backends.batch_size(len(todo), workers), context)
             if backend == "ray":
                 stream = backends.run_ray(context, runner, work, workers, stop, ray_address)
             else:
-                stream = backends.run_local(context, runner, work, workers, stop, local_mode or backends.LOCAL_DEFAULT)
+                mode = local_mode or backends.LOCAL_DEFAULT
+                stream = backends.run_local(context, runner, work, workers, stop, mode, pool)
             for rows in stream:
                 for row in rows:
                     table.append(row)
@@ -271,6 +322,8 @@ def run_sweep(
             bar.close()
             table.finalise()
     finally:
+        if pool is not None:
+            pool.close()  # its workers, also where the sweep stopped before they got their batches
         for s, h in old.items():
             signal.signal(s, h)
         backends.stop_ray(started)

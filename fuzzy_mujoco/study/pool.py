@@ -23,6 +23,7 @@ import os
 import signal
 import threading
 import time
+import warnings
 from collections import deque
 from collections.abc import Iterator
 from multiprocessing.connection import Connection, wait
@@ -43,10 +44,24 @@ class Work:
         self.queue: deque[list[int]] = deque(todo[i : i + size] for i in range(0, len(todo), size))
         self.tries: dict[int, int] = {}
         self.context = context
+        self.owner: dict[int, int] = {}  # first run of a batch → the worker that checked it (Pool.check)
 
-    def next(self) -> list[int] | None:
-        """The next batch, or None when none is left."""
+    def next(self, worker: int | None = None) -> list[int] | None:
+        """The next batch (the first one ``worker`` checked itself, if any is left), or None when none is left."""
+        if worker is not None and self.owner:
+            for i, batch in enumerate(self.queue):
+                if self.owner.get(batch[0]) == worker:
+                    del self.queue[i]
+                    return batch
         return self.queue.popleft() if self.queue else None
+
+    def shares(self, workers: int) -> list[list[int]]:
+        """The runs each of ``workers`` checks: every ``workers``-th batch, so each later runs what it checked."""
+        out: list[list[int]] = [[] for _ in range(workers)]
+        for j, batch in enumerate(self.queue):
+            self.owner[batch[0]] = j % workers
+            out[j % workers].extend(batch)
+        return out
 
     def crashed(self, batch: list[int], done: int, reason: str) -> list[dict[str, str]]:
         """A worker died after ``done`` rows of ``batch``: requeue the rest; the run's failed row, if final."""
@@ -116,6 +131,9 @@ def _worker_main(conn: Connection, context: Context, runner_cls: type[Runner], e
             batch = conn.recv()
             if batch is None:
                 break
+            if isinstance(batch, tuple):  # ("check", runs, keep) or ("start", out_dir): see Pool
+                conn.send(_control(context, batch))
+                continue
             for row in runner.iter_batch(batch):
                 conn.send(("row", row))
             conn.send(("done", None))
@@ -123,6 +141,30 @@ def _worker_main(conn: Connection, context: Context, runner_cls: type[Runner], e
         pass
     finally:
         os._exit(0)  # no atexit handlers, no flushing of the driver's inherited buffers
+
+
+def check_share(context: Context, runs: list[int], keep: int) -> tuple[int | None, dict[str, int], list[Any]]:
+    """Check ``runs`` in order as :meth:`~fuzzy_mujoco.study.expand.Plan.validate` does, keeping the first
+    ``keep`` plans for this process's runs: (the first bad run or None, the kinds of run met, the distinct
+    warnings given, as (category, text))."""
+    plan, bad = context.plan, None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        for n, run in enumerate(runs):
+            try:
+                plan.validate(iter([run]), keep=int(n < keep))
+            except Exception:  # noqa: BLE001 - the driver checks this run again itself, for its real error
+                bad = run
+                break
+    notes = list(dict.fromkeys((w.category, str(w.message)) for w in caught))
+    return bad, dict(plan.shapes), notes
+
+
+def _control(context: Context, msg: tuple) -> tuple:
+    if msg[0] == "check":
+        return ("checked", *check_share(context, msg[1], msg[2]))
+    context.out_dir = msg[1]  # "start": the sweep's folder, made once every run was checked
+    return ("started", None)
 
 
 class _Slot:
@@ -172,20 +214,86 @@ class _Slot:
         self.conn.close()
 
 
+class Pool:
+    """``workers`` forked processes (:class:`_Slot`) that can check their share of a sweep's runs before
+    they run them (:meth:`check`), so the driver does not check every run alone."""
+
+    def __init__(self, context: Context, runner_cls: type[Runner], workers: int):
+        self.ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+        self.event = self.ctx.Event()
+        self.context = context
+        self.slots = [_Slot(self.ctx, context, runner_cls, self.event) for _ in range(workers)]
+
+    def _ask(self, msgs: list[tuple], stop: threading.Event) -> list[tuple] | None:
+        """Send one control message to each worker and wait for every answer; None if a worker died."""
+        for slot, msg in zip(self.slots, msgs):
+            if not slot.give(msg):  # type: ignore[arg-type]
+                return None
+        answers: dict[int, tuple] = {}
+        while len(answers) < len(self.slots):
+            if stop.is_set():
+                raise KeyboardInterrupt
+            for i, slot in enumerate(self.slots):
+                try:
+                    if i not in answers and slot.conn.poll(POLL_S / len(self.slots)):
+                        answers[i] = slot.conn.recv()
+                except (EOFError, OSError):
+                    return None
+                if i not in answers and not slot.proc.is_alive():
+                    return None
+        for slot in self.slots:
+            slot.batch = None
+        return [answers[i] for i in range(len(self.slots))]
+
+    def check(
+        self, work: Work, keep: int, stop: threading.Event
+    ) -> tuple[int | None, dict[str, int], list[Any]] | None:
+        """Each worker checks its :meth:`Work.shares` (keeping up to ``keep`` plans in all): (the first bad
+        run of the sweep or None, the kinds of run with their first run, the distinct warnings); None if a
+        worker died (the driver then checks the runs itself)."""
+        shares = work.shares(len(self.slots))
+        each = -(-keep // len(self.slots))
+        answers = self._ask([("check", share, each) for share in shares], stop)
+        if answers is None:
+            return None
+        bads = [a[1] for a in answers if a[1] is not None]
+        shapes: dict[str, int] = {}
+        for a in answers:
+            for kind, run in a[2].items():
+                shapes[kind] = min(run, shapes.get(kind, run))
+        notes = list(dict.fromkeys(n for a in answers for n in a[3]))
+        return (min(bads) if bads else None), dict(sorted(shapes.items(), key=lambda kv: kv[1])), notes
+
+    def start(self, out_dir: str, stop: threading.Event) -> bool:
+        """Tell every worker the sweep's folder (and keep it in this process's context); False if one died."""
+        self.context.out_dir = out_dir
+        return self._ask([("start", out_dir)] * len(self.slots), stop) is not None
+
+    def close(self) -> None:
+        self.event.set()
+        for slot in self.slots:
+            slot.close()
+
+
 def run_processes(
-    context: Context, runner_cls: type[Runner], work: Work, workers: int, stop: threading.Event
+    context: Context,
+    runner_cls: type[Runner],
+    work: Work,
+    workers: int,
+    stop: threading.Event,
+    pool: Pool | None = None,
 ) -> Iterator[list[dict[str, str]]]:
-    """Run ``work`` on ``workers`` forked processes; yield rows as runs end (and failed rows of crashes)."""
-    ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-    event = ctx.Event()
-    slots = [_Slot(ctx, context, runner_cls, event) for _ in range(workers)]
+    """Run ``work`` on ``workers`` forked processes (those of ``pool``, if given: each takes the batches
+    it checked first); yield rows as runs end (and failed rows of crashes)."""
+    pool = pool or Pool(context, runner_cls, workers)
+    ctx, event, slots = pool.ctx, pool.event, pool.slots
     # the cgroup's OOM-kill count from before a death (crash_reason): read at most every POLL_S
     oom, oom_at, readable = None, -math.inf, True
     try:
         while True:
             for i, slot in enumerate(slots):
                 if slot.batch is None and not stop.is_set():
-                    batch = work.next()
+                    batch = work.next(i)
                     if batch is not None:
                         if not slot.proc.is_alive():  # a worker that died: a new fork, as warm
                             slots[i] = slot = _Slot(ctx, context, runner_cls, event)
