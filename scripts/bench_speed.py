@@ -18,8 +18,8 @@
    ``--long`` times the steps against one of the default length (flat memory: about equal).
 5. **Sweeps** (:func:`fuzzy_mujoco.study.driver.run_sweep`, local processes, Example 1 with a payload
    drawn per run so every run builds its own model): 24 and 240 runs of 20 s on 1 and 2 workers (the
-   speed-up and the efficiency), the per-run overhead (a sweep's wall time per run on 1 worker less the
-   stepping of one such run, timed in this process), and 1000 runs of 100 steps on 2 workers.
+   speed-up and the efficiency), the per-run overhead (a sweep's CPU time per run on 1 worker less the
+   stepping of one such run: the median of 7 runs timed in this process), and 1000 runs of 100 steps on 2 workers.
 
 Then a summary: every figure of issue 19 against its goal, also written between the
 ``<!-- bench_speed:begin -->`` / ``<!-- bench_speed:end -->`` markers of ``--doc`` (docs/speed.md).
@@ -236,9 +236,11 @@ def sweeps(tmp: Path) -> None:
 
     say(f"## 5. sweeps of Example 1 (local processes, a payload drawn per run; {load()})")
     bs._time(bs._spec(2, 0.01), 2)  # the cache of the chain loaded, the workers' path warm
-    for i in range(2):  # the second: the loop already loaded in this process
+    steps: list[tuple[float, float]] = []
+    for i in range(8):  # the first loads the loop here; the median of the other 7 is a 20 s run's stepping
         res = fm.run("paper/ex1_controller1", ["output.timeseries=off"], out=tmp / f"sweep-one{i}")
-    kernel, kernel_cpu = (float(res.extra["timing"][k]) for k in ("kernel_s", "kernel_cpu_s"))
+        steps += [(float(res.extra["timing"]["kernel_s"]), float(res.extra["timing"]["kernel_cpu_s"]))] * (i > 0)
+    kernel, kernel_cpu = (statistics.median(s[k] for s in steps) for k in (0, 1))
     walls: dict[tuple[int, int], float] = {}
     cpu1 = 0.0
     for n in (24, 240):
@@ -250,7 +252,7 @@ def sweeps(tmp: Path) -> None:
     small, _ = bs._time(bs._spec(1000, 0.1), 2)
     say(f"  1000 runs of 100 steps on 2 workers  wall {small:6.2f} s ({load()})")
     over, over_cpu = 1e3 * (walls[240, 1] / 240 - kernel), 1e3 * (cpu1 / 240 - kernel_cpu)
-    say(f"  one 20 s run's stepping {1e3 * kernel:.1f} ms (CPU {1e3 * kernel_cpu:.1f} ms); a sweep's cost per run "
+    say(f"  one 20 s run's stepping {1e3 * kernel:.1f} ms (CPU {1e3 * kernel_cpu:.1f} ms; median of 7 runs); a sweep's cost per run "
         f"beyond it {over:.1f} ms wall, {over_cpu:.1f} ms CPU (1 worker)")  # fmt: skip
     goal("24 runs of 20 s: 1 worker / 2 workers (wall)", walls[24, 1] / walls[24, 2], 1.7, "{:.2f}x", at_least=True)
     goal("per-run overhead in a sweep (1 worker, CPU)", over_cpu, 5.0, "{:.1f} ms")

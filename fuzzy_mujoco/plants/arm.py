@@ -23,7 +23,8 @@ from fuzzy_mujoco.jit import interpreted, stage
 from fuzzy_mujoco.keys import Vec
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.paper.arm_eq76 import C_eq76, M_eq76, a_eq76, g_eq76, h_eq76
-from fuzzy_mujoco.plants.plant import Plant, asset_spec, new_data, register_plant
+from fuzzy_mujoco.plants.data_pool import new_data
+from fuzzy_mujoco.plants.plant import Plant, asset_spec, register_plant
 
 ASSET_NAME = "two_link_arm.xml"
 

@@ -48,7 +48,7 @@ from fuzzy_mujoco.plants.arm import (
     check_sim,
     rigid_params,
 )
-from fuzzy_mujoco.plants.plant import new_data, recycle_data
+from fuzzy_mujoco.plants.data_pool import new_data, recycle_data
 
 PAYLOAD_BODY = "payload"
 SITE = "end_point"

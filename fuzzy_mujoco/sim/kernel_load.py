@@ -13,6 +13,7 @@ falls back to numba's normal path, which gives the same machine code, only later
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pickle  # nosec B403 - only between this process and the child it starts, over a pipe
 import subprocess  # nosec B404 - the child is this interpreter running this module
@@ -114,15 +115,10 @@ def entry_point(disp: Any, args: tuple) -> Callable[..., Any]:
     numba's ``typeof`` of a chain's ~70 arrays costs ~0.5 ms; a sweep worker asks once per run, so the
     answer is kept per dispatcher and :func:`_fingerprint` of the arguments (~5x cheaper to compute). A
     helper or stage has no CPython wrapper: its Python twin's entry point is the one to call."""
-    if isinstance(disp, HelperDispatcher):
-        disp = disp.python_twin
-    try:
-        key = (id(disp), _fingerprint(args))
-        hit = _ENTRIES.get(key)
-        if hit is not None and hit[0] is disp:
-            return hit[1]
-    except TypeError:
-        key = None
+    disp = disp.python_twin if isinstance(disp, HelperDispatcher) else disp
+    hit = known_entry(disp, args)
+    if hit is not None:
+        return hit
     try:
         if len(disp.overloads) == 1:
             entry = next(iter(disp.overloads.values())).entry_point
@@ -130,17 +126,14 @@ def entry_point(disp: Any, args: tuple) -> Callable[..., Any]:
             entry = disp.overloads[tuple(disp.typeof_pyval(a) for a in args)].entry_point
     except Exception:  # noqa: BLE001 - numba internals: the dispatcher itself works the same, only slower
         return disp
-    if key is not None:
-        _ENTRIES[key] = (disp, entry)
+    _remember(disp, args, entry)
     return entry
 
 
 def _remember(disp: Any, args: tuple, entry: Callable[..., Any]) -> None:
     """Note ``entry`` as the machine code of ``disp`` for arguments of these types (for :func:`known_entry`)."""
-    try:
+    with contextlib.suppress(TypeError):  # an argument numba types by value: asked each time
         _ENTRIES[(id(disp), _fingerprint(args))] = (disp, entry)
-    except TypeError:  # an argument numba types by value: asked each time
-        pass
 
 
 def known_entry(disp: Any, args: tuple) -> Callable[..., Any] | None:

@@ -2,7 +2,9 @@
 
 :func:`run_sweep` is what ``fuzzy-mujoco sweep`` calls; :func:`sweep` is the Python entry point that
 returns the table. Order of work: the spec and every run's config are checked first (a bad one raises
-a one-line :class:`ConfigError` naming the run and the key, and nothing is written); then the folder
+a one-line :class:`ConfigError` naming the run and the key, and nothing is written; a new sweep of
+:data:`POOL_CHECK_MIN` runs or more on local worker processes has the workers check their own share,
+:func:`_check_in_pool`); then the folder
 gets ``sweep.yaml`` and ``results.csv`` grows as runs finish; SIGINT/SIGTERM stop the sweep with every
 finished row kept (``--resume DIR`` runs only what is missing); at the end the table is rewritten in
 run order and a summary lists the best and worst runs by ``rank_by``.

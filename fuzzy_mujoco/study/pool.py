@@ -12,6 +12,10 @@ loaded the compiled kernels (the probe run), so they start warm, in milliseconds
 by a new fork. On Linux each worker asks the kernel for SIGKILL when the driver dies
 (``prctl(PR_SET_PDEATHSIG)``), and a worker whose pipe closes exits too: killing the driver, even with
 SIGKILL, takes its workers with it.
+
+A :class:`Pool` of such workers can first check a new sweep's runs, each worker its share
+(:meth:`Pool.check`, every ``workers``-th batch), keeping the plans it built for the runs it then takes
+first (:meth:`Work.next`): the driver no longer checks every run alone (docs/speed.md, "Sweeps").
 """
 
 from __future__ import annotations

@@ -199,7 +199,7 @@ class Runner:
         import numpy as np
 
         from fuzzy_mujoco.config.plan_builder import build_plan
-        from fuzzy_mujoco.plants.plant import recycle_data
+        from fuzzy_mujoco.plants.data_pool import recycle_data
         from fuzzy_mujoco.sim.experiment import Experiment
 
         plan = build_plan(plan)

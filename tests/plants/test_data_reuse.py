@@ -1,4 +1,4 @@
-"""A sweep worker's recycled MjData (plants.plant.new_data / recycle_data) is a fresh MjData, field for field."""
+"""A sweep worker's recycled MjData (plants.data_pool.new_data / recycle_data) is a fresh MjData, field for field."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from fuzzy_mujoco.plants import plant as P
+from fuzzy_mujoco.plants import data_pool as P
 from fuzzy_mujoco.plants.arm import ArmParams, build_arm_model
 
 

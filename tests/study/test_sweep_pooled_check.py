@@ -64,3 +64,14 @@ def test_a_warning_of_a_run_a_worker_checked_reaches_the_caller(tmp_path):
     with pytest.warns(ConfigWarning, match="deprecated"):
         out = run_sweep(_spec(engine=engines), out=tmp_path / "s", workers=2)
     assert out.counts == {"completed": N}
+
+
+def test_run_folders_and_a_killed_worker_use_the_folder_made_after_the_check(tmp_path, monkeypatch):
+    from fuzzy_mujoco.study.worker import CRASH_ENV, run_folder_name
+
+    monkeypatch.setenv(CRASH_ENV, "5:kill:once")  # its marker file goes in the sweep's folder
+    spec = {**_spec(), "per_run_folders": True}
+    out = run_sweep(spec, out=tmp_path / "s", workers=2)
+    assert out.counts == {"completed": N}  # run 5 ran again on a new fork
+    assert (out.folder / ".test-crash-5").is_file()
+    assert all((out.folder / run_folder_name(i) / "metrics.json").is_file() for i in range(N))

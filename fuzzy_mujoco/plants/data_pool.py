@@ -1,0 +1,48 @@
+"""MjData recycled within a process: a sweep worker's runs each build a model, and a new ``MjData`` costs
+~0.4 ms of the Python bindings' wrapper (its arena is not the cost), more than ``mj_resetData`` of one.
+
+:func:`recycle_data` takes the ``MjData`` of a plant no run uses any more (a sweep worker's evicted plant,
+:class:`fuzzy_mujoco.study.worker.Runner`); :func:`new_data` hands it to the next model of the very same
+sizes, reset for that model, field for field the state ``MjData(model)`` starts in
+(tests/plants/test_data_reuse.py). ``fm.run`` never recycles.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import mujoco
+
+SPARE_DATA = 4  # MjData kept per process for reuse (recycle_data), each some kB plus its model's arena
+_SPARE: list[tuple[tuple[int, ...], mujoco.MjData]] = []
+_SIZE_NAMES: tuple[str, ...] = ()
+
+
+def data_layout(model: mujoco.MjModel) -> tuple[int, ...]:
+    """Every size of ``model`` an ``MjData``'s layout depends on (MuJoCo's ``n*`` counts, its ``signature``)."""
+    global _SIZE_NAMES
+    if not _SIZE_NAMES:
+        names = [n for n in dir(model) if n.startswith("n") or n == "signature"]
+        _SIZE_NAMES = tuple(n for n in names if type(getattr(model, n, None)) is int)
+    return tuple(getattr(model, n) for n in _SIZE_NAMES)
+
+
+def new_data(model: mujoco.MjModel) -> mujoco.MjData:
+    """``mujoco.MjData(model)``, or a recycled one (:func:`recycle_data`) of a model of the very same sizes,
+    reset for ``model`` by ``mj_resetData``: the state ``MjData(model)`` starts in, field for field (see the
+    module docstring).
+    ``data.model`` of a recycled one still names the model it was made for: pass ``model`` to MuJoCo."""
+    layout = data_layout(model)
+    for i, (shape, data) in enumerate(_SPARE):
+        if shape == layout:
+            del _SPARE[i]
+            mujoco.mj_resetData(model, data)
+            return data
+    return mujoco.MjData(model)
+
+
+def recycle_data(data: Any) -> None:
+    """Offer ``data`` (an ``MjData`` nothing uses any more: an evicted plant's) to :func:`new_data`."""
+    if isinstance(data, mujoco.MjData) and all(d is not data for _, d in _SPARE):
+        _SPARE.append((data_layout(data.model), data))
+        del _SPARE[:-SPARE_DATA]
