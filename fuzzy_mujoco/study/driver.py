@@ -130,16 +130,17 @@ def _pooled_check(where: Execution, resume: Any, workers: int) -> bool:
     return where.backend == "local" and mode == "process" and resume is None and workers > 1
 
 
-def _check_in_pool(plan: Plan, work: Work, pool: Pool, stop: threading.Event) -> None:
+def _check_in_pool(plan: Plan, work: Work, pool: Pool, stop: threading.Event) -> bool:
     """Check every run but run 0 (the driver's) in the pool's workers, each its share, keeping the plans it
     will run. The first bad run raises its own error, checked again here (as :meth:`Plan.validate` would
-    raise it); the workers' warnings are given here. If a worker dies, every run is checked here."""
+    raise it); the workers' warnings are given here. If a worker dies, every run is checked here and
+    False says the pool is not to be used (a fresh one runs the sweep)."""
     import warnings
 
     got = pool.check(work, KEEP_RESOLVED, stop)
     if got is None:
         plan.validate()
-        return
+        return False
     bad, shapes, notes = got
     if bad is not None:
         plan.validate(iter([bad]))
@@ -149,6 +150,7 @@ def _check_in_pool(plan: Plan, work: Work, pool: Pool, stop: threading.Event) ->
             plan.shapes.setdefault(kind, run)
     for category, text in notes:
         warnings.warn(text, category, stacklevel=4)
+    return True
 
 
 def _check_storable(checked: Spec) -> None:
@@ -290,7 +292,9 @@ def run_sweep(
         if pooled:  # the kernels loaded here first (the probe), so the workers fork warm
             known = _probe(plan, None)
             pool = Pool(context, runner, workers)
-            _check_in_pool(plan, work, pool, stop)
+            if not _check_in_pool(plan, work, pool, stop):
+                pool.close()
+                pool = None
         if folder is None:
             folder = _create(spec, out, checked)
         if pool is not None:

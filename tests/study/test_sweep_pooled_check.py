@@ -75,3 +75,25 @@ def test_run_folders_and_a_killed_worker_use_the_folder_made_after_the_check(tmp
     assert out.counts == {"completed": N}  # run 5 ran again on a new fork
     assert (out.folder / ".test-crash-5").is_file()
     assert all((out.folder / run_folder_name(i) / "metrics.json").is_file() for i in range(N))
+
+
+def test_a_worker_that_dies_while_checking_leaves_the_check_to_the_driver(tmp_path, monkeypatch):
+    import os
+
+    from fuzzy_mujoco.study import pool
+
+    real = pool.check_share
+
+    def dies_in_worker_1(context, runs, keep):
+        if 0 not in runs:  # worker 0's share starts with run 0
+            os._exit(3)
+        return real(context, runs, keep)
+
+    monkeypatch.setattr(pool, "check_share", dies_in_worker_1)  # the forks inherit it
+    calls: list[int] = []
+    resolve = expand.resolve_plan
+    monkeypatch.setattr(expand, "resolve_plan", lambda *a, **k: calls.append(1) or resolve(*a, **k))
+    out = run_sweep(_spec(), out=tmp_path / "s", workers=2)
+    assert len(calls) == N  # run 0, then the other runs, here
+    assert out.counts == {"completed": N}
+    assert sorted(int(r["run"]) for r in read_table(out.folder)) == list(range(N))
