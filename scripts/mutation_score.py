@@ -91,6 +91,7 @@ KILLS = [
 # (test_controller3_converges_on_example1, ..._finds_the_reversed_direction: 35 s and 18 s) are left out.
 # (test_table1_choices_3_and_4_are_told_apart_by_a_run, a closed-loop run, came into the controllers' file from
 # the planted-bug tests, which were in no subset: left out so the subsets stay what they were)
+NAMED_TUPLES = T + "sim/test_chain_named_tuples.py"  # a type name that is not its attribute: numba's cache misses
 NOT_SLOW = ["-k", "not converges_on_example1 and not finds_the_reversed_direction and not told_apart_by_a_run"]
 CONTROLLER_TESTS = [
     T + "controllers/test_indirect_nussbaum.py",
@@ -102,6 +103,8 @@ CONTROLLER_TESTS = [
     T + "controllers/test_zbar_modes.py",
     T + "controllers/test_zeta_rate.py",
     T + "controllers/test_zeta_leakage_run.py",
+    T + "controllers/test_fuzzy_sections.py",  # the user's fuzzy universes and zeta modification reach the build
+    NAMED_TUPLES,
     *KEY_DOCS,
     *NOT_SLOW,
 ]
@@ -115,7 +118,7 @@ def _without(tests: list[str], *names: str) -> list[str]:
 
 
 # PD: its own law and defaults, and the generated key table (the closed-loop fuzzy runs never reach it)
-PD_TESTS = [T + "controllers/test_pd.py", T + "controllers/test_pd_law.py", *KEY_DOCS]
+PD_TESTS = [T + "controllers/test_pd.py", T + "controllers/test_pd_law.py", NAMED_TUPLES, *KEY_DOCS]
 PLANT_TESTS = [
     T + "plants/test_arm.py",
     T + "plants/test_academic.py",
@@ -125,6 +128,8 @@ PLANT_TESTS = [
     T + "plants/test_unmodelled_support.py",
     T + "plants/test_arm_integrator.py",
     T + "plants/test_academic_asset.py",
+    T + "plants/test_builtin_plants_checks.py",
+    NAMED_TUPLES,
     *KEY_DOCS,
 ]
 CHAIN_TESTS = [
@@ -139,6 +144,9 @@ CHAIN_TESTS = [
     T + "sim/test_chain.py::test_the_controller_state_advances_by_the_updates_length_once_per_update",
     T + "sim/test_events.py",  # the events stage (apply_events) and the event step
     T + "sim/test_wiring.py",  # the controller period's update and advance steps
+    T + "sim/test_chain_period.py",  # periods of 2 and 3 steps, the t a torque gets, the sensed-error columns
+    T + "sim/test_chain_loops.py",  # one loop per stage set, its draws_from, stabilise once, mj_step_loop
+    NAMED_TUPLES,
     *NOT_SLOW,
 ]
 # The sweep and results modules: unit tests of the table's rules, and sweeps of a few 0.05 s runs

@@ -29,7 +29,12 @@ def _named_tuples():
         for info in pkgutil.iter_modules(pkg.__path__):
             mod = importlib.import_module(f"{pkg.__name__}.{info.name}")
             for attr, v in sorted(vars(mod).items()):
-                if isinstance(v, type) and issubclass(v, tuple) and hasattr(v, "_fields") and v.__module__ == mod.__name__:
+                if (
+                    isinstance(v, type)
+                    and issubclass(v, tuple)
+                    and hasattr(v, "_fields")
+                    and v.__module__ == mod.__name__
+                ):
                     out.append((mod.__name__, attr, v))
     return out
 
