@@ -104,6 +104,7 @@ CONTROLLER_TESTS = [
     T + "controllers/test_zeta_rate.py",
     T + "controllers/test_zeta_leakage_run.py",
     T + "controllers/test_fuzzy_sections.py",  # the user's fuzzy universes and zeta modification reach the build
+    T + "controllers/test_fuzzy_q_count.py",
     NAMED_TUPLES,
     *KEY_DOCS,
     *NOT_SLOW,

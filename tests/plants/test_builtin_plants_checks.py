@@ -3,7 +3,9 @@
 - a step given as a boolean is refused (``True`` is an int in Python, not a step in seconds);
 - a non-positive mass names the key and says what every physical parameter must be;
 - a model MuJoCo cannot compile is an AssetError of one line that names the asset and keeps MuJoCo's words;
-- ``build_arm_model()`` without arguments is Section 5.1's arm: control direction +1, 1 ms, Euler;
+- ``build_arm_model()`` and ``build_arm_spec()`` without arguments are Section 5.1's arm: control direction
+  +1, 1 ms, Euler;
+- the arm's units are those of its joints, hinges: rad and N·m (the MJCF plants' rule);
 - the arm's ``END_SITE`` (the 3D view's trail) is the tip of link 2: l1 from the shoulder to the elbow,
   then link 2's 1 m, at angles q1 and q1 + q2 (the asset's geometry);
 - each plant's per-controller "largest step that held" (``TIMESTEPS``) is the timestep study's
@@ -22,7 +24,8 @@ import pytest
 from fuzzy_mujoco.errors import AssetError, ConfigError
 from fuzzy_mujoco.plants import academic, arm
 from fuzzy_mujoco.plants.academic import AcademicPlant, build_academic_model
-from fuzzy_mujoco.plants.arm import ArmParams, ArmPlant, build_arm_model, check_sim
+from fuzzy_mujoco.plants.arm import ArmParams, ArmPlant, build_arm_model, build_arm_spec, check_sim
+from fuzzy_mujoco.plants.mjcf import _JOINT_KINDS
 
 STUDY = Path(__file__).resolve().parents[2] / "docs" / "studies" / "timestep.md"
 
@@ -78,6 +81,18 @@ def test_the_arm_model_s_defaults_are_section_5_1_s_arm():
         assert np.array_equal(getattr(a, field), getattr(b, field)), field
     flipped = build_arm_model(ArmParams(), -1)
     assert not np.array_equal(a.actuator_gear, flipped.actuator_gear)  # the direction is in the model
+    s, t = build_arm_spec().compile(), build_arm_spec(ArmParams(), 1).compile()  # the spec's own defaults
+    for field in ("body_mass", "body_inertia", "body_ipos", "body_pos", "actuator_gear", "site_pos"):
+        assert np.array_equal(getattr(s, field), getattr(t, field)), field
+
+
+def test_the_arm_s_units_are_those_of_its_hinge_joints():
+    # the generic MJCF plant's rule (plants/mjcf.py): a hinge is an angle in rad driven in N·m
+    m = build_arm_model()
+    kinds = [_JOINT_KINDS[int(t)] for t in m.jnt_type]
+    out, inp = ArmPlant.units()
+    assert out == [k[0] for k in kinds] == ["rad", "rad"]
+    assert inp == [k[1] for k in kinds] == ["N·m", "N·m"]
 
 
 def test_the_arm_s_end_site_is_the_tip_of_link_2():
