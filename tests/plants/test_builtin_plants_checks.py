@@ -9,7 +9,8 @@
 - the arm's ``END_SITE`` (the 3D view's trail) is the tip of link 2: l1 from the shoulder to the elbow,
   then link 2's 1 m, at angles q1 and q1 + q2 (the asset's geometry);
 - each plant's per-controller "largest step that held" (``TIMESTEPS``) is the timestep study's
-  "largest converging dt" (docs/studies/timestep.md, made by scripts/study_tables.py from its sweep).
+  "largest converging dt" (docs/studies/timestep.md, made by scripts/study_tables.py from its sweep);
+- the academic plant (eq. 78 is dimensionless) has the units and labels of a plant that declares none.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from fuzzy_mujoco.plants import academic, arm
 from fuzzy_mujoco.plants.academic import AcademicPlant, build_academic_model
 from fuzzy_mujoco.plants.arm import ArmParams, ArmPlant, build_arm_model, build_arm_spec, check_sim
 from fuzzy_mujoco.plants.mjcf import _JOINT_KINDS
+from fuzzy_mujoco.plants.plant import Plant
 
 STUDY = Path(__file__).resolve().parents[2] / "docs" / "studies" / "timestep.md"
 
@@ -117,3 +119,9 @@ def test_the_largest_step_that_held_is_the_timestep_study_s(plant, ex):
     assert len(study) == 6
     for i, ctrl in enumerate(("direct", "indirect", "nussbaum"), start=1):
         assert plant.TIMESTEPS[ctrl][1] == study[f"{ex}_controller{i}"], ctrl
+
+
+def test_the_academic_plant_is_presented_as_a_plant_that_declares_no_units_or_labels():
+    # eq. 78 is dimensionless and names its outputs y1, y2 only: the package's unit and labels for none
+    assert AcademicPlant.units() == ([Plant.OUTPUT_UNITS] * 2, [Plant.INPUT_UNITS] * 2)
+    assert [AcademicPlant.label(i) for i in range(2)] == [Plant.label(i) for i in range(2)] == ["output 1", "output 2"]
