@@ -147,6 +147,7 @@ CHAIN_TESTS = [
     T + "sim/test_wiring.py",  # the controller period's update and advance steps
     T + "sim/test_chain_period.py",  # periods of 2 and 3 steps, the t a torque gets, the sensed-error columns
     T + "sim/test_chain_loops.py",  # one loop per stage set, its draws_from, stabilise once, mj_step_loop
+    T + "sim/test_chain_bound.py",  # a divergence bound under 1
     NAMED_TUPLES,
     *NOT_SLOW,
 ]

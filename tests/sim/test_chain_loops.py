@@ -4,6 +4,7 @@
   after a hash of the stages' cache keys) and gives back the same loop for the same set;
 - it hands the stages to the decorator as ``draws_from``, so the loop's disk cache is keyed by the sources
   of the stages' packages too (tests/test_jit_cache.py checks that key end to end, compiled);
+- the loop's name (so its cache files) follows from the stages' cache keys alone, not from the objects;
 - a dispatcher made elsewhere (a plugin's own ``@njit``) is stabilised once, not once per run (it walks
   the stage's callees: ~1 ms a run in a sweep);
 - :func:`mj_step_loop` is ``n`` calls of ``mj_step`` and nothing else: the same state as n calls from Python.
@@ -93,3 +94,21 @@ def test_mj_step_loop_is_n_mj_steps():
     assert d1.time == d2.time == n * m.opt.timestep
     assert np.array_equal(d1.qpos, d2.qpos) and np.array_equal(d1.qvel, d2.qvel)
     assert np.any(d1.qpos != 0.0)
+
+
+def test_the_loop_s_name_follows_from_the_stages_cache_keys_alone(monkeypatch):
+    # a new process has new dispatcher objects with the same cache keys (``_uuid``): the same loop name, so
+    # the same cache files; the objects' identity must not enter the name
+    monkeypatch.setattr(C, "Dispatcher", _Foreign)
+    monkeypatch.setattr(C, "stabilise", lambda d: d)
+    monkeypatch.setattr(C, "kernel", lambda fn, draws_from=(): fn)
+
+    def name(uuid: str) -> str:
+        monkeypatch.setattr(C, "_LOOPS", {})  # as in a fresh process
+        torque = _Foreign(uuid)
+        ch = C.Chain(C.no_events, C.ideal_sensor, C.ideal_sensor, torque, _Foreign("plugin.advance"),
+                     C.clip_actuator, C.no_events, C.no_events, C.mj_step_stage)  # fmt: skip
+        return C.compiled_loop(ch).__qualname__
+
+    assert name("plugin.torque:abc") == name("plugin.torque:abc")
+    assert name("plugin.torque:abc") != name("plugin.torque:abd")
