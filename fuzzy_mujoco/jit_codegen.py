@@ -8,9 +8,12 @@ a ``@helper`` or ``@stage`` is called from compiled code only (a call from Pytho
 twin, :class:`fuzzy_mujoco.jit.HelperDispatcher`), and its code reaches the loop as LLVM IR, inlined.
 Two library kinds cut that work (:func:`compiler`, the dispatchers' ``pipeline_class``):
 
-- :class:`LinkOnlyLibrary` (helpers and stages) is optimised as before but emits no machine code; it is
-  cached as its optimised module's bitcode, and a cached one loads as IR again (:func:`rebuild`). If
-  anything asks it for the address of a function it defines, it emits then.
+- :class:`LinkOnlyLibrary` (helpers and stages) emits no machine code, and runs only numba's function
+  passes, not its module passes (inlining, the O3 pipeline): the caller's library links it in and runs
+  those on the whole, so numba ran them twice on every helper (once per library it is linked through),
+  and the first time on code no caller runs as it is. It is cached as its module's bitcode, and a
+  cached one loads as IR again (:func:`rebuild`). If anything asks it for the address of a function it
+  defines, it is optimised as numba would have and emitted then.
 - :class:`ColdWrapperLibrary` (the loop and the other kernels called from Python) compiles numba's
   CPython wrapper, which unboxes the ~70 arrays of a chain's arguments once per chunk, without LLVM's
   optimisation (``optnone``, as ``-O0``), and the loop itself as before. The wrapper is a third of the
@@ -18,7 +21,8 @@ Two library kinds cut that work (:func:`compiler`, the dispatchers' ``pipeline_c
 
 Neither changes what the loop computes: its IR is the same functions optimised by the same passes, and
 LLVM keeps floating-point operations as written (no fast-math), so the series are bit-identical
-(tests/sim/test_link_only.py; tests/paper/test_golden.py at 1e-9). One difference in the loop's machine
+(tests/test_jit_codegen.py; tests/paper/test_golden.py at 1e-9; the whole ``timeseries.npz`` of direct
+and nussbaum, docs/speed.md). One difference in the loop's machine
 code remains: numba used to link into the caller a module that MCJIT's code generation had already
 prepared for emission (CodeGenPrepare changes the IR in place); it now links the optimised module as it
 left the optimiser, so register allocation and constant placement may differ, the arithmetic does not.
@@ -78,12 +82,18 @@ class LinkOnlyLibrary(ColdWrapperLibrary):
     def __init__(self, codegen: Any, name: str) -> None:
         super().__init__(codegen, name)
         self._fm_emitted = False
+        self._fm_optimised = False
         self._fm_envs: list[tuple[str, Any]] = []
         self._fm_env_proxy = _DeferredEnv(self)
 
     @property
     def codegen(self) -> Any:
         return self._codegen if self._fm_emitted else self._fm_env_proxy
+
+    def _optimize_final_module(self) -> None:
+        # No module passes here: every caller links this module in and optimises it there, inlined, with
+        # the same passes; numba ran them here as well, on code no caller runs as it is. _emit runs them.
+        pass
 
     def _finalize_final_module(self) -> None:
         # numba's, less adding the module to the execution engine and emitting it (see _emit)
@@ -95,6 +105,10 @@ class LinkOnlyLibrary(ColdWrapperLibrary):
     def _emit(self) -> None:
         if self._fm_emitted:
             return
+        if not self._fm_optimised:  # emitted code is optimised as numba's own would be
+            super()._optimize_final_module()
+            self._final_module.verify()
+            self._fm_optimised = True
         cleanup = self._codegen._add_module(self._final_module)
         if cleanup:
             weakref.finalize(self, cleanup)

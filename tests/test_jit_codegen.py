@@ -130,3 +130,35 @@ def test_a_cached_link_only_stage_loads_as_ir_and_links_into_a_new_loop(tmp_path
 
     assert run("first") == {"a": 7.0}
     assert run("again") == {"hit": True, "link_only": True, "b": 14.0, "stage_misses": 0}
+
+
+@helper
+def _thrice(x):
+    return 3.0 * x
+
+
+@stage
+def _torque3(x, out):
+    for i in range(out.shape[0]):
+        out[i] = _thrice(x) - i
+
+
+def _calls(ir: str, name: str) -> bool:
+    return re.search(r"call [^\n]*@\"?" + re.escape(name) + r"\"?\(", ir) is not None
+
+
+def test_module_passes_run_once_in_the_loop_not_in_each_link_only_library():
+    loop = kernel(_loop, draws_from=(_torque3,))
+    assert loop(_torque3, 2.0, np.zeros(3)) == 3 * 6.0 - 3  # (3*2 - i) for i = 0, 1, 2
+    (hres,) = _thrice.overloads.values()
+    (sres,) = _torque3.overloads.values()
+    (lres,) = loop.overloads.values()
+    name = hres.fndesc.llvm_func_name
+    stage_lib = sres.library
+    # the stage's own module holds the helper linked in but not inlined: no module passes (no inliner) ran
+    assert _calls(str(stage_lib._final_module), name) and not stage_lib._fm_optimised
+    assert not _calls(lres.library.get_llvm_str(), name)  # the loop's module passes inlined it
+    # asked for its address, the stage's library is optimised as numba's own (inlined) and then emitted
+    assert stage_lib.get_pointer_to_function(sres.fndesc.llvm_func_name) != 0
+    assert stage_lib._fm_emitted and stage_lib._fm_optimised
+    assert not _calls(str(stage_lib._final_module), name)
