@@ -3,7 +3,8 @@
 
 1. **Cold start**: ``fuzzy-mujoco run`` into an empty ``NUMBA_CACHE_DIR`` (the first run after install,
    compile included), then the first run of each further built-in controller (the shared stages
-   cached), each a fresh process; wall and CPU (user + system of the child).
+   cached), each a fresh process; wall and CPU (user + system of the child); ``--cold-repeats`` times,
+   each into a fresh cache, and the median (one cold start moves by a second between runs).
 2. **Cached run**: a cached default run (20 s of Example 1) against the bare
    ``python -c "import mujoco, numba, numpy"``, alternated, median of ``--repeats``.
 3. **Full series end to end and the C floor**: in this process, per repeat and back to back, MuJoCo's
@@ -26,7 +27,8 @@ Then a summary: every figure of issue 19 against its goal, also written between 
 
 Usage::
 
-    python scripts/bench_speed.py [--steps 200000] [--repeats 5] [--long 10] [--skip cold,rerun,sweep]
+    python scripts/bench_speed.py [--steps 200000] [--repeats 5] [--long 10] [--cold-repeats 3]
+                                  [--skip cold,rerun,sweep]
                                   [--out docs/bench_speed.txt] [--doc docs/speed.md]
 """
 
@@ -80,13 +82,22 @@ def fm_run(*args: str) -> list[str]:
     return [sys.executable, "-m", "fuzzy_mujoco", "run", "--quiet", *args]
 
 
-def cold(tmp: Path, controllers: list[str]) -> None:
-    say(f"## 1. cold start (empty NUMBA_CACHE_DIR; {load()})")
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp / "nb-cold"), "FUZZY_MUJOCO_COMPILE_JOBS": "2"}
+def cold(tmp: Path, controllers: list[str], repeats: int = 1) -> None:
+    say(f"## 1. cold start (empty NUMBA_CACHE_DIR, {repeats} repeat(s), each a fresh cache; {load()})")
+    walls: dict[str, list[float]] = {c: [] for c in controllers}
+    cpus: dict[str, list[float]] = {c: [] for c in controllers}
+    for r in range(repeats):
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp / f"nb-cold-{r}"), "FUZZY_MUJOCO_COMPILE_JOBS": "2"}
+        for i, c in enumerate(controllers):
+            wall, cpu, _ = child(fm_run("--set", f"controller.type={c}", "--out", str(tmp / f"cold{r}-{i}")), env)
+            walls[c].append(wall)
+            cpus[c].append(cpu)
+            what = "first run after install (default: direct on arm)" if i == 0 else f"first run of controller {c}"
+            say(f"  {what:50s} wall {wall:6.1f} s   CPU {cpu:6.1f} s (with its compile child; {load()})")
     for i, c in enumerate(controllers):
-        wall, cpu, _ = child(fm_run("--set", f"controller.type={c}", "--out", str(tmp / f"cold{i}")), env)
-        what = "first run after install (default: direct on arm)" if i == 0 else f"first run of controller {c}"
-        say(f"  {what:50s} wall {wall:6.1f} s   CPU {cpu:6.1f} s (with its compile child)")
+        what = "first run after install" if i == 0 else f"first run of controller {c}"
+        wall, cpu = statistics.median(walls[c]), statistics.median(cpus[c])
+        say(f"  median of {repeats}: {what:38s} wall {wall:6.1f} s   CPU {cpu:6.1f} s")
         if i == 0:
             goal("first run after install, compile included (wall)", wall, 8.0, "{:.1f} s")
         else:
@@ -289,6 +300,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--long", type=int, default=10, help="steps factor of the long rerun memory run")
     ap.add_argument("--controllers", default="direct,indirect,nussbaum,smc")
+    ap.add_argument("--cold-repeats", type=int, default=3, help="cold starts, each into a fresh cache (median)")
     ap.add_argument("--skip", default="", help="comma list of cold, cached, floor, rerun, sweep")
     ap.add_argument("--out", type=Path, help="also write the figures to this file")
     ap.add_argument("--doc", type=Path, help="write the summary table into this file's bench_speed markers")
@@ -307,7 +319,7 @@ def main(argv: list[str] | None = None) -> int:
     tmp = Path(tempfile.mkdtemp(prefix="fm-bench-speed-"))
     try:
         if "cold" not in skip:
-            cold(tmp, args.controllers.split(","))
+            cold(tmp, args.controllers.split(","), args.cold_repeats)
         if "cached" not in skip:
             cached(tmp, args.repeats)
         if "floor" not in skip:
