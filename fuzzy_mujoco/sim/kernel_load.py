@@ -203,7 +203,7 @@ def load(disp: Any, args: tuple, notice: Callable[[str], None] | None, what: str
     return entry, {"compile_s": took, "cache_load_s": t1 - t0}
 
 
-COMPILE_SECONDS = (4, 6)
+COMPILE_SECONDS = (3, 5)
 """What compiling one chain takes on an idle 2-core machine (s, wall, in two processes): a further
 controller (the stages every chain shares already cached) and the first chain after install (nothing
 cached); measured by ``scripts/bench_speed.py`` (cold section), docs/speed.md. A busy machine takes longer:
