@@ -11,8 +11,8 @@ A row is kept only if every check passes; any other row's run is run again. The 
   ``2 × runs + 16`` lines.
 - **Each row**: ``run`` a plain integer of the plan (0 ≤ run < runs), no other row of the same run, a
   final status (completed, diverged, failed), every swept cell equal to what the plan gives that run
-  (as :func:`~fuzzy_mujoco.study.worker.cell` writes it), ``t_end`` and ``wall_time_s`` numbers (a crash
-  row's wall time is empty). Metric cells are only bounded: a metric may be text (``G_definite``).
+  (as :func:`~fuzzy_mujoco.study.worker.cell` writes it), ``t_end`` and ``wall_time_s`` finite numbers (a
+  crash row's wall time is empty). Metric cells are only bounded: a metric may be text (``G_definite``).
 
 A last line without its newline is a row torn by a kill mid-write: it is dropped without a word (that is
 how a killed sweep leaves its file). Any other failure is reported: the driver keeps the file as it was
@@ -79,14 +79,14 @@ def check_header(header: list[str], swept: list[str], known: set[str]) -> str | 
     return None
 
 
-def _number(text: str) -> bool:
-    if text in ("", "true", "false"):
+def _wall_time(text: str) -> bool:
+    """A wall time cell: a finite number of seconds, or empty (a crash row has none)."""
+    if text == "":
         return True
     try:
-        float(text)
+        return math.isfinite(float(text))
     except ValueError:
         return False
-    return True
 
 
 def check_row(row: dict[str, str], plan: Any, swept: list[str]) -> str | None:
@@ -108,7 +108,7 @@ def check_row(row: dict[str, str], plan: Any, swept: list[str]) -> str | None:
             raise ValueError
     except ValueError:
         return f"run {run}: t_end {row['t_end'][:20]!r} is not a number"
-    if not _number(row["wall_time_s"]):
+    if not _wall_time(row["wall_time_s"]):
         return f"run {run}: wall_time_s {row['wall_time_s'][:20]!r} is not a number"
     return None
 
