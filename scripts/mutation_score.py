@@ -148,7 +148,7 @@ RUN, CRASH = T + "study/test_sweep_run.py::", T + "study/test_sweep_crash.py::"
 RULES = T + "study/test_table_rules.py"
 SPEC_ERRORS, RESUME_TABLE = T + "study/test_spec_errors.py", T + "study/test_resume_table.py"
 SPEC_TESTS = [T + "study/test_spec.py", RULES, SPEC_ERRORS, "-k", "not the_cli_reports"]
-RESUME_TESTS = [RULES, RESUME_TABLE, T + "study/test_resume.py"]
+RESUME_TESTS = [RULES, RESUME_TABLE, T + "study/test_resume.py", T + "study/test_results_resume_rules.py"]
 RESULTS_TESTS = [
     RULES,
     RESUME_TABLE,
@@ -157,12 +157,14 @@ RESULTS_TESTS = [
     RUN + "test_a_diverging_run_is_a_row_and_the_sweep_goes_on",
     RUN + "test_load_sweep_and_parquet_hold_the_csv",
     RUN + "test_a_symlink_planted_as_the_table_is_refused",
+    T + "study/test_results_file.py",
 ]
 POOL_TESTS = [
     T + "study/test_crash_reason.py",
     CRASH + "test_work_requeues_the_rest_of_a_batch_and_retries_the_crashed_run_alone_last",
     CRASH + "test_a_run_that_kills_its_worker_is_a_failed_row_and_the_sweep_finishes",
     CRASH + "test_a_worker_that_dies_once_is_replaced_and_the_run_completes",
+    T + "study/test_pool_workers.py",
 ]
 FLAT = T + "io/test_flat_memory.py::"
 METRICS_TESTS = [
@@ -171,6 +173,7 @@ METRICS_TESTS = [
     FLAT + "test_online_metrics_are_the_whole_series_metrics_whatever_the_chunks",
     FLAT + "test_a_run_stopped_before_the_tail_window_has_its_last_row_as_tail",
     FLAT + "test_a_run_stopped_inside_the_tail_window_keeps_the_planned_window",
+    T + "io/test_metrics_figures.py",
     "-k",
     "not the_cli_fm_run_and_a_sweep and not keeps_mujoco_s_warnings",
 ]
@@ -178,6 +181,7 @@ RESULT_TESTS = [
     T + "io/test_result_frame.py",
     T + "api/test_running.py",
     T + "io/test_run_folder.py",
+    T + "io/test_result_plot_frame.py",
     "-k",
     "not import_is_cheap",
 ]

@@ -85,8 +85,8 @@ def _line_of(size: int) -> bytes:
 @pytest.mark.parametrize("size, kept", [(1_000_000, True), (1_000_001, False)])
 def test_a_line_of_a_megabyte_is_the_longest_read_back(plan, tmp_path, size, kept):
     path = tmp_path / "results.csv"
-    path.write_bytes(_csv(WIDE, []) + _line_of(size) + _csv(WIDE, [{**_row(1), **{c: "1" for c in WIDE[4:16]}}])
-                     .split(b"\n", 1)[1])
+    row1 = _csv(WIDE, [{**_row(1), **dict.fromkeys(WIDE[4:16], "1")}]).split(b"\n", 1)[1]
+    path.write_bytes(_csv(WIDE, []) + _line_of(size) + row1)
     _, rows, problems = check_table(path, plan, SWEPT, set(WIDE[4:16]))
     assert [r["run"] for r in rows] == (["0", "1"] if kept else ["1"])
     assert problems == ([] if kept else ["line 2 is longer than 1000000 bytes"])
