@@ -55,6 +55,14 @@ class Slow(Stub):
             yield {"run": str(i)}
 
 
+class FirstIsSlow(Stub):
+    def iter_batch(self, batch):
+        for i in batch:
+            if i == 0:
+                time.sleep(1.0)
+            yield {"run": str(i)}
+
+
 class Stuck(Stub):
     def iter_batch(self, batch):
         time.sleep(30.0)  # ignores the stop and the end of the pipe
@@ -124,6 +132,35 @@ def test_the_sweeps_stop_reaches_a_worker_in_a_run():
         stop.set()  # after run 0's row: run 1 is waiting in the worker
     assert rows == [{"run": "0"}, {"run": "1", "stopped": "True"}]
     assert time.monotonic() - t0 < 4.0
+
+
+@linux
+def test_after_the_stop_no_new_batch_starts():
+    stop = threading.Event()
+    work = pool.Work([0, 1, 2, 3], 1, _context())
+    rows = []
+    for chunk in pool.run_processes(_context(), Stub, work, 1, stop):
+        rows += chunk
+        stop.set()
+    assert [r["run"] for r in rows] == ["0"] and list(work.queue) == [[1], [2], [3]]  # left for --resume
+
+
+@linux
+def test_rows_come_as_runs_end_whichever_worker_ran_them():
+    work = pool.Work([0, 1], 1, _context())
+    chunks = [[r["run"] for r in chunk] for chunk in pool.run_processes(_context(), FirstIsSlow, work, 2,
+                                                                       threading.Event())]
+    assert chunks == [["1"], ["0"]]  # worker 2's row is not held back behind worker 1's slow run
+
+
+@linux
+def test_a_worker_that_died_while_idle_refuses_a_batch():
+    ctx = mp.get_context("fork")
+    slot = pool._Slot(ctx, _context(), Stub, ctx.Event())
+    slot.proc.kill()
+    slot.proc.join(5)
+    assert slot.give([0]) is False and slot.batch is None
+    slot.close()
 
 
 @linux

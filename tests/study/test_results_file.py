@@ -36,6 +36,9 @@ def test_rows_are_appended_to_the_same_file_not_rewritten_and_end_with_newline(t
     data = table.path.read_bytes()
     assert b"\r" not in data and data.count(b"\n") == 4 and data.endswith(b"\n")
     assert [r["run"] for r in read_rows(table.path)[1]] == ["0", "1", "2"]
+    table.finalise()
+    data = table.path.read_bytes()
+    assert b"\r" not in data and data.count(b"\n") == 4 and data.endswith(b"\n")
 
 
 def test_an_append_goes_at_the_end_of_the_file_even_after_another_writer(tmp_path):
@@ -150,3 +153,6 @@ def test_a_damaged_file_with_one_problem_says_so_in_one_line(plan, tmp_path):
     ResultsTable(tmp_path, SWEPT, plan=plan, known={"rms_error.0"}, notice=notices.append).close()
     assert len(notices) == 1 and ": line 3: run 1: status 'running' is not one of" in notices[0]
     assert "(and 1 more problems); those runs will run again" in notices[0]
+    (tmp_path / "results.csv").write_text(buf.getvalue())
+    with pytest.warns(UserWarning, match=r"results\.csv: line 3: run 1: status 'running' .* 1 more problems"):
+        ResultsTable(tmp_path, SWEPT, plan=plan, known={"rms_error.0"}).close()  # no notice: a warning
