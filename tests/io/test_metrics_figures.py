@@ -86,3 +86,47 @@ def test_commensurate_ratios_are_checked_to_1e9_of_the_ratio():
     assert commensurate_period([1.0, 1000.0 * (1 + 5e-10)]) == pytest.approx(2 * math.pi, rel=1e-12)
     assert commensurate_period([1.0, 1000.0 * (1 + 2e-9)]) is None
     assert commensurate_period([2.0, 3.0 * (1 + 5e-10)]) == pytest.approx(2 * math.pi, rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("n_steps", "dt", "period", "start"),
+    [
+        (12, 0.1, 0.3, 9),  # a quarter of 1.2 s is one 0.3 s period (1.0000000000000002 in floats): one, not two
+        (30, 0.1, 0.75, 22),  # exactly one period in the quarter: round(7.5) = 8 rows
+        (100, 0.1, 10.0 * (1 + 1e-13), 0),  # the period is the run, to rounding: the whole run
+        (100, 0.1, 10.0 * (1 + 1e-11), 75),  # longer than the run: the last quarter
+        (100, 0.1, 0.6, 70),  # 2.5 s of tail → five periods of 0.6 s (3 s)
+        (100, 0.1, 0.0, 75),  # no period
+        (4, 0.1, None, 3),  # a quarter of 4 rows: 1
+        (1, 0.1, None, 0),  # at least one row
+    ],
+)
+def test_the_tail_window_at_its_edges(n_steps, dt, period, start):
+    from fuzzy_mujoco.io.metrics import whole_period_tail
+
+    assert whole_period_tail(n_steps, dt, period) == start
+
+
+def test_chunks_give_the_figures_of_the_whole_run_with_the_peak_at_a_chunk_start():
+    plan = MetricsPlan.make(DT, 8, None, 0.05, np.array([4.0, 3.0]))
+    u = U.copy()
+    u[3] = [7.0, -6.0]  # the peak after the first step is the first row of the second chunk
+    series = _series(theta_norm=THETA, u_cmd=1.5 * u) | {"u": u}
+    whole = compute_metrics(series, DT, status="completed", t_end=4.0, plan=plan)
+    acc = OnlineMetrics(plan)
+    for lo, hi in ((0, 3), (3, 7), (7, 8)):
+        acc.update({k: v[lo:hi] for k, v in series.items()}, lo)
+    chunked = acc.result("completed", 4.0)
+    assert chunked["max_abs_torque_after_first_step"] == [7.0, 6.0]
+    assert chunked.keys() == whole.keys()
+    for key in whole:
+        assert chunked[key] == (whole[key] if isinstance(whole[key], str) else pytest.approx(whole[key], rel=1e-14))
+
+
+def test_a_run_stopped_before_its_tail_reads_its_last_row():
+    plan = MetricsPlan.make(DT, 8)
+    acc = OnlineMetrics(plan)
+    acc.update({"t": DT * np.arange(3), "e": E[:3], "u": U[:3]}, 0)
+    m = acc.result("diverged", 1.5, "diverged at t = 1.5")
+    assert m["tail_window"] == [1.0, 1.0] and m["rms_error_tail"] == [0.5, 0.25]
+    assert m["max_abs_error_tail"] == [0.5, 0.25] and m["message"] == "diverged at t = 1.5"
