@@ -79,7 +79,8 @@ def test_a_one_output_run_takes_its_tail_over_the_last_quarter():
 def test_a_one_row_run_has_no_peak_after_its_first_step():
     m = compute_metrics({"t": np.zeros(1), "e": E[:1], "u": U[:1]}, DT, status="diverged", t_end=0.5)
     assert m["max_abs_torque"] == [9.0, 8.0] and m["max_abs_torque_after_first_step"] is None
-    assert m["rms_error_tail"] == [0.5, 1.0]  # stopped before the tail: its last row
+    assert m["rms_error_tail"] == [0.5, 1.0]  # its one step is its tail
+    assert m["tail_window"] == [0.0, 0.5] and m["message"] == ""
 
 
 def test_commensurate_ratios_are_checked_to_1e9_of_the_ratio():
@@ -117,6 +118,7 @@ def test_chunks_give_the_figures_of_the_whole_run_with_the_peak_at_a_chunk_start
     for lo, hi in ((0, 3), (3, 7), (7, 8)):
         acc.update({k: v[lo:hi] for k, v in series.items()}, lo)
     chunked = acc.result("completed", 4.0)
+    assert chunked["message"] == "" and whole["message"] == ""
     assert chunked["max_abs_torque_after_first_step"] == [7.0, 6.0]
     assert chunked.keys() == whole.keys()
     for key in whole:
