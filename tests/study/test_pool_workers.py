@@ -207,6 +207,7 @@ def test_the_oom_count_is_read_again_while_runs_go_on_unless_it_is_unreadable(mo
     assert len(rows) == 2 and len(calls) == 1  # unreadable once: never again
 
 
-def test_a_cgroup_whose_name_starts_with_x_is_read_whole(monkeypatch, tmp_path):
-    _fake_cgroup(monkeypatch, tmp_path, "0::/Xsweeps/job.scope\n", "low 0\noom 3\noom_kill 2\n")
+@pytest.mark.parametrize("path", ["/Xsweeps/job.scope", "/sweeps/job:1.scope"])
+def test_a_cgroup_path_is_read_whole_whatever_its_characters(monkeypatch, tmp_path, path):
+    _fake_cgroup(monkeypatch, tmp_path, f"0::{path}\n", "low 0\noom 3\noom_kill 2\n")
     assert pool._cgroup_oom_kills() == 2
