@@ -13,6 +13,7 @@ import signal
 import sys
 import threading
 import time
+from pathlib import Path
 
 import pytest
 
@@ -29,11 +30,12 @@ class Stub:
     """A runner without runs: run i yields its row at once; run 1 of WaitForStop waits for the stop."""
 
     def __init__(self, context, stop=None):
+        self.context = context
         self.stop = stop
 
     def iter_batch(self, batch):
         for i in batch:
-            yield {"run": str(i), "mark": INHERITED["mark"], "pid": str(os.getpid())}
+            yield {"run": str(i), "mark": INHERITED["mark"], "pid": str(os.getpid()), "out": self.context.out_dir}
 
 
 class WaitForStop(Stub):
@@ -55,6 +57,17 @@ class Slow(Stub):
             yield {"run": str(i)}
 
 
+class DiesOnceThenWaits(WaitForStop):
+    """Run 0 kills its worker the first time (a marker file in the sweep folder); run 1 waits for the stop."""
+
+    def iter_batch(self, batch):
+        marker = Path(self.context.out_dir) / "died"
+        if batch == [0] and not marker.exists():
+            marker.touch()
+            os._exit(7)
+        yield from super().iter_batch(batch)
+
+
 class FirstIsSlow(Stub):
     def iter_batch(self, batch):
         for i in batch:
@@ -69,8 +82,8 @@ class Stuck(Stub):
         yield {"run": str(batch[0])}
 
 
-def _context() -> Context:
-    return Context(plan=None, out_dir="unused")
+def _context(out_dir: str = "the sweep's folder") -> Context:
+    return Context(plan=None, out_dir=out_dir)
 
 
 def _sweep(runner, todo, size=1, workers=1, stop=None):
@@ -118,6 +131,7 @@ def test_workers_are_forked_and_a_clean_sweep_counts_no_crash(monkeypatch):
     rows, work = _sweep(Stub, list(range(6)), size=2, workers=2)
     assert sorted(int(r["run"]) for r in rows) == list(range(6))
     assert {r["mark"] for r in rows} == {"forked"}  # the driver's memory, not a fresh interpreter's
+    assert {r["out"] for r in rows} == {"the sweep's folder"}  # each worker has the sweep's context
     assert len({r["pid"] for r in rows}) == 2 and str(os.getpid()) not in {r["pid"] for r in rows}
     assert work.tries == {} and not work.queue  # no worker died under a run
 
@@ -132,6 +146,21 @@ def test_the_sweeps_stop_reaches_a_worker_in_a_run():
         stop.set()  # after run 0's row: run 1 is waiting in the worker
     assert rows == [{"run": "0"}, {"run": "1", "stopped": "True"}]
     assert time.monotonic() - t0 < 4.0
+
+
+@linux
+def test_the_stop_reaches_a_worker_that_replaced_a_dead_one(tmp_path):
+    stop = threading.Event()
+    context = _context(str(tmp_path))
+    work = pool.Work([0, 1], 1, context)
+    timer = threading.Timer(1.5, stop.set)  # run 0's worker has died; run 1 waits in its replacement
+    timer.start()
+    try:
+        rows = [r for chunk in pool.run_processes(context, DiesOnceThenWaits, work, 1, stop) for r in chunk]
+    finally:
+        timer.cancel()
+    assert rows == [{"run": "1", "stopped": "True"}]
+    assert work.tries == {0: 1} and list(work.queue) == [[0]]  # run 0 is left for --resume
 
 
 @linux
