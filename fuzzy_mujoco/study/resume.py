@@ -6,8 +6,8 @@ A row is kept only if every check passes; any other row's run is run again. The 
   column twice, ``run`` first, every swept key and ``status``, ``t_end``, ``wall_time_s``, ``message``
   present, and every other column a metric a run of this sweep writes (the probe run's columns, or one
   of :data:`~fuzzy_mujoco.study.worker.METRIC_ORDER`). A header that fails makes every row untrusted.
-- **Each line**: valid UTF-8, at most ``MAX_LINE`` bytes, one CSV record with one cell per column, each
-  cell at most :data:`MAX_CELL` characters. The file holds at most
+- **Each line**: valid UTF-8, at most ``MAX_LINE`` bytes (the whole of a longer line is skipped), one CSV
+  record with one cell per column, each cell at most :data:`MAX_CELL` characters. The file holds at most
   ``2 × runs + 16`` lines.
 - **Each row**: ``run`` a plain integer of the plan (0 ≤ run < runs), no other row of the same run, a
   final status (completed, diverged, failed), every swept cell equal to what the plan gives that run
@@ -141,6 +141,11 @@ def check_table(
                 break
             if not raw.endswith(b"\n") and len(raw) <= MAX_LINE:
                 break  # a last line torn by a kill mid-write: dropped, and no damage
+            if len(raw) > MAX_LINE:  # the rest of an overlong line is skipped: no part of it is a row
+                while raw and not raw.endswith(b"\n"):
+                    raw = f.readline(MAX_LINE + 1)
+                problems.append(f"line {number} is longer than {MAX_LINE} bytes")
+                continue
             cells, why = _record(raw, f"line {number}", len(header))
             if cells is None:
                 problems.append(why or f"line {number} is unreadable")

@@ -132,3 +132,11 @@ def test_a_run_stopped_before_its_tail_reads_its_last_row():
     m = acc.result("diverged", 1.5, "diverged at t = 1.5")
     assert m["tail_window"] == [1.0, 1.0] and m["rms_error_tail"] == [0.5, 0.25]
     assert m["max_abs_error_tail"] == [0.5, 0.25] and m["message"] == "diverged at t = 1.5"
+
+
+def test_a_plan_built_without_a_tolerance_judges_at_the_documented_default():
+    plan = MetricsPlan(DT, 8, 6)
+    acc = OnlineMetrics(plan)
+    acc.update(_series(), 0)
+    assert plan.tolerance == 0.05
+    assert acc.result("completed", 4.0)["tracking_tolerance"] == 0.05

@@ -90,3 +90,12 @@ def test_a_line_of_a_megabyte_is_the_longest_read_back(plan, tmp_path, size, kep
     _, rows, problems = check_table(path, plan, SWEPT, set(WIDE[4:16]))
     assert [r["run"] for r in rows] == (["0", "1"] if kept else ["1"])
     assert problems == ([] if kept else ["line 2 is longer than 1000000 bytes"])
+
+
+def test_no_part_of_an_overlong_line_is_read_as_a_row(plan, tmp_path):
+    path = tmp_path / "results.csv"
+    hidden = _csv(HEADER, [_row(1)]).split(b"\n", 1)[1]  # a good row of run 1 after a megabyte of padding
+    path.write_bytes(_csv(HEADER, [_row(0)]) + b"9" * 1_000_001 + hidden + _csv(HEADER, [_row(2)]).split(b"\n", 1)[1])
+    _, rows, problems = check_table(path, plan, SWEPT, {"rms_error.0"})
+    assert [r["run"] for r in rows] == ["0", "2"]  # run 1 runs again
+    assert problems == ["line 3 is longer than 1000000 bytes"]
