@@ -175,6 +175,7 @@ POOL_TESTS = [
     CRASH + "test_a_run_that_kills_its_worker_is_a_failed_row_and_the_sweep_finishes",
     CRASH + "test_a_worker_that_dies_once_is_replaced_and_the_run_completes",
     T + "study/test_pool_workers.py",
+    T + "study/test_sweep_pooled_check.py",
 ]
 FLAT = T + "io/test_flat_memory.py::"
 METRICS_TESTS = [
