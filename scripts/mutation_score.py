@@ -147,7 +147,8 @@ CHAIN_TESTS = [
 RUN, CRASH = T + "study/test_sweep_run.py::", T + "study/test_sweep_crash.py::"
 RULES = T + "study/test_table_rules.py"
 SPEC_ERRORS, RESUME_TABLE = T + "study/test_spec_errors.py", T + "study/test_resume_table.py"
-SPEC_TESTS = [T + "study/test_spec.py", RULES, SPEC_ERRORS, "-k", "not the_cli_reports"]
+SPEC_RULES, EXPAND_PLAN = T + "study/test_spec_rules.py", T + "study/test_expand_plan.py"
+SPEC_TESTS = [T + "study/test_spec.py", RULES, SPEC_ERRORS, SPEC_RULES, EXPAND_PLAN, "-k", "not the_cli_reports"]
 RESUME_TESTS = [RULES, RESUME_TABLE, T + "study/test_resume.py"]
 RESULTS_TESTS = [
     RULES,

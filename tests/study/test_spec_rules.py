@@ -1,0 +1,101 @@
+"""``study/spec.py``'s rules by their exact texts and by their defaults: which key an error names, which
+seed rule refuses a value, the source a mapping's error names, and a :class:`Spec` built in Python.
+
+Each error is checked whole (source, key and message), so a rule that names the wrong key, drops the file
+or changes the list it offers fails here.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from fuzzy_mujoco.errors import ConfigError
+from fuzzy_mujoco.study.expand import Plan
+from fuzzy_mujoco.study.spec import SPEC_KEYS, Axis, Spec, check_spec, set_spec_key
+
+SRC = "sweeps/mine.yaml"
+
+
+def refused(raw, key: str, source: str | None = SRC) -> ConfigError:
+    with pytest.raises(ConfigError) as err:
+        check_spec(raw) if source is None else check_spec(raw, source=source)
+    e = err.value
+    assert e.key == key, f"the error names {e.key!r}, not {key!r}: {e}"
+    assert "\n" not in str(e)
+    return e
+
+
+@pytest.mark.parametrize("seed", [True, -1, 1.5, "2"])
+def test_samples_seed_is_refused_by_its_own_rule_naming_samples_seed(seed):
+    # a bad samples.seed is refused where it is written, not later by the top-level seed's rule
+    e = refused({"samples": {"n": 2, "seed": seed}}, "samples.seed")
+    assert e.source == SRC and e.message == f"expected a non-negative integer, got {seed!r}"
+
+
+def test_samples_seed_zero_and_a_positive_seed_are_accepted():
+    assert check_spec({"samples": {"n": 2, "seed": 0}}, source=SRC).seed == 0
+    assert check_spec({"samples": {"n": 2, "seed": 12}}, source=SRC).seed == 12
+
+
+@pytest.mark.parametrize("samples", [5, [1, 2], "n=3"])
+def test_samples_must_be_a_mapping(samples):
+    e = refused({"samples": samples}, "samples")
+    assert e.source == SRC
+    assert e.message == f"expected a mapping with n, seed and distributions, got {samples!r}"
+    assert str(e) == f"{SRC}: samples: {e.message}"
+
+
+def test_a_whole_config_sampled_is_refused_with_the_exact_text():
+    e = refused({"samples": {"n": 2, "base": {"choice": ["paper/ex1_controller1"]}}}, "samples.base")
+    assert e.source == SRC and e.message == "whole configs can be swept in grid, not sampled"
+
+
+def test_an_unknown_top_level_key_lists_every_spec_key():
+    e = refused({"gird": {}}, "gird")
+    assert e.source == SRC and e.message == "unknown key; expected one of " + ", ".join(SPEC_KEYS)
+    assert e.message.endswith("base, bases, overrides, grid, samples, seed, per_run_folders, rank_by, description")
+
+
+def test_a_bad_key_in_a_zip_block_is_named_by_its_place_in_the_block():
+    e = refused({"grid": {"zip": {"sim.duration": [1.0], "bad key": [2.0]}}}, "grid.zip.bad key")
+    assert e.source == SRC and e.message == "expected a dotted key like plant.x0[0], got 'bad key'"
+    e = refused({"grid": {"zip": [{"sim.duration": [1.0]}, {"x..y": [2.0]}]}}, "grid.zip[1].x..y")
+    assert e.source == SRC
+
+
+def test_a_spec_given_as_a_mapping_without_a_source_is_named_spec():
+    e = refused({"seed": -1}, "seed", source=None)
+    assert e.source == "<spec>" and str(e) == "<spec>: seed: expected a non-negative integer, got -1"
+
+
+def test_a_spec_built_in_python_has_the_checked_specs_defaults():
+    """A :class:`Spec` made directly (the API's dataclass) defaults to what ``check_spec`` gives a spec
+    that leaves the same keys out: seed 0, no per-run folders, no stored bases; it round-trips through
+    ``to_mapping`` and draws what the checked spec draws."""
+    axes = [Axis(["controller.k0"], [[0.1, 0.2]])]
+    built = Spec(
+        SRC, "paper/ex1_controller1", [], axes, n=3, distributions={"plant.params.me": ("uniform", [1.0, 3.0])}
+    )
+    checked = check_spec(
+        {"base": "paper/ex1_controller1", "grid": {"controller.k0": [0.1, 0.2]},
+         "samples": {"n": 3, "plant.params.me": {"uniform": [1.0, 3.0]}}},
+        source=SRC,
+    )  # fmt: skip
+    assert (built.seed, built.per_run_folders, built.bases) == (0, False, {})
+    assert (built.seed, built.per_run_folders, built.bases) == (checked.seed, checked.per_run_folders, checked.bases)
+    again = check_spec(built.to_mapping(), source=SRC)  # what sweep.yaml holds checks again
+    assert again.seed == 0 and again.per_run_folders is False and again.n_runs == 6
+    plan, ref = Plan(built), Plan(checked)  # the plan reads built.bases (a packaged base is stored there)
+    assert [plan.values(r) for r in range(6)] == [ref.values(r) for r in range(6)]
+    assert plan.raw_config(4) == ref.raw_config(4)
+    assert set(built.bases) == {"paper/ex1_controller1"}  # filled by the plan, for sweep.yaml
+
+
+def test_set_spec_key_makes_the_grid_when_the_spec_has_none():
+    raw: dict = {}
+    assert set_spec_key(raw, "grid.controller.k0=[0.1, 0.2]")
+    assert raw == {"grid": {"controller.k0": [0.1, 0.2]}}
+    raw = {"grid": None}
+    assert set_spec_key(raw, "samples.n=4") and set_spec_key(raw, "grid.sim.duration=[1.0]")
+    assert raw == {"grid": {"sim.duration": [1.0]}, "samples": {"n": 4}}
+    assert not set_spec_key(raw, "sim.duration=2") and not set_spec_key(raw, "grid")
