@@ -73,6 +73,18 @@ def test_an_index_below_a_mapping_shows_the_mapping_as_the_base_wrote_it():
     assert e.message == f"index 0 is out of range of {written!r}"  # not the resolved plant, with its defaults
 
 
+def test_a_key_inside_a_list_that_an_earlier_swept_key_made_longer_than_the_bases():
+    # the base has one disturbance term; the first swept key makes it two, the second sets a key of the
+    # second term, which the base's resolution (one term) does not have
+    square = {"type": "square", "amplitude": 1.0}
+    base = {"plant": {"type": "arm"}, "controller": {"type": "pd"}, "disturbance": [dict(square)]}
+    two = [dict(square), {"type": "sinusoid", "amplitude": 2.0}]
+    plan = plan_of({"disturbance": [two], "disturbance[1].amplitude": [0.5]}, base=base)
+    assert plan.raw_config(0)["disturbance"] == [square, {"type": "sinusoid", "amplitude": 0.5}]
+    terms = plan.config(0)["disturbance"]
+    assert [t["type"] for t in terms] == ["square", "sinusoid"] and terms[1]["amplitude"] == [0.5, 0.5]
+
+
 def test_a_base_with_an_anchor_and_its_alias_gets_the_swept_value_in_both_places(tmp_path):
     (tmp_path / "base.yaml").write_text(
         "plant: {type: arm}\ncontroller:\n  type: direct\n  fuzzy:\n    inputs: [&in [q1, qd1, q2, qd2], *in]\n"
@@ -87,7 +99,7 @@ def test_a_base_with_an_anchor_and_its_alias_gets_the_swept_value_in_both_places
 
 
 def test_swept_values_that_are_lists_of_lists_are_handed_out_as_deep_copies():
-    plan = plan_of({"controller.fuzzy.inputs": [[INPUTS, INPUTS]]})
+    plan = plan_of({"controller.fuzzy.inputs": [[list(INPUTS), list(INPUTS)]]})
     v = plan.values(0)
     v["controller.fuzzy.inputs"][0][0] = "changed"
     assert plan.values(0)["controller.fuzzy.inputs"] == [INPUTS, INPUTS]  # the kept values untouched
