@@ -146,8 +146,11 @@ def test_a_pickled_plan_carries_no_kept_plans_or_values_and_resolves_again():
 
 def test_the_values_cache_is_bounded_and_gives_the_drawn_values():
     plan = plan_of({}, samples={"n": 3 * VALUES_KEPT, "plant.params.me": {"uniform": [1.5, 2.5]}})
-    first = [plan.values(r) for r in range(3 * VALUES_KEPT)]
-    assert 0 < len(plan._values) <= VALUES_KEPT
+    first, held = [], []
+    for r in range(3 * VALUES_KEPT):
+        first.append(plan.values(r))
+        held.append(len(plan._values))
+    assert max(held) == VALUES_KEPT and min(held) == 1  # never more than VALUES_KEPT runs' values held
     assert [plan.values(r) for r in range(3 * VALUES_KEPT)] == first == [plan._values_of(r) for r in range(len(plan))]
 
 
@@ -159,6 +162,21 @@ def test_asks_series_reads_each_swept_base():
     assert [plan.asks_series(r) for r in range(3)] == [True, False, True]
     plan = Plan(check_spec({"base": base("off"), "grid": {"output.timeseries": ["full", "off"]}}, source=SRC))
     assert [plan.asks_series(r) for r in range(2)] == [True, False]
+
+
+def test_asks_series_takes_yaml_off_which_reads_as_false_for_off(tmp_path):
+    # YAML 1.1 reads an unquoted off as false: a base file or a swept list written so asks for no series
+    (tmp_path / "base.yaml").write_text("plant: {type: arm}\ncontroller: {type: pd}\noutput: {timeseries: off}\n")
+    (tmp_path / "sweep.yaml").write_text("base: base.yaml\ngrid:\n  controller.kp: [50.0, 80.0]\n")
+    (tmp_path / "swept.yaml").write_text("base: base.yaml\ngrid:\n  output.timeseries: [off, full]\n")
+    from fuzzy_mujoco.study.driver import load_spec
+
+    plan = Plan(load_spec(tmp_path / "sweep.yaml"))
+    assert plan._bases[repr("base.yaml")][0]["output"]["timeseries"] is False
+    assert [plan.asks_series(r) for r in range(2)] == [False, False]
+    plan = Plan(load_spec(tmp_path / "swept.yaml"))
+    assert plan.values(0)["output.timeseries"] is False
+    assert [plan.asks_series(r) for r in range(2)] == [False, True]
 
 
 @pytest.mark.parametrize("ref", [5, 1.5, ["paper/ex1_controller1"]])
@@ -181,3 +199,16 @@ def test_a_spec_built_in_python_with_a_bad_key_is_refused_by_the_plan_naming_the
     spec = Spec(SRC, BASE, [], [Axis(["controller.k0", "not a key"], [[0.1], [0.2]], zipped=True)])
     e = refused(lambda: Plan(spec), "not a key", source=SRC)
     assert e.message == "expected a dotted key like plant.x0[0], got 'not a key'"
+
+
+def test_a_stored_base_is_not_changed_by_the_specs_overrides():
+    """sweep.yaml keeps each base as it was read (``bases``); the overrides are applied to a copy, so a
+    resumed sweep applies them to the same tree again, and the stored tree is the file's."""
+    from fuzzy_mujoco.study.driver import load_spec
+
+    first = Plan(load_spec({"base": BASE, "overrides": ["sim.duration=0.5", "plant.params.me=3.0"]}))
+    stored = copy.deepcopy(first.spec.to_mapping()["bases"])
+    assert stored[BASE]["sim"]["duration"] == 20.0 and stored[BASE]["plant"]["params"]["me"] == 2.0
+    again = Plan(check_spec(first.spec.to_mapping(), source=SRC))  # what --resume builds from sweep.yaml
+    assert again.spec.bases[BASE] == stored[BASE]  # not changed by building the plan again
+    assert again.config(0)["sim"]["duration"] == first.config(0)["sim"]["duration"] == 0.5
