@@ -99,3 +99,15 @@ def test_set_spec_key_makes_the_grid_when_the_spec_has_none():
     assert set_spec_key(raw, "samples.n=4") and set_spec_key(raw, "grid.sim.duration=[1.0]")
     assert raw == {"grid": {"sim.duration": [1.0]}, "samples": {"n": 4}}
     assert not set_spec_key(raw, "sim.duration=2") and not set_spec_key(raw, "grid")
+
+
+@pytest.mark.parametrize("n", [0, True, 1.5, "3", 1_000_001])
+def test_samples_n_is_an_integer_from_one_to_max_runs(n):
+    e = refused({"samples": {"n": n}}, "samples.n")
+    assert e.source == SRC and e.message == f"expected an integer from 1 to 1000000, got {n!r}"
+
+
+def test_a_top_level_seed_and_a_different_samples_seed_are_refused_naming_both():
+    e = refused({"seed": 1, "samples": {"n": 2, "seed": 2}}, "seed")
+    assert e.source == SRC and e.message == "seed 1 and samples.seed 2 differ; give one"
+    assert check_spec({"seed": 3, "samples": {"n": 2, "seed": 3}}, source=SRC).seed == 3  # the same twice: fine
