@@ -11,7 +11,17 @@ import pytest
 
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.study.expand import Plan
-from fuzzy_mujoco.study.spec import SPEC_KEYS, Axis, Spec, check_spec, set_spec_key
+from fuzzy_mujoco.study.spec import (
+    DEFAULT_RANK_BY,
+    MAX_LIST,
+    MAX_SPEC_CHARS,
+    SPEC_KEYS,
+    Axis,
+    Spec,
+    check_spec,
+    set_spec_key,
+    text_size,
+)
 
 SRC = "sweeps/mine.yaml"
 
@@ -82,6 +92,7 @@ def test_a_spec_built_in_python_has_the_checked_specs_defaults():
         source=SRC,
     )  # fmt: skip
     assert (built.seed, built.per_run_folders, built.bases) == (0, False, {})
+    assert Spec(SRC, None, [], axes).n == 1 == check_spec({"grid": {"controller.k0": [0.1, 0.2]}}).n
     assert (built.seed, built.per_run_folders, built.bases) == (checked.seed, checked.per_run_folders, checked.bases)
     again = check_spec(built.to_mapping(), source=SRC)  # what sweep.yaml holds checks again
     assert again.seed == 0 and again.per_run_folders is False and again.n_runs == 6
@@ -111,3 +122,74 @@ def test_a_top_level_seed_and_a_different_samples_seed_are_refused_naming_both()
     e = refused({"seed": 1, "samples": {"n": 2, "seed": 2}}, "seed")
     assert e.source == SRC and e.message == "seed 1 and samples.seed 2 differ; give one"
     assert check_spec({"seed": 3, "samples": {"n": 2, "seed": 3}}, source=SRC).seed == 3  # the same twice: fine
+
+
+@pytest.mark.parametrize(
+    "raw, key, message",
+    [
+        ({"grid": {5: [1.0]}}, "grid.5", "expected a dotted key like sim.timestep, got 5"),
+        ({"grid": {"": [1.0]}}, "grid.", "expected a dotted key like sim.timestep, got ''"),
+        ({"grid": {"sim.duration": []}}, "grid.sim.duration", "expected a non-empty list of values, got []"),
+        ({"grid": {"sim.duration": 2.0}}, "grid.sim.duration", "expected a non-empty list of values, got 2.0"),
+        (
+            {"grid": {"zip": {"sim.duration": [1.0], "controller.k0": [0.1, 0.2]}}},
+            "grid.zip",
+            "zipped lists must have the same length, got sim.duration: 1, controller.k0: 2",
+        ),
+        ({"rank_by": 5}, "rank_by", "expected a metric column like rms_error_tail.1, got 5"),
+        ({"overrides": ["sim.duration"]}, "overrides", "expected KEY=VALUE (e.g. sim.duration=5), got 'sim.duration'"),
+        ({"samples": {"n": 2, "plant.params.me": {"normal": [0.0, -1.0]}}}, "samples.plant.params.me",
+         "normal: expected [mu, sd] with sd >= 0, got [0.0, -1.0]"),
+        ({"samples": {"n": 2, "plant.params.me": {"uniform": [2.0, 1.0]}}}, "samples.plant.params.me",
+         "uniform: expected [lo, hi] with lo <= hi, got [2.0, 1.0]"),
+    ],
+)  # fmt: skip
+def test_each_rule_names_the_file_the_key_and_what_was_expected(raw, key, message):
+    e = refused(raw, key)
+    assert e.source == SRC and e.message == message
+
+
+def test_a_list_longer_than_max_list_is_refused_with_its_length():
+    e = refused({"grid": {"controller.k0": [0.1] * (MAX_LIST + 1)}}, "grid.controller.k0")
+    assert e.source == SRC and e.message == f"expected at most {MAX_LIST} values, got {MAX_LIST + 1}"
+    assert check_spec({"grid": {"controller.k0": [0.1] * MAX_LIST}}, source=SRC).n_runs == MAX_LIST
+
+
+def test_a_spec_that_is_not_a_mapping_names_its_file():
+    with pytest.raises(ConfigError) as err:
+        check_spec([1, 2], source=SRC)
+    assert (err.value.source, err.value.key) == (SRC, None)
+    assert str(err.value) == f"{SRC}: expected a mapping at the top level, got list"
+
+
+def test_degenerate_ranges_are_accepted_and_draw_their_one_value():
+    spec = check_spec(
+        {"samples": {"n": 3, "controller.k0": {"uniform": [0.3, 0.3]}, "controller.k1": {"loguniform": [0.2, 0.2]},
+                     "controller.lambda": {"normal": [2.0, 0.0]}}},
+        source=SRC,
+    )  # fmt: skip
+    plan = Plan(spec)
+    for r in range(3):
+        v = plan.values(r)
+        assert v["controller.k0"] == 0.3 and v["controller.lambda"] == 2.0
+        assert v["controller.k1"] == pytest.approx(0.2, rel=1e-12)
+
+
+def test_the_description_and_rank_by_are_kept_or_defaulted():
+    spec = check_spec({"description": "gain study", "rank_by": "rms_error.0"}, source=SRC)
+    assert (spec.description, spec.rank_by) == ("gain study", "rms_error.0")
+    spec = check_spec({}, source=SRC)
+    assert (spec.description, spec.rank_by) == ("", DEFAULT_RANK_BY) == ("", "rms_error_tail.1")
+
+
+def test_the_text_bound_refuses_one_character_past_it():
+    text = "x" * (MAX_SPEC_CHARS - len("description"))  # the key's characters count too
+    assert check_spec({"description": text}, source=SRC).description == text
+    e = refused({"description": text + "x"}, None)
+    assert e.source == SRC and e.message.startswith(f"the spec holds more than {MAX_SPEC_CHARS} characters")
+
+
+def test_text_size_counts_past_the_limit_then_stops():
+    assert text_size(["a" * 10, "b" * 10], limit=10) == 20  # at the limit: one more node is counted
+    assert text_size(["a" * 10, "b" * 10, "c" * 10], limit=10) == 20  # past it: stops
+    assert text_size({"key": [1, 2.5, None]}) == 3 + 3 * 8  # a non-string scalar counts 8
