@@ -193,3 +193,16 @@ def test_text_size_counts_past_the_limit_then_stops():
     assert text_size(["a" * 10, "b" * 10], limit=10) == 20  # at the limit: one more node is counted
     assert text_size(["a" * 10, "b" * 10, "c" * 10], limit=10) == 20  # past it: stops
     assert text_size({"key": [1, 2.5, None]}) == 3 + 3 * 8  # a non-string scalar counts 8
+
+
+def test_a_spec_file_over_its_byte_bound_is_refused_unread_naming_the_file(tmp_path):
+    from fuzzy_mujoco.study.spec import read_spec
+
+    path = tmp_path / "big.yaml"
+    path.write_text("description: " + "x" * 200 + "\n")
+    with pytest.raises(ConfigError) as err:
+        read_spec(path, max_bytes=100)
+    e = err.value
+    assert (e.source, e.key) == (str(path), None)
+    assert str(e) == f"{path}: file is larger than 100 bytes; a sweep spec is small"
+    assert read_spec(path, max_bytes=path.stat().st_size)["description"] == "x" * 200  # at the bound: read
