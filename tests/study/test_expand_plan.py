@@ -212,3 +212,17 @@ def test_a_stored_base_is_not_changed_by_the_specs_overrides():
     again = Plan(check_spec(first.spec.to_mapping(), source=SRC))  # what --resume builds from sweep.yaml
     assert again.spec.bases[BASE] == stored[BASE]  # not changed by building the plan again
     assert again.config(0)["sim"]["duration"] == first.config(0)["sim"]["duration"] == 0.5
+
+
+def test_raw_config_shares_only_what_no_swept_key_reaches_and_never_the_values_given():
+    """A run's raw tree copies the way to each swept key and shares the rest with the base (no copy of the
+    whole tree per run); a value it was given is copied in, so changing the tree leaves the caller's alone."""
+    plan = plan_of({"controller.fuzzy.inputs": [[list(INPUTS), list(INPUTS)]]})
+    base = plan._bases[repr(BASE)][0]
+    raw = plan.raw_config(0)
+    assert raw["plant"] is base["plant"] and raw["reference"] is base["reference"]  # shared: nothing swept there
+    assert raw["controller"] is not base["controller"] and raw["sim"] is not base["sim"]  # on a swept key's way
+    given = {"controller.fuzzy.inputs": [list(INPUTS), list(INPUTS)]}
+    raw = plan.raw_config(0, given)
+    raw["controller"]["fuzzy"]["inputs"][0][0] = "changed"
+    assert given["controller.fuzzy.inputs"] == [INPUTS, INPUTS]

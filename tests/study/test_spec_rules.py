@@ -206,3 +206,47 @@ def test_a_spec_file_over_its_byte_bound_is_refused_unread_naming_the_file(tmp_p
     assert (e.source, e.key) == (str(path), None)
     assert str(e) == f"{path}: file is larger than 100 bytes; a sweep spec is small"
     assert read_spec(path, max_bytes=path.stat().st_size)["description"] == "x" * 200  # at the bound: read
+
+
+@pytest.mark.parametrize(
+    "args",
+    [[1.0, 2.0, 3.0], [1.0], [], [True, 2.0], [0.0, float("inf")], [float("-inf"), 1.0], [float("nan"), 1.0],
+     ["a", 1.0], {0: 1.0, 1: 2.0}, "1, 2", None],
+)  # fmt: skip
+def test_a_range_is_two_finite_numbers(args):
+    e = refused({"samples": {"n": 2, "controller.k0": {"uniform": args}}}, "samples.controller.k0")
+    assert e.source == SRC and e.message == f"uniform: expected [lo, hi] with lo <= hi, got {args!r}"
+
+
+@pytest.mark.parametrize("value", ["yes", 1, 0, None, [True]])
+def test_per_run_folders_is_true_or_false(value):
+    e = refused({"per_run_folders": value}, "per_run_folders")
+    assert e.source == SRC and e.message == f"expected true or false, got {value!r}"
+
+
+def test_grid_must_be_a_mapping():
+    e = refused({"grid": [1, 2]}, "grid")
+    assert e.source == SRC and e.message == "expected a mapping of dotted key to a list, got [1, 2]"
+
+
+def test_a_key_swept_twice_is_named():
+    e = refused({"grid": {"controller.k0": [0.1]}, "samples": {"n": 2, "controller.k0": {"uniform": [0.1, 0.2]}}},
+                "controller.k0")  # fmt: skip
+    assert e.source == SRC and e.message == "swept twice (a key is in at most one grid list or distribution)"
+
+
+def test_samples_without_n_draw_once_per_grid_point():
+    spec = check_spec({"grid": {"controller.k1": [0.1, 0.2]}, "samples": {"seed": 4, "controller.k0": {"uniform": [0.1, 0.2]}}},
+                      source=SRC)  # fmt: skip
+    assert (spec.n, spec.n_runs, spec.seed) == (1, 2, 4)
+
+
+def test_a_one_key_zip_block_is_stored_as_a_zip_block():
+    """sweep.yaml holds the spec as written: a zip block of one key stays a zip block, a plain key stays plain."""
+    raw = {"grid": {"zip": [{"controller.k0": [0.1, 0.2]}], "controller.k1": [0.3, 0.4]}}
+    spec = check_spec(raw, source=SRC)
+    stored = spec.to_mapping()["grid"]
+    assert stored == raw["grid"]
+    again = check_spec({"grid": stored}, source=SRC)
+    assert [(a.keys, a.values, a.zipped) for a in again.axes] == [(a.keys, a.values, a.zipped) for a in spec.axes]
+    assert [a.zipped for a in spec.axes] == [True, False]
