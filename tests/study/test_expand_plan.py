@@ -226,3 +226,23 @@ def test_raw_config_shares_only_what_no_swept_key_reaches_and_never_the_values_g
     raw = plan.raw_config(0, given)
     raw["controller"]["fuzzy"]["inputs"][0][0] = "changed"
     assert given["controller.fuzzy.inputs"] == [INPUTS, INPUTS]
+
+
+def test_an_inline_base_is_not_changed_by_the_specs_overrides():
+    inline = {"plant": {"type": "arm"}, "controller": {"type": "pd"}, "sim": {"duration": 2.0}}
+    spec = check_spec({"base": inline, "overrides": ["sim.duration=0.5"]}, source=SRC)
+    plan = Plan(spec)
+    assert spec.to_mapping()["base"] == {
+        "plant": {"type": "arm"},
+        "controller": {"type": "pd"},
+        "sim": {"duration": 2.0},
+    }
+    assert plan.config(0)["sim"]["duration"] == 0.5
+
+
+@pytest.mark.parametrize("run", [-1, 4, 5])
+def test_a_run_outside_the_plan_has_no_values(run):
+    plan = plan_of({"controller.k0": [0.1, 0.2]}, samples={"n": 2, "controller.k1": {"uniform": [0.1, 0.2]}})
+    assert len(plan) == 4 and plan.values(3)["controller.k0"] == 0.2
+    with pytest.raises(IndexError):
+        plan.values(run)
