@@ -246,3 +246,11 @@ def test_a_run_outside_the_plan_has_no_values(run):
     assert len(plan) == 4 and plan.values(3)["controller.k0"] == 0.2
     with pytest.raises(IndexError):
         plan.values(run)
+
+
+def test_validate_notes_each_kind_of_run_by_its_first_run():
+    # --resume's header check reads these: each (controller type, plant type) and the first run of that kind
+    plan = Plan(check_spec({"grid": {"base": [BASE, {"plant": {"type": "arm"}, "controller": {"type": "pd"}}],
+                                     "sim.duration": [1.0, 2.0]}}, source=SRC))  # fmt: skip
+    assert plan.validate() == 4
+    assert plan.shapes == {"direct/arm": 0, "pd/arm": 2}
