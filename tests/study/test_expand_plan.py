@@ -254,3 +254,13 @@ def test_validate_notes_each_kind_of_run_by_its_first_run():
                                      "sim.duration": [1.0, 2.0]}}, source=SRC))  # fmt: skip
     assert plan.validate() == 4
     assert plan.shapes == {"direct/arm": 0, "pd/arm": 2}
+
+
+def test_one_joints_value_inside_a_list_entry_takes_the_other_from_the_resolved_base():
+    # the base writes one amplitude for both joints; sweeping joint 2's takes joint 1's from the resolution
+    square = {"type": "square", "amplitude": 1.0}
+    base = {"plant": {"type": "arm"}, "controller": {"type": "pd"}, "disturbance": [dict(square)]}
+    plan = plan_of({"disturbance[0].amplitude[1]": [0.5]}, base=base)
+    assert plan.raw_config(0)["disturbance"] == [{"type": "square", "amplitude": [1.0, 0.5]}]
+    assert plan.config(0)["disturbance"][0]["amplitude"] == [1.0, 0.5]
+    assert plan._bases[repr(base)][0]["disturbance"] == [square]  # the base's tree untouched
