@@ -250,3 +250,12 @@ def test_a_one_key_zip_block_is_stored_as_a_zip_block():
     again = check_spec({"grid": stored}, source=SRC)
     assert [(a.keys, a.values, a.zipped) for a in again.axes] == [(a.keys, a.values, a.zipped) for a in spec.axes]
     assert [a.zipped for a in spec.axes] == [True, False]
+
+
+def test_a_sweep_of_more_than_max_runs_is_refused_with_its_count():
+    grid = {"controller.k0": [0.1] * 1001}
+    e = refused({"grid": grid, "samples": {"n": 1000}}, "grid")
+    assert (
+        e.source == SRC and e.message == "1001 grid points × 1000 samples = 1001000 runs; at most 1000000 are allowed"
+    )
+    assert check_spec({"grid": {"controller.k0": [0.1] * 1000}, "samples": {"n": 1000}}, source=SRC).n_runs == 1_000_000
