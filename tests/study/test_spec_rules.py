@@ -259,3 +259,8 @@ def test_a_sweep_of_more_than_max_runs_is_refused_with_its_count():
         e.source == SRC and e.message == "1001 grid points × 1000 samples = 1001000 runs; at most 1000000 are allowed"
     )
     assert check_spec({"grid": {"controller.k0": [0.1] * 1000}, "samples": {"n": 1000}}, source=SRC).n_runs == 1_000_000
+
+
+def test_a_bad_sampled_key_is_named_by_its_place_under_samples():
+    e = refused({"samples": {"n": 2, "bad key": {"uniform": [0.1, 0.2]}}}, "samples.bad key")
+    assert e.source == SRC and e.message == "expected a dotted key like plant.x0[0], got 'bad key'"
