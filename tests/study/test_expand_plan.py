@@ -264,3 +264,19 @@ def test_one_joints_value_inside_a_list_entry_takes_the_other_from_the_resolved_
     assert plan.raw_config(0)["disturbance"] == [{"type": "square", "amplitude": [1.0, 0.5]}]
     assert plan.config(0)["disturbance"][0]["amplitude"] == [1.0, 0.5]
     assert plan._bases[repr(base)][0]["disturbance"] == [square]  # the base's tree untouched
+
+
+def test_a_swept_sim_seed_is_the_runs_seed():
+    plan = plan_of({"sim.seed": [7, 8]})
+    assert [plan.raw_config(r)["sim"]["seed"] for r in range(2)] == [7, 8]
+    assert [plan.config(r)["sim"]["seed"] for r in range(2)] == [7, 8]
+
+
+def test_a_runs_values_are_drawn_once_while_kept(monkeypatch):
+    plan = plan_of({"controller.k0": [0.1, 0.2]}, samples={"n": 2, "controller.k1": {"uniform": [0.1, 0.2]}})
+    drawn = []
+    real = plan._values_of
+    monkeypatch.setattr(plan, "_values_of", lambda run: drawn.append(run) or real(run))
+    for run in [0, 0, 1, 0, 1, 3, 3]:
+        plan.values(run)
+    assert drawn == [0, 1, 3]  # asked 7 times, drawn once a run
