@@ -13,6 +13,7 @@ falls back to numba's normal path, which gives the same machine code, only later
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pickle  # nosec B403 - only between this process and the child it starts, over a pipe
 import subprocess  # nosec B404 - the child is this interpreter running this module
@@ -114,15 +115,10 @@ def entry_point(disp: Any, args: tuple) -> Callable[..., Any]:
     numba's ``typeof`` of a chain's ~70 arrays costs ~0.5 ms; a sweep worker asks once per run, so the
     answer is kept per dispatcher and :func:`_fingerprint` of the arguments (~5x cheaper to compute). A
     helper or stage has no CPython wrapper: its Python twin's entry point is the one to call."""
-    if isinstance(disp, HelperDispatcher):
-        disp = disp.python_twin
-    try:
-        key = (id(disp), _fingerprint(args))
-        hit = _ENTRIES.get(key)
-        if hit is not None and hit[0] is disp:
-            return hit[1]
-    except TypeError:
-        key = None
+    disp = disp.python_twin if isinstance(disp, HelperDispatcher) else disp
+    hit = known_entry(disp, args)
+    if hit is not None:
+        return hit
     try:
         if len(disp.overloads) == 1:
             entry = next(iter(disp.overloads.values())).entry_point
@@ -130,9 +126,27 @@ def entry_point(disp: Any, args: tuple) -> Callable[..., Any]:
             entry = disp.overloads[tuple(disp.typeof_pyval(a) for a in args)].entry_point
     except Exception:  # noqa: BLE001 - numba internals: the dispatcher itself works the same, only slower
         return disp
-    if key is not None:
-        _ENTRIES[key] = (disp, entry)
+    _remember(disp, args, entry)
     return entry
+
+
+def _remember(disp: Any, args: tuple, entry: Callable[..., Any]) -> None:
+    """Note ``entry`` as the machine code of ``disp`` for arguments of these types (for :func:`known_entry`)."""
+    with contextlib.suppress(TypeError):  # an argument numba types by value: asked each time
+        _ENTRIES[(id(disp), _fingerprint(args))] = (disp, entry)
+
+
+def known_entry(disp: Any, args: tuple) -> Callable[..., Any] | None:
+    """The machine code :func:`entry_point` already found for ``disp`` and arguments of these types, else
+    None: a later run of a process (a sweep worker's) calls it directly, without numba's dispatch of its
+    first call (typing the ~70 arguments, ~0.3 ms a run)."""
+    if isinstance(disp, HelperDispatcher):
+        disp = disp.python_twin
+    try:
+        hit = _ENTRIES.get((id(disp), _fingerprint(args)))
+    except TypeError:
+        return None
+    return hit[1] if hit is not None and hit[0] is disp else None
 
 
 def signature(disp: Any, args: tuple) -> tuple | None:
@@ -185,6 +199,7 @@ def load(disp: Any, args: tuple, notice: Callable[[str], None] | None, what: str
     sig = signature(disp, args)
     entry = cached_entry(disp, sig) if sig is not None else None
     if entry is not None:
+        _remember(disp, args, entry)
         return entry, {"cache_load_s": time.perf_counter() - t0}
     if sig is None:
         return disp, {}
@@ -195,6 +210,7 @@ def load(disp: Any, args: tuple, notice: Callable[[str], None] | None, what: str
         precompile_stages(args)
         disp.compile(sig)
         entry = disp.overloads[sig].entry_point
+        _remember(disp, args, entry)
     except KeyError:  # numba keyed it otherwise: the dispatcher finds it at the first call
         entry = disp
     took = time.perf_counter() - t1
