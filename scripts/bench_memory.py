@@ -36,10 +36,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "scripts"))
 
-import fuzzy_mujoco as fm
-from fuzzy_mujoco.sim.assemble import mj_step_address
-from fuzzy_mujoco.sim.chain import mj_step_loop
-from fuzzy_mujoco.sim.experiment import Experiment
+import fuzzy_mujoco as fm  # noqa: E402 (after the sys.path lines above)
+from fuzzy_mujoco.sim.assemble import mj_step_address  # noqa: E402 (after the sys.path lines above)
+from fuzzy_mujoco.sim.chain import mj_step_loop  # noqa: E402 (after the sys.path lines above)
+from fuzzy_mujoco.sim.experiment import Experiment  # noqa: E402 (after the sys.path lines above)
 
 BASE = "paper/ex1_controller1"  # dt = 1 ms
 

@@ -21,11 +21,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
-
 from _tables import cell, emit
+
 from fuzzy_mujoco.config.loader import load_config
-from fuzzy_mujoco.sim.engine import run
 from fuzzy_mujoco.io.resources import config_path
+from fuzzy_mujoco.sim.engine import run
 
 EXPERIMENTS = [
     ("ex1_controller1", "Example 1 (arm), controller 1 — Fig. 2", "good tracking, all signals bounded"),
@@ -51,12 +51,12 @@ def rows(overrides: list[str]) -> list[dict]:
             dt = cfg["sim"]["timestep"]
             last = t >= 0.75 * m["t_end"] - 0.5 * dt  # the last 25 % of the rows: the window used before
             quarter = list(np.sqrt(np.mean(e[last] ** 2, axis=0)))
-        out.append(dict(name=name, title=title, claim=claim, status=m["status"], dt=cfg["sim"]["timestep"],
-                        tail=m.get("rms_error_tail"), maxtail=m.get("max_abs_error_tail"), transient=transient,
-                        umax=m.get("max_abs_torque"), theta=m.get("theta_norm_max"),
-                        Nmax=m.get("nussbaum_max_abs"), zeta=m.get("zeta_final"), D=m.get("true_D"),
-                        wall=m.get("wall_time_s"), window=m.get("tail_window"), quarter=quarter,
-                        tracking=m.get("tracking"), tol=m.get("tracking_tolerance")))
+        out.append({"name": name, "title": title, "claim": claim, "status": m["status"], "dt": cfg["sim"]["timestep"],
+                        "tail": m.get("rms_error_tail"), "maxtail": m.get("max_abs_error_tail"), "transient": transient,
+                        "umax": m.get("max_abs_torque"), "theta": m.get("theta_norm_max"),
+                        "Nmax": m.get("nussbaum_max_abs"), "zeta": m.get("zeta_final"), "D": m.get("true_D"),
+                        "wall": m.get("wall_time_s"), "window": m.get("tail_window"), "quarter": quarter,
+                        "tracking": m.get("tracking"), "tol": m.get("tracking_tolerance")})
     return out
 
 

@@ -133,7 +133,7 @@ def _settled(rrd: Path, out: Path, timeout: float, window_size: str, viewer_clie
     port = free_port()
     cmd = ["xvfb-run", "-a", "-s", BIG_SCREEN, *_viewer_argv(port, window_size), str(rrd.resolve())]
     env = {**os.environ, "WGPU_BACKEND": "vulkan", "WINIT_X11_SCALE_FACTOR": "2"}
-    log = tempfile.TemporaryFile(mode="w+")
+    log = tempfile.TemporaryFile(mode="w+")  # noqa: SIM115 (the viewer writes it until the finally below)
     proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, text=True, start_new_session=True)
     deadline = time.monotonic() + timeout
     try:

@@ -59,7 +59,7 @@ def _measure(path, overrides=()):
 def test_the_bomb_is_342_bytes_and_expands_past_the_bound():
     text = bomb()
     assert len(text.encode()) <= 400
-    assert 9**9 > MAX_NODES
+    assert MAX_NODES < 9**9
 
 
 @pytest.mark.parametrize("where", ["file", "--set"])

@@ -185,7 +185,7 @@ def test_the_cli_fm_run_and_a_sweep_give_the_same_verdict_and_tolerance(tmp_path
     fm.sweep(spec, out=tmp_path / "api_sweep", workers=1)
     (tmp_path / "spec.yaml").write_text(json.dumps({**spec, "grid": {"sim.seed": [0, 1]}}))
     assert main(["sweep", str(tmp_path / "spec.yaml"), "--out", str(tmp_path / "cli_sweep"), "--workers", "2"]) == 0
-    rows = [r for d in ("api_sweep", "cli_sweep") for r in csv.DictReader(open(tmp_path / d / "results.csv"))]
+    rows = [r for d in ("api_sweep", "cli_sweep") for r in csv.DictReader((tmp_path / d / "results.csv").read_text().splitlines())]
     folder = json.loads((tmp_path / "api_sweep" / "runs" / "000000" / "metrics.json").read_text())
     for m in (api, cli, folder):
         assert (m["tracking"], m["tracking_tolerance"]) == (True, 10.0)

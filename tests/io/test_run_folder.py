@@ -58,9 +58,8 @@ def test_a_huge_or_malformed_metrics_or_config_file_is_one_line_error(tmp_path):
 
 def test_an_npz_with_pickled_objects_is_refused(tmp_path):
     d = _folder(tmp_path)
-    with zipfile.ZipFile(d / "timeseries.npz", "w") as zf:
-        with zf.open("t.npy", "w") as f:
-            np.lib.format.write_array(f, np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    with zipfile.ZipFile(d / "timeseries.npz", "w") as zf, zf.open("t.npy", "w") as f:
+        np.lib.format.write_array(f, np.array([{"a": 1}], dtype=object), allow_pickle=True)
     with pytest.raises(FuzzyMujocoError, match="timeseries.npz: cannot read the series"):
         rf.read_run(d)
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from fuzzy_mujoco.controllers import PlantInfo
+from fuzzy_mujoco.paper.filtered_error import derivative_coefficients, filter_coefficients
 from fuzzy_mujoco.sim.experiment import Tracker
 from fuzzy_mujoco.sim.references import Disturbance, SinusoidReference, sinusoid_derivatives, square_wave
-from fuzzy_mujoco.paper.filtered_error import derivative_coefficients, filter_coefficients
 
 
 @pytest.mark.parametrize("r", [1, 2, 3, 4, 5])

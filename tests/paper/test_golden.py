@@ -49,9 +49,7 @@ def test_metrics_match_the_golden_fixtures(golden_run):
     name, res, _, metrics = golden_run
     for key, want in metrics.items():
         got = res.metrics[key]
-        if isinstance(want, (int, float)) and not isinstance(want, bool):
-            assert _close(got, want), (name, key, got, want)
-        elif isinstance(want, list) and want and isinstance(want[0], (int, float)):
+        if isinstance(want, (int, float)) and not isinstance(want, bool) or isinstance(want, list) and want and isinstance(want[0], (int, float)):
             assert _close(got, want), (name, key, got, want)
         else:
             assert got == want, (name, key, got, want)

@@ -37,7 +37,7 @@ def running_mean(f, s_max: float, n: int) -> tuple[np.ndarray, np.ndarray]:
 def test_registry_names():
     assert set(NUSSBAUM_FUNCTIONS) == {"N1", "N2", "N3", "N4", "N1s", "N2s", "N3s", "N4s"}
     assert set(CLOSED_FORMS) == set(NUSSBAUM_FUNCTIONS)
-    assert EVEN_NUSSBAUM | ODD == set(NUSSBAUM_FUNCTIONS) and not EVEN_NUSSBAUM & ODD
+    assert set(NUSSBAUM_FUNCTIONS) == EVEN_NUSSBAUM | ODD and not EVEN_NUSSBAUM & ODD
     for name, f in NUSSBAUM_FUNCTIONS.items():
         assert nussbaum(name) is f
 
@@ -112,7 +112,7 @@ def test_n3_overflow_returns_inf_without_warning():
             assert math.isinf(N3(z)) and math.isinf(N3s(z))
             assert math.copysign(1.0, N3(z)) == math.copysign(1.0, math.cos(math.pi * z / 2))
         assert N3(32.0) == math.inf and N3(30.0) == -math.inf  # cos(16π) = 1, cos(15π) = -1
-        for name, f in NUSSBAUM_FUNCTIONS.items():
+        for f in NUSSBAUM_FUNCTIONS.values():
             assert math.isnan(f(math.nan)) and math.isnan(f(math.inf)) and math.isnan(f(-math.inf))
             f(1e300)  # no exception for huge finite arguments
 

@@ -280,8 +280,8 @@ def test_arm_plant_from_config_is_eq76_with_its_params(direction):
     """ArmPlant built from a config: its params reach the model, its state follows STATE_LAYOUT, and
     gain_matrix is control_direction·M(q)⁻¹ of eq. 76."""
     from fuzzy_mujoco.config.loader import load_config
-    from fuzzy_mujoco.plants.arm import ArmParams, arm_mass_matrix, rigid_params
     from fuzzy_mujoco.config.plan_builder import build_plan
+    from fuzzy_mujoco.plants.arm import ArmParams, arm_mass_matrix, rigid_params
     from fuzzy_mujoco.plants.plant import build_plant
 
     cfg = load_config(overrides=["plant.params.m1=1.7", "plant.params.l1=0.7", f"plant.control_direction={direction}"])

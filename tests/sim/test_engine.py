@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from fuzzy_mujoco.config.loader import load_config
+from fuzzy_mujoco.sim.engine import StopFlag
+from fuzzy_mujoco.sim.engine import run as simulate
 from fuzzy_mujoco.sim.experiment import Experiment
-from fuzzy_mujoco.sim.engine import StopFlag, run as simulate
 
 
 def test_default_run_tracks_as_in_fig2(default_run):

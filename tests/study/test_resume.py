@@ -10,11 +10,11 @@ from __future__ import annotations
 import shutil
 
 import pytest
-from tests.support.sweep import rows_without_wall_time
 
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.study.driver import run_sweep, sweep
 from fuzzy_mujoco.study.resume import MAX_CELL
+from tests.support.sweep import rows_without_wall_time
 
 SPEC = {"base": "paper/ex1_controller1", "overrides": ["sim.duration=0.05"],
         "grid": {"controller.adaptation.sigma": [0.005, 0.5]},

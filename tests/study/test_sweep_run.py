@@ -12,13 +12,13 @@ import time
 import numpy as np
 import pytest
 import yaml
-from tests.support.sweep import rows, rows_without_wall_time
 
 from fuzzy_mujoco.config.loader import load_config
 from fuzzy_mujoco.sim.engine import run
 from fuzzy_mujoco.study.driver import run_sweep, sweep
 from fuzzy_mujoco.study.results import load_sweep
 from fuzzy_mujoco.study.worker import Runner
+from tests.support.sweep import rows, rows_without_wall_time
 
 # 2 sigmas (one so small the adaptation goes slack) × a divergence bound that one run leaves × 3 payloads
 SPEC = {"base": "paper/ex1_controller1", "overrides": ["sim.duration=1.0"],

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 import rerun  # noqa: E402,F401  (a core dependency)
 from rerun.chunk import RrdReader  # noqa: E402
 
 from fuzzy_mujoco.cli.main import main  # noqa: E402
 from fuzzy_mujoco.config.loader import load_config  # noqa: E402
+from fuzzy_mujoco.sim.engine import run as simulate  # noqa: E402
 from fuzzy_mujoco.sim.experiment import Experiment  # noqa: E402
 from fuzzy_mujoco.viz.rerun_log import FRAME_RATE, PLANT_RATE, STREAMS, RerunSink, SinkOptions  # noqa: E402
-from fuzzy_mujoco.sim.engine import run as simulate  # noqa: E402
 
 CORE = {"/errors/e": "e", "/errors/e_dot": "e_dot", "/control/u": "u", "/adaptation/theta_norm": "theta_norm"}
 NUSSBAUM = {"/nussbaum/zeta": "zeta", "/nussbaum/N": "N"}

@@ -5,9 +5,8 @@ Needs ``xvfb-run`` and a Vulkan driver (CI installs them); skips elsewhere namin
 
 from __future__ import annotations
 
-import os
-
 import importlib.util
+import os
 import struct
 import sys
 import zlib
