@@ -19,8 +19,11 @@
    ``--long`` times the steps against one of the default length (flat memory: about equal).
 5. **Sweeps** (:func:`fuzzy_mujoco.study.driver.run_sweep`, local processes, Example 1 with a payload
    drawn per run so every run builds its own model): 24 and 240 runs of 20 s on 1 and 2 workers (the
-   speed-up and the efficiency), the per-run overhead (a sweep's CPU time per run on 1 worker less the
-   stepping of one such run: the median of 7 runs timed in this process), and 1000 runs of 100 steps on 2 workers.
+   speed-up and the efficiency), the per-run overhead, and 1000 runs of 100 steps on 2 workers. The
+   overhead is a 1-worker sweep's CPU time per run less the stepping of its own runs (the engine's
+   ``kernel_cpu_s`` of each, summed: the runs are this process's threads), the median of three 240-run
+   sweeps. The figure against a separate ``fm.run``'s stepping (the median of 7) is printed beside it: it
+   differs by the noise between two measurements of the stepping, 0.3-1 ms a run.
 
 Then a summary: every figure of issue 19 against its goal, also written between the
 ``<!-- bench_speed:begin -->`` / ``<!-- bench_speed:end -->`` markers of ``--doc`` (docs/speed.md).
@@ -35,6 +38,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import resource
 import shutil
@@ -238,6 +242,27 @@ def rerun(tmp: Path, repeats: int, long: int) -> None:
         f"({b / a:.2f}x for {long}x the steps; flat = 1.0x; {load()})")  # fmt: skip
 
 
+@contextlib.contextmanager
+def _kernel_cpu():
+    """The CPU seconds of the stepping (``extra["timing"]["kernel_cpu_s"]``, the engine's own figure) of
+    every run this process makes while the block runs: a 1-worker sweep's runs are this process's threads."""
+    from fuzzy_mujoco.sim import engine
+
+    total = {"cpu": 0.0}
+    run = engine.run
+
+    def timed(*args, **kwargs):
+        res = run(*args, **kwargs)
+        total["cpu"] += float(res.extra.get("timing", {}).get("kernel_cpu_s", 0.0))
+        return res
+
+    engine.run = timed
+    try:
+        yield total
+    finally:
+        engine.run = run
+
+
 def sweeps(tmp: Path) -> None:
     """Section 5: the sweep figures (module docstring), through scripts/bench_sweep.py's helpers."""
     sys.path.insert(0, str(ROOT / "scripts"))
@@ -253,18 +278,29 @@ def sweeps(tmp: Path) -> None:
         steps += [(float(res.extra["timing"]["kernel_s"]), float(res.extra["timing"]["kernel_cpu_s"]))] * (i > 0)
     kernel, kernel_cpu = (statistics.median(s[k] for s in steps) for k in (0, 1))
     walls: dict[tuple[int, int], float] = {}
-    cpu1 = 0.0
+    over_own: list[float] = []  # CPU a run beyond the stepping of that very run, in the sweep (ms)
+    over_sep: list[float] = []  # the same beyond a separate fm.run's median stepping (ms)
     for n in (24, 240):
         for w in (1, 2):
-            walls[n, w], _ = bs._time(bs._spec(n, 20.0), w)
-            cpu1 = bs.CPU["last"] if (n, w) == (240, 1) else cpu1
+            if (n, w) == (240, 1):  # three times: the overhead's median (and the median wall for the efficiency)
+                ws = []
+                for _ in range(3):
+                    with _kernel_cpu() as k:
+                        ws.append(bs._time(bs._spec(n, 20.0), w)[0])
+                    over_own.append(1e3 * (bs.CPU["last"] - k["cpu"]) / n)
+                    over_sep.append(1e3 * (bs.CPU["last"] / n - kernel_cpu))
+                walls[n, w] = statistics.median(ws)
+            else:
+                walls[n, w], _ = bs._time(bs._spec(n, 20.0), w)
             say(f"  {n:4d} runs of 20 s on {w} worker{'s' if w > 1 else ' '}  wall {walls[n, w]:6.2f} s   "
                 f"{n / walls[n, w]:6.1f} runs/s ({load()})")  # fmt: skip
     small, _ = bs._time(bs._spec(1000, 0.1), 2)
     say(f"  1000 runs of 100 steps on 2 workers  wall {small:6.2f} s ({load()})")
-    over, over_cpu = 1e3 * (walls[240, 1] / 240 - kernel), 1e3 * (cpu1 / 240 - kernel_cpu)
-    say(f"  one 20 s run's stepping {1e3 * kernel:.1f} ms (CPU {1e3 * kernel_cpu:.1f} ms; median of 7 runs); a sweep's cost per run "
-        f"beyond it {over:.1f} ms wall, {over_cpu:.1f} ms CPU (1 worker)")  # fmt: skip
+    over, over_cpu = 1e3 * (walls[240, 1] / 240 - kernel), statistics.median(over_own)
+    say(f"  one 20 s run's stepping {1e3 * kernel:.1f} ms (CPU {1e3 * kernel_cpu:.1f} ms; median of 7 fm.run calls); "
+        f"a sweep's CPU a run beyond it {statistics.median(over_sep):.1f} ms, wall {over:.1f} ms (1 worker)")  # fmt: skip
+    say(f"  a sweep's CPU a run beyond the stepping of its own runs (the engine's kernel_cpu_s, summed): "
+        f"{over_cpu:.1f} ms (median of {', '.join(f'{v:.2f}' for v in over_own)}; 1 worker, 240 runs)")  # fmt: skip
     goal("24 runs of 20 s: 1 worker / 2 workers (wall)", walls[24, 1] / walls[24, 2], 1.7, "{:.2f}x", at_least=True)
     goal("per-run overhead in a sweep (1 worker, CPU)", over_cpu, 5.0, "{:.1f} ms")
     goal("1000 runs of 100 steps, 2 workers (wall)", small, 3.0, "{:.2f} s")
