@@ -160,6 +160,7 @@ SPEC_ERRORS, RESUME_TABLE = T + "study/test_spec_errors.py", T + "study/test_res
 SPEC_RULES, EXPAND_PLAN = T + "study/test_spec_rules.py", T + "study/test_expand_plan.py"
 SPEC_TESTS = [T + "study/test_spec.py", RULES, SPEC_ERRORS, SPEC_RULES, EXPAND_PLAN, "-k", "not the_cli_reports"]
 RESUME_TESTS = [RULES, RESUME_TABLE, T + "study/test_resume.py", T + "study/test_results_resume_rules.py"]
+RESUME_TESTS += [T + "study/test_results_resume_memory.py"]
 RESULTS_TESTS = [
     RULES,
     RESUME_TABLE,
