@@ -178,6 +178,7 @@ POOL_TESTS = [
     CRASH + "test_a_worker_that_dies_once_is_replaced_and_the_run_completes",
     T + "study/test_pool_workers.py",
     T + "study/test_sweep_pooled_check.py",
+    T + "study/test_pool_shares.py",
 ]
 FLAT = T + "io/test_flat_memory.py::"
 METRICS_TESTS = [
@@ -208,7 +209,7 @@ MODULES: dict[str, list[str]] = {
         T + "paper/test_universe_bounds.py",
         T + "paper/test_universe_direct.py",
     ],
-    "paper/adaptation_law.py": [T + "paper/test_adaptation_law.py", *ANCHORS, *KILLS, SHARED_SCALE],
+    "paper/adaptation_law.py": [T + "paper/test_adaptation_law.py", *ANCHORS, *KILLS, SHARED_SCALE, NAMED_TUPLES],
     "paper/robust_terms.py": [T + "paper/test_adaptation_law.py", *KILLS],
     "paper/nussbaum_functions.py": [T + "paper/test_nussbaum_functions.py", *KILLS],
     "paper/decomposition.py": [T + "paper/test_decomposition.py", T + "paper/test_minor_tolerance.py", *KILLS],
