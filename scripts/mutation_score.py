@@ -179,6 +179,7 @@ POOL_TESTS = [
     T + "study/test_pool_workers.py",
     T + "study/test_sweep_pooled_check.py",
     T + "study/test_pool_shares.py",
+    T + "study/test_pool_check_stop.py",
 ]
 FLAT = T + "io/test_flat_memory.py::"
 METRICS_TESTS = [
