@@ -17,6 +17,7 @@ import signal
 import sys
 import threading
 import time
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -116,12 +117,17 @@ def _prepare(spec: Any, sets: Any, resume: Any, defer: bool = False) -> tuple[Sp
         raise FuzzyMujocoError("a sweep needs SPEC.yaml (or --resume DIR)")
     checked = load_spec(spec, sets)
     plan = Plan(checked)
-    plan.validate(iter(range(1)) if defer and len(plan) >= POOL_CHECK_MIN else None)
+    plan.validate(iter(range(1)) if _defers(plan, defer) else None)
     _check_storable(checked)
     return checked, plan, None
 
 
 POOL_CHECK_MIN = 64  # runs from which a new sweep on local worker processes has its workers check them
+
+
+def _defers(plan: Plan, pooled: bool) -> bool:
+    """Whether the driver checks only run 0 of a new sweep whose workers may check (:func:`_pooled_check`)."""
+    return pooled and len(plan) >= POOL_CHECK_MIN
 
 
 def _pooled_check(where: Execution, resume: Any, workers: int) -> bool:
@@ -135,8 +141,6 @@ def _check_in_pool(plan: Plan, work: Work, pool: Pool, stop: threading.Event) ->
     will run. The first bad run raises its own error, checked again here (as :meth:`Plan.validate` would
     raise it); the workers' warnings are given here. If a worker dies, every run is checked here and
     False says the pool is not to be used (a fresh one runs the sweep)."""
-    import warnings
-
     got = pool.check(work, KEEP_RESOLVED, stop)
     if got is None:
         plan.validate()
@@ -149,8 +153,22 @@ def _check_in_pool(plan: Plan, work: Work, pool: Pool, stop: threading.Event) ->
         if len(plan.shapes) < MAX_SHAPES:
             plan.shapes.setdefault(kind, run)
     for category, text in notes:
-        warnings.warn(text, category, stacklevel=4)
+        warnings.warn(text, category, stacklevel=5)  # run_sweep, then its caller: one frame more via _checking_pool
     return True
+
+
+def _checking_pool(
+    plan: Plan, work: Work, runner: type[Runner], workers: int, stop: threading.Event
+) -> tuple[Pool | None, set[str]]:
+    """Fork the workers once the probe has loaded the compiled kernels here (they start warm), and have them
+    check the runs (:func:`_check_in_pool`): the pool and the probe's metric columns; no pool if a worker
+    died while checking (every run was then checked here)."""
+    known = _probe(plan, None)
+    pool = Pool(work.context, runner, workers)
+    if _check_in_pool(plan, work, pool, stop):
+        return pool, known
+    pool.close()
+    return None, known
 
 
 def _check_storable(checked: Spec) -> None:
@@ -278,7 +296,7 @@ def run_sweep(
     workers = where.workers or backends.default_workers()
     pooled = _pooled_check(where, resume, workers)
     checked, plan, folder = _prepare(spec, sets, resume, defer=pooled)
-    pooled = pooled and folder is None and len(plan) >= POOL_CHECK_MIN  # as _prepare decided
+    pooled = folder is None and _defers(plan, pooled)  # as _prepare decided
     stop = threading.Event()
     old = _install_stop(stop)
     started = False
@@ -289,12 +307,8 @@ def run_sweep(
         context = Context(plan, str(folder or ""), checked.per_run_folders)
         todo = list(range(len(plan)))
         work = Work(todo, backends.batch_size(len(todo), workers), context)
-        if pooled:  # the kernels loaded here first (the probe), so the workers fork warm
-            known = _probe(plan, None)
-            pool = Pool(context, runner, workers)
-            if not _check_in_pool(plan, work, pool, stop):
-                pool.close()
-                pool = None
+        if pooled:
+            pool, known = _checking_pool(plan, work, runner, workers, stop)
         if folder is None:
             folder = _create(spec, out, checked)
         if pool is not None:
