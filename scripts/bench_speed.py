@@ -18,8 +18,10 @@
    ``--rerun off`` (alternated, median), and the peak memory of a run with ``--rerun save`` at
    ``--long`` times the steps against one of the default length (flat memory: about equal).
 5. **Sweeps** (:func:`fuzzy_mujoco.study.driver.run_sweep`, local processes, Example 1 with a payload
-   drawn per run so every run builds its own model): 24 and 240 runs of 20 s on 1 and 2 workers (the
-   speed-up and the efficiency), the per-run overhead, and 1000 runs of 100 steps on 2 workers. The
+   drawn per run so every run builds its own model): 240 runs of 20 s on 1 and 2 workers, three times each
+   (the efficiency from the median walls); 24 runs of 20 s on 1 then 2 workers, seven back-to-back pairs
+   (the speed-up: the median of the pairs' ratios, since one pair of such short sweeps moves by 0.6x on
+   this VM); the per-run overhead; and 1000 runs of 100 steps on 2 workers (the median of three). The
    overhead is a 1-worker sweep's CPU time per run less the stepping of its own runs (the engine's
    ``kernel_cpu_s`` of each, summed: the runs are this process's threads), the median of three 240-run
    sweeps. The figure against a separate ``fm.run``'s stepping (the median of 7) is printed beside it: it
@@ -263,6 +265,11 @@ def _kernel_cpu():
         engine.run = run
 
 
+REPEATS_240 = 3  # 240-run sweeps on each worker count
+PAIRS_24 = 7  # back-to-back 1- and 2-worker pairs of 24 runs
+REPEATS_SMALL = 3  # sweeps of 1000 runs of 100 steps
+
+
 def sweeps(tmp: Path) -> None:
     """Section 5: the sweep figures (module docstring), through scripts/bench_sweep.py's helpers."""
     sys.path.insert(0, str(ROOT / "scripts"))
@@ -280,32 +287,42 @@ def sweeps(tmp: Path) -> None:
     walls: dict[tuple[int, int], float] = {}
     over_own: list[float] = []  # CPU a run beyond the stepping of that very run, in the sweep (ms)
     over_sep: list[float] = []  # the same beyond a separate fm.run's median stepping (ms)
-    for n in (24, 240):
-        for w in (1, 2):
-            if (n, w) == (240, 1):  # three times: the overhead's median (and the median wall for the efficiency)
-                ws = []
-                for _ in range(3):
-                    with _kernel_cpu() as k:
-                        ws.append(bs._time(bs._spec(n, 20.0), w)[0])
-                    over_own.append(1e3 * (bs.CPU["last"] - k["cpu"]) / n)
-                    over_sep.append(1e3 * (bs.CPU["last"] / n - kernel_cpu))
-                walls[n, w] = statistics.median(ws)
-            else:
-                walls[n, w], _ = bs._time(bs._spec(n, 20.0), w)
-            say(f"  {n:4d} runs of 20 s on {w} worker{'s' if w > 1 else ' '}  wall {walls[n, w]:6.2f} s   "
-                f"{n / walls[n, w]:6.1f} runs/s ({load()})")  # fmt: skip
-    small, _ = bs._time(bs._spec(1000, 0.1), 2)
-    say(f"  1000 runs of 100 steps on 2 workers  wall {small:6.2f} s ({load()})")
+    # 240 runs: three times on each worker count (the overhead's median, the median walls for the efficiency)
+    for w in (1, 2):
+        ws = []
+        for _ in range(REPEATS_240):
+            with _kernel_cpu() as k:
+                ws.append(bs._time(bs._spec(240, 20.0), w)[0])
+            if w == 1:
+                over_own.append(1e3 * (bs.CPU["last"] - k["cpu"]) / 240)
+                over_sep.append(1e3 * (bs.CPU["last"] / 240 - kernel_cpu))
+        walls[240, w] = statistics.median(ws)
+        say(f"   240 runs of 20 s on {w} worker{'s' if w > 1 else ' '}  wall {walls[240, w]:6.2f} s   "
+            f"{240 / walls[240, w]:6.1f} runs/s (median of {', '.join(f'{v:.2f}' for v in ws)} s; {load()})")  # fmt: skip
+    # 24 runs (~0.8 s on 1 worker): one pair moves by 0.6x on this VM, so PAIRS_24 pairs, 1 then 2 workers
+    # back to back, the speed-up of each pair, and the median
+    ups, w1s, w2s = [], [], []
+    for _ in range(PAIRS_24):
+        w1s.append(bs._time(bs._spec(24, 20.0), 1)[0])
+        w2s.append(bs._time(bs._spec(24, 20.0), 2)[0])
+        ups.append(w1s[-1] / w2s[-1])
+    walls[24, 1], walls[24, 2], up24 = statistics.median(w1s), statistics.median(w2s), statistics.median(ups)
+    say(f"    24 runs of 20 s: 1 worker {walls[24, 1]:.2f} s, 2 workers {walls[24, 2]:.2f} s (medians); speed-up "
+        f"{up24:.2f}x, the median of {PAIRS_24} back-to-back pairs: {', '.join(f'{v:.2f}' for v in ups)} ({load()})")  # fmt: skip
+    smalls = [bs._time(bs._spec(1000, 0.1), 2)[0] for _ in range(REPEATS_SMALL)]
+    small = statistics.median(smalls)
+    say(f"  1000 runs of 100 steps on 2 workers  wall {small:6.2f} s (median of "
+        f"{', '.join(f'{v:.2f}' for v in smalls)} s; {load()})")  # fmt: skip
     over, over_cpu = 1e3 * (walls[240, 1] / 240 - kernel), statistics.median(over_own)
     say(f"  one 20 s run's stepping {1e3 * kernel:.1f} ms (CPU {1e3 * kernel_cpu:.1f} ms; median of 7 fm.run calls); "
         f"a sweep's CPU a run beyond it {statistics.median(over_sep):.1f} ms, wall {over:.1f} ms (1 worker)")  # fmt: skip
     say(f"  a sweep's CPU a run beyond the stepping of its own runs (the engine's kernel_cpu_s, summed): "
         f"{over_cpu:.1f} ms (median of {', '.join(f'{v:.2f}' for v in over_own)}; 1 worker, 240 runs)")  # fmt: skip
-    goal("24 runs of 20 s: 1 worker / 2 workers (wall)", walls[24, 1] / walls[24, 2], 1.7, "{:.2f}x", at_least=True)
+    goal("24 runs of 20 s: 1 worker / 2 workers (wall, median of pairs)", up24, 1.7, "{:.2f}x", at_least=True)
     goal("per-run overhead in a sweep (1 worker, CPU)", over_cpu, 5.0, "{:.1f} ms")
-    goal("1000 runs of 100 steps, 2 workers (wall)", small, 3.0, "{:.2f} s")
+    goal("1000 runs of 100 steps, 2 workers (wall, median)", small, 3.0, "{:.2f} s")
     eff = walls[240, 1] / (2 * walls[240, 2])
-    goal("efficiency on 2 workers, 240 runs of 20 s", eff, 0.9, "{:.2f}", at_least=True)
+    goal("efficiency on 2 workers, 240 runs of 20 s (median walls)", eff, 0.9, "{:.2f}", at_least=True)
 
 
 def summary(doc: Path | None) -> None:
