@@ -206,11 +206,15 @@ class _Slot:
         except (EOFError, OSError):
             return
 
-    def close(self, timeout: float = 2.0) -> None:
+    def quit(self) -> None:
+        """Tell the worker to exit (it does once its batch is over); a gone worker is already out."""
         try:
             self.conn.send(None)
         except OSError:
             pass
+
+    def close(self, timeout: float = 2.0) -> None:
+        self.quit()
         self.proc.join(timeout)
         if self.proc.is_alive():
             self.proc.kill()
@@ -275,8 +279,16 @@ class Pool:
 
     def close(self) -> None:
         self.event.set()
-        for slot in self.slots:
-            slot.close()
+        close_slots(self.slots)
+
+
+def close_slots(slots: list[_Slot]) -> None:
+    """Close every worker: each told to exit first, then each joined, so their exits overlap (one
+    worker's exit and join is ~5 ms, mostly waiting to be scheduled)."""
+    for slot in slots:
+        slot.quit()
+    for slot in slots:
+        slot.close()
 
 
 def run_processes(
@@ -330,5 +342,4 @@ def run_processes(
                     slot.close()
     finally:
         event.set()
-        for slot in slots:
-            slot.close()
+        close_slots(slots)
