@@ -180,6 +180,25 @@ def fuzzy_advance(cp, cs, sig, dt):
     fuzzy_update(cp, cs, sig, dt)
 
 
+_FILLS: dict[tuple[str, int], tuple[Any, Any]] = {}
+
+
+def constant_fill(theta0: float, n: int) -> tuple[Any, Any]:
+    """(Q, ‖I‖) of I = J = n entries θ0, scale 1: Q by :func:`exact_q` interpreted (the loop's own sum, as
+    :meth:`FuzzyPIController._set_integral` computes it) and ‖I‖ by ``np.linalg.norm``, each computed once
+    per process for each (θ0's exact bits, n); a NaN θ0 is computed each time."""
+    key = (float(theta0).hex(), int(n))
+    hit = _FILLS.get(key)
+    if hit is None:
+        J = np.full(n, theta0)
+        hit = (interpreted(exact_q)(0, J, np.array([[0, 0, 0, n]], np.int64)), np.linalg.norm(1.0 * J))
+        if theta0 == theta0:
+            if len(_FILLS) >= 256:
+                _FILLS.clear()
+            _FILLS[key] = hit
+    return hit
+
+
 class _Integrals(list):
     """The list :attr:`FuzzyPIController.integrals` returns: ``ctrl.integrals[i] = I`` writes I_i back."""
 
@@ -231,9 +250,9 @@ class FuzzyPIController(Controller):
         off = 0
         for i, b in enumerate(self.bases):
             sys_rows.append((len(rows), b.n_inputs, off, b.n_rules))
-            for (src, j), u in zip(self.sources[i], b.universes):
+            for (src, j), u, c in zip(self.sources[i], b.universes, b.input_centres):
                 rows.append((info.signal_index(src, j), u.n_sets, MEMBERSHIP_KINDS.index(u.kind)))
-                cents.append(u.centres)
+                cents.append(c)
             off += b.n_rules
         centres = np.zeros((len(rows), max(r[1] for r in rows)))
         for j, c in enumerate(cents):
@@ -275,10 +294,17 @@ class FuzzyPIController(Controller):
     def reset(self) -> None:
         """I(0) = θ0 (θ(0) = θ0 when S(0)ψ is 0; with ``theta0_mode: whole`` the first update resets I so that
         θ(0) = θ0 exactly) and k0 at its initial value."""
-        self.integrals = [np.full(b.n_rules, self.theta0) for b in self.bases]
-        self.state.first[0] = 1
-        self.state.k0[:] = self.k0_init
-        self.state.thn[:] = [np.linalg.norm(I) for I in self.integrals]
+        pi, st = self.state.pi, self.state
+        for i, (_, _, o, n) in enumerate(self.params.pi.fz_sys.tolist()):
+            # what ``self.integrals[i] = np.full(n, θ0)`` writes, and ‖I_i‖, from a fill computed once
+            q, norm = constant_fill(self.theta0, n)
+            pi.J[o : o + n] = self.theta0
+            pi.st[i, ST_SCALE] = 1.0
+            pi.st[i, ST_Q] = pi.st[i, ST_QMAX] = q
+            pi.cnt_q[i] = 0
+            st.thn[i] = norm
+        st.first[0] = 1
+        st.k0[:] = self.k0_init
 
     @property
     def integrals(self) -> list[np.ndarray]:

@@ -265,6 +265,8 @@ class FuzzyBasis:
             u.validate(f"universes[{j}]")
         self.universes = universes
         self._centres = [u.centres for u in universes]
+        for c in self._centres:
+            c.flags.writeable = False  # shared by every user of this basis (input_centres)
         self._packed = _pack_one(self._centres, [u.kind for u in universes])
         self._n_sets = tuple(u.n_sets for u in universes)
         self._triangular = all(u.kind == "triangular" for u in universes)
@@ -273,6 +275,11 @@ class FuzzyBasis:
     def n_inputs(self) -> int:
         """Number of inputs n."""
         return len(self.universes)
+
+    @property
+    def input_centres(self) -> tuple[np.ndarray, ...]:
+        """Each input's set centres, ``universes[j].centres``, computed once (read-only arrays)."""
+        return tuple(self._centres)
 
     @property
     def n_rules(self) -> int:

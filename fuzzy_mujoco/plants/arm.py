@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
+import threading
 from collections import namedtuple
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar, Mapping
@@ -186,7 +188,7 @@ def _check_control_direction(control_direction: int) -> int:
     return int(control_direction)
 
 
-def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1) -> mujoco.MjSpec:
+def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1, *, scratch: bool = False) -> mujoco.MjSpec:
     """Load ``assets/two_link_arm.xml`` and write the parameters ``p`` into it.
 
     Overwrites both bodies' mass, centre of mass (``ipos``) and inertia, the elbow position
@@ -201,6 +203,11 @@ def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1) -> mu
         Plant parameters (validated here).
     control_direction : {1, -1}
         Gear of both motors: the sign of the control gain, ``qdd = F + control_direction * G u``.
+    scratch : bool
+        False (the default): a spec of the caller's own. True: this thread's scratch spec, one copy of the
+        asset kept per thread and rewritten by every call (:func:`build_arm_model` writes its options and
+        compiles it at once): every field this function or :func:`build_arm_model` writes is written on
+        every call and nothing else is, so its compile is a fresh copy's (``tests/plants/test_arm_scratch.py``).
 
     Raises
     ------
@@ -211,16 +218,14 @@ def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1) -> mu
     """
     p.validate()
     direction = _check_control_direction(control_direction)
-    path = asset_path(ASSET_NAME)
-    spec = asset_spec(path)  # parsed once per process, copied (AssetError if it does not parse)
-
-    link1, link2 = spec.body("link1"), spec.body("link2")
-    geom1 = spec.geom("link1_visual")
-    motors = [spec.actuator(name) for name in ("shoulder_motor", "elbow_motor")]
-    if None in (link1, link2, geom1, *motors):
-        raise AssetError(
-            f"{path}: expected bodies link1, link2, geom link1_visual and actuators shoulder_motor, elbow_motor"
-        )
+    kept = _scratch_spec() if scratch else None
+    if kept is None:
+        path = asset_path(ASSET_NAME)
+        spec = asset_spec(path)  # parsed once per process, copied (AssetError if it does not parse)
+        elements = _elements(spec, path)
+    else:
+        spec, elements = kept
+    link1, link2, geom1, motors = elements
     link1.mass = p.m1
     link1.ipos = [p.lc1, 0.0, 0.0]
     link1.inertia = [p.I1, p.I1, p.I1]
@@ -232,6 +237,41 @@ def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1) -> mu
     for motor in motors:
         motor.gear = [float(direction), 0.0, 0.0, 0.0, 0.0, 0.0]
     return spec
+
+
+def _elements(spec: mujoco.MjSpec, path: Any) -> tuple[Any, Any, Any, tuple[Any, ...]]:
+    """The spec's elements :func:`build_arm_spec` writes: link1, link2, link1_visual and both motors."""
+    link1, link2 = spec.body("link1"), spec.body("link2")
+    geom1 = spec.geom("link1_visual")
+    motors = tuple(spec.actuator(name) for name in ("shoulder_motor", "elbow_motor"))
+    if None in (link1, link2, geom1, *motors):
+        raise AssetError(
+            f"{path}: expected bodies link1, link2, geom link1_visual and actuators shoulder_motor, elbow_motor"
+        )
+    return link1, link2, geom1, motors
+
+
+_SCRATCH = threading.local()  # .kept: (tag, spec, elements) of this thread; .path: the asset's path
+
+
+def _scratch_spec() -> tuple[mujoco.MjSpec, Any] | None:
+    """This thread's scratch spec and its elements: a copy of the asset (:func:`asset_spec`) taken again
+    when the file's path, size or modification time changes; None when the file cannot be read (the
+    caller's ordinary path then raises the right AssetError)."""
+    path = getattr(_SCRATCH, "path", None)
+    if path is None:
+        path = _SCRATCH.path = str(asset_path(ASSET_NAME))
+    try:
+        st = os.stat(path)
+    except OSError:
+        _SCRATCH.path = None
+        return None
+    tag = (path, st.st_mtime_ns, st.st_size)
+    kept = getattr(_SCRATCH, "kept", None)
+    if kept is None or kept[0] != tag:
+        spec = asset_spec(path)
+        kept = _SCRATCH.kept = (tag, spec, _elements(spec, path))
+    return kept[1], kept[2]
 
 
 def check_sim(timestep: Any, integrator: Any) -> None:
@@ -275,7 +315,7 @@ def build_arm_model(
         If MuJoCo fails to compile the model.
     """
     check_sim(timestep, integrator)
-    spec = build_arm_spec(p, control_direction)
+    spec = build_arm_spec(p, control_direction, scratch=True)  # rewritten here whole, compiled at once
     spec.option.timestep = float(timestep)
     spec.option.integrator = _INTEGRATORS[integrator]
     try:
