@@ -201,6 +201,7 @@ def plugin_key_problems(defaults: Any, constraints: Any, implicit: tuple[str, ..
 # ---- a plugin's own section, typed and read-only (what a controller or plant reads instead of a raw dict) ----
 
 _UNDECLARED = object()
+_SCALARS = frozenset({float, int, str, bool, type(None)})
 
 
 def _frozen_array(value: Any, dtype: type) -> Any:
@@ -211,6 +212,8 @@ def _frozen_array(value: Any, dtype: type) -> Any:
 
 def _typed(value: Any, default: Any, siblings: Mapping[str, Any], key: str) -> Any:
     """One validated value, typed by its declared default (``_UNDECLARED``: by its own shape)."""
+    if type(value) in _SCALARS and type(default) in _SCALARS:  # a scalar under a scalar default: as it is
+        return value
     if default is _UNDECLARED and key == TRACKER_LAMBDA:
         default = Vec(1.0)  # the schema declares λ for a controller that does not (per output)
     if isinstance(default, Vec):

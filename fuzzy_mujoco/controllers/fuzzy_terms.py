@@ -181,6 +181,22 @@ def fuzzy_advance(cp, cs, sig, dt):
 
 
 _FILLS: dict[tuple[str, int], tuple[Any, Any]] = {}
+_DERIVED: dict[tuple[Any, ...], tuple[Any, ...]] = {}
+"""A fuzzy controller's bases, input sources and params (a copy never handed out) per (class, allow_u, info,
+id of its typed section), with that section, for :meth:`FuzzyPIController.__init__` to copy from."""
+
+
+def own_arrays(value: tuple) -> Any:
+    """The named tuple ``value`` with every numpy array in it copied, through nested named tuples (a params
+    tuple of one's own)."""
+    out = []
+    for v in value:
+        if isinstance(v, np.ndarray):
+            v = v.copy()
+        elif isinstance(v, tuple) and hasattr(v, "_fields"):
+            v = own_arrays(v)
+        out.append(v)
+    return type(value)(*out)
 
 
 def constant_fill(theta0: float, n: int) -> tuple[Any, Any]:
@@ -228,18 +244,34 @@ class FuzzyPIController(Controller):
     def __init__(self, cfg, info):
         super().__init__(cfg, info)
         p, sec = info.p, self.section
+        a = sec.adaptation
+        self.k0_init = np.array(sec.k0)
+        self.theta0 = float(a.theta0)
+        self.theta0_whole = a.theta0_mode == "whole"
+        # what follows depends only on (class, allow_u, info, section): a sweep's runs of one section share it
+        key = (type(self), bool(self.allow_u), info, id(sec))
+        kept = _DERIVED.get(key) if type(self)._params is FuzzyPIController._params else None
+        if kept is not None and kept[0] is sec:  # the very section object (held by the entry: its id is not reused)
+            _, bases, sources, params = kept
+            self.bases, self.sources = list(bases), [list(z) for z in sources]
+            self.params = own_arrays(params)
+            self.gains = self.params.pi.gains
+            self.state = self._state(info)
+            self.reset()
+            return
         fz = sec.fuzzy
         self.bases = [build_basis(z, fz.universes) for z in fz.inputs]
         self.sources = [
             [signal_getter(n, info, allow_u=range(i + 1, p) if self.allow_u else ()) for n in z]
             for i, z in enumerate(fz.inputs)
         ]
-        a = sec.adaptation
         self.gains = np.array([(a.gamma0[i], a.gamma1[i], a.sigma[i]) for i in range(p)], float)
-        self.k0_init = np.array(sec.k0)
-        self.theta0 = float(a.theta0)
-        self.theta0_whole = a.theta0_mode == "whole"
         self.params = self._params(info)
+        if type(self)._params is FuzzyPIController._params:
+            if len(_DERIVED) >= 64:
+                _DERIVED.clear()
+            kept_sources = tuple(tuple(z) for z in self.sources)
+            _DERIVED[key] = (sec, tuple(self.bases), kept_sources, own_arrays(self.params))
         self.state = self._state(info)
         self.reset()
 

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import math
 import numbers
-import os
-import threading
 from collections import namedtuple
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar, Mapping
@@ -25,6 +23,7 @@ from fuzzy_mujoco.jit import interpreted, stage
 from fuzzy_mujoco.keys import Vec
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.paper.arm_eq76 import C_eq76, M_eq76, a_eq76, g_eq76, h_eq76
+from fuzzy_mujoco.plants.arm_scratch import arm_elements, scratch_spec
 from fuzzy_mujoco.plants.data_pool import new_data
 from fuzzy_mujoco.plants.plant import Plant, asset_spec, register_plant
 
@@ -94,7 +93,7 @@ class ArmParams:
         for f in fields(self):
             value = getattr(self, f.name)
             key = f"plant.params.{f.name}"
-            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            if type(value) is not float and (isinstance(value, bool) or not isinstance(value, numbers.Real)):
                 raise ConfigError(f"expected a number, got {value!r}", key=key)
             v = float(value)
             if not math.isfinite(v):
@@ -173,9 +172,12 @@ def arm_F_G(x: np.ndarray, p: ArmParams) -> tuple[np.ndarray, np.ndarray]:
     """
     x = np.asarray(x, dtype=float)
     q, qd = x[[0, 2]], x[[1, 3]]
-    G = np.linalg.inv(arm_mass_matrix(q, p))
+    a, q2 = arm_coefficients(p), float(q[1])  # the coefficients once: what arm_mass_matrix and arm_bias compute
+    m11, m12, m22 = interpreted(M_eq76)(a, q2)
+    G = np.linalg.inv(np.array([[m11, m12], [m12, m22]], float))
     G = 0.5 * (G + G.T)  # exact symmetry; inv of a symmetric 2x2 is symmetric up to rounding
-    F = -G @ arm_bias(q, qd, p)
+    C = np.array(interpreted(C_eq76)(a, q2, float(qd[0]), float(qd[1])), float).reshape(2, 2)
+    F = -G @ (C @ np.asarray(qd, dtype=float) + np.array(interpreted(g_eq76)(a, q2), float))
     return F, G
 
 
@@ -218,11 +220,11 @@ def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1, *, sc
     """
     p.validate()
     direction = _check_control_direction(control_direction)
-    kept = _scratch_spec() if scratch else None
+    kept = scratch_spec(ASSET_NAME, asset_path, asset_spec) if scratch else None
     if kept is None:
         path = asset_path(ASSET_NAME)
         spec = asset_spec(path)  # parsed once per process, copied (AssetError if it does not parse)
-        elements = _elements(spec, path)
+        elements = arm_elements(spec, path)
     else:
         spec, elements = kept
     link1, link2, geom1, motors = elements
@@ -237,41 +239,6 @@ def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1, *, sc
     for motor in motors:
         motor.gear = [float(direction), 0.0, 0.0, 0.0, 0.0, 0.0]
     return spec
-
-
-def _elements(spec: mujoco.MjSpec, path: Any) -> tuple[Any, Any, Any, tuple[Any, ...]]:
-    """The spec's elements :func:`build_arm_spec` writes: link1, link2, link1_visual and both motors."""
-    link1, link2 = spec.body("link1"), spec.body("link2")
-    geom1 = spec.geom("link1_visual")
-    motors = tuple(spec.actuator(name) for name in ("shoulder_motor", "elbow_motor"))
-    if None in (link1, link2, geom1, *motors):
-        raise AssetError(
-            f"{path}: expected bodies link1, link2, geom link1_visual and actuators shoulder_motor, elbow_motor"
-        )
-    return link1, link2, geom1, motors
-
-
-_SCRATCH = threading.local()  # .kept: (tag, spec, elements) of this thread; .path: the asset's path
-
-
-def _scratch_spec() -> tuple[mujoco.MjSpec, Any] | None:
-    """This thread's scratch spec and its elements: a copy of the asset (:func:`asset_spec`) taken again
-    when the file's path, size or modification time changes; None when the file cannot be read (the
-    caller's ordinary path then raises the right AssetError)."""
-    path = getattr(_SCRATCH, "path", None)
-    if path is None:
-        path = _SCRATCH.path = str(asset_path(ASSET_NAME))
-    try:
-        st = os.stat(path)
-    except OSError:
-        _SCRATCH.path = None
-        return None
-    tag = (path, st.st_mtime_ns, st.st_size)
-    kept = getattr(_SCRATCH, "kept", None)
-    if kept is None or kept[0] != tag:
-        spec = asset_spec(path)
-        kept = _SCRATCH.kept = (tag, spec, _elements(spec, path))
-    return kept[1], kept[2]
 
 
 def check_sim(timestep: Any, integrator: Any) -> None:

@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 from fuzzy_mujoco.config.loader import load_config
-from fuzzy_mujoco.controllers import controller as C
 from fuzzy_mujoco.controllers import fuzzy_terms as FT
-from fuzzy_mujoco.controllers.controller import get_controller_class, plain_key, typed_section
+from fuzzy_mujoco.controllers import section_cache as C
+from fuzzy_mujoco.controllers.controller import get_controller_class
+from fuzzy_mujoco.controllers.section_cache import plain_key, typed_section
 from fuzzy_mujoco.keys import Section
 from fuzzy_mujoco.paper.adaptation_law import ST_Q, ST_QMAX, ST_SCALE
 from fuzzy_mujoco.sim.experiment import plan_of
@@ -146,3 +147,60 @@ def test_two_controllers_of_one_section_share_no_state_and_the_centres_are_read_
     for basis in b.bases:
         for c, u in zip(basis.input_centres, basis.universes):
             assert np.array_equal(c, np.linspace(u.lo, u.hi, u.n_sets)) and not c.flags.writeable
+
+
+def _param_bits(params) -> list:
+    out = []
+    for v in params:
+        if isinstance(v, tuple) and hasattr(v, "_fields"):
+            out += _param_bits(v)
+        else:
+            out.append((type(v).__name__, v.tobytes() if isinstance(v, np.ndarray) else v))
+    return out
+
+
+def _arrays(params) -> list:
+    return [a for v in params for a in (_arrays(v) if isinstance(v, tuple) else [v]) if isinstance(a, np.ndarray)]
+
+
+@pytest.mark.parametrize("ctrl_type", ["direct", "indirect", "nussbaum"])
+def test_a_controller_built_from_the_kept_derivation_is_the_one_built_afresh(ctrl_type):
+    cfg = load_config(overrides=["sim.duration=0.01", f"controller.type={ctrl_type}",
+                                 "controller.fuzzy.universes.qd2.n_sets=2", "controller.k1=[0.3, 0.7]"])  # fmt: skip
+    plan = plan_of(cfg)
+    cls = get_controller_class(ctrl_type)
+    FT._DERIVED.clear()
+    fresh = cls(plan.controller, plan.info)
+    kept = cls(plan.controller, plan.info)  # from the kept entry
+    assert len(FT._DERIVED) == 1 and kept.section is fresh.section
+    assert _param_bits(kept.params) == _param_bits(fresh.params)
+    assert _param_bits(kept.build().params) == _param_bits(fresh.build().params)
+    assert [b.n_rules for b in kept.bases] == [b.n_rules for b in fresh.bases] and kept.sources == fresh.sources
+    assert kept.gains is kept.params.pi.gains and np.array_equal(kept.gains, fresh.gains)
+    # no array is shared: not with the other controller, nor with the kept entry
+    for a in _arrays(kept.params):
+        a[...] = 9
+    again = cls(plan.controller, plan.info)
+    assert _param_bits(again.params) == _param_bits(fresh.params)
+    assert not any(np.shares_memory(a, b) for a in _arrays(again.params) for b in _arrays(fresh.params))
+
+
+def test_the_kept_derivation_is_per_section_object_info_and_class(monkeypatch):
+    _, cfg1 = _section("direct")
+    plan = plan_of(load_config(overrides=["sim.duration=0.01", "controller.k1=[0.5, 0.1]"]))
+    cls = get_controller_class("direct")
+    FT._DERIVED.clear()
+    a = cls(cfg1, plan.info)
+    b = cls(plan.controller, plan.info)  # another section: its own entry, its own k1
+    assert len(FT._DERIVED) == 2 and list(b.params.k1) == [0.5, 0.1] and list(a.params.k1) == [0.2, 0.2]
+    C._SECTIONS.clear()  # an equal section but another object: derived again
+    c = cls(cfg1, plan.info)
+    assert c.section is not a.section and len(FT._DERIVED) == 3
+    assert _param_bits(c.params) == _param_bits(a.params)
+
+    class Own(cls):  # a subclass with its own _params is never served from the kept entries
+        def _params(self, info):
+            return super()._params(info)._replace(robust_k=99.0)
+
+    n = len(FT._DERIVED)
+    assert Own(cfg1, plan.info).params.robust_k == 99.0 and len(FT._DERIVED) == n

@@ -11,7 +11,7 @@ import pytest
 
 from fuzzy_mujoco.errors import ConfigError
 from fuzzy_mujoco.io.resources import asset_path
-from fuzzy_mujoco.plants import arm
+from fuzzy_mujoco.plants import arm, arm_scratch
 from fuzzy_mujoco.plants.arm import _INTEGRATORS, ArmParams, build_arm_model, build_arm_spec
 from fuzzy_mujoco.plants.plant import model_arrays
 
@@ -67,17 +67,28 @@ def test_an_edited_asset_is_copied_again_and_a_missing_one_falls_back(monkeypatc
     src = asset_path(arm.ASSET_NAME).read_text()
     f = tmp_path / "arm.xml"
     f.write_text(src)
-    monkeypatch.setattr(arm._SCRATCH, "path", str(f), raising=False)
-    monkeypatch.setattr(arm._SCRATCH, "kept", None, raising=False)
+    monkeypatch.setattr(arm_scratch._SCRATCH, "path", str(f), raising=False)
+    monkeypatch.setattr(arm_scratch._SCRATCH, "kept", None, raising=False)
+    monkeypatch.setattr(arm_scratch._SCRATCH, "finder", arm.asset_path, raising=False)
     assert build_arm_model().nsite == 1
     f.write_text(
         src.replace('<site name="end_point" pos="1 0 0"/>', '<site name="end_point" pos="1 0 0"/><site name="s2"/>')
     )
     assert build_arm_model().nsite == 2  # another size: a copy of the new file
-    monkeypatch.setattr(arm._SCRATCH, "path", str(tmp_path / "gone.xml"))
+    monkeypatch.setattr(arm_scratch._SCRATCH, "path", str(tmp_path / "gone.xml"))
     m = build_arm_model()  # the file is gone: the ordinary path, and the asset's path found again
-    assert m.nsite == 1 and arm._SCRATCH.path is None
-    assert build_arm_model().nsite == 1 and arm._SCRATCH.path == str(asset_path(arm.ASSET_NAME))
+    assert m.nsite == 1 and arm_scratch._SCRATCH.path is None
+    assert build_arm_model().nsite == 1 and arm_scratch._SCRATCH.path == str(asset_path(arm.ASSET_NAME))
+
+
+def test_a_patched_asset_path_is_followed(monkeypatch, tmp_path):
+    build_arm_model()  # this thread's scratch spec of the packaged asset
+    f = tmp_path / "arm.xml"
+    f.write_text(asset_path(arm.ASSET_NAME).read_text().replace('pos="1 0 0"/>', 'pos="1 0 0"/><site name="s2"/>'))
+    monkeypatch.setattr(arm, "asset_path", lambda name: f)
+    assert build_arm_model().nsite == 2
+    monkeypatch.undo()
+    assert build_arm_model().nsite == 1
 
 
 def test_a_scratch_spec_that_fails_to_compile_leaves_the_next_model_right():
