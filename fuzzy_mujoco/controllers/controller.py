@@ -68,6 +68,7 @@ from typing import Any, ClassVar, Mapping
 
 import numpy as np
 
+from fuzzy_mujoco.controllers.section_cache import typed_section
 from fuzzy_mujoco.errors import FuzzyMujocoError, short_repr
 from fuzzy_mujoco.jit import interpreted, stage
 from fuzzy_mujoco.keys import Section
@@ -200,7 +201,7 @@ class Controller:
         :class:`~fuzzy_mujoco.keys.Section`). ``self.cfg`` stays the raw mapping, for older plugins."""
         sec = self.__dict__.get("_section")
         if sec is None:
-            sec = self.__dict__["_section"] = Section(self.cfg, type(self).DEFAULTS)
+            sec = self.__dict__["_section"] = typed_section(type(self), self.cfg)
         return sec
 
     @classmethod

@@ -23,6 +23,7 @@ from fuzzy_mujoco.jit import interpreted, stage
 from fuzzy_mujoco.keys import Vec
 from fuzzy_mujoco.paper import section5 as paper
 from fuzzy_mujoco.paper.arm_eq76 import C_eq76, M_eq76, a_eq76, g_eq76, h_eq76
+from fuzzy_mujoco.plants.arm_scratch import arm_elements, scratch_spec
 from fuzzy_mujoco.plants.data_pool import new_data
 from fuzzy_mujoco.plants.plant import Plant, asset_spec, register_plant
 
@@ -92,7 +93,7 @@ class ArmParams:
         for f in fields(self):
             value = getattr(self, f.name)
             key = f"plant.params.{f.name}"
-            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+            if type(value) is not float and (isinstance(value, bool) or not isinstance(value, numbers.Real)):
                 raise ConfigError(f"expected a number, got {value!r}", key=key)
             v = float(value)
             if not math.isfinite(v):
@@ -171,9 +172,12 @@ def arm_F_G(x: np.ndarray, p: ArmParams) -> tuple[np.ndarray, np.ndarray]:
     """
     x = np.asarray(x, dtype=float)
     q, qd = x[[0, 2]], x[[1, 3]]
-    G = np.linalg.inv(arm_mass_matrix(q, p))
+    a, q2 = arm_coefficients(p), float(q[1])  # the coefficients once: what arm_mass_matrix and arm_bias compute
+    m11, m12, m22 = interpreted(M_eq76)(a, q2)
+    G = np.linalg.inv(np.array([[m11, m12], [m12, m22]], float))
     G = 0.5 * (G + G.T)  # exact symmetry; inv of a symmetric 2x2 is symmetric up to rounding
-    F = -G @ arm_bias(q, qd, p)
+    C = np.array(interpreted(C_eq76)(a, q2, float(qd[0]), float(qd[1])), float).reshape(2, 2)
+    F = -G @ (C @ np.asarray(qd, dtype=float) + np.array(interpreted(g_eq76)(a, q2), float))
     return F, G
 
 
@@ -186,7 +190,7 @@ def _check_control_direction(control_direction: int) -> int:
     return int(control_direction)
 
 
-def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1) -> mujoco.MjSpec:
+def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1, *, scratch: bool = False) -> mujoco.MjSpec:
     """Load ``assets/two_link_arm.xml`` and write the parameters ``p`` into it.
 
     Overwrites both bodies' mass, centre of mass (``ipos``) and inertia, the elbow position
@@ -201,6 +205,11 @@ def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1) -> mu
         Plant parameters (validated here).
     control_direction : {1, -1}
         Gear of both motors: the sign of the control gain, ``qdd = F + control_direction * G u``.
+    scratch : bool
+        False (the default): a spec of the caller's own. True: this thread's scratch spec, one copy of the
+        asset kept per thread and rewritten by every call (:func:`build_arm_model` writes its options and
+        compiles it at once): every field this function or :func:`build_arm_model` writes is written on
+        every call and nothing else is, so its compile is a fresh copy's (``tests/plants/test_arm_scratch.py``).
 
     Raises
     ------
@@ -211,16 +220,14 @@ def build_arm_spec(p: ArmParams = ArmParams(), control_direction: int = 1) -> mu
     """
     p.validate()
     direction = _check_control_direction(control_direction)
-    path = asset_path(ASSET_NAME)
-    spec = asset_spec(path)  # parsed once per process, copied (AssetError if it does not parse)
-
-    link1, link2 = spec.body("link1"), spec.body("link2")
-    geom1 = spec.geom("link1_visual")
-    motors = [spec.actuator(name) for name in ("shoulder_motor", "elbow_motor")]
-    if None in (link1, link2, geom1, *motors):
-        raise AssetError(
-            f"{path}: expected bodies link1, link2, geom link1_visual and actuators shoulder_motor, elbow_motor"
-        )
+    kept = scratch_spec(ASSET_NAME, asset_path, asset_spec) if scratch else None
+    if kept is None:
+        path = asset_path(ASSET_NAME)
+        spec = asset_spec(path)  # parsed once per process, copied (AssetError if it does not parse)
+        elements = arm_elements(spec, path)
+    else:
+        spec, elements = kept
+    link1, link2, geom1, motors = elements
     link1.mass = p.m1
     link1.ipos = [p.lc1, 0.0, 0.0]
     link1.inertia = [p.I1, p.I1, p.I1]
@@ -275,7 +282,7 @@ def build_arm_model(
         If MuJoCo fails to compile the model.
     """
     check_sim(timestep, integrator)
-    spec = build_arm_spec(p, control_direction)
+    spec = build_arm_spec(p, control_direction, scratch=True)  # rewritten here whole, compiled at once
     spec.option.timestep = float(timestep)
     spec.option.integrator = _INTEGRATORS[integrator]
     try:
