@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import copy
 import ctypes
+import functools
 import inspect
+import math
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, NamedTuple
 
 import mujoco
 import numpy as np
@@ -39,6 +41,8 @@ BOUNDSCHECK = True
 """Compile a third party's stages with numba's bounds checks (``scripts/bench.py --controller`` measures
 the cost; built-in stages are never recompiled)."""
 _TIME_OFFSET: int | None = None
+_W_CTRL, _W_QACC = int(mujoco.mjtWarning.mjWARN_BADCTRL), int(mujoco.mjtWarning.mjWARN_BADQACC)
+"""The indices of ``mjData.warning`` the loop reads (huge ctrl, huge q̈), read once (an enum's lookup each)."""
 
 
 def mj_step_address() -> int:
@@ -138,9 +142,54 @@ def python_controller_stages(exp: Any, yd: np.ndarray) -> ControllerStages:
     return ControllerStages(torque, advance, None, None, diagnostics)
 
 
+class ViewPlan(NamedTuple):
+    """How a chunk's buffers read as named series (:func:`chunk_views`), worked out once per run.
+
+    ``fields``: (series name, index into :class:`~fuzzy_mujoco.sim.chain.Buffers`) of the plain buffers;
+    ``diag``: (name, first column, end column, shape of a row, or None when the columns are the row)
+    of each diagnostic in ``Buffers.diag``."""
+
+    fields: tuple[tuple[str, int], ...]
+    diag: tuple[tuple[str, int, int, tuple[int, ...] | None], ...]
+
+
+def view_plan(diagnostics: tuple[tuple[str, tuple[int, ...]], ...], use_limit: bool) -> ViewPlan:
+    """The :class:`ViewPlan` of buffers with these diagnostics (``u_cmd`` only with a torque limit), kept
+    per process by its arguments (a run's are hashable tuples; a plugin's lists are worked out each run)."""
+    try:
+        return _view_plan(diagnostics, use_limit)
+    except TypeError:  # unhashable diagnostics (lists): not kept
+        return _view_plan.__wrapped__(diagnostics, use_limit)
+
+
+@functools.lru_cache(maxsize=64)
+def _view_plan(diagnostics: tuple[tuple[str, tuple[int, ...]], ...], use_limit: bool) -> ViewPlan:
+    names = [k for k in C.Buffers._fields if k not in ("u_cmd", "diag")] + (["u_cmd"] if use_limit else [])
+    fields = tuple((k, C.Buffers._fields.index(k)) for k in names)
+    diag, j = [], 0
+    for name, shape in diagnostics:
+        shape = tuple(int(n) for n in shape)
+        w = int(math.prod(shape))
+        diag.append((name, j, j + w, None if shape == (w,) else shape))
+        j += w
+    return ViewPlan(fields, tuple(diag))
+
+
+def chunk_views(chunk: C.Buffers, n: int, asm: Assembled) -> dict[str, np.ndarray]:
+    """The first ``n`` rows of a chunk as named series (views): t, x, e, ..., u_cmd, the diagnostics."""
+    plan = asm.views
+    out = {name: chunk[i][:n] for name, i in plan.fields}
+    if plan.diag:
+        rows = chunk.diag[:n]
+        for name, j, k, shape in plan.diag:
+            out[name] = rows[:, j:k] if shape is None else rows[:, j:k].reshape((n,) + shape)
+    return out
+
+
 @dataclass
 class Assembled:
-    """The arguments of :func:`~fuzzy_mujoco.sim.chain.run_chain` and what the engine needs to read them."""
+    """The arguments of :func:`~fuzzy_mujoco.sim.chain.run_chain` and what the engine needs to read them
+    (``views``: how :func:`chunk_views` names the buffers' rows)."""
 
     chain: C.Chain
     params: C.ChainParams
@@ -150,6 +199,7 @@ class Assembled:
     diagnostics: tuple[tuple[str, tuple[int, ...]], ...]
     compiled: bool
     plain_python: bool
+    views: ViewPlan
 
 
 def _controller_stages(exp: Any, yd: np.ndarray) -> tuple[ControllerStages, bool]:
@@ -213,9 +263,20 @@ def events_stage(plan: RunPlan, model: mujoco.MjModel) -> tuple[Any, Any]:
 
 
 def assemble(
-    exp: Any, *, compiled: bool, chunk: int, fallback: bool = False, notice: Callable[[str], None] | None = None
+    exp: Any,
+    *,
+    compiled: bool,
+    chunk: int,
+    fallback: bool = False,
+    notice: Callable[[str], None] | None = None,
+    zeroed: bool = True,
 ) -> Assembled:
     """The chain of one run (compiled stages, or their interpreted twins when ``compiled`` is false).
+
+    ``zeroed`` false leaves the chunk buffers uninitialised (``np.empty``: zeroing a run's ~1.5 MB of
+    them was a tenth of the engine's set-up) for a caller that reads only the rows a call of the loop
+    reports written, as :mod:`fuzzy_mujoco.sim.engine` does (``rows`` of each call; a plugin's fault
+    reads the steps done from the simulated time, one row recorded before each ``mj_step``).
 
     A third-party controller is checked first (:func:`~fuzzy_mujoco.sim.plugin_check.verify_controller`);
     ``fallback`` (``sim.engine: auto``) runs it interpreted, with a ``notice``, when a stage cannot
@@ -230,7 +291,7 @@ def assemble(
     (ref_fn, ref_p), tracker = plan.fresh(plan.reference), plan.tracker
     sig0 = lambda: _first_signals(exp, ref_fn, ref_p, tracker, yd)  # noqa: E731 - only for a plugin's check
     compiled = _engine(exp, cst, plain, compiled, fallback, sig0, notice)
-    n_diag = sum(int(np.prod(s, dtype=int)) for _, s in cst.diagnostics)
+    n_diag = sum(int(math.prod(s)) for _, s in cst.diagnostics)
     forces, plant_params = plant.forces()
     (act_fn, act), (sen_fn, sen_p) = plan.fresh(plan.actuator), plan.fresh(plan.sensor)
     every, sensed = int(act.period), plan.sensed
@@ -255,8 +316,8 @@ def assemble(
         d.qfrc_applied,
         time_view(d),
         d.warning.number,
-        int(mujoco.mjtWarning.mjWARN_BADCTRL),
-        int(mujoco.mjtWarning.mjWARN_BADQACC),
+        _W_CTRL,
+        _W_QACC,
         xsrc,
         xidx,
         sim.timestep,
@@ -283,11 +344,18 @@ def assemble(
     )
     diagnostics = cst.diagnostics + ((("e_sensed", (p,)),) if sensed else ())
     n_rec = n_diag + (p if sensed else 0)
-    buffers = C.Buffers(  # type: ignore[call-arg]  # 12 fields, 8 of them from a generator
-        np.zeros(chunk),
-        np.zeros((chunk, nx)),
-        *(np.zeros((chunk, p)) for _ in range(8)),
-        np.zeros((chunk if act.use_limit else 1, p)),
-        np.zeros((chunk, n_rec)),
+    buffers = chunk_buffers(chunk, nx, p, act.use_limit, n_rec, np.zeros if zeroed else np.empty)
+    views = view_plan(diagnostics, act.use_limit)
+    return Assembled(chain, params, cst.state, scratch, buffers, diagnostics, compiled, plain, views)
+
+
+def chunk_buffers(chunk: int, nx: int, p: int, use_limit: bool, n_rec: int, new: Callable[..., Any]) -> C.Buffers:
+    """The buffers of one chunk's rows (``new``: ``np.zeros``, or ``np.empty`` when only rows the loop has
+    written are ever read); ``u_cmd`` has one row without a torque limit (never written)."""
+    return C.Buffers(  # type: ignore[call-arg]  # 12 fields, 8 of them from a generator
+        new(chunk),
+        new((chunk, nx)),
+        *(new((chunk, p)) for _ in range(8)),
+        new((chunk if use_limit else 1, p)),
+        new((chunk, n_rec)),
     )
-    return Assembled(chain, params, cst.state, scratch, buffers, diagnostics, compiled, plain)

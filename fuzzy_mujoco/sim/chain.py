@@ -224,6 +224,9 @@ def mj_step_loop(fn, m_addr, d_addr, n):
 
 
 _LOOPS: dict[str, object] = {}
+_BY_IDS: dict[tuple[int, ...], tuple[tuple, object]] = {}
+"""The loop of a set of stage objects by their ids (a later run's lookup without the key's text); each
+entry holds its stages, so no id is reused while it stands."""
 
 
 def compiled_loop(chain: Chain):
@@ -235,6 +238,10 @@ def compiled_loop(chain: Chain):
     a changed stage from ever finding stale code. Its cache is stale when a source file of this package or
     of a stage's package changes (:class:`fuzzy_mujoco.jit.SourceKeyedCache`).
     """
+    ids = tuple(map(id, chain))
+    seen = _BY_IDS.get(ids)
+    if seen is not None and all(a is b for a, b in zip(seen[0], chain)):  # these very stages: kept alive here
+        return seen[1]
     for f in chain:
         if isinstance(f, Dispatcher) and not getattr(f, "_fm_stabilised", False):
             stabilise(f)  # once per dispatcher: it walks the stage's callees (~1 ms a run in a sweep)
@@ -247,6 +254,7 @@ def compiled_loop(chain: Chain):
         g.__qualname__ = "run_chain_" + hashlib.sha256(key.encode()).hexdigest()[:16]
         g.__doc__ = f.__doc__
         loop = _LOOPS[key] = kernel(g, draws_from=chain)  # its disk cache keyed by the stages' sources too
+    _BY_IDS[ids] = (tuple(chain), loop)
     return loop
 
 

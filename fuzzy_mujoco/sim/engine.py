@@ -31,7 +31,7 @@ from fuzzy_mujoco.io.result import RunResult
 from fuzzy_mujoco.io.series_store import SeriesSpool
 from fuzzy_mujoco.sim import chain as C
 from fuzzy_mujoco.sim import kernel_load
-from fuzzy_mujoco.sim.assemble import Assembled, assemble
+from fuzzy_mujoco.sim.assemble import Assembled, assemble, chunk_views
 from fuzzy_mujoco.sim.experiment import Experiment, plan_of
 from fuzzy_mujoco.sim.mj_stages import timers_off
 from fuzzy_mujoco.sim.plugin_check import fault_of
@@ -64,19 +64,6 @@ class StopFlag:
 
 def huge_u_message(t: float) -> str:
     return f"u exceeded {C.U_MAX:g} at t = {t:.6g} s"
-
-
-def chunk_views(chunk: C.Buffers, n: int, asm: Assembled) -> dict[str, np.ndarray]:
-    """The first ``n`` rows of a chunk as named series (views): t, x, e, ..., u_cmd, the diagnostics."""
-    out = {k: getattr(chunk, k)[:n] for k in chunk._fields if k not in ("u_cmd", "diag")}
-    if asm.params.actuator.use_limit:
-        out["u_cmd"] = chunk.u_cmd[:n]
-    j = 0
-    for name, shape in asm.diagnostics:
-        w = int(np.prod(shape, dtype=int))
-        out[name] = chunk.diag[:n, j : j + w].reshape((n,) + tuple(shape))
-        j += w
-    return out
 
 
 class Recorder:
@@ -302,7 +289,8 @@ def _setup(
         chunk = CHUNK_WATCHED if (progress or in_memory) else CHUNK
     chunk = min(max(1, int(chunk)), max(1, n_steps))
     auto = (engine or plan.sim.engine) == "auto"
-    asm = assemble(exp, compiled=compiled, chunk=chunk, fallback=auto, notice=notice)
+    # zeroed=False: the loop reports the rows it wrote and only those are read (assemble says how)
+    asm = assemble(exp, compiled=compiled, chunk=chunk, fallback=auto, notice=notice, zeroed=False)
     compiled = asm.compiled  # a plugin stage that cannot compile falls back under `auto`
     loop = disp = C.compiled_loop(asm.chain) if compiled else C.interpreted_loop()
     args = (asm.chain, asm.params, asm.state, asm.scratch, asm.buffers)

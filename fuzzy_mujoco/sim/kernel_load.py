@@ -13,7 +13,6 @@ falls back to numba's normal path, which gives the same machine code, only later
 
 from __future__ import annotations
 
-import contextlib
 import os
 import pickle  # nosec B403 - only between this process and the child it starts, over a pipe
 import subprocess  # nosec B404 - the child is this interpreter running this module
@@ -22,12 +21,12 @@ import time
 from importlib import import_module
 from typing import Any, Callable
 
-import numpy as np
 from numba.core.compiler_lock import global_compiler_lock
-from numba.core.dispatcher import Dispatcher
 
 from fuzzy_mujoco import isolated_child
-from fuzzy_mujoco.jit import HelperDispatcher
+from fuzzy_mujoco.sim.entry_memo import _remember
+from fuzzy_mujoco.sim.entry_memo import entry_point as entry_point  # the memo of entry points: its own module
+from fuzzy_mujoco.sim.entry_memo import known_entry as known_entry
 
 
 def _mentions_nrt(data: Any, depth: int = 0) -> bool:
@@ -88,65 +87,6 @@ def install() -> bool:
 
 
 install()
-
-
-def _fingerprint(x: Any) -> Any:
-    """What numba's ``typeof`` of ``x`` depends on, for the kinds a chain's arguments are made of (named
-    tuples of arrays, dispatchers, Python scalars); TypeError for anything else."""
-    t = type(x)
-    if t is np.ndarray:
-        f = x.flags
-        return (x.dtype, x.ndim, f.c_contiguous, f.f_contiguous, f.writeable, f.aligned)
-    if isinstance(x, tuple):
-        return (t, tuple(_fingerprint(e) for e in x))
-    if t is float or t is bool or (t is int and -(2**63) <= x < 2**63):
-        return t
-    if isinstance(x, Dispatcher):
-        return id(x)
-    raise TypeError(t)
-
-
-_ENTRIES: dict[tuple, tuple[Any, Callable[..., Any]]] = {}
-
-
-def entry_point(disp: Any, args: tuple) -> Callable[..., Any]:
-    """The machine code of ``disp`` for arguments of these types (an overload it already has), else ``disp``.
-
-    numba's ``typeof`` of a chain's ~70 arrays costs ~0.5 ms; a sweep worker asks once per run, so the
-    answer is kept per dispatcher and :func:`_fingerprint` of the arguments (~5x cheaper to compute). A
-    helper or stage has no CPython wrapper: its Python twin's entry point is the one to call."""
-    disp = disp.python_twin if isinstance(disp, HelperDispatcher) else disp
-    hit = known_entry(disp, args)
-    if hit is not None:
-        return hit
-    try:
-        if len(disp.overloads) == 1:
-            entry = next(iter(disp.overloads.values())).entry_point
-        else:
-            entry = disp.overloads[tuple(disp.typeof_pyval(a) for a in args)].entry_point
-    except Exception:  # noqa: BLE001 - numba internals: the dispatcher itself works the same, only slower
-        return disp
-    _remember(disp, args, entry)
-    return entry
-
-
-def _remember(disp: Any, args: tuple, entry: Callable[..., Any]) -> None:
-    """Note ``entry`` as the machine code of ``disp`` for arguments of these types (for :func:`known_entry`)."""
-    with contextlib.suppress(TypeError):  # an argument numba types by value: asked each time
-        _ENTRIES[(id(disp), _fingerprint(args))] = (disp, entry)
-
-
-def known_entry(disp: Any, args: tuple) -> Callable[..., Any] | None:
-    """The machine code :func:`entry_point` already found for ``disp`` and arguments of these types, else
-    None: a later run of a process (a sweep worker's) calls it directly, without numba's dispatch of its
-    first call (typing the ~70 arguments, ~0.3 ms a run)."""
-    if isinstance(disp, HelperDispatcher):
-        disp = disp.python_twin
-    try:
-        hit = _ENTRIES.get((id(disp), _fingerprint(args)))
-    except TypeError:
-        return None
-    return hit[1] if hit is not None and hit[0] is disp else None
 
 
 def signature(disp: Any, args: tuple) -> tuple | None:

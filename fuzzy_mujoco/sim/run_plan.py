@@ -125,16 +125,26 @@ class RunPlan:
         return Stage(stage.fn, fresh_copy(stage.params))
 
 
+_SHARED = (int, float, bool, str, type(None))
+"""Immutable scalars a copy shares (exact types: a subclass takes the general path)."""
+
+
 def fresh_copy(value: Any) -> Any:
     """A copy of stage parameters: every array copied, named tuples (nested too) rebuilt, scalars shared.
 
     The parameters of a chain stage are named tuples of arrays and numbers (numba's contract), so this is
-    ``copy.deepcopy`` without its memo and dispatch (a fifth of its cost, once per stage and run)."""
+    ``copy.deepcopy`` without its memo and dispatch (a fifth of its cost, once per stage and run); a
+    tuple's arrays and scalars are copied in its own loop, without a call each."""
+    t = type(value)
+    if t is np.ndarray:
+        return value.copy()
+    if t in _SHARED:
+        return value
+    if isinstance(value, tuple):
+        items = [v.copy() if type(v) is np.ndarray else (v if type(v) in _SHARED else fresh_copy(v)) for v in value]
+        return t(*items) if hasattr(value, "_fields") else tuple(items)
     if isinstance(value, np.ndarray):
         return value.copy()
-    if isinstance(value, tuple):
-        items = [fresh_copy(v) for v in value]
-        return type(value)(*items) if hasattr(value, "_fields") else tuple(items)
     if isinstance(value, (int, float, bool, str, type(None), np.generic)):
         return value
     return copy.deepcopy(value)
