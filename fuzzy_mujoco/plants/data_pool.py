@@ -9,15 +9,21 @@ sizes, reset for that model, field for field the state ``MjData(model)`` starts 
 
 from __future__ import annotations
 
+import threading
+import weakref
 from operator import attrgetter
 from typing import Any, Callable
 
 import mujoco
 
 SPARE_DATA = 4  # MjData kept per process for reuse (recycle_data), each some kB plus its model's arena
+_LOCK = threading.Lock()  # a sweep's thread workers share the spares: one MjData is never handed out twice
 _SPARE: list[tuple[tuple[int, ...], mujoco.MjData]] = []
 _SIZE_NAMES: tuple[str, ...] = ()
 _SIZES: Callable[[mujoco.MjModel], tuple[int, ...]] | None = None
+_LAYOUT_OF: weakref.WeakKeyDictionary[mujoco.MjData, tuple[int, ...]] = weakref.WeakKeyDictionary()
+"""The layout of each MjData :func:`new_data` handed out (fixed when it was made), so :func:`recycle_data`
+need not read its model's sizes again; an entry goes with its MjData."""
 
 
 def size_names(model: mujoco.MjModel) -> tuple[str, ...]:
@@ -43,16 +49,25 @@ def new_data(model: mujoco.MjModel) -> mujoco.MjData:
     module docstring).
     ``data.model`` of a recycled one still names the model it was made for: pass ``model`` to MuJoCo."""
     layout = data_layout(model)
-    for i, (shape, data) in enumerate(_SPARE):
-        if shape == layout:
-            del _SPARE[i]
-            mujoco.mj_resetData(model, data)
-            return data
-    return mujoco.MjData(model)
+    with _LOCK:
+        i = next((i for i, (shape, _) in enumerate(_SPARE) if shape == layout), None)
+        data = _SPARE.pop(i)[1] if i is not None else None
+    if data is None:
+        data = mujoco.MjData(model)
+    else:
+        mujoco.mj_resetData(model, data)
+    with _LOCK:
+        _LAYOUT_OF[data] = layout
+    return data
 
 
 def recycle_data(data: Any) -> None:
     """Offer ``data`` (an ``MjData`` nothing uses any more: an evicted plant's) to :func:`new_data`."""
-    if isinstance(data, mujoco.MjData) and all(d is not data for _, d in _SPARE):
-        _SPARE.append((data_layout(data.model), data))
+    if not isinstance(data, mujoco.MjData):
+        return
+    with _LOCK:
+        if any(d is data for _, d in _SPARE):
+            return
+        layout = _LAYOUT_OF.get(data)
+        _SPARE.append((data_layout(data.model) if layout is None else layout, data))
         del _SPARE[:-SPARE_DATA]

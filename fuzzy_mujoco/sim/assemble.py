@@ -252,6 +252,23 @@ def _engine(
     return verdict.compiled
 
 
+_CHECKED: dict[int, tuple[Any, Any]] = {}
+""":func:`~fuzzy_mujoco.sim.plugin_check.bounds_checked` of each stage object met (the object kept with its
+answer, so its id is not reused while the entry stands; at most 256 entries)."""
+
+
+def _bounds_checked(fn: Any) -> Any:
+    """``bounds_checked(fn)``, kept per stage object (a built-in's answer is itself, found by an ABC check)."""
+    hit = _CHECKED.get(id(fn))
+    if hit is not None and hit[0] is fn:
+        return hit[1]
+    out = bounds_checked(fn)
+    if len(_CHECKED) >= 256:  # a plugin that builds new stage objects per run: never a growing memo
+        _CHECKED.clear()
+    _CHECKED[id(fn)] = (fn, out)
+    return out
+
+
 def events_stage(plan: RunPlan, model: mujoco.MjModel) -> tuple[Any, Any]:
     """(stage, params) of the plan's scheduled events, with views of the ``model`` they change."""
     if not plan.events:
@@ -301,7 +318,7 @@ def assemble(
     if not compiled:
         stages = [interpreted(s) for s in stages]
     elif BOUNDSCHECK:  # a third party's compiled stages raise IndexError instead of writing out of bounds
-        stages = [bounds_checked(s) for s in stages]
+        stages = [_bounds_checked(s) for s in stages]
     chain = C.Chain(*stages)  # type: ignore[call-arg]  # 9 stages: mypy cannot count a list
     m, d = plant.model, plant.data
     xsrc, xidx = plant.layout()

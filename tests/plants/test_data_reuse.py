@@ -110,3 +110,22 @@ def test_a_sweep_runner_recycles_evicted_plants_and_its_rows_match_fresh_runs(tm
         assert {k: v for k, v in row.items() if k != "wall_time_s"} == {
             k: v for k, v in fresh.items() if k != "wall_time_s"
         }
+
+
+def test_the_layout_is_every_integer_size_of_the_model():
+    m = build_arm_model()
+    names = [n for n in dir(m) if (n.startswith("n") or n == "signature") and type(getattr(m, n, None)) is int]
+    assert {"nq", "nv", "nbody", "njnt", "nbuffer", "signature"} <= set(names)
+    assert P.size_names(m) == tuple(names)
+    assert P.data_layout(m) == tuple(getattr(m, n) for n in names)
+
+
+def test_a_data_handed_out_is_recycled_under_its_models_layout():
+    a = build_arm_model(ArmParams(me=2.0))
+    spec = mujoco.MjSpec.from_string("<mujoco><worldbody><body><joint/><geom size='.1'/></body></worldbody></mujoco>")
+    small = spec.compile()
+    made, plain = P.new_data(a), mujoco.MjData(small)  # one through the pool, one not
+    P.recycle_data(made)
+    P.recycle_data(plain)
+    assert [(layout, d) for layout, d in P._SPARE] == [(P.data_layout(a), made), (P.data_layout(small), plain)]
+    assert P.new_data(small) is plain and P.new_data(build_arm_model(ArmParams(me=1.1))) is made

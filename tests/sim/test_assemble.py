@@ -104,3 +104,21 @@ def test_rows_the_loop_did_not_write_are_never_read(name, monkeypatch):
 def test_the_env_keeps_zeroed_buffers():
     buf = A.chunk_buffers(3, 2, 1, False, 0, np.zeros)
     assert all(not a.any() for a in buf) and buf.u_cmd.shape == (1, 1) and isinstance(buf, C.Buffers)
+
+
+def test_the_bounds_checked_twin_is_kept_per_stage_object():
+    from numba import njit
+
+    from fuzzy_mujoco.sim.plugin_check import bounds_checked
+
+    @njit
+    def third_party_stage(x):  # this test module is not the package's: a third party's stage
+        x[0] = 1.0
+
+    twin = A._bounds_checked(third_party_stage)
+    assert twin is not third_party_stage and twin is bounds_checked(third_party_stage)
+    assert A._bounds_checked(third_party_stage) is twin
+    assert A._bounds_checked(C.clip_actuator) is C.clip_actuator  # a built-in stage runs as it is
+    for _ in range(300):  # stage objects made per run: the memo stays bounded
+        A._bounds_checked(object())
+    assert len(A._CHECKED) <= 256
