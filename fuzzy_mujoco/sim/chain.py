@@ -224,9 +224,10 @@ def mj_step_loop(fn, m_addr, d_addr, n):
 
 
 _LOOPS: dict[str, object] = {}
-_BY_IDS: dict[tuple[int, ...], tuple[tuple, object]] = {}
-"""The loop of a set of stage objects by their ids (a later run's lookup without the key's text); each
-entry holds its stages, so no id is reused while it stands."""
+_BY_IDS: dict[tuple[int, ...], tuple[tuple, object, str]] = {}
+"""The loop of a set of stage objects by their ids (a later run's lookup without building the key's text):
+(stages, loop, key); each entry holds its stages, so no id is reused while it stands, and answers only
+while ``_LOOPS[key]`` is that loop."""
 
 
 def compiled_loop(chain: Chain):
@@ -240,8 +241,8 @@ def compiled_loop(chain: Chain):
     """
     ids = tuple(map(id, chain))
     seen = _BY_IDS.get(ids)
-    if seen is not None and all(a is b for a, b in zip(seen[0], chain)):  # these very stages: kept alive here
-        return seen[1]
+    if seen is not None and all(a is b for a, b in zip(seen[0], chain)) and _LOOPS.get(seen[2]) is seen[1]:
+        return seen[1]  # these very stages (kept alive by the entry), and the loop _LOOPS still has for them
     for f in chain:
         if isinstance(f, Dispatcher) and not getattr(f, "_fm_stabilised", False):
             stabilise(f)  # once per dispatcher: it walks the stage's callees (~1 ms a run in a sweep)
@@ -254,7 +255,7 @@ def compiled_loop(chain: Chain):
         g.__qualname__ = "run_chain_" + hashlib.sha256(key.encode()).hexdigest()[:16]
         g.__doc__ = f.__doc__
         loop = _LOOPS[key] = kernel(g, draws_from=chain)  # its disk cache keyed by the stages' sources too
-    _BY_IDS[ids] = (tuple(chain), loop)
+    _BY_IDS[ids] = (tuple(chain), loop, key)
     return loop
 
 
