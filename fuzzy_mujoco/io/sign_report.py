@@ -8,11 +8,19 @@ G of the plant (``Plant.gain_matrix``), which the controllers never see.
 
 from __future__ import annotations
 
+import math
+from functools import lru_cache
 from typing import Any, Callable
 
 import numpy as np
 
-from fuzzy_mujoco.paper.decomposition import sign_pattern_D
+from fuzzy_mujoco.paper.decomposition import clear_sign_pattern, sign_pattern_D, sign_pattern_of
+
+DET_CLEAR = 1e-8
+"""A 2×2 minor ad - bc with |ad - bc| > DET_CLEAR·(|ad| + |bc|) has the sign of LAPACK's determinant:
+both are within ~4e-16·(|ad| + |bc|) of the exact value (:func:`minor_figures`)."""
+TINY = 1e-290  # below this, products may be subnormal and the bound above does not hold
+NEAR_MIN = 1e-5  # closed forms within this (relative) of the least are taken again by LAPACK
 
 
 def sample_rows(n: int, max_samples: int) -> np.ndarray:
@@ -27,9 +35,18 @@ def sample_rows(n: int, max_samples: int) -> np.ndarray:
         raise ValueError(f"no recorded states (n = {n}); run at least one step")
     if isinstance(max_samples, bool) or not isinstance(max_samples, (int, np.integer)) or max_samples < 1:
         raise ValueError(f"max_samples = {max_samples!r}; expected an integer >= 1")
+    return _sample_rows(int(n), int(max_samples)).copy()
+
+
+@lru_cache(maxsize=64)
+def _sample_rows(n: int, max_samples: int) -> np.ndarray:
+    """:func:`sample_rows` of checked ints, kept per (n, max_samples), read-only (a sweep's runs share it)."""
     if max_samples == 1:
-        return np.zeros(1, dtype=int)
-    return np.unique(np.round(np.linspace(0, n - 1, min(n, int(max_samples)))).astype(int))
+        rows = np.zeros(1, dtype=int)
+    else:
+        rows = np.unique(np.round(np.linspace(0, n - 1, min(n, max_samples))).astype(int))
+    rows.flags.writeable = False
+    return rows
 
 
 def definiteness(D_rows: np.ndarray) -> str:
@@ -85,13 +102,64 @@ def gain_sign_report(
 def leading_minors_batch(G: np.ndarray) -> np.ndarray:
     """Δ_k = det G[:k, :k], k = 1..p, of a stack of matrices: (n, p, p) → (n, p) (pivoted LU, as
     :func:`fuzzy_mujoco.paper.decomposition.leading_principal_minors` for one matrix)."""
+    return _minors(_checked_stack(G))
+
+
+def _minors(G: np.ndarray) -> np.ndarray:
+    out = np.empty(G.shape[:2])
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for k in range(1, G.shape[1] + 1):
+            out[:, k - 1] = np.linalg.det(G[:, :k, :k])
+    return out
+
+
+def _checked_stack(G: np.ndarray) -> np.ndarray:
     G = np.asarray(G, dtype=float)
     if G.ndim != 3 or G.shape[1] != G.shape[2] or G.shape[1] == 0:
         raise ValueError(f"G has shape {G.shape}; expected a stack of square (n, p, p) matrices")
-    if not np.all(np.isfinite(G)):
+    # a finite sum has no inf or NaN in it (they propagate); a finite G may still overflow the sum
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = float(G.sum())
+    if not math.isfinite(total) and not np.all(np.isfinite(G)):
         raise ValueError("G is not finite at a sampled state")
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        return np.stack([np.linalg.det(G[:, :k, :k]) for k in range(1, G.shape[1] + 1)], axis=1)
+    return G
+
+
+def minor_figures(G: np.ndarray) -> tuple[np.ndarray, float]:
+    """``np.sign(leading_minors_batch(G))`` and the least |Δ_k| of it over rows and k, the very same
+    values, with fewer LAPACK calls for p <= 2.
+
+    For p <= 2 the minors are first taken in closed form (g11 and g11 g22 - g12 g21): where that is
+    clear of zero (:data:`DET_CLEAR`, :data:`TINY`) its sign is LAPACK's. The rows where it is not, and
+    the rows whose closed form is within :data:`NEAR_MIN` of the least (LAPACK's determinant, sign·exp of
+    its log, is within ~1e-7 relative of the closed form there), go through :func:`leading_minors_batch`,
+    which gives their signs and the least value. (n, p, p) → ((n, p), float).
+    """
+    G = _checked_stack(G)
+    n, p = G.shape[:2]
+    if p > 2 or n == 0:
+        minors = _minors(G)
+        return np.sign(minors), float(np.min(np.abs(minors)))
+    a = G[:, 0, 0]
+    if p == 1:
+        least = np.abs(a)
+        ok = least > TINY
+        signs = np.sign(G[:, :, 0])
+    else:
+        with np.errstate(over="ignore", invalid="ignore", under="ignore"):
+            ad, bc = a * G[:, 1, 1], G[:, 0, 1] * G[:, 1, 0]
+            det = ad - bc
+            abs_det = np.abs(det)
+            least = np.minimum(np.abs(a), abs_det)  # |ad - bc| <= |ad| + |bc|: above TINY, so is that sum
+            ok = (least > TINY) & (abs_det > DET_CLEAR * (np.abs(ad) + np.abs(bc)))
+        signs = np.empty((n, 2))
+        np.sign(a, out=signs[:, 0])
+        np.sign(det, out=signs[:, 1])
+    floor = least[ok].min() if ok.any() else np.inf
+    again = np.flatnonzero(~ok | (least <= floor * (1.0 + NEAR_MIN)))
+    exact = _minors(G[again])
+    signs[again] = np.sign(exact)
+    return signs, float(np.min(np.abs(exact)))
 
 
 def gains_at(
@@ -111,22 +179,32 @@ def report_from_samples(
     batch: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> dict[str, Any]:
     """:func:`gain_sign_report` of already sampled states xs (n_samples, r), the first row first."""
-    minors = leading_minors_batch(gains_at(gain_matrix, xs, batch))
-    signs = np.sign(minors)
-    # D_kk = sign(Δ_k / Δ_(k-1)) = sign(Δ_k)·sign(Δ_(k-1)), Δ_0 = 1 (eq. 57); 0 where a minor is zero.
-    D_rows = signs * np.concatenate([np.ones((len(xs), 1)), signs[:, :-1]], axis=1)
-    try:
-        true_D = [float(d) for d in sign_pattern_D(gain_matrix(xs[0]))]
-    except ValueError:  # a zero leading minor at the first row: Lemma 2 does not apply there
-        true_D = None
-    D_constant = bool(np.all(signs != 0.0) and np.all(signs == signs[0]))
+    G = gains_at(gain_matrix, xs, batch)
+    signs, least = minor_figures(G)
+    D_constant = bool(np.all(signs == signs[0]) and np.all(signs[0] != 0.0))
+    # D of eq. 57 at every sample; when the signs are constant every row's D is the first row's, and a
+    # sign change (or a zero) leaves neither D = I nor D = -I everywhere: "indefinite"
+    definite = definiteness(sign_pattern_of(signs[:1])) if D_constant else "indefinite"
     return {
-        "true_D": true_D,
+        "true_D": first_row_D(gain_matrix, xs[0], G[0]),
         "D_constant": D_constant,
-        "min_abs_leading_minor": float(np.min(np.abs(minors))),
-        "definite": definiteness(D_rows),
+        "min_abs_leading_minor": least,
+        "definite": definite,
         "n_samples": len(xs),
     }
+
+
+def first_row_D(gain_matrix: Callable[[np.ndarray], np.ndarray], x0: np.ndarray, G0: np.ndarray) -> list[float] | None:
+    """``sign_pattern_D(gain_matrix(x0))`` as floats, None where a leading minor is zero there (Lemma 2
+    does not apply). ``G0`` is G(x0) as sampled (the batch's row, equal to ``gain_matrix(x0)`` to ~1e-13):
+    when its minors are clear of zero (:func:`clear_sign_pattern`) that decides, with no more G(x)."""
+    D = clear_sign_pattern(G0)
+    if D is None:
+        try:
+            D = sign_pattern_D(gain_matrix(x0))
+        except ValueError:
+            return None
+    return [float(d) for d in D]
 
 
 class SignSampler:

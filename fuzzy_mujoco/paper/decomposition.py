@@ -16,9 +16,14 @@ second controller (eq. 63) assumes known and the third (eq. 67) estimates with a
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 MINOR_RTOL = 1e-12  # |Δ_k| <= MINOR_RTOL·‖G‖₂^k counts as a zero leading minor
+CLEAR_RTOL = 1e-6
+"""|Δ_k| > CLEAR_RTOL·‖G‖_F^k: a leading minor so clear of zero that :func:`sign_pattern_D` is its sign
+pattern whatever the rounding (:func:`clear_sign_pattern`)."""
 
 
 def _as_square(G: np.ndarray, who: str) -> np.ndarray:
@@ -139,3 +144,33 @@ def sign_pattern_D(G: np.ndarray) -> np.ndarray:
     G = _as_square(G, "sign_pattern_D")
     _check_minors(G, "sign_pattern_D")
     return np.sign(_ldu(G, "sign_pattern_D")[1])
+
+
+def sign_pattern_of(minor_signs: np.ndarray) -> np.ndarray:
+    """D_kk = sign(Δ_k / Δ_(k-1)) = sign(Δ_k)·sign(Δ_(k-1)), Δ_0 = 1 (eq. 57), from the signs of the
+    leading minors (..., p): 0 where a minor is zero."""
+    s = np.asarray(minor_signs, dtype=float)
+    prev = np.concatenate([np.ones(s.shape[:-1] + (1,)), s[..., :-1]], axis=-1)
+    return s * prev
+
+
+def clear_sign_pattern(G: np.ndarray) -> np.ndarray | None:
+    """:func:`sign_pattern_D` of a (p, p) G, p <= 2, without its checks and elimination, when they cannot
+    decide otherwise; None when they might (then call :func:`sign_pattern_D`).
+
+    When |Δ_1| = |g11| and |Δ_2| = |g11 g22 - g12 g21| exceed :data:`CLEAR_RTOL`·‖G‖_F^k (‖G‖₂ <= ‖G‖_F),
+    every scaled minor is far above :data:`MINOR_RTOL`, and the pivots of the unpivoted elimination (g11,
+    then g22 - (g21/g11)·g12, rounded at most ~1e-9·‖G‖_F from Δ_2/Δ_1, itself >= 1e-6·‖G‖_F) have the
+    signs of Δ_1 and Δ_2/Δ_1, as have these closed forms: D is :func:`sign_pattern_of` their signs, exactly.
+    """
+    G = np.asarray(G, dtype=float)
+    if G.ndim != 2 or G.shape[0] != G.shape[1] or G.shape[0] not in (1, 2):
+        return None
+    g = G.ravel().tolist()
+    if not all(math.isfinite(v) for v in g):
+        return None
+    norm = math.sqrt(sum(v * v for v in g))
+    minors = [g[0]] if len(g) == 1 else [g[0], g[0] * g[3] - g[1] * g[2]]
+    if not 1e-150 < norm < 1e150 or any(abs(m) <= CLEAR_RTOL * norm ** (k + 1) for k, m in enumerate(minors)):
+        return None
+    return sign_pattern_of(np.sign(minors))
