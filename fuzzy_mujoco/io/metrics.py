@@ -212,10 +212,12 @@ def tracking_verdict(metrics: Mapping[str, Any], tolerance: float = TRACKING_TOL
 
 
 @kernel
-def chunk_moments(t, e, u, tail_from, skip_first, out):
+def chunk_moments(t, e, u, tail_from, skip_first, out, th, th_max):
     """One pass over a chunk's rows: per output i, ``out[0] = Σe²``, ``out[1] = Σ|e|``, ``out[2] = Σu²``,
-    ``out[3] = max|u|``, ``out[4] = max|u|`` without row 0 when ``skip_first``, ``out[5] = Σe²`` and
-    ``out[6] = max|e|`` over the rows with t ≥ ``tail_from``; returns the number of those rows.
+    ``out[3] = Σe²`` over the rows with t ≥ ``tail_from``, ``out[4] = max|u|``, ``out[5] = max|u|``
+    without row 0 when ``skip_first``, ``out[6] = max|e|`` over the tail rows; per column j of ``th``
+    (rows, q), ``th_max[j]`` its max over the rows, NaN if one is NaN (``np.max(th, axis=0)``); returns
+    the number of tail rows.
 
     Compiled: the numpy equivalent is ~15 passes over the chunk (0.2 µs a step, ~7 % of a step of the
     arm); this is one. e and u are finite here (the chain stops a run before recording a non-finite row).
@@ -244,20 +246,26 @@ def chunk_moments(t, e, u, tail_from, skip_first, out):
         out[0, i] = s2
         out[1, i] = s1
         out[2, i] = su
-        out[3, i] = mu
-        out[4, i] = mu1
-        out[5, i] = st
+        out[3, i] = st
+        out[4, i] = mu
+        out[5, i] = mu1
         out[6, i] = mt
+    m, q = th.shape
+    for j in range(q if m > 0 else 0):
+        top = th[0, j]
+        for r in range(1, m):
+            v = th[r, j]
+            if v != v:  # NaN wins, as in np.max
+                top = v
+                break
+            if v > top:
+                top = v
+        th_max[j] = top
     return n_tail
 
 
-def _column_max(a: np.ndarray) -> np.ndarray:
-    """``np.max(a, axis=0)`` (NaN propagates the same), over a contiguous transpose: numpy reduces the
-    columns of a narrow (n, p) array ~15x slower than the rows of its (p, n) copy (0.3 ms a chunk)."""
-    a = np.asarray(a)
-    if a.ndim < 2:
-        return np.max(a, axis=0)
-    return np.max(np.ascontiguousarray(np.moveaxis(a, 0, -1)), axis=-1)
+_NO_COLUMNS = np.empty((0, 0))  # chunk_moments' th when there is no theta_norm (read only)
+_NO_COLUMNS.flags.writeable = False
 
 
 class OnlineMetrics:
@@ -283,6 +291,8 @@ class OnlineMetrics:
         self.sums: dict[str, np.ndarray] = {}
         self.maxes: dict[str, np.ndarray] = {}
         self.last: dict[str, np.ndarray] = {}
+        self._moments: np.ndarray | None = None  # (7, p) as chunk_moments writes them, summed or maxed
+        self._after = False  # a row after the first was taken (abs_u_after)
 
     def _add(self, name: str, value: np.ndarray) -> None:
         self.sums[name] = self.sums[name] + value if name in self.sums else value
@@ -297,6 +307,9 @@ class OnlineMetrics:
         if n == 0:
             return
         m = np.empty((7, e.shape[1]))
+        th = chunk.get("theta_norm")
+        th2 = _NO_COLUMNS if th is None or th.ndim < 2 else np.ascontiguousarray(th.reshape(n, -1), dtype=float)
+        th_max = np.empty(th2.shape[1])
         n_tail = chunk_moments(
             np.ascontiguousarray(t, dtype=float),
             np.ascontiguousarray(e, dtype=float),
@@ -304,20 +317,20 @@ class OnlineMetrics:
             self.tail_from,
             lo == 0,
             m,
+            th2,
+            th_max,
         )
         with np.errstate(all="ignore"):  # a diverged run's huge values give inf, reported as such
-            self._add("e2", m[0])
-            self._add("abs_e", m[1])
-            self._add("u2", m[2])
-            self._max("abs_u", m[3])
-            if lo + n > 1:
-                self._max("abs_u_after", m[4])
-            if n_tail:
-                self.n_tail += int(n_tail)
-                self._add("e2_tail", m[5])
-                self._max("abs_e_tail", m[6])
-            if "theta_norm" in chunk:
-                self._max("theta_norm", _column_max(chunk["theta_norm"]))
+            # rows 0-3 are sums, 4-6 maxima, each >= +0.0: a chunk without tail rows adds 0.0 (no change)
+            if self._moments is None:
+                self._moments = m
+            else:
+                np.add(self._moments[:4], m[:4], out=self._moments[:4])
+                np.maximum(self._moments[4:], m[4:], out=self._moments[4:])
+            self._after = self._after or lo + n > 1
+            self.n_tail += int(n_tail)
+            if th is not None:
+                self._max("theta_norm", th_max.reshape(th.shape[1:]) if th.ndim >= 2 else np.max(th, axis=0))
             if "N" in chunk:
                 self._max("abs_N", np.max(np.abs(chunk["N"])))
             if self.limit is not None and "u_cmd" in chunk:
@@ -348,8 +361,11 @@ class OnlineMetrics:
     def _figures(self, status: str, t_end: float, message: str) -> dict[str, Any]:
         out: dict[str, Any] = {"status": status, "message": message, "t_end": float(t_end)}
         n, dt, s, m = self.n, self.dt, self.sums, self.maxes
-        if n == 0:
+        if n == 0 or self._moments is None:
             return out
+        mo = self._moments
+        s = dict(s, e2=mo[0], abs_e=mo[1], u2=mo[2], e2_tail=mo[3])
+        m = dict(m, abs_u=mo[4], abs_e_tail=mo[6], **({"abs_u_after": mo[5]} if self._after else {}))
         out["tail_window"] = self.tail_window()
         with np.errstate(all="ignore"):
             out["rms_error"] = _per_output(np.sqrt(s["e2"] / n))

@@ -239,15 +239,25 @@ def test_mujoco_warnings_go_to_the_capture_of_the_thread_that_caused_them():
     assert mujoco.get_mju_user_warning() is original
 
 
-@pytest.mark.parametrize("shape", [(7,), (9, 2), (5, 3, 2), (0, 2)])
-def test_the_column_max_is_numpys_max_over_rows_nan_included(shape):
-    from fuzzy_mujoco.io.metrics import _column_max
+@pytest.mark.parametrize("shape", [(7,), (9, 2), (5, 3, 2), (0, 2), (1, 3), (6, 0)])
+@pytest.mark.parametrize("nan", [None, "middle", "first", "last"])
+def test_the_theta_norm_max_is_numpys_max_over_rows_nan_included(shape, nan):
+    from fuzzy_mujoco.io.metrics import MetricsPlan, OnlineMetrics
 
     a = np.random.default_rng(1).normal(size=shape)
-    if a.size:
-        a.reshape(-1)[a.size // 2] = np.nan
-    if a.shape[0] == 0:
-        with pytest.raises(ValueError):
-            _column_max(a)
+    if a.size and nan:
+        a.reshape(-1)[{"middle": a.size // 2, "first": 0, "last": -1}[nan]] = np.nan
+    n = shape[0]
+    acc = OnlineMetrics(MetricsPlan.make(0.01, max(n, 1)))
+    chunk = {"t": 0.01 * np.arange(n), "e": np.zeros((n, 1)), "u": np.zeros((n, 1)), "theta_norm": a}
+    acc.update(chunk, 0)
+    if n == 0:
+        assert "theta_norm" not in acc.maxes
         return
-    np.testing.assert_array_equal(_column_max(a), np.max(a, axis=0))
+    np.testing.assert_array_equal(acc.maxes["theta_norm"], np.max(a, axis=0))
+    if a.ndim == 2:  # a strided view (another diagnostic beside it) and a second chunk: the same
+        wide = np.concatenate([a, np.ones_like(a)], axis=1)[:, : a.shape[1]]
+        acc2 = OnlineMetrics(MetricsPlan.make(0.01, 2 * n))
+        acc2.update(dict(chunk, theta_norm=wide), 0)
+        acc2.update(dict(chunk, t=chunk["t"] + 0.01 * n, theta_norm=-wide), n)
+        np.testing.assert_array_equal(acc2.maxes["theta_norm"], np.maximum(np.max(a, axis=0), np.max(-a, axis=0)))
