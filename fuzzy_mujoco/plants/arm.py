@@ -354,7 +354,9 @@ class ArmPlant(Plant):
         return arm_forces, ArmForceParams(self.P)
 
     def gain_matrix(self, x):
-        return self.control_direction * arm_F_G(np.asarray(x, float), self.params)[1]
+        """``control_direction`` · G(x) of :func:`arm_F_G`, the very same array, without its drift F."""
+        G = np.linalg.inv(arm_mass_matrix(np.asarray(x, float)[[0, 2]], self.params))
+        return self.control_direction * (0.5 * (G + G.T))
 
     def gain_matrices(self, xs):
         """G(x) at every row of xs (n, 4) at once, (n, 2, 2): eq. 77's M(q)^-1 as in :func:`arm_F_G`
