@@ -21,6 +21,10 @@ DET_CLEAR = 1e-8
 both are within ~4e-16·(|ad| + |bc|) of the exact value (:func:`minor_figures`)."""
 TINY = 1e-290  # below this, products may be subnormal and the bound above does not hold
 NEAR_MIN = 1e-5  # closed forms within this (relative) of the least are taken again by LAPACK
+WELL_POSED = 0.01  # det M > WELL_POSED·m11·m22: M^-1 and its minors to ~1e-13 (inverse_minors)
+
+Inverse = Callable[[np.ndarray], tuple[np.ndarray, float, Callable[[np.ndarray], np.ndarray]]]
+"""A plant's ``gain_inverse``: xs → (M, c, gains), G = c·M⁻¹ row by row, ``gains(M[rows])`` = its G rows."""
 
 
 def sample_rows(n: int, max_samples: int) -> np.ndarray:
@@ -162,6 +166,44 @@ def minor_figures(G: np.ndarray) -> tuple[np.ndarray, float]:
     return signs, float(np.min(np.abs(exact)))
 
 
+def inverse_minors(M: np.ndarray, c: float) -> tuple[np.ndarray, np.ndarray]:
+    """The leading minors of G = c·M⁻¹ in closed form from a stack of 2×2 M, (n, 2), c·m22/det M and
+    c²/det M, and the rows where they have the signs of LAPACK's determinants of G as computed (inverse
+    and all) and lie within ~1e-12 of them: M symmetric with 1e-100 < m11, m22 < 1e100 and det M >
+    :data:`WELL_POSED`·m11·m22 (so m12² < 0.99·m11·m22: every step is well posed, no cancellation
+    beyond 100x). Rows outside that are for LAPACK to take."""
+    m11, m12, m21, m22 = M[:, 0, 0], M[:, 0, 1], M[:, 1, 0], M[:, 1, 1]
+    with np.errstate(all="ignore"):
+        d = m11 * m22 - m12 * m21
+        est = np.empty((len(M), 2))
+        np.divide(c * m22, d, out=est[:, 0])
+        np.divide(c * c, d, out=est[:, 1])
+        ok = (m12 == m21) & (m11 > 1e-100) & (m22 > 1e-100) & (m11 < 1e100) & (m22 < 1e100)
+        ok &= d > WELL_POSED * (m11 * m22)
+    return est, ok & (c != 0.0)
+
+
+def _inverse_figures(xs: np.ndarray, inverse: Inverse) -> tuple[np.ndarray, float, np.ndarray]:
+    """:func:`minor_figures` of G = c·M⁻¹ at xs, and G at the first row: G itself only at the rows
+    :func:`inverse_minors` leaves to LAPACK, those near the least, and the first."""
+    M, c, gains = inverse(xs)
+    if M.ndim != 3 or M.shape[1:] != (2, 2):
+        G = _checked_stack(gains(M))
+        signs, least = minor_figures(G)
+        return signs, least, G[0]
+    est, ok = inverse_minors(M, c)
+    near = np.minimum(np.abs(est[:, 0]), np.abs(est[:, 1]))
+    floor = near[ok].min() if ok.any() else np.inf
+    pick = ~ok | (near <= floor * (1.0 + NEAR_MIN))
+    pick[0] = True
+    again = np.flatnonzero(pick)
+    G = _checked_stack(gains(M[again]))
+    exact = _minors(G)
+    signs = np.sign(est)
+    signs[again] = np.sign(exact)
+    return signs, float(np.min(np.abs(exact))), G[0]
+
+
 def gains_at(
     gain_matrix: Callable[[np.ndarray], np.ndarray],
     xs: np.ndarray,
@@ -177,16 +219,22 @@ def report_from_samples(
     gain_matrix: Callable[[np.ndarray], np.ndarray],
     xs: np.ndarray,
     batch: Callable[[np.ndarray], np.ndarray] | None = None,
+    inverse: Inverse | None = None,
 ) -> dict[str, Any]:
-    """:func:`gain_sign_report` of already sampled states xs (n_samples, r), the first row first."""
-    G = gains_at(gain_matrix, xs, batch)
-    signs, least = minor_figures(G)
+    """:func:`gain_sign_report` of already sampled states xs (n_samples, r), the first row first; G by
+    ``batch`` (a plant's ``gain_matrices``), or at a few rows only by ``inverse`` (its ``gain_inverse``)."""
+    if inverse is not None and len(xs):
+        signs, least, G0 = _inverse_figures(xs, inverse)
+    else:
+        G = gains_at(gain_matrix, xs, batch)
+        signs, least = minor_figures(G)
+        G0 = G[0]
     D_constant = bool(np.all(signs == signs[0]) and np.all(signs[0] != 0.0))
     # D of eq. 57 at every sample; when the signs are constant every row's D is the first row's, and a
     # sign change (or a zero) leaves neither D = I nor D = -I everywhere: "indefinite"
     definite = definiteness(sign_pattern_of(signs[:1])) if D_constant else "indefinite"
     return {
-        "true_D": first_row_D(gain_matrix, xs[0], G[0]),
+        "true_D": first_row_D(gain_matrix, xs[0], G0),
         "D_constant": D_constant,
         "min_abs_leading_minor": least,
         "definite": definite,

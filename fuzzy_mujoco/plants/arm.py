@@ -361,9 +361,18 @@ class ArmPlant(Plant):
     def gain_matrices(self, xs):
         """G(x) at every row of xs (n, 4) at once, (n, 2, 2): eq. 77's M(q)^-1 as in :func:`arm_F_G`
         (one call of eq. 76's :func:`~fuzzy_mujoco.paper.arm_eq76.M_eq76` over every q2)."""
+        return self._gains(self.gain_inverse(xs)[0])
+
+    def gain_inverse(self, xs):
+        """(M, control_direction, gains): G = control_direction·M(q)^-1 at every row of xs, M (n, 2, 2) of
+        eq. 76; ``gains(M[rows])`` is ``gain_matrices(xs)[rows]`` bit for bit (the sign report's shortcut,
+        :func:`fuzzy_mujoco.io.sign_report.inverse_minors`)."""
         q2 = np.asarray(xs, float)[:, 2]
         M = np.empty((len(q2), 2, 2))
         M[:, 0, 0], M[:, 0, 1], M[:, 1, 1] = interpreted(M_eq76)(arm_coefficients(self.params), q2)
         M[:, 1, 0] = M[:, 0, 1]
+        return M, self.control_direction, self._gains
+
+    def _gains(self, M):
         G = np.linalg.inv(M)
         return self.control_direction * (0.5 * (G + np.swapaxes(G, 1, 2)))

@@ -83,7 +83,8 @@ class Online:
         if len(xs) == 0:
             return {}
         plant = self.exp.plant
-        rep = report_from_samples(plant.gain_matrix, xs, getattr(plant, "gain_matrices", None))
+        batch, inverse = getattr(plant, "gain_matrices", None), getattr(plant, "gain_inverse", None)
+        rep = report_from_samples(plant.gain_matrix, xs, batch, inverse)
         return {
             "true_D": rep["true_D"],
             "D_constant": rep["D_constant"],

@@ -197,3 +197,111 @@ def test_the_kept_sample_rows_are_fresh_ones_and_cannot_be_changed(n, k):
     np.testing.assert_array_equal(S.sample_rows(n, k), want)
     assert not S._sample_rows(n, k).flags.writeable
     np.testing.assert_array_equal(S.SignSampler(n, 2, k).rows, want)
+
+
+# ---- G = c·M⁻¹: the minors from M (the arm's gain_inverse) -------------------------------------------------
+def _gains(c):
+    def gains(M):
+        G = np.linalg.inv(M)
+        return c * (0.5 * (G + np.swapaxes(G, 1, 2)))
+
+    return gains
+
+
+def _spd_stack(rng, n=3000):
+    """Symmetric M over many scales and correlations, some outside WELL_POSED, some singular."""
+    m11 = 10.0 ** rng.uniform(-95, 95, n)
+    m22 = m11 * 10.0 ** rng.uniform(-5, 5, n)
+    rho = rng.uniform(-1, 1, n)
+    rho[:50] = rng.choice([-1, 1], 50) * np.sqrt(0.99) * (1 + rng.normal(0, 1e-9, 50))  # at the bound
+    rho[50:60] = 1.0  # singular
+    k = n // 5
+    rho[60 : 60 + k] = rng.choice([-1, 1], k) * rng.uniform(0.995, 1.0, k)  # ill posed
+    M = np.empty((n, 2, 2))
+    M[:, 0, 0], M[:, 1, 1] = m11, m22
+    M[:, 0, 1] = M[:, 1, 0] = rho * np.sqrt(m11 * m22)
+    return M
+
+
+@pytest.mark.parametrize("c", [1, -1])
+def test_inverse_minors_where_ok_have_lapack_s_signs_and_are_within_1e_12(c):
+    M = _spd_stack(np.random.default_rng(11))
+    est, ok = S.inverse_minors(M, c)
+    assert 1500 < ok.sum() < len(M) - 500
+    G = _gains(c)(M[ok])
+    lapack = S.leading_minors_batch(G)
+    np.testing.assert_array_equal(np.sign(est[ok]), np.sign(lapack))
+    assert np.max(np.abs(est[ok] / lapack - 1.0)) < 1e-12
+    assert not ok[50:60].any()
+
+
+def test_inverse_minors_leave_the_ill_posed_rows_to_lapack():
+    M = np.array([[[1.0, 0.0], [0.0, -1.0]], [[1.0, 0.9999], [0.9999, 1.0]], [[1.0, 0.1], [0.2, 1.0]], [[1e-120, 0], [0, 1]]])
+    assert not S.inverse_minors(M, 1)[1].any()
+    assert not S.inverse_minors(np.eye(2)[None], 0)[1].any()
+
+
+@pytest.mark.parametrize("c", [1, -1])
+@pytest.mark.parametrize("seed", range(3))
+def test_the_report_by_inverse_is_the_plain_report(c, seed):
+    rng = np.random.default_rng(seed)
+    M = _spd_stack(rng, 400)[60:]  # not singular (inv would raise, as the plain report does)
+    M[rng.integers(0, len(M), 40)] = M[7]  # equal minima
+    xs = np.arange(len(M), dtype=float)[:, None]
+    gains = _gains(c)
+
+    def gain_matrix(x):
+        return gains(M[int(x[0])][None])[0]
+
+    def inverse(xs):
+        return M[xs[:, 0].astype(int)], c, gains
+
+    for rows in (slice(None), slice(0, 5), slice(100, 101), slice(3, None, 7)):
+        plain = _plain_report(gain_matrix, xs[rows], lambda x: gains(M[x[:, 0].astype(int)]))
+        assert S.report_from_samples(gain_matrix, xs[rows], None, inverse) == plain
+
+
+def test_the_report_by_inverse_raises_like_the_plain_one():
+    M = np.array([[[1.0, 0.0], [0.0, 1.0]], [[1.0, 1.0], [1.0, 1.0]]])  # the second is singular
+    xs = np.arange(2.0)[:, None]
+    with pytest.raises(np.linalg.LinAlgError):
+        S.report_from_samples(None, xs, None, lambda x: (M, 1, _gains(1)))
+    with pytest.raises(np.linalg.LinAlgError):
+        S.report_from_samples(None, xs, lambda x: _gains(1)(M))
+    M[1] = [[1.0, np.nan], [np.nan, 1.0]]
+    for args in ((None, lambda x: (M, 1, _gains(1))), (lambda x: _gains(1)(M), None)):
+        with pytest.raises(ValueError, match="not finite"):
+            S.report_from_samples(None, xs, *args)
+
+
+def _inverse_report(M, c=1):
+    xs = np.arange(len(M), dtype=float)[:, None]
+    gains = _gains(c)
+
+    def gain_matrix(x):
+        return gains(M[int(x[0])][None])[0]
+
+    got = S.report_from_samples(gain_matrix, xs, None, lambda x: (M[x[:, 0].astype(int)], c, gains))
+    assert got == _plain_report(gain_matrix, xs, lambda x: gains(M[x[:, 0].astype(int)]))
+    return got
+
+
+def test_the_least_by_inverse_is_lapack_s_where_the_closed_forms_order_the_rows_otherwise():
+    M = np.array(
+        [
+            [[2.8576402639309193, 1.9324592829671297], [1.9324592829671297, 1.778318882035904]],
+            [[2.857640263930919, 1.9324592829671299], [1.9324592829671299, 1.7783188820359044]],
+        ]
+    )
+    est = np.abs(S.inverse_minors(M, 1)[0]).min(axis=1)
+    lapack = np.abs(S.leading_minors_batch(_gains(1)(M))).min(axis=1)
+    assert est[0] < est[1] and lapack[1] < lapack[0]
+    assert _inverse_report(M)["min_abs_leading_minor"] == lapack[1]
+
+
+def test_the_first_row_s_D_by_inverse_is_the_first_row_s():
+    # row 0 ordinary, row 1 not positive definite (left to LAPACK), row 2 the least
+    M = np.array([[[2.0, 0.1], [0.1, 1.0]], [[1.0, 2.0], [2.0, 1.0]], [[20.0, 0.1], [0.1, 30.0]]])
+    rep = _inverse_report(M)
+    assert rep["true_D"] == [1.0, 1.0] and rep["D_constant"] is False
+    assert _inverse_report(M[[1, 0, 2]])["true_D"] == [-1.0, 1.0]
