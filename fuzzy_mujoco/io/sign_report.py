@@ -9,6 +9,7 @@ G of the plant (``Plant.gain_matrix``), which the controllers never see.
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
 from functools import lru_cache
 from typing import Any, Callable
 
@@ -51,6 +52,11 @@ def _sample_rows(n: int, max_samples: int) -> np.ndarray:
         rows = np.unique(np.round(np.linspace(0, n - 1, min(n, max_samples))).astype(int))
     rows.flags.writeable = False
     return rows
+
+
+@lru_cache(maxsize=64)
+def _row_tuple(n: int, max_samples: int) -> tuple[int, ...]:
+    return tuple(_sample_rows(n, max_samples).tolist())
 
 
 def definiteness(D_rows: np.ndarray) -> str:
@@ -265,6 +271,7 @@ class SignSampler:
 
     def __init__(self, n_planned: int, n_state: int, max_samples: int = 500):
         self.rows = sample_rows(max(1, int(n_planned)), max_samples)
+        self._sorted = _row_tuple(max(1, int(n_planned)), int(max_samples))  # the same rows, for bisect
         self.xs = np.empty((len(self.rows), n_state))
         self.taken = 0
         self.last: np.ndarray | None = None
@@ -275,7 +282,7 @@ class SignSampler:
         n = len(x)
         if n == 0:
             return
-        a, b = np.searchsorted(self.rows, [lo, lo + n])
+        a, b = bisect_left(self._sorted, lo), bisect_left(self._sorted, lo + n)
         if b > a:
             self.xs[a:b] = x[self.rows[a:b] - lo]
             self.taken = int(b)

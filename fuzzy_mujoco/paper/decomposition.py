@@ -149,9 +149,9 @@ def sign_pattern_D(G: np.ndarray) -> np.ndarray:
 def sign_pattern_of(minor_signs: np.ndarray) -> np.ndarray:
     """D_kk = sign(Δ_k / Δ_(k-1)) = sign(Δ_k)·sign(Δ_(k-1)), Δ_0 = 1 (eq. 57), from the signs of the
     leading minors (..., p): 0 where a minor is zero."""
-    s = np.asarray(minor_signs, dtype=float)
-    prev = np.concatenate([np.ones(s.shape[:-1] + (1,)), s[..., :-1]], axis=-1)
-    return s * prev
+    s = np.array(minor_signs, dtype=float)
+    s[..., 1:] *= s[..., :-1].copy()
+    return s
 
 
 def clear_sign_pattern(G: np.ndarray) -> np.ndarray | None:

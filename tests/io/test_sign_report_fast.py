@@ -196,7 +196,14 @@ def test_the_kept_sample_rows_are_fresh_ones_and_cannot_be_changed(n, k):
     got[:] = -1  # the caller's copy
     np.testing.assert_array_equal(S.sample_rows(n, k), want)
     assert not S._sample_rows(n, k).flags.writeable
-    np.testing.assert_array_equal(S.SignSampler(n, 2, k).rows, want)
+    sampler = S.SignSampler(n, 2, k)
+    np.testing.assert_array_equal(sampler.rows, want)
+    assert sampler._sorted == tuple(want.tolist())
+    xs = np.arange(2.0 * n).reshape(n, 2)
+    for lo in range(0, n, 999):
+        sampler.update(xs[lo : lo + 999], lo)
+    taken = want if want[-1] == n - 1 else np.append(want, n - 1)  # and the last row reached
+    np.testing.assert_array_equal(sampler.samples(), xs[taken])
 
 
 # ---- G = c·M⁻¹: the minors from M (the arm's gain_inverse) -------------------------------------------------
