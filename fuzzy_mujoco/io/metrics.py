@@ -135,7 +135,8 @@ class MetricsPlan:
 
 
 def _per_output(a: np.ndarray) -> list[float]:
-    return [float(v) for v in np.atleast_1d(a)]
+    v = np.asarray(a, dtype=float)  # tolist: the Python floats float(x) gives, one call
+    return v.reshape(-1).tolist() if v.ndim <= 1 else [float(x) for x in v]
 
 
 def compute_metrics(

@@ -261,3 +261,15 @@ def test_the_theta_norm_max_is_numpys_max_over_rows_nan_included(shape, nan):
         acc2.update(dict(chunk, theta_norm=wide), 0)
         acc2.update(dict(chunk, t=chunk["t"] + 0.01 * n, theta_norm=-wide), n)
         np.testing.assert_array_equal(acc2.maxes["theta_norm"], np.maximum(np.max(a, axis=0), np.max(-a, axis=0)))
+
+
+@pytest.mark.parametrize(
+    "a", [np.float64(1.5), np.array(2.0), np.array([1, 2]), np.array([0.1, -0.0, np.nan, np.inf]), [3, 4.5], np.array([True])]
+)
+def test_per_output_is_one_python_float_per_output(a):
+    from fuzzy_mujoco.io.metrics import _per_output
+
+    got, want = _per_output(a), [float(v) for v in np.atleast_1d(a)]
+    assert [type(v) for v in got] == [float] * len(want)
+    np.testing.assert_array_equal(got, want)
+    assert [math.copysign(1.0, v) for v in got] == [math.copysign(1.0, v) for v in want]
