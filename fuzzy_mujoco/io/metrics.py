@@ -308,7 +308,7 @@ class OnlineMetrics:
         if n == 0:
             return
         m = np.empty((7, e.shape[1]))
-        th = chunk.get("theta_norm")
+        th = np.asarray(chunk["theta_norm"]) if "theta_norm" in chunk else None
         th2 = _NO_COLUMNS if th is None or th.ndim < 2 else np.ascontiguousarray(th.reshape(n, -1), dtype=float)
         th_max = np.empty(th2.shape[1])
         n_tail = chunk_moments(

@@ -273,3 +273,21 @@ def test_per_output_is_one_python_float_per_output(a):
     assert [type(v) for v in got] == [float] * len(want)
     np.testing.assert_array_equal(got, want)
     assert [math.copysign(1.0, v) for v in got] == [math.copysign(1.0, v) for v in want]
+
+
+def test_the_online_metrics_take_theta_norm_as_any_array_like():
+    from fuzzy_mujoco.io.metrics import MetricsPlan, OnlineMetrics
+
+    class Rows:  # only `in` and [], as the engine's views promise
+        def __init__(self, d):
+            self.d = d
+
+        def __contains__(self, k):
+            return k in self.d
+
+        def __getitem__(self, k):
+            return self.d[k]
+
+    acc = OnlineMetrics(MetricsPlan.make(0.01, 3))
+    acc.update(Rows({"t": 0.01 * np.arange(3), "e": np.zeros((3, 1)), "u": np.zeros((3, 1)), "theta_norm": [[1, 5], [3, 2], [2, 4]]}), 0)
+    np.testing.assert_array_equal(acc.maxes["theta_norm"], [3.0, 5.0])
