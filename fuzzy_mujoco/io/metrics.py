@@ -265,8 +265,8 @@ def chunk_moments(t, e, u, tail_from, skip_first, out, th, th_max):
     return n_tail
 
 
-_NO_COLUMNS = np.empty((0, 0))  # chunk_moments' th when there is no theta_norm (read only)
-_NO_COLUMNS.flags.writeable = False
+_NO_COLUMNS = np.empty((0, 0))  # chunk_moments' th without a theta_norm: no element; writable, so the
+# kernel's one signature serves both (numba types a read-only array apart, a second compile)
 
 
 class OnlineMetrics:

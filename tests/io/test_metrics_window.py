@@ -291,3 +291,13 @@ def test_the_online_metrics_take_theta_norm_as_any_array_like():
     acc = OnlineMetrics(MetricsPlan.make(0.01, 3))
     acc.update(Rows({"t": 0.01 * np.arange(3), "e": np.zeros((3, 1)), "u": np.zeros((3, 1)), "theta_norm": [[1, 5], [3, 2], [2, 4]]}), 0)
     np.testing.assert_array_equal(acc.maxes["theta_norm"], [3.0, 5.0])
+
+
+def test_the_online_metrics_call_one_kernel_signature_with_or_without_theta_norm():
+    from fuzzy_mujoco.io.metrics import MetricsPlan, OnlineMetrics, chunk_moments
+
+    rows = {"t": 0.01 * np.arange(4), "e": np.ones((4, 2)), "u": np.ones((4, 2))}
+    OnlineMetrics(MetricsPlan.make(0.01, 4)).update(dict(rows, theta_norm=np.ones((4, 2))), 0)
+    with_theta = list(chunk_moments.signatures)
+    OnlineMetrics(MetricsPlan.make(0.01, 4)).update(rows, 0)
+    assert chunk_moments.signatures == with_theta  # no second compile for a controller without θ
