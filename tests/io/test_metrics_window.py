@@ -239,15 +239,65 @@ def test_mujoco_warnings_go_to_the_capture_of_the_thread_that_caused_them():
     assert mujoco.get_mju_user_warning() is original
 
 
-@pytest.mark.parametrize("shape", [(7,), (9, 2), (5, 3, 2), (0, 2)])
-def test_the_column_max_is_numpys_max_over_rows_nan_included(shape):
-    from fuzzy_mujoco.io.metrics import _column_max
+@pytest.mark.parametrize("shape", [(7,), (9, 2), (5, 3, 2), (0, 2), (1, 3), (6, 0)])
+@pytest.mark.parametrize("nan", [None, "middle", "first", "last"])
+def test_the_theta_norm_max_is_numpys_max_over_rows_nan_included(shape, nan):
+    from fuzzy_mujoco.io.metrics import MetricsPlan, OnlineMetrics
 
     a = np.random.default_rng(1).normal(size=shape)
-    if a.size:
-        a.reshape(-1)[a.size // 2] = np.nan
-    if a.shape[0] == 0:
-        with pytest.raises(ValueError):
-            _column_max(a)
+    if a.size and nan:
+        a.reshape(-1)[{"middle": a.size // 2, "first": 0, "last": -1}[nan]] = np.nan
+    n = shape[0]
+    acc = OnlineMetrics(MetricsPlan.make(0.01, max(n, 1)))
+    chunk = {"t": 0.01 * np.arange(n), "e": np.zeros((n, 1)), "u": np.zeros((n, 1)), "theta_norm": a}
+    acc.update(chunk, 0)
+    if n == 0:
+        assert "theta_norm" not in acc.maxes
         return
-    np.testing.assert_array_equal(_column_max(a), np.max(a, axis=0))
+    np.testing.assert_array_equal(acc.maxes["theta_norm"], np.max(a, axis=0))
+    if a.ndim == 2:  # a strided view (another diagnostic beside it) and a second chunk: the same
+        wide = np.concatenate([a, np.ones_like(a)], axis=1)[:, : a.shape[1]]
+        acc2 = OnlineMetrics(MetricsPlan.make(0.01, 2 * n))
+        acc2.update(dict(chunk, theta_norm=wide), 0)
+        acc2.update(dict(chunk, t=chunk["t"] + 0.01 * n, theta_norm=-wide), n)
+        np.testing.assert_array_equal(acc2.maxes["theta_norm"], np.maximum(np.max(a, axis=0), np.max(-a, axis=0)))
+
+
+@pytest.mark.parametrize(
+    "a", [np.float64(1.5), np.array(2.0), np.array([1, 2]), np.array([0.1, -0.0, np.nan, np.inf]), [3, 4.5], np.array([True])]
+)
+def test_per_output_is_one_python_float_per_output(a):
+    from fuzzy_mujoco.io.metrics import _per_output
+
+    got, want = _per_output(a), [float(v) for v in np.atleast_1d(a)]
+    assert [type(v) for v in got] == [float] * len(want)
+    np.testing.assert_array_equal(got, want)
+    assert [math.copysign(1.0, v) for v in got] == [math.copysign(1.0, v) for v in want]
+
+
+def test_the_online_metrics_take_theta_norm_as_any_array_like():
+    from fuzzy_mujoco.io.metrics import MetricsPlan, OnlineMetrics
+
+    class Rows:  # only `in` and [], as the engine's views promise
+        def __init__(self, d):
+            self.d = d
+
+        def __contains__(self, k):
+            return k in self.d
+
+        def __getitem__(self, k):
+            return self.d[k]
+
+    acc = OnlineMetrics(MetricsPlan.make(0.01, 3))
+    acc.update(Rows({"t": 0.01 * np.arange(3), "e": np.zeros((3, 1)), "u": np.zeros((3, 1)), "theta_norm": [[1, 5], [3, 2], [2, 4]]}), 0)
+    np.testing.assert_array_equal(acc.maxes["theta_norm"], [3.0, 5.0])
+
+
+def test_the_online_metrics_call_one_kernel_signature_with_or_without_theta_norm():
+    from fuzzy_mujoco.io.metrics import MetricsPlan, OnlineMetrics, chunk_moments
+
+    rows = {"t": 0.01 * np.arange(4), "e": np.ones((4, 2)), "u": np.ones((4, 2))}
+    OnlineMetrics(MetricsPlan.make(0.01, 4)).update(dict(rows, theta_norm=np.ones((4, 2))), 0)
+    with_theta = list(chunk_moments.signatures)
+    OnlineMetrics(MetricsPlan.make(0.01, 4)).update(rows, 0)
+    assert chunk_moments.signatures == with_theta  # no second compile for a controller without θ
