@@ -28,7 +28,6 @@ sweep sets per run), else 0. The streams of the sensor and of each white term di
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -231,7 +230,7 @@ def with_duration(plan: RunPlan, duration: float) -> RunPlan:
 
 
 _KEY_TREES: dict[tuple[Any, Any], tuple[Any, dict[str, Any]]] = {}
-_CONTROLLERS: dict[tuple[Any, str, str], dict[str, Any]] = {}
+_CONTROLLERS: dict[tuple[Any, bytes, str], tuple[Any, bytes | None]] = {}  # tag → (section, its pickle)
 MEMO_SIZE = 64  # key trees (per plant and controller class) and resolved controller sections kept per process
 
 
@@ -256,16 +255,20 @@ def key_tree_of(plant_cls: Any, ctrl_cls: Any) -> dict[str, Any]:
 def resolve_controller(ctrl_cls: Any, section: dict[str, Any], info: Any) -> dict[str, Any]:
     """``ctrl_cls.resolve(section, info)``, once per distinct checked section (a sweep's runs that vary only
     the plant, the reference or the seed share it); each caller gets its own copy."""
-    from fuzzy_mujoco.config.section_memo import plain_copy
+    from fuzzy_mujoco.config.section_memo import plain_copy, plain_load, plain_pickle
 
     # ``section`` may be the loader's memo of checked sections (section_memo): read only; a class's
-    # resolve, which may fill it in place, gets a copy
-    try:
-        tag = (ctrl_cls, json.dumps(section, default=repr), repr(info))
-    except (TypeError, ValueError):  # not plain data: resolve it every time
+    # resolve, which may fill it in place, gets a copy. The key is the section's pickle (plain data only:
+    # two sections with one pickle are the same data), the kept section its pickle too (each hit loads a copy)
+    data = plain_pickle(section)
+    if data is None:  # not plain data: resolve it every time
         return ctrl_cls.resolve(plain_copy(section), info)
-    if tag not in _CONTROLLERS:
+    tag = (ctrl_cls, data, repr(info))
+    kept = _CONTROLLERS.get(tag)
+    if kept is None:
         if len(_CONTROLLERS) >= MEMO_SIZE:
             _CONTROLLERS.clear()
-        _CONTROLLERS[tag] = ctrl_cls.resolve(plain_copy(section), info)
-    return plain_copy(_CONTROLLERS[tag])  # copy.deepcopy, faster for plain data
+        out = ctrl_cls.resolve(plain_load(data), info)
+        out_data = plain_pickle(out)
+        kept = _CONTROLLERS[tag] = (plain_load(out_data) if out_data is not None else plain_copy(out), out_data)
+    return plain_load(kept[1]) if kept[1] is not None else plain_copy(kept[0])

@@ -9,16 +9,26 @@ and the notices it gave are given again.
 
 Why it is the same result: checking one section is a pure function of its raw value, its key subtree and
 the context's plant shape (``p``, ``n_state``) and key tree (for ``map_of`` templates); it reads nothing
-else and writes only its notices. The memo's key holds all of them: the raw value as its ``repr``, taken only
-for plain data (dicts with string keys, lists, tuples, strings, numbers, booleans, None; ``repr`` tells
-``1`` from ``1.0`` from ``True`` and a list from a tuple) of bounded size, and the key tree by identity
-(the tree object itself is kept in the entry, so a new tree never matches an old entry). A section that
-raises is never kept, so every error comes from a real walk. tests/config/test_section_memo.py holds it.
+else and writes only its notices. The memo's key holds all of them: the raw value as its :func:`plain_tag`
+(its pickle, taken only for plain data: dicts, lists, tuples, strings, numbers, booleans, None, and no
+subclass of any; the pickle tells ``1`` from ``1.0`` from ``True`` and a list from a tuple, and the value
+it loads back is the raw value itself, so two values with one tag are the same data) of bounded size, and
+the key tree by identity (the tree object itself is kept in the entry, so a new tree never matches an old
+entry). A section that raises is never kept, so every error comes from a real walk.
+tests/config/test_section_memo.py holds it.
+
+The copies. :func:`plain_copy` is ``copy.deepcopy`` of a config tree; for plain data it loads the tree's
+pickle back (C speed: a few times faster than a walk in Python), a checked section kept in the memo is
+kept as its pickle and each hit loads a fresh copy of it. The pickler refuses every object that is not
+plain data (:class:`_PlainPickler`), so nothing but plain data is ever pickled, and a pickle is only ever
+loaded in the process that wrote it, a moment later: never from a file, a pipe or a config.
 """
 
 from __future__ import annotations
 
 import copy
+import io
+import pickle  # nosec B403  # only our own pickles of plain data, loaded in the process that wrote them
 from collections.abc import Mapping
 from typing import Any
 
@@ -26,14 +36,44 @@ from fuzzy_mujoco.config.validator import Context, validate
 
 ENABLED = True  # False: every section walked every time (the reference the tests and the bench compare with)
 MEMO_SIZE = 256  # checked sections kept per process
-MAX_TAG = 20_000  # characters of a section's repr worth keeping; a larger section is checked every time
+MAX_TAG = 20_000  # bytes of a section's pickle worth keeping; a larger section is checked every time
 MAX_DEPTH = 64  # levels plain_copy rebuilds itself; deeper, copy.deepcopy
 _PLAIN = (str, int, float, bool, type(None))
-_MEMO: dict[tuple[Any, ...], tuple[Any, Any, list[str]]] = {}  # key → (key tree, checked value, notices)
+_MEMO: dict[tuple[Any, ...], tuple[Any, Any, bytes | None, list[str]]] = {}  # key → (tree, value, pickle, notices)
+
+
+class _NotPlain(Exception):
+    """Raised by :class:`_PlainPickler` at the first object that is not plain data."""
+
+
+class _PlainPickler(pickle.Pickler):
+    """A pickler of plain data only. The C pickler saves exact dicts, lists, tuples, strings, numbers,
+    booleans and None (and exact sets and bytes) itself and asks :meth:`reducer_override` about every
+    other object (a subclass, a numpy scalar or array, a function): that refuses it."""
+
+    def reducer_override(self, obj: Any) -> Any:
+        raise _NotPlain
+
+
+def plain_pickle(value: Any) -> bytes | None:
+    """The pickle of ``value`` if it is plain data (see :class:`_PlainPickler`), else None (also when it
+    is nested too deep to pickle). Loading it back gives ``copy.deepcopy(value)``: the same types, the
+    same values (floats bit for bit), the same key order, shared parts still shared."""
+    buf = io.BytesIO()
+    try:
+        _PlainPickler(buf, pickle.HIGHEST_PROTOCOL).dump(value)
+    except (_NotPlain, RecursionError, pickle.PicklingError):
+        return None
+    return buf.getvalue()
+
+
+def plain_load(data: bytes) -> Any:
+    return pickle.loads(data)  # nosec B301  # bytes plain_pickle made in this process, never input
 
 
 def plain_copy(value: Any, memo: dict[int, Any] | None = None, depth: int = 0) -> Any:
-    """``copy.deepcopy(value)``, several times faster for plain data: dicts, lists and tuples rebuilt (an
+    """``copy.deepcopy(value)``, several times faster for plain data: a dict, list or tuple of plain data is
+    loaded back from its pickle (:func:`plain_pickle`); otherwise dicts, lists and tuples are rebuilt (an
     object met twice copied once, so shared parts stay shared, as deepcopy keeps them), strings, numbers,
     booleans and None kept (they are immutable); anything else, and anything nested deeper than
     :data:`MAX_DEPTH`, by ``copy.deepcopy`` with the same memo."""
@@ -41,6 +81,10 @@ def plain_copy(value: Any, memo: dict[int, Any] | None = None, depth: int = 0) -
     if t in _PLAIN:
         return value
     if memo is None:
+        if t is dict or t is list or t is tuple:
+            data = plain_pickle(value)
+            if data is not None:
+                return plain_load(data)
         memo = {}
     got = memo.get(id(value))
     if got is not None:
@@ -61,25 +105,11 @@ def plain_copy(value: Any, memo: dict[int, Any] | None = None, depth: int = 0) -
     return out
 
 
-def plain_tag(value: Any, budget: int = MAX_TAG) -> str | None:
-    """``repr(value)`` if ``value`` is plain data (see the module docstring) of at most ``budget``
-    characters, else None."""
-    stack, seen = [value], 0
-    while stack:
-        v = stack.pop()
-        seen += 1
-        if seen > budget:
-            return None
-        if isinstance(v, dict):
-            if not all(type(k) is str for k in v):
-                return None
-            stack.extend(v.values())
-        elif type(v) in (list, tuple):
-            stack.extend(v)
-        elif type(v) not in _PLAIN:  # subclasses (numpy scalars, enums) may repr alike: not plain
-            return None
-    text = repr(value)
-    return text if len(text) <= budget else None
+def plain_tag(value: Any, budget: int = MAX_TAG) -> bytes | None:
+    """The pickle of ``value`` (:func:`plain_pickle`) if it is plain data of at most ``budget`` bytes, else
+    None: a memo key that tells every two different plain values apart."""
+    data = plain_pickle(value)
+    return data if data is not None and len(data) <= budget else None
 
 
 def _section(name: str, raw: Any, node: Mapping[str, Any], ctx: Context, share: bool = False) -> Any:
@@ -91,13 +121,16 @@ def _section(name: str, raw: Any, node: Mapping[str, Any], ctx: Context, share: 
     key = (name, id(ctx.tree), ctx.p, ctx.n_state, tag)
     hit = _MEMO.get(key)
     if hit is not None and hit[0] is ctx.tree:
-        ctx.notices.extend(hit[2])
-        return hit[1] if share else plain_copy(hit[1])
+        ctx.notices.extend(hit[3])
+        if share:
+            return hit[1]
+        return plain_load(hit[2]) if hit[2] is not None else plain_copy(hit[1])
     before = len(ctx.notices)
     out = validate(raw, node, ctx, name)
     if len(_MEMO) >= MEMO_SIZE:
         _MEMO.clear()
-    _MEMO[key] = (ctx.tree, plain_copy(out), list(ctx.notices[before:]))
+    data = plain_pickle(out)
+    _MEMO[key] = (ctx.tree, plain_load(data) if data is not None else plain_copy(out), data, list(ctx.notices[before:]))
     return out
 
 

@@ -156,6 +156,7 @@ class Plan:
             self._base(ref)
         self._cache: dict[int, RunPlan] = {}
         self._values: dict[int, dict[str, Any]] = {}
+        self._kept_values: dict[int, dict[str, Any]] = {}  # the swept values of the runs whose plans are kept
         self.shapes: dict[str, int] = {}  # (controller type, plant type) → its first run, from validate()
 
     def __getstate__(self) -> dict[str, Any]:
@@ -164,6 +165,7 @@ class Plan:
         state = dict(self.__dict__)
         state["_cache"] = {}
         state["_values"] = {}
+        state["_kept_values"] = {}
         return state
 
     def _base(self, ref: Any) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -196,10 +198,13 @@ class Plan:
         """The swept values of run ``run``: each grid key's value and each sampled key's draw.
 
         A run asks for its values a few times (its row, its config, whether it records series): the
-        last few runs' values are kept (the draws are pure in the seed, the sample and the key)."""
+        last few runs' values are kept (the draws are pure in the seed, the sample and the key), and those
+        of the runs whose plans :meth:`validate` keeps, until the plan is handed out."""
         kept = self._values.get(run)
         if kept is None:
-            kept = self._values_of(run)
+            kept = self._kept_values.get(run)
+            if kept is None:
+                kept = self._values_of(run)
             if len(self._values) >= VALUES_KEPT:
                 self._values.clear()
             self._values[run] = kept
@@ -254,6 +259,8 @@ class Plan:
         of a run, so the worker that runs it later does not build it again)."""
         cached = self._cache.get(run) if keep else self._cache.pop(run, None)
         if cached is not None:
+            if not keep:
+                self._kept_values.pop(run, None)
             return cached
         source = f"{self.spec.source}: run {run}"
         try:
@@ -274,6 +281,8 @@ class Plan:
                 self.shapes.setdefault(f"{rp.controller_type}/{rp.plant_type}", run)
             if count < keep:
                 self._cache[run] = rp
+                if run in self._values:  # the values its config was made of: the worker asks for them again
+                    self._kept_values[run] = self._values[run]
             count += 1
         return count
 

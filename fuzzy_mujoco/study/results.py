@@ -106,10 +106,21 @@ class ResultsTable:
                 keep.append(r)
         self.header = order_columns(set(header), self.swept) if header else []
         self._file: Any = None
+        self._writer: Any = None  # the csv writer of the open file
         # --resume rewrites a kept file in the canonical order (check_table has dropped every other row);
         # reading a finished table back (the CLI's summary, with no swept keys) never writes
         if plan is not None and header and (damaged or header != self.header):
             self._rewrite(keep)
+
+    @property
+    def header(self) -> list[str]:
+        """The file's columns (canonical order)."""
+        return self._header
+
+    @header.setter
+    def header(self, columns: list[str]) -> None:
+        self._header = columns
+        self._columns = frozenset(columns)  # what append asks of every row: no column beyond these
 
     def _trusted(
         self, plan: Any, known: set[str], notice: Callable[[str], None] | None
@@ -149,6 +160,7 @@ class ResultsTable:
                 raise FuzzyMujocoError(f"{self.path}: is a symlink; refusing to write through it")
             fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o644)
             self._file = os.fdopen(fd, "a", newline="", encoding="utf-8")
+            self._writer = csv.writer(self._file, lineterminator="\n")
         return self._file
 
     def append(self, row: dict[str, str]) -> None:
@@ -156,14 +168,11 @@ class ResultsTable:
         run = int(row["run"])
         if run in self.done:
             return
-        new = set(row) - set(self.header)
-        if not self.header or new:
+        if not self.header or not row.keys() <= self._columns:
             self.header = order_columns(set(self.header) | set(row), self.swept)
             self._rewrite(self.rows())
         f = self._open()
-        csv.DictWriter(f, fieldnames=self.header, lineterminator="\n").writerow(
-            {c: row.get(c, "") for c in self.header}
-        )
+        self._writer.writerow([row.get(c, "") for c in self.header])  # what csv.DictWriter writes of the row
         f.flush()
         self.done.add(run)
 
@@ -171,6 +180,7 @@ class ResultsTable:
         if self._file is not None:
             self._file.close()
             self._file = None
+            self._writer = None
 
     def finalise(self) -> Path:
         """Rewrite ``results.csv`` sorted by run (canonical columns); Parquet too when pyarrow is there."""

@@ -57,6 +57,8 @@ FINISHED = ("completed", "diverged", "failed")  # a row with one of these is fin
 
 def cell(value: Any) -> str:
     """A CSV cell: floats by ``repr`` (exact), booleans ``true``/``false``, None empty, lists as JSON."""
+    if type(value) is float and value - value == 0.0:  # a finite float: most cells (the rest as below)
+        return repr(value)
     if value is None:
         return ""
     if isinstance(value, bool):
@@ -69,20 +71,23 @@ def cell(value: Any) -> str:
         return str(value)
     if isinstance(value, (list, tuple, dict)):
         return json.dumps(value, separators=(",", ":"))
-    return one_line(str(value))
+    text = str(value)
+    return text if text.isprintable() else one_line(text)  # printable: one_line would give it back as is
+
+
+_NOT_METRICS = frozenset(("status", "message", "t_end", "wall_time_s"))
 
 
 def metric_cells(metrics: Mapping[str, Any]) -> dict[str, str]:
     """Every scalar metric as a cell; a list of numbers as ``name.1``, ``name.2``, ... (one per output)."""
     out: dict[str, str] = {}
     for name, value in metrics.items():
-        if name in ("status", "message", "t_end", "wall_time_s"):
+        if name in _NOT_METRICS:
             continue
         if isinstance(value, (list, tuple)):
             if all(isinstance(v, (int, float)) for v in value):
-                out.update(
-                    {f"{name}.{i + 1}": cell(float(v) if not isinstance(v, bool) else v) for i, v in enumerate(value)}
-                )
+                for i, v in enumerate(value, 1):
+                    out[f"{name}.{i}"] = cell(v if type(v) is bool else float(v))
         elif isinstance(value, (int, float, str, bool)) or value is None:
             out[name] = cell(value)
     return out

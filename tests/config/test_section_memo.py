@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import collections
 import copy
 import dataclasses
+import math
 from pathlib import Path
 
 import numpy as np
@@ -112,13 +114,51 @@ def test_a_bad_swept_value_gives_the_same_error_with_or_without_the_memo(monkeyp
         )
 
 
-@pytest.mark.parametrize("value", [1, 1.0, True, (1.0,), [1.0], {"a": 1}, {1: 2}, np.float64(1.0), "1"])
+@pytest.mark.parametrize(
+    "value", [1, 1.0, True, (1.0,), [1.0], {"a": 1}, {1: 2}, np.float64(1.0), "1", collections.OrderedDict(a=1)]
+)
 def test_plain_tag_tells_types_apart_and_refuses_what_is_not_plain_data(value):
-    tags = {section_memo.plain_tag(v) for v in (1, 1.0, True, (1.0,), [1.0], {"a": 1}, "1")}
-    assert len(tags) == 7 and None not in tags
-    if isinstance(value, np.floating) or (isinstance(value, dict) and 1 in value):
+    plain = (1, 1.0, True, (1.0,), [1.0], {"a": 1}, {1: 2}, "1", 0.0, -0.0, {"a": 1, "b": 2}, {"b": 2, "a": 1})
+    tags = {section_memo.plain_tag(v) for v in plain}
+    assert len(tags) == len(plain) and None not in tags  # -0.0 is not 0.0, key order counts
+    if isinstance(value, (np.floating, collections.OrderedDict)):
         assert section_memo.plain_tag(value) is None
+        assert section_memo.plain_tag({"k": [value]}) is None  # nested too
     assert section_memo.plain_tag(list(range(100)), budget=50) is None
+
+
+class _Str(str):
+    pass
+
+
+@pytest.mark.parametrize(
+    "value",
+    [np.zeros(3), np.float64(2.5), _Str("x"), collections.OrderedDict(a=[1.0]), bytearray(b"ab"), len, {1, 2}],
+    ids=["array", "np-scalar", "str-subclass", "ordered-dict", "bytearray", "function", "set"],
+)
+def test_plain_copy_is_deepcopy_for_what_is_not_plain_data_inside(value):
+    tree = {"a": [1.0, {"b": value}], "c": (value, -0.0)}
+    out = section_memo.plain_copy(tree)
+    ref = copy.deepcopy(tree)
+    for got, want in ((out["a"][1]["b"], ref["a"][1]["b"]), (out["c"][0], ref["c"][0])):
+        assert type(got) is type(want)  # never a numpy array turned into bytes, a subclass into its base
+        assert np.array_equal(got, want) if isinstance(want, np.ndarray) else got == want
+    assert out["a"][1] is not tree["a"][1] and math.copysign(1.0, out["c"][1]) == -1.0
+
+
+def test_plain_copy_keeps_shared_parts_shared_order_bits_and_self_reference():
+    shared = [0.1, 2**70, "s"]
+    tree = {"z": shared, "a": {"x": shared, "n": float("nan"), "t": (1, 1.0, True, None)}}
+    tree["me"] = tree
+    out = section_memo.plain_copy(tree)
+    assert out is not tree and out["me"] is out
+    assert out["z"] is out["a"]["x"] and out["z"] is not shared and out["z"] == shared
+    assert list(out) == ["z", "a", "me"] and [type(v) for v in out["a"]["t"]] == [int, float, bool, type(None)]
+    assert math.isnan(out["a"]["n"])
+    deep: list = []
+    for _ in range(5000):  # deeper than the pickler goes: no pickle (and no exception)
+        deep = [deep]
+    assert section_memo.plain_pickle(deep) is None
 
 
 def test_a_new_key_tree_never_matches_an_old_entry(monkeypatch):
