@@ -319,7 +319,8 @@ def validate(
     out: dict[str, Any] = {}
     for k, node in keys.items():
         if isinstance(node, Key):
-            out[k] = check_value(tree[k] if k in tree else copy.deepcopy(node.default), node, ctx)  # a default copied only when used
+            # a default is copied only when it is used
+            out[k] = check_value(tree[k] if k in tree else copy.deepcopy(node.default), node, ctx)
         elif section is not None:
             out[k] = section(f"{prefix}.{k}" if prefix else k, tree.get(k, {}), node)
         else:
