@@ -35,12 +35,20 @@ from typing import Any
 import numpy as np
 
 from fuzzy_mujoco.config.schema import RERUN_AUTO_PERIOD
+from fuzzy_mujoco.config.section_memo import plain_copy, plain_load, plain_pickle
 from fuzzy_mujoco.controllers.controller import PlantInfo
 from fuzzy_mujoco.errors import ConfigError, short_repr
+from fuzzy_mujoco.io.metrics import TRACKING_TOLERANCE
 from fuzzy_mujoco.io.series_store import parse_stride
 from fuzzy_mujoco.paper.filtered_error import tracker_params
 from fuzzy_mujoco.sim import chain as C
-from fuzzy_mujoco.sim.run_plan import OutputOptions, RunPlan, SimSettings, Stage
+from fuzzy_mujoco.sim.actuators import actuate, make_actuator
+from fuzzy_mujoco.sim.disturbances import disturbance_sum, make_disturbance
+from fuzzy_mujoco.sim.reference_build import make_reference
+from fuzzy_mujoco.sim.references import disturbance, disturbance_params, reference_params, sinusoid_reference
+from fuzzy_mujoco.sim.run_plan import OutputOptions, RunPlan, SimSettings, Stage, fresh_copy
+from fuzzy_mujoco.sim.sensors import make_sensor, sense
+from fuzzy_mujoco.sim.trajectories import reference_eval
 
 LEGACY_DISTURBANCES = ("none", "square", "sinusoid")
 
@@ -101,11 +109,6 @@ def output_options(cfg: Mapping[str, Any], timestep: float) -> OutputOptions:
 def build_stages(cfg: Mapping[str, Any], plant_cls: Any) -> dict[str, Any]:
     """The ``sim`` settings and every realism stage of a resolved config, built once (raising the builder's
     ConfigError)."""
-    from fuzzy_mujoco.sim.actuators import actuate, make_actuator
-    from fuzzy_mujoco.sim.reference_build import make_reference
-    from fuzzy_mujoco.sim.references import reference_params, sinusoid_reference
-    from fuzzy_mujoco.sim.sensors import make_sensor, sense
-    from fuzzy_mujoco.sim.trajectories import reference_eval
 
     degrees, nx = tuple(plant_cls.DEGREES), len(plant_cls.STATE_NAMES)
     sim, p = sim_settings(cfg), len(degrees)
@@ -145,8 +148,6 @@ def build_stages(cfg: Mapping[str, Any], plant_cls: Any) -> dict[str, Any]:
 
 def disturbance_stage(dc: Any, p: int, seed: int | None) -> Stage:
     """d(t): the legacy stage for a single ``none``/``square``/``sinusoid`` term, else the sum of typed terms."""
-    from fuzzy_mujoco.sim.disturbances import disturbance_sum, make_disturbance
-    from fuzzy_mujoco.sim.references import disturbance, disturbance_params
 
     if isinstance(dc, Mapping) and dc.get("type") in LEGACY_DISTURBANCES:
         return Stage(disturbance, disturbance_params(dc))
@@ -185,7 +186,6 @@ def make_plan(cfg: Mapping[str, Any], plant_cls: Any, stages: Mapping[str, Any])
     info = plant_info_of(plant_cls)
     lam = np.asarray(cfg["controller"]["lambda"], float)
     metrics = cfg.get("metrics") or {}
-    from fuzzy_mujoco.io.metrics import TRACKING_TOLERANCE
 
     return RunPlan(
         sim=stages["sim"],
@@ -197,7 +197,7 @@ def make_plan(cfg: Mapping[str, Any], plant_cls: Any, stages: Mapping[str, Any])
         events=stages["events"],
         sensed=bool(stages["sensed"]),
         lam=lam,
-        tracker=tracker_params(lam, info.degrees, len(info.state_names)),
+        tracker=tracker_of(lam, info.degrees, len(info.state_names)),
         event_list=tuple(cfg.get("events") or ()),
         output=output_options(cfg, stages["sim"].timestep),
         tolerance=float(metrics.get("tracking_tolerance", TRACKING_TOLERANCE)),
@@ -205,6 +205,18 @@ def make_plan(cfg: Mapping[str, Any], plant_cls: Any, stages: Mapping[str, Any])
         controller=cfg["controller"],
         cfg=dict(cfg) if not isinstance(cfg, dict) else cfg,
     )
+
+
+def tracker_of(lam: np.ndarray, degrees: tuple[int, ...], nx: int) -> Any:
+    """:func:`~fuzzy_mujoco.paper.filtered_error.tracker_params`, built once per distinct λ (bit for bit),
+    relative degrees and state size (all it reads); each caller gets its own copy of its arrays."""
+    tag = (lam.dtype.str, lam.shape, lam.tobytes(), tuple(int(r) for r in degrees), int(nx))
+    kept = _TRACKERS.get(tag)
+    if kept is None:
+        if len(_TRACKERS) >= MEMO_SIZE:
+            _TRACKERS.clear()
+        kept = _TRACKERS[tag] = tracker_params(lam, degrees, nx)
+    return fresh_copy(kept)
 
 
 def build_plan(cfg: Mapping[str, Any] | RunPlan) -> RunPlan:
@@ -231,6 +243,7 @@ def with_duration(plan: RunPlan, duration: float) -> RunPlan:
 
 _KEY_TREES: dict[tuple[Any, Any], tuple[Any, dict[str, Any]]] = {}
 _CONTROLLERS: dict[tuple[Any, bytes, str], tuple[Any, bytes | None]] = {}  # tag → (section, its pickle)
+_TRACKERS: dict[tuple[Any, ...], Any] = {}  # (λ's dtype, shape and bytes, degrees, nx) → tracker_params
 MEMO_SIZE = 64  # key trees (per plant and controller class) and resolved controller sections kept per process
 
 
@@ -255,7 +268,6 @@ def key_tree_of(plant_cls: Any, ctrl_cls: Any) -> dict[str, Any]:
 def resolve_controller(ctrl_cls: Any, section: dict[str, Any], info: Any) -> dict[str, Any]:
     """``ctrl_cls.resolve(section, info)``, once per distinct checked section (a sweep's runs that vary only
     the plant, the reference or the seed share it); each caller gets its own copy."""
-    from fuzzy_mujoco.config.section_memo import plain_copy, plain_load, plain_pickle
 
     # ``section`` may be the loader's memo of checked sections (section_memo): read only; a class's
     # resolve, which may fill it in place, gets a copy. The key is the section's pickle (plain data only:

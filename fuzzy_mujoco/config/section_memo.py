@@ -29,6 +29,7 @@ from __future__ import annotations
 import copy
 import io
 import pickle  # nosec B403  # only our own pickles of plain data, loaded in the process that wrote them
+import threading
 from collections.abc import Mapping
 from typing import Any
 
@@ -55,16 +56,27 @@ class _PlainPickler(pickle.Pickler):
         raise _NotPlain
 
 
+_PICKLERS = threading.local()  # each thread's pickler and its buffer, used again (their making is half the cost)
+
+
 def plain_pickle(value: Any) -> bytes | None:
     """The pickle of ``value`` if it is plain data (see :class:`_PlainPickler`), else None (also when it
     is nested too deep to pickle). Loading it back gives ``copy.deepcopy(value)``: the same types, the
     same values (floats bit for bit), the same key order, shared parts still shared."""
-    buf = io.BytesIO()
+    kept = getattr(_PICKLERS, "pickler", None)
+    if kept is None:
+        buf = io.BytesIO()
+        kept = _PICKLERS.pickler = (buf, _PlainPickler(buf, pickle.HIGHEST_PROTOCOL))
+    buf, pickler = kept
     try:
-        _PlainPickler(buf, pickle.HIGHEST_PROTOCOL).dump(value)
+        pickler.dump(value)
+        return buf.getvalue()
     except (_NotPlain, RecursionError, pickle.PicklingError):
         return None
-    return buf.getvalue()
+    finally:  # empty for the next value, and holding no reference to this one
+        pickler.clear_memo()
+        buf.seek(0)
+        buf.truncate()
 
 
 def plain_load(data: bytes) -> Any:

@@ -16,10 +16,13 @@ from dataclasses import dataclass, field
 from typing import Any
 from urllib.parse import urlsplit
 
-from fuzzy_mujoco.config.schema import Key, lookup
+from fuzzy_mujoco.config.schema import Key, Vec, lookup
 from fuzzy_mujoco.errors import ConfigError, short_repr
 
 MAX_NODES = 100_000  # values in one config after alias expansion; the largest real config has a few hundred
+# Defaults used as they are, not copied: copy.deepcopy gives these very objects back (a Vec, an equal new
+# Vec, which every kind of key only reads: converted to floats, or refused with the same message)
+_AS_IS = frozenset((str, int, float, bool, type(None), Vec))
 
 
 @dataclass
@@ -319,8 +322,11 @@ def validate(
     out: dict[str, Any] = {}
     for k, node in keys.items():
         if isinstance(node, Key):
-            # a default is copied only when it is used
-            out[k] = check_value(tree[k] if k in tree else copy.deepcopy(node.default), node, ctx)
+            if k in tree:
+                value = tree[k]
+            else:  # a default: copied only when it is used, and only if it can be changed
+                value = node.default if type(node.default) in _AS_IS else copy.deepcopy(node.default)
+            out[k] = check_value(value, node, ctx)
         elif section is not None:
             out[k] = section(f"{prefix}.{k}" if prefix else k, tree.get(k, {}), node)
         else:
@@ -334,15 +340,14 @@ def count_nodes(tree: Any, limit: int = MAX_NODES) -> int:
     Iterative and stopped at the limit, so a structure that shares or contains itself costs at most
     ``limit`` steps.
     """
-    n, stack = 0, [tree]
-    while stack:
+    n, stack = 1, [tree]
+    while stack:  # only mappings, lists and tuples are pushed; each counts its entries (a key is one)
         v = stack.pop()
-        n += 1
+        size = 2 * len(v) if isinstance(v, dict) else len(v) if isinstance(v, (list, tuple)) else 0
+        n += size
         if n > limit:
             raise ConfigError(f"more than {limit} values (after expanding aliases); refused")
-        if isinstance(v, dict):
-            stack.extend(v.keys())
-            stack.extend(v.values())
-        elif isinstance(v, (list, tuple)):
-            stack.extend(v)
+        if size:
+            children = [*v.keys(), *v.values()] if isinstance(v, dict) else v
+            stack.extend([c for c in children if isinstance(c, (dict, list, tuple))])
     return n

@@ -96,6 +96,7 @@ def _counting(monkeypatch, module, name, counts):
 def test_one_run_builds_every_stage_once_and_parses_its_csv_once(tmp_path, monkeypatch):
     """fm.run of a config with every realism stage on: each builder runs once (it ran three times: at load,
     in Experiment and in the assembler), the CSV of ``reference.type: file`` is read once."""
+    from fuzzy_mujoco.config import plan_builder
     from fuzzy_mujoco.plants import unmodelled
     from fuzzy_mujoco.sim import actuators, disturbances, reference_build, sensors
 
@@ -108,6 +109,9 @@ def test_one_run_builds_every_stage_once_and_parses_its_csv_once(tmp_path, monke
         (sensors, "make_sensor"),
         (disturbances, "make_disturbance"),
         (unmodelled, "event_schedule"),
+        (plan_builder, "make_actuator"),  # the plan builder's own names of them (imported at its top)
+        (plan_builder, "make_sensor"),
+        (plan_builder, "make_disturbance"),
     ):
         _counting(monkeypatch, module, name, counts)
     r = fm.run(tmp_path / "run.yaml", ALL_ON)
