@@ -173,3 +173,21 @@ def test_a_new_key_tree_never_matches_an_old_entry(monkeypatch):
     monkeypatch.setattr(section_memo, "validate", _spy(walked, real))
     loader.resolve_config(copy.deepcopy(raw))
     assert "controller" in walked
+
+
+def test_the_kept_pickler_pickles_as_pickle_does_after_a_refusal_and_in_every_thread():
+    import pickle
+    import threading
+
+    value = {"a": [1.0, -0.0, None, True, "x", (2, 3)], "b": {"c": 2**80}}
+    want = pickle.dumps(value, pickle.HIGHEST_PROTOCOL)
+    assert section_memo.plain_pickle(value) == want
+    assert section_memo.plain_pickle({"a": [1.0, np.zeros(2)]}) is None  # refused halfway through
+    assert section_memo.plain_pickle(value) == want  # nothing of the refused one left behind
+    got = []
+    threads = [threading.Thread(target=lambda: got.append(section_memo.plain_pickle(value))) for _ in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert got == [want] * 4

@@ -280,3 +280,22 @@ def test_a_runs_values_are_drawn_once_while_kept(monkeypatch):
     for run in [0, 0, 1, 0, 1, 3, 3]:
         plan.values(run)
     assert drawn == [0, 1, 3]  # asked 7 times, drawn once a run
+
+
+def test_a_kept_plan_keeps_its_values_until_it_is_handed_out(monkeypatch):
+    """validate draws each run's values once; the worker's values() of a kept run draws them no more."""
+    plan = plan_of({}, samples={"n": 3 * VALUES_KEPT, "plant.params.me": {"uniform": [1.5, 2.5]}})
+    drawn: list[int] = []
+    real = plan._values_of
+    monkeypatch.setattr(plan, "_values_of", lambda run: drawn.append(run) or real(run))
+    plan.validate(keep=2 * VALUES_KEPT)
+    assert drawn == list(range(3 * VALUES_KEPT)) and sorted(plan._kept_values) == list(range(2 * VALUES_KEPT))
+    for run in range(3 * VALUES_KEPT):  # what Runner.run asks, in order: values, plan, values again
+        assert plan.values(run) == real(run)
+        plan.run_plan(run)
+        assert plan.values(run) == real(run)
+    # runs past `keep` were drawn again (once each); the kept ones were not, and are let go with their plans
+    assert drawn == list(range(3 * VALUES_KEPT)) + list(range(2 * VALUES_KEPT, 3 * VALUES_KEPT))
+    assert plan._kept_values == {} and plan._cache == {}
+    back = pickle.loads(pickle.dumps(plan_of({"controller.k0": [0.1, 0.2]})))
+    assert back._kept_values == {}
