@@ -107,6 +107,10 @@ class ResultsTable:
         self.header = order_columns(set(header), self.swept) if header else []
         self._file: Any = None
         self._writer: Any = None  # the csv writer of the open file
+        # whether the file is what finalise would write (its header canonical, its finished rows by run, each
+        # once): true of a new table while rows come in run order (one worker); finalise then keeps it as it is
+        self._sorted = not rows and (not header or header == self.header)
+        self._last_run = -1
         # --resume rewrites a kept file in the canonical order (check_table has dropped every other row);
         # reading a finished table back (the CLI's summary, with no swept keys) never writes
         if plan is not None and header and (damaged or header != self.header):
@@ -175,6 +179,9 @@ class ResultsTable:
         self._writer.writerow([row.get(c, "") for c in self.header])  # what csv.DictWriter writes of the row
         f.flush()
         self.done.add(run)
+        if run < self._last_run or row.get("status") not in FINISHED:
+            self._sorted = False
+        self._last_run = max(self._last_run, run)
 
     def close(self) -> None:
         if self._file is not None:
@@ -186,7 +193,8 @@ class ResultsTable:
         """Rewrite ``results.csv`` sorted by run (canonical columns); Parquet too when pyarrow is there."""
         self.close()
         if self.path.is_file():
-            self._rewrite(self.rows())
+            if not self._sorted:
+                self._rewrite(self.rows())
         else:
             atomic_write_bytes(self.path, (",".join(order_columns(set(), self.swept)) + "\n").encode())
         write_parquet(self.folder)

@@ -156,3 +156,25 @@ def test_a_damaged_file_with_one_problem_says_so_in_one_line(plan, tmp_path):
     (tmp_path / "results.csv").write_text(buf.getvalue())
     with pytest.warns(UserWarning, match=r"results\.csv: line 3: run 1: status 'running' .* 1 more problems"):
         ResultsTable(tmp_path, SWEPT, plan=plan, known={"rms_error.0"}).close()  # no notice: a warning
+
+
+def _plain_row(run: int, **extra: str) -> dict[str, str]:
+    return {"run": str(run), "k": f"{run / 7!r}", "status": "completed", "t_end": "1.0", "iae.1": "0.5",
+            "message": 'a "quoted", comma', **extra}  # fmt: skip
+
+
+@pytest.mark.parametrize("order", [[0, 1, 2, 3, 4], [0, 2, 1, 4, 3], [3, 0, 1, 2, 4]])
+def test_finalise_writes_the_file_a_full_rewrite_writes_whatever_the_order(tmp_path, order):
+    """Rows in run order are kept as appended (no second write); any other order is rewritten; the bytes
+    are those of a rewrite from the file in both cases (a wider header midway included)."""
+    from fuzzy_mujoco.study import results
+
+    table = results.ResultsTable(tmp_path, ["k"])
+    for run in order:
+        table.append(_plain_row(run, **({"zeta_final": "0.25"} if run == 2 else {})))  # a new column at run 2
+    table.close()
+    rewritten = results._csv_text(table.header, ({c: r.get(c) or "" for c in table.header} for r in table.rows()))
+    table.finalise()
+    assert (tmp_path / "results.csv").read_text() == rewritten
+    assert [int(r["run"]) for r in table.rows()] == [0, 1, 2, 3, 4]
+    assert table._sorted == (order == sorted(order))
