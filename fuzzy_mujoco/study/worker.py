@@ -87,7 +87,12 @@ def metric_cells(metrics: Mapping[str, Any]) -> dict[str, str]:
         if isinstance(value, (list, tuple)):
             if all(isinstance(v, (int, float)) for v in value):
                 for i, v in enumerate(value, 1):
-                    out[f"{name}.{i}"] = cell(v if type(v) is bool else float(v))
+                    if type(v) is not bool:
+                        v = float(v)
+                        if v - v == 0.0:  # finite: cell's own first case, without the call
+                            out[f"{name}.{i}"] = repr(v)
+                            continue
+                    out[f"{name}.{i}"] = cell(v)
         elif isinstance(value, (int, float, str, bool)) or value is None:
             out[name] = cell(value)
     return out
