@@ -23,6 +23,7 @@ MAX_NODES = 100_000  # values in one config after alias expansion; the largest r
 # Defaults used as they are, not copied: copy.deepcopy gives these very objects back (a Vec, an equal new
 # Vec, which every kind of key only reads: converted to floats, or refused with the same message)
 _AS_IS = frozenset((str, int, float, bool, type(None), Vec))
+_CONTAINERS = (dict, list, tuple)
 
 
 @dataclass
@@ -340,14 +341,28 @@ def count_nodes(tree: Any, limit: int = MAX_NODES) -> int:
     Iterative and stopped at the limit, so a structure that shares or contains itself costs at most
     ``limit`` steps.
     """
-    n, stack = 1, [tree]
-    while stack:  # only mappings, lists and tuples are pushed; each counts its entries (a key is one)
+    n = 1
+    stack = [tree] if isinstance(tree, _CONTAINERS) else []
+    if n > limit:
+        raise ConfigError(f"more than {limit} values (after expanding aliases); refused")
+    push = stack.append
+    while stack:  # only mappings, lists and tuples are pushed; each counts its entries (a key is one) at once
         v = stack.pop()
-        size = 2 * len(v) if isinstance(v, dict) else len(v) if isinstance(v, (list, tuple)) else 0
-        n += size
-        if n > limit:
-            raise ConfigError(f"more than {limit} values (after expanding aliases); refused")
-        if size:
-            children = [*v.keys(), *v.values()] if isinstance(v, dict) else v
-            stack.extend([c for c in children if isinstance(c, (dict, list, tuple))])
+        if isinstance(v, dict):
+            n += 2 * len(v)
+            if n > limit:
+                raise ConfigError(f"more than {limit} values (after expanding aliases); refused")
+            for c in v.values():
+                if isinstance(c, _CONTAINERS):
+                    push(c)
+            for c in v:
+                if isinstance(c, _CONTAINERS):  # a tuple key
+                    push(c)
+        else:
+            n += len(v)
+            if n > limit:
+                raise ConfigError(f"more than {limit} values (after expanding aliases); refused")
+            for c in v:
+                if isinstance(c, _CONTAINERS):
+                    push(c)
     return n
