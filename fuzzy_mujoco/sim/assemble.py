@@ -300,7 +300,6 @@ def assemble(
     compile. ``Assembled.compiled`` says which chain was built.
     """
     plan, info, plant = exp.plan, exp.info, exp.plant
-    sim = plan.sim
     p, nx = info.p, len(info.state_names)
     rmax = max(info.degrees)
     yd = np.zeros((rmax + 1, p))
@@ -320,10 +319,28 @@ def assemble(
     elif BOUNDSCHECK:  # a third party's compiled stages raise IndexError instead of writing out of bounds
         stages = [_bounds_checked(s) for s in stages]
     chain = C.Chain(*stages)  # type: ignore[call-arg]  # 9 stages: mypy cannot count a list
+    sample = int(sensed or every > 1)
+    loop = loop_params(plant, plan.sim, every, sample)
+    params = C.ChainParams(ev_p, ref_p, sen_p, tracker, cst.params, act, dist_p, plant_params, loop)
+    sig = np.full(info.n_signals, np.nan)
+    sigt = np.full(info.n_signals, np.nan) if sample else sig  # sample 0: the controller reads the true signals
+    scratch = C.Scratch(
+        np.zeros(nx), np.zeros(nx), np.zeros(nx), yd, sig, sigt, np.zeros(p), np.zeros(p), np.zeros(p), np.zeros(n_diag)
+    )
+    diagnostics = cst.diagnostics + ((("e_sensed", (p,)),) if sensed else ())
+    n_rec = n_diag + (p if sensed else 0)
+    buffers = chunk_buffers(chunk, nx, p, act.use_limit, n_rec, np.zeros if zeroed else np.empty)
+    views = view_plan(diagnostics, act.use_limit)
+    return Assembled(chain, params, cst.state, scratch, buffers, diagnostics, compiled, plain, views)
+
+
+def loop_params(plant: Any, sim: Any, every: int, sample: int) -> C.LoopParams:
+    """The loop's own parameters: MuJoCo's ``mj_step`` and the plant's model and data (addresses and the
+    arrays the loop writes), the state's layout, the step, the divergence bound, the control period
+    ``every``, whether the controller reads sampled signals (``sample``) and whether u is limited."""
     m, d = plant.model, plant.data
     xsrc, xidx = plant.layout()
-    sample = int(sensed or every > 1)
-    loop = C.LoopParams(
+    return C.LoopParams(
         mj_step_address(),
         m._address,
         d._address,
@@ -343,27 +360,6 @@ def assemble(
         sample,
         sim.torque_limit is not None,
     )
-    params = C.ChainParams(
-        ev_p,
-        ref_p,
-        sen_p,
-        tracker,
-        cst.params,
-        act,
-        dist_p,
-        plant_params,
-        loop,
-    )
-    sig = np.full(info.n_signals, np.nan)
-    sigt = np.full(info.n_signals, np.nan) if sample else sig  # sample 0: the controller reads the true signals
-    scratch = C.Scratch(
-        np.zeros(nx), np.zeros(nx), np.zeros(nx), yd, sig, sigt, np.zeros(p), np.zeros(p), np.zeros(p), np.zeros(n_diag)
-    )
-    diagnostics = cst.diagnostics + ((("e_sensed", (p,)),) if sensed else ())
-    n_rec = n_diag + (p if sensed else 0)
-    buffers = chunk_buffers(chunk, nx, p, act.use_limit, n_rec, np.zeros if zeroed else np.empty)
-    views = view_plan(diagnostics, act.use_limit)
-    return Assembled(chain, params, cst.state, scratch, buffers, diagnostics, compiled, plain, views)
 
 
 def chunk_buffers(chunk: int, nx: int, p: int, use_limit: bool, n_rec: int, new: Callable[..., Any]) -> C.Buffers:
